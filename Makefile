@@ -1,0 +1,31 @@
+# morbench: the two set-up commands of the README.
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+
+.PHONY: results test bench lint clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+## regenerate every table and figure under results/ (and the README headline table)
+results: $(STAMP)
+	MPLBACKEND=Agg $(VENV)/bin/morbench results --out results
+
+## run the test suite (and each benchmark once, untimed, so they cannot rot)
+test: $(STAMP)
+	MPLBACKEND=Agg $(PY) -m pytest tests benchmarks --benchmark-disable -q
+
+## time every reducer on every case (pytest-benchmark), written to results/benchmarks.json
+bench: $(STAMP)
+	$(PY) -m pytest benchmarks --benchmark-only --benchmark-json=results/benchmarks.json -q
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+
+clean:
+	rm -rf $(VENV)

@@ -1,0 +1,1 @@
+"""The benchmark cases, one TOML file per case (loaded by :mod:`morbench.cases`)."""

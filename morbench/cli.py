@@ -1,0 +1,305 @@
+"""The ``morbench`` command line.
+
+Every command takes ``--json``.  A problem with the request (unknown case, model or reducer,
+malformed band or JSON, order out of range...) prints one line on stderr and exits with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any, NoReturn
+
+import numpy as np
+
+from . import cases as cases_mod
+from .bands import parse_band
+from .errors import MorbenchError
+from .harness import computed_rows, score_row
+from .plugins import available, get_reducer
+from .systems import system_from_spec
+
+__all__ = ["main"]
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line on stderr and exit status 2."""
+
+    def error(self, message: str) -> NoReturn:
+        sys.stderr.write(f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+        raise SystemExit(2)
+
+
+def _clean(v: Any) -> Any:
+    """JSON-safe values: non-finite floats become null, numpy scalars become Python ones."""
+    if isinstance(v, dict):
+        return {k: _clean(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [_clean(x) for x in v]
+    if isinstance(v, np.generic):
+        v = v.item()
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
+
+
+def _emit(obj: Any, as_json: bool, text: str) -> None:
+    if as_json:
+        print(json.dumps(_clean(obj), indent=2, allow_nan=False))
+    else:
+        print(text)
+
+
+def _parse_options(pairs: list[str] | None) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for p in pairs or []:
+        if "=" not in p:
+            raise MorbenchError(f"option '{p}' must be KEY=VALUE")
+        k, v = p.split("=", 1)
+        try:
+            out[k.strip()] = json.loads(v)
+        except json.JSONDecodeError:
+            out[k.strip()] = v
+    return out
+
+
+def _load_model(case: cases_mod.Case, text: str) -> tuple[str, Any, str]:
+    """``published:NAME[:printed]``, inline JSON, or a JSON file -> (label, system, eq)."""
+    if text.startswith("published:"):
+        parts = text.split(":")
+        m = case.model(parts[1] if len(parts) > 1 else "")
+        if len(parts) > 2:
+            if parts[2] != "printed":
+                raise MorbenchError(f"'{text}': the only qualifier is ':printed'")
+            return text, m.printed_system, m.eq
+        return text, m.system, m.eq
+    if text.lstrip().startswith("{"):
+        try:
+            spec = json.loads(text)
+        except json.JSONDecodeError as e:
+            raise MorbenchError(f"--model is not valid JSON: {e.msg} at position {e.pos}") from None
+        return "inline", system_from_spec(spec), ""
+    path = Path(text)
+    if not path.is_file():
+        raise MorbenchError(
+            f"--model '{text}' is neither published:NAME, inline JSON, nor an existing JSON file"
+        )
+    try:
+        spec = json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as e:
+        raise MorbenchError(
+            f"model file {path} is not valid JSON: {e.msg} (line {e.lineno})"
+        ) from None
+    except UnicodeDecodeError:
+        raise MorbenchError(f"model file {path} is not a text JSON file") from None
+    return str(path), system_from_spec(spec), ""
+
+
+def _cmd_cases(args: argparse.Namespace) -> int:
+    out, lines = [], []
+    for name in cases_mod.names():
+        c = cases_mod.get(name)
+        bands = {k: list(c.band(k).edges) for k in c.band_names}
+        out.append(
+            {
+                "name": c.name,
+                "title": c.title,
+                "source": c.source,
+                "order": c.order,
+                "plant_order": c.plant_order,
+                "response": c.response,
+                "horizon": c.horizon,
+                "default_band": c.default_band,
+                "bands": bands,
+                "plants": list(c.plants),
+                "default_plant": c.default_plant,
+                "awls": {
+                    k: {"fs": s.fs, "n_samples": s.n_samples, "wb": s.wb, "w0": s.w0, "M": s.M}
+                    for k, s in c.awls.items()
+                },
+                "published": [
+                    {"name": m.name, "eq": m.eq, "method": m.method, "band": m.band}
+                    for m in c.published.values()
+                ],
+            }
+        )
+        lines.append(
+            f"{c.name}  order {c.plant_order} -> {c.order}  {c.response} [0, {c.horizon:g}] s"
+            f"  {c.title}"
+        )
+        lines.append(
+            "    bands: "
+            + ", ".join(f"{k}=[{v[0]:.4g}, {v[1]:.4g}]" for k, v in bands.items())
+            + f"  (default: {c.default_band})"
+        )
+        lines.append(
+            "    published: " + ", ".join(f"{m.name} ({m.eq})" for m in c.published.values())
+        )
+    _emit(out, args.json, "\n".join(lines))
+    return 0
+
+
+def _row_text(r: dict[str, Any]) -> str:
+    def f(v: Any, d: int = 2) -> str:
+        return (
+            "nan"
+            if v is None or (isinstance(v, float) and math.isnan(v))
+            else (f"{v:.{d}f}" if isinstance(v, float) else str(v))
+        )
+
+    return (
+        f"{r['case']} {r['model']:<16} band {r['band_name']} [{r['w1']:.4g}, {r['w2']:.4g}]"
+        f"  SER_f {f(r['ser_f_db'])} dB  SER_t {f(r['ser_t_db'])} dB"
+        f"  Hinf {f(r['hinf_error'], 4)}  stable {r['stable']}"
+        + (f"  ({r['note']})" if r.get("note", "").startswith("failed") else "")
+    )
+
+
+def _band_row_fields(row: dict[str, Any]) -> dict[str, Any]:
+    row = dict(row)
+    row["band"] = [row.pop("w1"), row.pop("w2")]
+    return row
+
+
+def _cmd_score(args: argparse.Namespace) -> int:
+    case = cases_mod.get(args.case, plant=args.plant)
+    band = parse_band(args.band, case)
+    label, model, eq = _load_model(case, args.model)
+    row = score_row(case, model, band, kind="scored", name=label, eq=eq)
+    _emit(_band_row_fields(row), args.json, _row_text(row))
+    return 0
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    names = [args.case] if args.case else cases_mod.names()
+    reducers = [args.reducer] if args.reducer else sorted(available())
+    for r in reducers:
+        get_reducer(r)  # unknown reducer: fail before any work
+    options = _parse_options(args.option)
+    rows: list[dict[str, Any]] = []
+    for name in names:
+        case = cases_mod.get(name, plant=args.plant)
+        if args.band == "all":
+            bands = [case.band(b) for b in case.band_names]
+        else:
+            bands = [parse_band(args.band, case)]
+        if args.order is not None and not 1 <= args.order < case.plant_order:
+            raise MorbenchError(
+                f"--order must be between 1 and {case.plant_order - 1} for case {case.name}, "
+                f"got {args.order}"
+            )
+        for r in reducers:
+            rows += computed_rows(case, r, bands, order=args.order, options=options)
+    if (
+        args.case
+        and args.reducer
+        and rows
+        and all(str(r["note"]).startswith("failed") for r in rows)
+    ):
+        raise MorbenchError(rows[0]["note"].removeprefix("failed: "))
+    out = [_band_row_fields(r) for r in rows]
+    _emit(out, args.json, "\n".join(_row_text(r) + f"  {r['time_s'] * 1e3:.1f} ms" for r in rows))
+    return 0
+
+
+def _cmd_reducers(args: argparse.Namespace) -> int:
+    out = []
+    for name in sorted(available()):
+        try:
+            r = get_reducer(name)
+            out.append(
+                {"name": name, "description": r.description, "needs": r.needs, "available": True}
+            )
+        except MorbenchError as e:
+            out.append(
+                {"name": name, "description": "", "needs": "", "available": False, "reason": str(e)}
+            )
+    _emit(
+        out,
+        args.json,
+        "\n".join(
+            f"{r['name']:<12} needs {r['needs'] or '?':<6} "
+            f"{r['description'] or r.get('reason', '')}"
+            for r in out
+        ),
+    )
+    return 0
+
+
+def _cmd_results(args: argparse.Namespace) -> int:
+    from .report import write_results
+
+    files = write_results(
+        args.out, figures=not args.no_figures, readme=None if args.no_readme else "README.md"
+    )
+    _emit([str(f) for f in files], args.json, f"wrote {len(files)} files under {args.out}/")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="morbench", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    c = sub.add_parser("cases", help="list the cases, their bands and published models")
+    c.add_argument("--json", action="store_true")
+    c.set_defaults(func=_cmd_cases)
+
+    s = sub.add_parser("score", help="score a model against a case's plant")
+    s.add_argument("--case", required=True)
+    s.add_argument(
+        "--model",
+        required=True,
+        help='published:NAME[:printed], a JSON file, or inline JSON {"num":...,"den":...}',
+    )
+    s.add_argument("--band", default=None, help="band name of the case or W1:W2 in rad/s")
+    s.add_argument("--plant", default=None, help="plant variant of the case (e.g. printed)")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=_cmd_score)
+
+    r = sub.add_parser("run", help="reduce a case's plant with a reducer and score it")
+    r.add_argument("--case", default=None, help="case name (default: every case)")
+    r.add_argument("--reducer", default=None, help="reducer name (default: every reducer)")
+    r.add_argument("--order", type=int, default=None, help="reduced order (default: the case's)")
+    r.add_argument("--band", default=None, help="band name, W1:W2 in rad/s, or 'all'")
+    r.add_argument("--plant", default=None, help="plant variant of the case (e.g. printed)")
+    r.add_argument(
+        "--option",
+        "-o",
+        action="append",
+        metavar="KEY=VALUE",
+        help="reducer option (value parsed as JSON when it can be); repeatable",
+    )
+    r.add_argument("--json", action="store_true")
+    r.set_defaults(func=_cmd_run)
+
+    d = sub.add_parser("reducers", help="list the registered reducers")
+    d.add_argument("--json", action="store_true")
+    d.set_defaults(func=_cmd_reducers)
+
+    g = sub.add_parser("results", help="regenerate every table and figure under results/")
+    g.add_argument("--out", default="results")
+    g.add_argument("--no-figures", action="store_true")
+    g.add_argument("--no-readme", action="store_true", help="do not update the README table")
+    g.add_argument("--json", action="store_true")
+    g.set_defaults(func=_cmd_results)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the CLI; returns the exit status (0 ok, 2 bad request)."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        return int(args.func(args))
+    except MorbenchError as e:
+        sys.stderr.write(f"morbench: error: {e}\n")
+        return 2
+    except SystemExit as e:
+        return int(e.code or 0)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

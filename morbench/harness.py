@@ -1,0 +1,194 @@
+"""The comparison grid: cases x models x bands, each cell a flat row of numbers.
+
+Rows are plain dicts so that pandas, JSON and CSV take them as they are.  A reducer that fails
+on a case becomes a row with ``error`` set (and NaN scores) instead of stopping the run.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Iterable
+from typing import Any
+
+import control as ct
+import numpy as np
+
+from .bands import Band
+from .cases import Case
+from .errors import MorbenchError
+from .plugins import get_reducer
+from .score import score_model
+from .systems import coefficients, system_order
+
+__all__ = ["ROW_FIELDS", "computed_rows", "published_rows", "run_grid", "score_row"]
+
+#: Column order of result tables.
+ROW_FIELDS = [
+    "case",
+    "plant",
+    "kind",
+    "model",
+    "eq",
+    "order",
+    "band_name",
+    "w1",
+    "w2",
+    "ser_f_db",
+    "ser_t_db",
+    "hinf_error",
+    "hankel_bound",
+    "hinf_over_bound",
+    "dc_gain_error",
+    "stable",
+    "num",
+    "den",
+    "note",
+]
+
+_NAN_SCORES = {
+    "ser_f_db": math.nan,
+    "ser_t_db": math.nan,
+    "hinf_error": math.nan,
+    "hankel_bound": math.nan,
+    "hinf_over_bound": math.nan,
+    "dc_gain_error": math.nan,
+    "stable": None,
+}
+
+
+def _round_list(x: np.ndarray) -> list[float]:
+    return [float(f"{v:.10g}") for v in np.asarray(x, dtype=float)]
+
+
+def score_row(
+    case: Case, model: ct.LTI, band: Band, *, kind: str, name: str, eq: str = "", note: str = ""
+) -> dict[str, Any]:
+    """Score one model of ``case`` in ``band`` and return a table row."""
+    scores = score_model(
+        case.plant,
+        model,
+        band=band,
+        order=case.order,
+        response=case.response,
+        horizon=case.horizon,
+    )
+    num, den = coefficients(model)
+    hb = scores["hankel_bound"]
+    return {
+        "case": case.name,
+        "plant": case.default_plant,
+        "kind": kind,
+        "model": name,
+        "eq": eq,
+        "order": system_order(model),
+        "band_name": band.name,
+        "w1": band.w1,
+        "w2": band.w2,
+        **scores,
+        "hinf_over_bound": scores["hinf_error"] / hb if hb > 0 else math.inf,
+        "num": _round_list(num),
+        "den": _round_list(den),
+        "note": note,
+    }
+
+
+def published_rows(case: Case, bands: Iterable[Band]) -> list[dict[str, Any]]:
+    """One row per published model per band."""
+    rows = []
+    for band in bands:
+        for m in case.published.values():
+            rows.append(
+                score_row(
+                    case,
+                    m.system,
+                    band,
+                    kind="published",
+                    name=m.name,
+                    eq=m.eq,
+                    note=m.note.split("\n")[0] if m.note else "",
+                )
+            )
+    return rows
+
+
+def computed_rows(
+    case: Case,
+    reducer_name: str,
+    bands: list[Band],
+    *,
+    order: int | None = None,
+    options: dict[str, Any] | None = None,
+    models: dict[tuple[str, str, str], ct.LTI] | None = None,
+) -> list[dict[str, Any]]:
+    """Run one reducer on ``case`` and score it in every band.
+
+    Band-blind reducers (``uses_band = False``) run once and are scored in each band; band-aware
+    ones run once per band.  Each row has ``time_s``, the reducer's own wall time in-process.
+    When ``models`` is given, the reduced systems are stored in it under
+    ``(case, reducer, band_name)``.
+    """
+    reducer = get_reducer(reducer_name)
+    order = case.order if order is None else order
+    options = options or {}
+    runs: list[tuple[Band | None, list[Band]]] = (
+        [(b, [b]) for b in bands] if getattr(reducer, "uses_band", False) else [(None, bands)]
+    )
+    rows = []
+    for run_band, score_bands in runs:
+        t0 = time.perf_counter()
+        try:
+            model = reducer.reduce(
+                case.plant, order, band=run_band or score_bands[0], case=case, **options
+            )
+            error = ""
+        except MorbenchError as e:
+            model, error = None, str(e)
+        elapsed = time.perf_counter() - t0
+        for band in score_bands:
+            if model is None:
+                row = {
+                    "case": case.name,
+                    "plant": case.default_plant,
+                    "kind": "computed",
+                    "model": reducer.name,
+                    "eq": "",
+                    "order": order,
+                    "band_name": band.name,
+                    "w1": band.w1,
+                    "w2": band.w2,
+                    **_NAN_SCORES,
+                    "num": [],
+                    "den": [],
+                    "note": f"failed: {error}",
+                }
+            else:
+                row = score_row(case, model, band, kind="computed", name=reducer.name)
+                if models is not None:
+                    models[(case.name, reducer.name, band.name)] = model
+            row["reducer"] = reducer.name
+            row["time_s"] = elapsed
+            rows.append(row)
+    return rows
+
+
+def run_grid(
+    cases: Iterable[Case],
+    reducers: Iterable[str],
+    *,
+    with_published: bool = True,
+    models: dict[tuple[str, str, str], ct.LTI] | None = None,
+) -> list[dict[str, Any]]:
+    """Every band of every case: the published rows and every reducer's rows.
+
+    ``models``, when given, collects the reduced systems (see :func:`computed_rows`).
+    """
+    rows: list[dict[str, Any]] = []
+    reducers = list(reducers)
+    for case in cases:
+        bands = [case.band(b) for b in case.band_names]
+        if with_published:
+            rows += published_rows(case, bands)
+        for r in reducers:
+            rows += computed_rows(case, r, bands, models=models)
+    return rows

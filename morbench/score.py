@@ -1,0 +1,214 @@
+"""Scores of a reduced model against its plant (Shen 1993, §3.3).
+
+All functions are pure: they take python-control systems and return numbers.
+
+* :func:`ser_f` — frequency-domain signal-to-error ratio over a band, eq. 3.2;
+* :func:`ser_t` — time-domain signal-to-error ratio of step or impulse responses, eq. 3.1;
+* :func:`hinf_error` — ``||G - Gr||_inf``;
+* :func:`hankel_bound` — the Hankel singular value sigma_{r+1} of the plant, a lower bound on the
+  H-inf error of *any* stable order-r model (Glover 1984);
+* :func:`dc_gain_error`, :func:`morbench.systems.is_stable`.
+
+A model identical to its plant has zero error and an SER of ``+inf`` (returned as
+``math.inf``; JSON output writes it as ``null``, CSV as ``inf``).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import control as ct
+import numpy as np
+
+from .bands import Band, parse_band
+from .errors import MorbenchError
+from .systems import as_ss, check_plant, is_stable
+
+__all__ = [
+    "dc_gain_error",
+    "frequency_grid",
+    "frequency_response",
+    "hankel_bound",
+    "hinf_error",
+    "score_model",
+    "ser_db",
+    "ser_f",
+    "ser_t",
+    "time_grid",
+    "time_response",
+]
+
+Spacing = Literal["log", "linear"]
+Response = Literal["step", "impulse"]
+
+
+def ser_db(reference: np.ndarray, error: np.ndarray) -> float:
+    """``20 log10(||reference||_2 / ||error||_2)``; ``inf`` when the error is exactly zero."""
+    num = float(np.linalg.norm(reference))
+    den = float(np.linalg.norm(error))
+    if den == 0.0:
+        return math.inf
+    if num == 0.0:
+        return -math.inf
+    return 20.0 * math.log10(num / den)
+
+
+def frequency_grid(
+    band: Band | tuple[float, float] | str, n_points: int = 100, spacing: Spacing = "log"
+) -> np.ndarray:
+    """The frequency nodes of eq. 3.2: MATLAB's ``logspace(log10 w1, log10 w2, n)`` by default."""
+    b = parse_band(band)
+    if n_points < 2:
+        raise MorbenchError(f"need at least 2 frequency points, got {n_points}")
+    if spacing == "log":
+        return np.logspace(math.log10(b.w1), math.log10(b.w2), int(n_points))
+    if spacing == "linear":
+        return np.linspace(b.w1, b.w2, int(n_points))
+    raise MorbenchError(f"spacing must be 'log' or 'linear', got '{spacing}'")
+
+
+def frequency_response(sys: ct.LTI, w: np.ndarray) -> np.ndarray:
+    """Complex frequency response H(jw) of a SISO system at the frequencies ``w`` (rad/s)."""
+    return np.asarray(sys(1j * np.asarray(w, dtype=float)), dtype=complex).reshape(-1)
+
+
+def ser_f(
+    plant: ct.LTI,
+    model: ct.LTI,
+    band: Band | tuple[float, float] | str,
+    *,
+    n_points: int = 100,
+    spacing: Spacing = "log",
+) -> float:
+    """Frequency-domain signal-to-error ratio in dB (Shen eq. 3.2).
+
+    .. math:: SER_f = 20 \\log_{10} \\frac{\\|H_o(j\\omega)\\|_2}
+              {\\|H_o(j\\omega)-H_r(j\\omega)\\|_2}, \\quad \\omega \\in [\\omega_1, \\omega_2]
+
+    As in the thesis (footnote to eq. 3.2), the norms are discrete 2-norms over ``n_points``
+    nodes ``logspace(w1, w2, 100)``; ``spacing="linear"`` gives a uniform grid instead.
+
+    Parameters
+    ----------
+    plant, model : control.LTI
+        Original and reduced systems (SISO, continuous time).
+    band : Band, (w1, w2) or "W1:W2"
+        Frequency range in rad/s.
+    n_points : int
+        Number of frequency nodes (default 100).
+    spacing : {"log", "linear"}
+    """
+    w = frequency_grid(band, n_points, spacing)
+    h0 = frequency_response(plant, w)
+    hr = frequency_response(model, w)
+    return ser_db(h0, h0 - hr)
+
+
+def time_grid(horizon: float, n_points: int = 2001) -> np.ndarray:
+    """Uniform time grid on [0, T_s]."""
+    if not (math.isfinite(horizon) and horizon > 0):
+        raise MorbenchError(f"the time horizon must be a positive number of seconds, got {horizon}")
+    if n_points < 2:
+        raise MorbenchError(f"need at least 2 time points, got {n_points}")
+    return np.linspace(0.0, float(horizon), int(n_points))
+
+
+def time_response(sys: ct.LTI, kind: Response, t: np.ndarray) -> np.ndarray:
+    """Exact sampled step or impulse response of ``sys`` at the times ``t``.
+
+    python-control discretizes exactly (matrix exponential) on the uniform grid.  For an impulse
+    response the Dirac part ``D delta(t)`` of a non-strictly-proper model is left out: its L2 norm
+    is infinite, and the thesis (Fig. 3.20) compares the regular parts.
+    """
+    s = as_ss(sys)
+    if kind == "step":
+        return np.asarray(ct.step_response(s, T=t).outputs, dtype=float).reshape(-1)
+    if kind == "impulse":
+        s0 = ct.ss(s.A, s.B, s.C, np.zeros_like(s.D))
+        if s0.nstates == 0:
+            return np.zeros_like(t)
+        return np.asarray(ct.impulse_response(s0, T=t).outputs, dtype=float).reshape(-1)
+    raise MorbenchError(f"response must be 'step' or 'impulse', got '{kind}'")
+
+
+def ser_t(
+    plant: ct.LTI,
+    model: ct.LTI,
+    horizon: float,
+    *,
+    response: Response = "step",
+    n_points: int = 2001,
+) -> float:
+    """Time-domain signal-to-error ratio in dB (Shen eq. 3.1).
+
+    .. math:: SER_t = 20 \\log_{10} \\frac{\\|h_o(t)\\|_2}{\\|h_o(t)-h_r(t)\\|_2},
+              \\quad t \\in [0, T_s]
+
+    The L2 norms are taken on a uniform grid of ``n_points`` samples of [0, T_s] (the grid
+    spacing cancels in the ratio).  An unstable model still gets a finite score over [0, T_s].
+    """
+    t = time_grid(horizon, n_points)
+    h0 = time_response(plant, response, t)
+    hr = time_response(model, response, t)
+    return ser_db(h0, h0 - hr)
+
+
+def hinf_error(plant: ct.LTI, model: ct.LTI) -> float:
+    """``||G - Gr||_inf``; ``inf`` when the model is unstable (its error is not in H-inf).
+
+    Computed by python-control's ``linfnorm`` (SLICOT AB13DD, a level-set method), not by
+    sampling a grid.
+    """
+    if not is_stable(model):
+        return math.inf
+    err = as_ss(plant) - as_ss(model)
+    if err.nstates == 0:
+        return float(np.abs(err.D).max())
+    gpeak, _ = ct.linfnorm(err)
+    return float(gpeak)
+
+
+def hankel_bound(plant: ct.LTI, order: int) -> float:
+    """sigma_{r+1}: the (r+1)-th Hankel singular value of the plant.
+
+    No stable model of order ``order`` has an H-inf error below it (Glover 1984), so
+    ``hinf_error / hankel_bound >= 1`` measures how far a model is from the best possible.
+    """
+    check_plant(plant)
+    hsv = np.asarray(ct.hsvd(as_ss(plant)), dtype=float)
+    if not 0 <= order < hsv.size:
+        raise MorbenchError(f"order must be in 0..{hsv.size - 1} for this plant, got {order}")
+    return float(hsv[order])
+
+
+def dc_gain_error(plant: ct.LTI, model: ct.LTI) -> float:
+    """Relative DC-gain error ``|Gr(0) - G(0)| / |G(0)|`` (absolute when G(0) = 0)."""
+    g0 = complex(plant(0j))
+    gr = complex(model(0j))
+    if not (np.isfinite(g0) and np.isfinite(gr)):
+        return math.inf
+    diff = abs(gr - g0)
+    return diff / abs(g0) if g0 != 0 else diff
+
+
+def score_model(
+    plant: ct.LTI,
+    model: ct.LTI,
+    *,
+    band: Band | tuple[float, float] | str,
+    order: int,
+    response: Response = "step",
+    horizon: float = 1.0,
+    n_points: int = 100,
+    spacing: Spacing = "log",
+) -> dict[str, float | bool]:
+    """Every score of one model in one band, as a flat dict (one table row's numbers)."""
+    return {
+        "ser_f_db": ser_f(plant, model, band, n_points=n_points, spacing=spacing),
+        "ser_t_db": ser_t(plant, model, horizon, response=response),
+        "hinf_error": hinf_error(plant, model),
+        "hankel_bound": hankel_bound(plant, order),
+        "dc_gain_error": dc_gain_error(plant, model),
+        "stable": is_stable(model),
+    }
