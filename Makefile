@@ -23,6 +23,7 @@ test: $(STAMP)
 ## time every reducer on every case (pytest-benchmark), written to results/benchmarks.json
 bench: $(STAMP)
 	$(PY) -m pytest benchmarks --benchmark-only --benchmark-json=results/benchmarks.json -q
+	$(PY) -m morbench.benchreport results/benchmarks.json results/benchmarks.md
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

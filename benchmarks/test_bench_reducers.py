@@ -8,10 +8,12 @@ seconds.  ``make test`` runs each once with ``--benchmark-disable`` so they cann
 import pytest
 
 from morbench import cases
-from morbench.plugins import available, get_reducer
+from morbench.errors import MorbenchError
+from morbench.plugins import available, get_reducer, is_available
 
 CASES = cases.names()
-REDUCERS = sorted(available())
+# plugins whose optional dependency is missing are listed by `morbench reducers`, not timed
+REDUCERS = sorted(n for n in available() if is_available(get_reducer(n)))
 
 
 @pytest.mark.parametrize("reducer_name", REDUCERS)
@@ -21,5 +23,9 @@ def test_reduce(benchmark, case_name, reducer_name):
     reducer = get_reducer(reducer_name)
     benchmark.group = case_name
     band = case.band("default")
+    try:
+        reducer.reduce(case.plant, case.order, band=band, case=case)
+    except MorbenchError as e:  # e.g. mffm has too few modulating lines in H2's narrow band
+        pytest.skip(f"{reducer_name} does not apply to {case_name}: {e}")
     model = benchmark(reducer.reduce, case.plant, case.order, band=band, case=case)
     assert model.ninputs == 1

@@ -12,16 +12,24 @@ Plain functions on python-control systems::
 from . import cases, score
 from .api import reduce
 from .bands import Band, parse_band
+from .diagnosis import Model, compare, diagnose, load_csv, model_from_spec
 from .errors import MorbenchError
+from .fit import fit
 from .score import dc_gain_error, hankel_bound, hinf_error, score_model, ser_f, ser_t
 
 __version__ = "0.1.0"
 
 __all__ = [
     "Band",
+    "Model",
+    "compare",
+    "diagnose",
+    "load_csv",
+    "model_from_spec",
     "MorbenchError",
     "cases",
     "dc_gain_error",
+    "fit",
     "hankel_bound",
     "hinf_error",
     "parse_band",

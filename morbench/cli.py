@@ -19,7 +19,7 @@ from . import cases as cases_mod
 from .bands import parse_band
 from .errors import MorbenchError
 from .harness import computed_rows, score_row
-from .plugins import available, get_reducer
+from .plugins import available, get_reducer, is_available
 from .systems import system_from_spec
 
 __all__ = ["main"]
@@ -210,9 +210,15 @@ def _cmd_reducers(args: argparse.Namespace) -> int:
     for name in sorted(available()):
         try:
             r = get_reducer(name)
-            out.append(
-                {"name": name, "description": r.description, "needs": r.needs, "available": True}
-            )
+            row = {
+                "name": name,
+                "description": r.description,
+                "needs": r.needs,
+                "available": is_available(r),
+            }
+            if not row["available"]:
+                row["reason"] = getattr(r, "unavailable_reason", "")
+            out.append(row)
         except MorbenchError as e:
             out.append(
                 {"name": name, "description": "", "needs": "", "available": False, "reason": str(e)}
@@ -223,8 +229,56 @@ def _cmd_reducers(args: argparse.Namespace) -> int:
         "\n".join(
             f"{r['name']:<12} needs {r['needs'] or '?':<6} "
             f"{r['description'] or r.get('reason', '')}"
+            + ("" if r["available"] else f"  [unavailable: {r.get('reason', '')}]")
             for r in out
         ),
+    )
+    return 0
+
+
+def _cmd_fit(args: argparse.Namespace) -> int:
+    from .diagnosis.data import load_csv
+    from .fit import fit
+    from .score import ser_db
+    from .signals import simulate
+
+    data = load_csv(args.data, dt=args.dt)
+    u, y = data.siso("fit")
+    model = fit(
+        data.t,
+        u,
+        y,
+        args.order,
+        args.method,
+        fb=args.fb,
+        wb=args.wb,
+        M=args.M,
+        stable=args.stable,
+        num_degree=args.num_degree,
+    )
+    info = model.info
+    y_hat = simulate(model, data.t - data.t[0], u)
+    out = {
+        "data": args.data,
+        "method": args.method,
+        "order": args.order,
+        "num": info.num.tolist(),
+        "den": info.den.tolist(),
+        "iterations": info.iterations,
+        "converged": info.converged,
+        "M": info.M,
+        "w0": info.w0,
+        "cost": info.cost,
+        "ser_db": ser_db(y, y - y_hat),
+        "note": "SER of the model simulated from rest with the measured input (FOH)",
+    }
+    num = " ".join(f"{v:.6g}" for v in out["num"])
+    den = " ".join(f"{v:.6g}" for v in out["den"])
+    _emit(
+        out,
+        args.json,
+        f"num [{num}]  den [{den}]  {info.iterations} iterations  "
+        f"M {info.M}  SER {out['ser_db']:.2f} dB",
     )
     return 0
 
@@ -278,6 +332,24 @@ def build_parser() -> argparse.ArgumentParser:
     d = sub.add_parser("reducers", help="list the registered reducers")
     d.add_argument("--json", action="store_true")
     d.set_defaults(func=_cmd_reducers)
+
+    f = sub.add_parser("fit", help="identify a transfer function from CSV data by AWLS/MFT")
+    f.add_argument("data", help="CSV with columns t,u,y (or u,y with --dt)")
+    f.add_argument("--order", type=int, required=True, help="denominator degree n")
+    f.add_argument("--method", default="awls", choices=["awls", "wls", "ls"])
+    bw = f.add_mutually_exclusive_group()
+    bw.add_argument("--fb", type=float, default=None, help="modulating bandwidth in Hz")
+    bw.add_argument("--wb", type=float, default=None, help="modulating bandwidth in rad/s")
+    bw.add_argument("--M", type=int, default=None, help="highest modulating index")
+    f.add_argument("--num-degree", type=int, default=None, help="numerator degree (default n-1)")
+    f.add_argument("--stable", action="store_true", help="Algorithm 3: mirror unstable poles")
+    f.add_argument("--dt", type=float, default=None, help="sample interval (data without t)")
+    f.add_argument("--json", action="store_true")
+    f.set_defaults(func=_cmd_fit)
+
+    from .diagnosis.cli import register
+
+    register(sub)
 
     g = sub.add_parser("results", help="regenerate every table and figure under results/")
     g.add_argument("--out", default="results")

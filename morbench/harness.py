@@ -144,6 +144,8 @@ def computed_rows(
             error = ""
         except MorbenchError as e:
             model, error = None, str(e)
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError) as e:  # numerical failure
+            model, error = None, f"{type(e).__name__}: {e}"
         elapsed = time.perf_counter() - t0
         for band in score_bands:
             if model is None:

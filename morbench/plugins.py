@@ -28,7 +28,9 @@ import control as ct
 from .bands import Band
 from .errors import MorbenchError, UnknownNameError
 
-__all__ = ["ENTRY_POINT_GROUP", "Reducer", "ReducerBase", "available", "get_reducer"]
+__all__ = [
+    "ENTRY_POINT_GROUP", "Reducer", "ReducerBase", "available", "get_reducer", "is_available",
+]
 
 ENTRY_POINT_GROUP = "morbench.reducers"
 
@@ -91,6 +93,15 @@ def _entry_points() -> dict[str, Any]:
 def available() -> dict[str, Any]:
     """Registered reducer names mapped to their (not yet loaded) entry points."""
     return dict(_entry_points())
+
+
+def is_available(reducer: Reducer) -> bool:
+    """False for a plugin whose optional dependency is missing (its ``available`` attribute).
+
+    Such a plugin still loads, lists itself with ``unavailable_reason`` (the install hint), and
+    raises :class:`MorbenchError` from ``reduce``; the results grid leaves it out.
+    """
+    return bool(getattr(reducer, "available", True))
 
 
 def get_reducer(name: str | Reducer) -> Reducer:

@@ -20,7 +20,7 @@ from . import cases as cases_mod
 from .evidence import br_reproduction
 from .figures import plot_models
 from .harness import ROW_FIELDS, run_grid
-from .plugins import available
+from .plugins import available, get_reducer, is_available
 
 __all__ = ["markdown_table", "write_results", "update_readme"]
 
@@ -64,7 +64,7 @@ def markdown_table(df: pd.DataFrame, formats: dict[str, str] | None = None) -> s
     return "\n".join(lines) + "\n"
 
 
-_DB = {"ser_f_db": ".2f", "ser_t_db": ".2f", "hinf_over_bound": ".3f"}
+_DB = {"ser_f_db": ".2f", "ser_t_db": ".2f", "hinf_over_bound": ".3f", "oracle_gap_db": ".2f"}
 
 
 def _case_markdown(case: cases_mod.Case, df: pd.DataFrame) -> str:
@@ -73,8 +73,10 @@ def _case_markdown(case: cases_mod.Case, df: pd.DataFrame) -> str:
         f"Source: {case.source}. Reduction order r = {case.order}; time score on the "
         f"{case.response} response over [0, {case.horizon:g}] s; plant: `{case.default_plant}` "
         f"({case.plant_notes.get(case.default_plant, '')}).\n",
-        "SER in dB (eq. 3.1-3.2, 100 log-spaced points); `hinf/sigma` is the H-inf error over "
-        "the Hankel bound sigma_{r+1} (>= 1 for any stable order-r model; inf when unstable).\n",
+        "SER in dB (eq. 3.1-3.2, 100 log-spaced points); `oracle_gap_db`: SER_f short of the "
+        "`oracle` row (the stable order-r band-L2 optimum: a reference, not a competitor); "
+        "`hinf/sigma`: the H-inf error over the Hankel bound sigma_{r+1} (>= 1 for any stable "
+        "order-r model; inf when unstable). Failed rows give the reason in `note`.\n",
     ]
     for band_name, sub in df.groupby("band_name", sort=False):
         w1, w2 = sub["w1"].iloc[0], sub["w2"].iloc[0]
@@ -86,6 +88,7 @@ def _case_markdown(case: cases_mod.Case, df: pd.DataFrame) -> str:
                 "eq",
                 "order",
                 "ser_f_db",
+                "oracle_gap_db",
                 "ser_t_db",
                 "hinf_error",
                 "hinf_over_bound",
@@ -149,12 +152,26 @@ def _evidence_markdown(all_cases: Sequence[cases_mod.Case]) -> str:
     return "".join(text)
 
 
+def _add_oracle_gap(df: pd.DataFrame) -> pd.DataFrame:
+    """``oracle_gap_db``: how far each row's SER_f is short of the oracle's in its case-band."""
+    df = df.copy()
+    oracle = df[df["model"] == "oracle"].set_index(["case", "band_name"])["ser_f_db"]
+    keys = list(zip(df["case"], df["band_name"], strict=True))
+    df["oracle_gap_db"] = [
+        oracle.get(k, math.nan) - v for k, v in zip(keys, df["ser_f_db"], strict=True)
+    ]
+    return df
+
+
 def _headline(df: pd.DataFrame, all_cases: Sequence[cases_mod.Case]) -> pd.DataFrame:
     out = []
     for case in all_cases:
         band = case.band("default")
         sub = df[(df["case"] == case.name) & (df["band_name"] == band.name)]
-        live = sub[(sub["kind"] == "computed") & sub["ser_f_db"].notna()]
+        live = sub[
+            (sub["kind"] == "computed") & sub["ser_f_db"].notna() & (sub["model"] != "oracle")
+        ]
+        orc = sub[sub["model"] == "oracle"]
         best = live.sort_values("ser_f_db", ascending=False).iloc[0] if len(live) else None
         pub = {r["model"]: r for _, r in sub[sub["kind"] == "published"].iterrows()}
         awls = next((pub[k] for k in pub if k.startswith("AWLS")), None)
@@ -166,14 +183,85 @@ def _headline(df: pd.DataFrame, all_cases: Sequence[cases_mod.Case]) -> pd.DataF
                 "r": case.order,
                 "best live": best["model"] if best is not None else "—",
                 "live SER_f": best["ser_f_db"] if best is not None else math.nan,
+                "short of oracle": best["oracle_gap_db"] if best is not None else math.nan,
                 "live SER_t": best["ser_t_db"] if best is not None else math.nan,
                 "live hinf/sigma": best["hinf_over_bound"] if best is not None else math.nan,
                 "published AWLS SER_f": awls["ser_f_db"] if awls is not None else math.nan,
                 "published AWLS SER_t": awls["ser_t_db"] if awls is not None else math.nan,
                 "published BR SER_f": br["ser_f_db"] if br is not None else math.nan,
+                "oracle SER_f": orc["ser_f_db"].iloc[0] if len(orc) else math.nan,
             }
         )
     return pd.DataFrame(out)
+
+
+def _write_mft_tables(out: Path) -> list[Path]:
+    """Chapter-3 AWLS comparison and chapter-2 Monte Carlo study (Tables 2.3-2.5)."""
+    from .mft.tables import SEEDS, chapter3_table, montecarlo_table
+
+    written = []
+    ch3 = chapter3_table()
+    ch3.to_csv(out / "awls_chapter3.csv", index=False, float_format="%.6g")
+    fmt = {
+        c: ".2f"
+        for c in ch3.columns
+        if c not in ("case", "band", "eq", "M", "w1", "w2", "meets -0.5 dB", "stable")
+    }
+    (out / "awls_chapter3.md").write_text(
+        "# AWLS/MFT reductions of Shen chapter 3, live\n\n"
+        "SER_f (dB, 100 log-spaced points) in each thesis band [w0, wB] with the thesis' Fs, N, "
+        "wB. `awls`: the reducer's default (white Gaussian excitation, seed 0, FOH-exact "
+        f"simulation, Algorithm 3); `seeds *`: the same over excitation seeds {SEEDS[0]}.."
+        f"{SEEDS[-1]}; `awls multisine`: unit lines at k w0 (k = 1..M+n), random phases, periodic "
+        "steady state; `awls Bode path`: the same built from H(j k w0) alone (no simulation). "
+        "Target: `awls - published` >= -0.5 dB.\n\n"
+        + markdown_table(ch3.drop(columns=["w1", "w2"]), fmt),
+        encoding="utf-8",
+    )
+    written += [out / "awls_chapter3.csv", out / "awls_chapter3.md"]
+    mc = montecarlo_table()
+    mc.to_csv(out / "mft_montecarlo.csv", index=False, float_format="%.6g")
+    cols = [
+        "method",
+        "weights",
+        "nsr",
+        "param",
+        "true",
+        "mean",
+        "mean_se",
+        "thesis_mean",
+        "var",
+        "var_se",
+        "thesis_var",
+        "var_ratio",
+        "mse_over_crlb",
+        "crlb",
+    ]
+    (out / "mft_montecarlo.md").write_text(
+        "# Shen §2.4, Tables 2.3-2.5, live: y'' + 3y' + 8y = 5u, u = sin(t^2/5), T = 10 s at "
+        "25.6 Hz, Fb = 0.4 Hz (M = 4), X0 = 0, output noise, 200 seeded runs per level\n\n"
+        "`mean_se`, `var_se`: Monte Carlo standard errors; `var_ratio` = our variance / printed; "
+        "`mse_over_crlb`: our mean squared error over the Cramer-Rao bound of this experiment "
+        "(output-error ML with white Gaussian output noise). `weights`: the thesis' W_R = W_I "
+        "(2.46) or Lemma 4's exact real/imaginary weights (2.104-2.105).\n\n"
+        + markdown_table(
+            mc[cols],
+            {
+                "mean": ".4f",
+                "mean_se": ".4f",
+                "thesis_mean": ".4f",
+                "var": ".5f",
+                "var_se": ".5f",
+                "thesis_var": ".4f",
+                "var_ratio": ".2f",
+                "mse_over_crlb": ".2f",
+                "crlb": ".5f",
+            },
+        ),
+        encoding="utf-8",
+    )
+    written += [out / "mft_montecarlo.csv", out / "mft_montecarlo.md"]
+    return written
 
 
 def update_readme(readme: Path, table_md: str) -> bool:
@@ -202,12 +290,13 @@ def write_results(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     chosen = [cases_mod.get(n) for n in (case_names or cases_mod.names())]
-    reducer_names = sorted(reducers or available())
+    reducer_names = sorted(reducers or [n for n in available() if is_available(get_reducer(n))])
     models: dict[tuple[str, str, str], Any] = {}
     rows = run_grid(chosen, reducer_names, models=models)
-    df = pd.DataFrame(rows)
+    df = _add_oracle_gap(pd.DataFrame(rows))
     written: list[Path] = []
     table_cols = [c for c in ROW_FIELDS if c in df.columns]
+    table_cols.insert(table_cols.index("ser_f_db") + 1, "oracle_gap_db")
     for case in chosen:
         sub = df[df["case"] == case.name]
         p = out / f"{case.name}.csv"
@@ -242,9 +331,13 @@ def write_results(
     p = out / "evidence.md"
     p.write_text(_evidence_markdown(chosen), encoding="utf-8")
     written.append(p)
+    if set(reducer_names) >= {"awls", "bt-matchdc"} and len(chosen) == len(cases_mod.names()):
+        written += _write_mft_tables(out)
     head = _headline(df, chosen)
     head_md = markdown_table(
-        head, {c: ".2f" for c in head.columns if "SER" in c} | {"live hinf/sigma": ".3f"}
+        head,
+        {c: ".2f" for c in head.columns if "SER" in c or "oracle" in c}
+        | {"live hinf/sigma": ".3f"},
     )
     p = out / "headline.md"
     p.write_text(head_md, encoding="utf-8")

@@ -44,9 +44,16 @@ Response = Literal["step", "impulse"]
 
 
 def ser_db(reference: np.ndarray, error: np.ndarray) -> float:
-    """``20 log10(||reference||_2 / ||error||_2)``; ``inf`` when the error is exactly zero."""
+    """``20 log10(||reference||_2 / ||error||_2)``.
+
+    ``inf`` when the error is exactly zero, ``-inf`` when it overflows, ``nan`` if undefined.
+    """
     num = float(np.linalg.norm(reference))
     den = float(np.linalg.norm(error))
+    if math.isnan(den) or math.isnan(num):
+        return math.nan
+    if math.isinf(den):  # e.g. an unstable model's response overflowed
+        return -math.inf
     if den == 0.0:
         return math.inf
     if num == 0.0:

@@ -1,0 +1,5 @@
+"""Compatibility import: the BLAS thread limit lives in :mod:`morbench.threads`."""
+
+from ..threads import single_threaded_blas
+
+__all__ = ["single_threaded_blas"]

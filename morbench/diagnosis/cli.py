@@ -1,0 +1,110 @@
+"""The ``compare`` and ``diagnose`` subcommands; :func:`register` adds them to morbench's CLI."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Any
+
+from ..errors import MorbenchError
+from .compare import compare
+from .data import load_csv
+from .diagnose import diagnose
+
+__all__ = ["register"]
+
+
+def _emit(obj: Any, as_json: bool, text: str) -> None:
+    from ..cli import _emit as emit
+
+    emit(obj, as_json, text)
+
+
+def _dt(text: str | None) -> float | None:
+    if text is None:
+        return None
+    try:
+        v = float(text)
+    except ValueError:
+        raise MorbenchError(f"--dt must be a number of seconds, got '{text}'") from None
+    if not (math.isfinite(v) and v > 0):
+        raise MorbenchError(f"--dt must be a positive number of seconds, got '{text}'")
+    return v
+
+
+def _f(v: Any) -> str:
+    return "n/a" if v is None else f"{v:.2f}"
+
+
+def _compare_text(s: dict[str, Any]) -> str:
+    lines = [f"SER {_f(s['ser_db'])} dB   fit {_f(s['fit_percent'])} %   noise ceiling "
+             f"{_f(s['noise_ceiling_db'])} dB   x0 {[f'{v:.4g}' for v in s['x0']]}"]
+    for b in s["bands"]:
+        lines.append(f"  band [{b['band'][0]:.4g}, {b['band'][1]:.4g}] rad/s  SER "
+                     f"{_f(b['ser_db'])} dB{'  FAILING' if b['failing'] else ''}")
+    w, i = s["whiteness"], s["independence"]
+    lines.append(f"  residual white: {w['white']} (Ljung-Box p = {w['p_value']:.3g});"
+                 f" independent of input: {i['independent']}")
+    return "\n".join(lines)
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    data = load_csv(args.data, dt=_dt(args.dt))
+    bands = "octaves" if args.octaves else args.bands
+    res = compare(data, args.model, bands=bands, windows=args.windows, plot=args.plot)
+    _emit(res.summary, args.json, _compare_text(res.summary))
+    return 0
+
+
+def _cmd_diagnose(args: argparse.Namespace) -> int:
+    data = None if args.data is None else load_csv(args.data, dt=_dt(args.dt))
+    if data is not None and args.model is None:
+        raise MorbenchError("give --model with the data (JSON spec, file or CASE:published:NAME)")
+    if data is None and args.dt is not None:
+        raise MorbenchError("--dt needs a data file")
+    res = diagnose(data, args.model, add=args.add, bands=args.bands, windows=args.windows,
+                   save=args.save, plot=args.plot)
+    lines = ["baseline: " + _compare_text(res["baseline"]).splitlines()[0],
+             f"linear refit: SER {_f(res['linear_refit']['same_order']['ser_db'])} dB"]
+    for c in res["candidates"]:
+        if c["applicable"]:
+            lines.append(f"  {c['kind']:<16} BIC {c['bic']:.0f}  SER {_f(c['ser_db'])} dB  gain "
+                         f"{_f(c['gain_db'])} dB  {'SIGNIFICANT' if c['significant'] else ''}")
+    lines.append(res["verdict"])
+    if "after" in res:
+        lines.append("after: " + _compare_text(res["after"]).splitlines()[0])
+        if "saved" in res:
+            lines.append(f"saved {res['saved']}")
+    _emit(dict(res), args.json, "\n".join(lines))
+    return 0
+
+
+def register(sub: Any) -> None:
+    """Add ``compare`` and ``diagnose`` to the subparsers object of ``morbench.cli``."""
+    c = sub.add_parser("compare", help="compare a model with measured data: where it fails")
+    c.add_argument("data", help="CSV with columns t,u,y (or u,y with --dt)")
+    c.add_argument("--model", required=True,
+                   help='JSON spec {"num":..,"den":..,"effects":[..]}, a JSON file, '
+                        "or CASE:published:NAME")
+    c.add_argument("--dt", default=None, help="sample interval in s (data without a t column)")
+    g = c.add_mutually_exclusive_group()
+    g.add_argument("--bands", default=None, help="W1:W2,W3:W4 in rad/s (default: octaves)")
+    g.add_argument("--octaves", action="store_true", help="octave bands over the excited range")
+    c.add_argument("--windows", type=int, default=4, help="time windows for the SER (default 4)")
+    c.add_argument("--plot", default=None, metavar="DIR", help="write the figures into DIR")
+    c.add_argument("--json", action="store_true")
+    c.set_defaults(func=_cmd_compare)
+
+    d = sub.add_parser("diagnose", help="find the physical effect a model misses; --add it")
+    d.add_argument("data", nargs="?", default=None,
+                   help="CSV data (default: the first shipped demo and its model)")
+    d.add_argument("--model", default=None, help="as for compare")
+    d.add_argument("--dt", default=None, help="sample interval in s (data without a t column)")
+    d.add_argument("--bands", default=None, help="W1:W2,... in rad/s (default: octaves)")
+    d.add_argument("--windows", type=int, default=4)
+    d.add_argument("--add", action="append", default=None, metavar="KIND[=k:v,...]",
+                   help="refit with this effect (repeatable)")
+    d.add_argument("--save", default=None, metavar="OUT.json", help="write the model after --add")
+    d.add_argument("--plot", default=None, metavar="DIR", help="write compare figures into DIR")
+    d.add_argument("--json", action="store_true")
+    d.set_defaults(func=_cmd_diagnose)

@@ -1,0 +1,201 @@
+"""Measured input/output data: loading from CSV and validation.
+
+A dataset is a uniform time grid ``t`` (N samples, spacing ``dt``), inputs ``u`` (N x m) and
+outputs ``y`` (N x p).  CSV columns are ``t,u,y`` or ``u,y`` (then ``dt`` must be given), with
+several channels as ``u1,u2,...,y1,y2,...``.  Nothing the caller passes is modified: arrays are
+copied.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import MorbenchError
+
+__all__ = ["Data", "MIN_SAMPLES", "from_arrays", "load_csv"]
+
+MIN_SAMPLES = 64
+
+
+@dataclass(frozen=True)
+class Data:
+    """Validated, uniformly sampled input/output data."""
+
+    t: np.ndarray
+    u: np.ndarray
+    y: np.ndarray
+    input_names: tuple[str, ...] = ("u",)
+    output_names: tuple[str, ...] = ("y",)
+    source: str = ""
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+    @property
+    def n(self) -> int:
+        return int(self.t.size)
+
+    @property
+    def dt(self) -> float:
+        return float((self.t[-1] - self.t[0]) / (self.t.size - 1))
+
+    @property
+    def ninputs(self) -> int:
+        return int(self.u.shape[1])
+
+    @property
+    def noutputs(self) -> int:
+        return int(self.y.shape[1])
+
+    def siso(self, what: str = "this command") -> tuple[np.ndarray, np.ndarray]:
+        """Input and output as 1-D arrays; refuses multi-channel data."""
+        if self.ninputs != 1 or self.noutputs != 1:
+            raise MorbenchError(
+                f"{what} needs one input and one output, the data has {self.ninputs} input(s) "
+                f"and {self.noutputs} output(s); keep one u and one y column"
+            )
+        return self.u[:, 0], self.y[:, 0]
+
+    def head(self, n: int) -> Data:
+        """The first ``n`` samples (for quick looks and tests)."""
+        return Data(self.t[:n], self.u[:n], self.y[:n], self.input_names, self.output_names,
+                    self.source, self.notes)
+
+
+def _as_2d(a: object, what: str) -> np.ndarray:
+    try:
+        arr = np.array(a, dtype=float, copy=True)
+    except (TypeError, ValueError):
+        raise MorbenchError(f"{what} must be numbers") from None
+    if arr.ndim == 1:
+        arr = arr[:, None]
+    if arr.ndim != 2 or arr.size == 0:
+        raise MorbenchError(f"{what} must be a non-empty vector or an N x channels array")
+    return arr
+
+
+def from_arrays(
+    u: object,
+    y: object,
+    *,
+    t: object | None = None,
+    dt: float | None = None,
+    input_names: tuple[str, ...] | None = None,
+    output_names: tuple[str, ...] | None = None,
+    source: str = "arrays",
+) -> Data:
+    """Validate arrays and return a :class:`Data` (copies; the arguments are not modified)."""
+    uu = _as_2d(u, "the input u")
+    yy = _as_2d(y, "the output y")
+    if uu.shape[0] != yy.shape[0]:
+        raise MorbenchError(
+            f"input and output have different lengths ({uu.shape[0]} and {yy.shape[0]}); "
+            "give one sample of each per time step"
+        )
+    n = uu.shape[0]
+    if n < MIN_SAMPLES:
+        raise MorbenchError(f"only {n} samples; give at least {MIN_SAMPLES} for a comparison")
+    for arr, what in ((uu, "input"), (yy, "output")):
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            row = int(np.argwhere(bad)[0][0])
+            raise MorbenchError(
+                f"the {what} has NaN or inf (first at row {row + 1}); remove or fill those samples"
+            )
+    if t is None:
+        if dt is None:
+            raise MorbenchError("the data has no time column; give the sample interval with --dt")
+        if not (isinstance(dt, int | float) and math.isfinite(dt) and dt > 0):
+            raise MorbenchError(f"--dt must be a positive number of seconds, got {dt!r}")
+        tt = np.arange(n) * float(dt)
+    else:
+        tt = _as_2d(t, "the time t")
+        if tt.shape[1] != 1 or tt.shape[0] != n:
+            raise MorbenchError(f"the time column must have {n} entries like u and y")
+        tt = tt[:, 0]
+        if not np.all(np.isfinite(tt)):
+            raise MorbenchError("the time column has NaN or inf; give finite times")
+        if dt is not None:
+            raise MorbenchError("the data has a time column and --dt was given; give only one")
+        d = np.diff(tt)
+        if np.any(d <= 0):
+            k = int(np.argmax(d <= 0))
+            raise MorbenchError(
+                f"time is not strictly increasing at row {k + 2} (t = {tt[k + 1]:g}); "
+                "sort the rows or fix the time column"
+            )
+        step = (tt[-1] - tt[0]) / (n - 1)
+        if np.max(np.abs(d - step)) > 1e-3 * step:
+            k = int(np.argmax(np.abs(d - step)))
+            raise MorbenchError(
+                f"time is not uniformly sampled (step {d[k]:g} s at row {k + 2}, mean {step:g} s); "
+                "resample the data to a uniform grid"
+            )
+    for arr, what in ((uu, "input"), (yy, "output")):
+        for j in range(arr.shape[1]):
+            if np.ptp(arr[:, j]) == 0.0 and what == "input":
+                raise MorbenchError(
+                    f"input channel {j + 1} is constant; a constant input excites nothing"
+                )
+    m, p = uu.shape[1], yy.shape[1]
+    inames = input_names or (("u",) if m == 1 else tuple(f"u{i + 1}" for i in range(m)))
+    onames = output_names or (("y",) if p == 1 else tuple(f"y{i + 1}" for i in range(p)))
+    return Data(tt, uu, yy, tuple(inames), tuple(onames), source)
+
+
+_U = re.compile(r"^u(\d*)$")
+_Y = re.compile(r"^y(\d*)$")
+
+
+def load_csv(path: str | Path, *, dt: float | None = None) -> Data:
+    """Read ``t,u,y`` / ``u,y`` / ``t,u1,u2,y1,...`` CSV data (header row required)."""
+    p = Path(path)
+    if not p.is_file():
+        raise MorbenchError(f"data file '{path}' does not exist; give a CSV file with u and y")
+    try:
+        text = p.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise MorbenchError(f"data file '{path}' is not a text CSV file") from None
+    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    if not lines:
+        raise MorbenchError(f"data file '{path}' is empty; give a header row t,u,y and data")
+    header = [h.strip().lower() for h in lines[0].split(",")]
+    if len(set(header)) != len(header):
+        raise MorbenchError(f"data file '{path}' repeats a column name: {header}")
+    known = all(h == "t" or _U.match(h) or _Y.match(h) for h in header)
+    if not known:
+        bad = [h for h in header if not (h == "t" or _U.match(h) or _Y.match(h))]
+        raise MorbenchError(
+            f"data file '{path}' has unknown column(s) {bad}; name them t, u (u1, u2...) "
+            "and y (y1, y2...)"
+        )
+    ucols = [i for i, h in enumerate(header) if _U.match(h)]
+    ycols = [i for i, h in enumerate(header) if _Y.match(h)]
+    if not ucols or not ycols:
+        raise MorbenchError(f"data file '{path}' needs at least one u and one y column")
+    rows = []
+    for k, ln in enumerate(lines[1:], start=2):
+        parts = ln.split(",")
+        if len(parts) != len(header):
+            raise MorbenchError(
+                f"data file '{path}' line {k} has {len(parts)} fields, the header {len(header)}"
+            )
+        try:
+            rows.append([float(x) for x in parts])
+        except ValueError:
+            raise MorbenchError(f"data file '{path}' line {k} has a non-numeric field") from None
+    if not rows:
+        raise MorbenchError(f"data file '{path}' has a header but no data rows")
+    arr = np.array(rows, dtype=float)
+    t = arr[:, header.index("t")] if "t" in header else None
+    try:
+        return from_arrays(
+            arr[:, ucols], arr[:, ycols], t=t, dt=dt,
+            input_names=tuple(header[i] for i in ucols),
+            output_names=tuple(header[i] for i in ycols), source=str(p),
+        )
+    except MorbenchError as e:
+        raise MorbenchError(f"{p.name}: {e}") from None

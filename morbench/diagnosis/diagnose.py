@@ -1,0 +1,512 @@
+"""diagnose: which physical effect is missing, and the add step that puts it in.
+
+1. ``baseline`` — :func:`compare` of the model as given.
+2. ``linear_refit`` — the same structure refitted by output error, and one order higher.  An
+   effect only counts if it beats these.
+3. ``candidates`` — every catalogue effect fitted as an augmentation of the model (model
+   parameters free too, effect parameters started from the evidence), ranked by BIC,
+   ``N ln(RSS/N) + k ln N`` with k counting every estimated number (denominator, numerator,
+   initial-state and effect parameters).
+4. ``significant``: BIC at least 10 below the same-order linear refit ("very strong" evidence on
+   Kass & Raftery's scale; for one extra parameter a likelihood-ratio statistic above
+   10 + ln N, p < 1e-4 at N = 4000) *and* below the one-order-higher refit.  On clean data this
+   flags nothing (tested on the clean demo and on noise-only perturbations).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy import signal
+
+from ..errors import MorbenchError
+from ..score import ser_db
+from ._threads import single_threaded_blas
+from .compare import CompareResult, _welch_n, compare, excited_range, parse_bands
+from .data import Data, load_csv
+from .effects import CATALOGUE, parse_add
+from .model import Model, load_model
+from .oefit import FitResult, fit
+
+__all__ = ["Diagnosis", "demo_dir", "demo_names", "diagnose", "load_demo"]
+
+SIGNIFICANT_DBIC = 10.0
+SIGNIFICANCE_RULE = (
+    "BIC at least 10 below the same-order linear output-error refit and below the "
+    "one-order-higher refit"
+)
+
+
+def demo_dir() -> Path:
+    import morbench_cases
+
+    return Path(morbench_cases.__file__).parent / "demos"
+
+
+def demo_names() -> list[str]:
+    d = demo_dir()
+    return sorted(p.stem for p in d.glob("*.csv")) if d.is_dir() else []
+
+
+def load_demo(name: str | None = None) -> tuple[Data, Model, dict[str, Any]]:
+    """A shipped demo: (data, the model to start from, its metadata incl. the hidden effect)."""
+    names = demo_names()
+    if not names:
+        raise MorbenchError("no demo datasets found; run cases/demos/make_demos.py")
+    meta_all = json.loads((demo_dir() / "index.json").read_text(encoding="utf-8"))
+    if name is None:
+        name = meta_all["default"]
+    if name not in names:
+        raise MorbenchError(f"unknown demo '{name}'; choose one of {names}")
+    meta = meta_all["demos"][name]
+    data = load_csv(demo_dir() / f"{name}.csv")
+    model = load_model(str(demo_dir() / f"{name}.model.json"))
+    return data, model, meta
+
+
+def _band_sers(y: np.ndarray, e: np.ndarray, dt: float, bands) -> list[dict[str, Any]]:
+    N = y.size
+    w = 2 * math.pi * np.fft.rfftfreq(N, dt)
+    Y = np.abs(np.fft.rfft(y - y.mean())) ** 2
+    E = np.abs(np.fft.rfft(e - e.mean())) ** 2
+    out = []
+    for w1, w2 in bands:
+        sel = (w >= w1) & (w < w2)
+        s = 10 * math.log10(Y[sel].sum() / max(E[sel].sum(), 1e-300)) if sel.any() else None
+        out.append({"band": [w1, w2], "ser_db": s})
+    return out
+
+
+def _fmt(v: float) -> str:
+    return f"{v:.3g}"
+
+
+class _Evidence:
+    """What the linear refit's residual says about each effect (sentences and starting values)."""
+
+    def __init__(self, u, y, dt, given: Model, refit: FitResult, compare_given: CompareResult):
+        self.u, self.y, self.dt = u, y, dt
+        self.N = y.size
+        self.refit = refit
+        self.e = refit.residual
+        self.umax = float(np.max(np.abs(u)))
+        self.w_lo, self.w_hi = excited_range(u, dt)
+        nper = _welch_n(self.N)
+        f, Pyu = signal.csd(u, y, fs=1 / dt, nperseg=nper)  # E[conj(U) Y]
+        _, Puu = signal.welch(u, fs=1 / dt, nperseg=nper)
+        _, Pyy = signal.welch(y, fs=1 / dt, nperseg=nper)
+        w = 2 * math.pi * f
+        coh = np.abs(Pyu) ** 2 / np.maximum(Puu * Pyy, 1e-300)
+        ok = (w >= self.w_lo) & (w <= self.w_hi) & (coh > 0.5) & (w > 0)
+        self.w = w[ok]
+        self.ratio = np.array([])
+        if ok.sum() >= 3:
+            Gh = Pyu[ok] / Puu[ok]
+            G = np.asarray(given.linear_system()(1j * self.w)).reshape(-1)
+            self.ratio = Gh / G
+        self.spec = compare_given.spectra
+        self.e_given = compare_given.residual[:, 0]
+        lin = refit.model.with_effects([])
+        self.lin = lin
+
+    def filt(self, s: np.ndarray) -> np.ndarray:
+        return self.lin.simulate(s, self.dt)[0][:, 0]
+
+    def corr(self, z: np.ndarray) -> tuple[float, float]:
+        z = z - z.mean()
+        e = self.e - self.e.mean()
+        nz = float(np.linalg.norm(z))
+        if nz == 0:
+            return 0.0, 0.0
+        r = float(z @ e) / (nz * float(np.linalg.norm(e)))
+        return r, float(z @ e) / nz**2
+
+    # one method per effect: (evidence sentence, list of starting values)
+    def delay(self):
+        starts = [0.5 * self.dt, 2 * self.dt, 0.3 / self.w_hi, 1.0 / self.w_hi, 3.0 / self.w_hi]
+        text = "no usable frequency response estimate (low coherence)"
+        if self.ratio.size >= 3:
+            ph = np.unwrap(np.angle(self.ratio))
+            ph = ph - 2 * math.pi * round(ph[0] / (2 * math.pi))
+            wts = np.abs(self.ratio)
+            slope = float(np.sum(wts * self.w * ph) / np.sum(wts * self.w**2))
+            pred = slope * self.w
+            ss = float(np.sum(wts * (ph - ph.mean()) ** 2)) or 1e-300
+            r2 = 1 - float(np.sum(wts * (ph - pred) ** 2)) / ss
+            tau = -slope
+            if tau > 0:
+                starts.insert(0, tau)
+                text = (f"phase error grows linearly with frequency, {_fmt(tau)} s "
+                        f"(linear-phase fit R^2 = {r2:.2f} over {_fmt(self.w_lo)}-"
+                        f"{_fmt(self.w_hi)} rad/s)")
+            else:
+                text = f"no phase lag growing with frequency (slope {_fmt(slope)} s)"
+        return text, [{"delay": {"tau": max(0.0, t)}} for t in starts]
+
+    def lag(self):
+        grid = np.geomspace(self.w_lo / 2, 20 * self.w_hi, 60)
+        starts = [self.w_hi / 2, self.w_hi, 3 * self.w_hi, math.sqrt(self.w_lo * self.w_hi)]
+        text = "no usable frequency response estimate (low coherence)"
+        if self.ratio.size >= 3:
+            errs = [float(np.sum(np.abs(self.ratio - 1 / (1 + 1j * self.w / a)) ** 2))
+                    for a in grid]
+            a = float(grid[int(np.argmin(errs))])
+            e0 = float(np.sum(np.abs(self.ratio - 1) ** 2))
+            starts.insert(0, a)
+            text = (f"measured/model frequency response falls off and lags like a real pole at "
+                    f"{_fmt(a)} rad/s (time constant {_fmt(1 / a)} s; misfit "
+                    f"{100 * min(errs) / max(e0, 1e-300):.0f} % of the unmodelled one)")
+        return text, [{"lag": {"pole": a}} for a in starts]
+
+    def resonance(self):
+        w, pr, pn = self.spec["w"], self.spec["residual_psd"], self.spec["noise_psd"]
+        e = self.e
+        f, Pe = signal.welch(e, fs=1 / self.dt, nperseg=_welch_n(self.N))
+        ww = 2 * math.pi * f
+        sel = (ww >= self.w_lo) & (ww <= self.w_hi)
+        if sel.sum() < 3:
+            sel = ww > 0
+        idx = np.flatnonzero(sel)
+        med = float(np.median(Pe[idx]))
+        k = int(idx[np.argmax(Pe[idx])])
+        wp = float(ww[k])
+        # second peak away from the first
+        far = idx[np.abs(ww[idx] - wp) > 0.2 * wp]
+        w2 = float(ww[far[np.argmax(Pe[far])]]) if far.size else wp * 1.5
+        height = 10 * math.log10(Pe[k] / max(med, 1e-300))
+        half = Pe[k] / 2
+        lo = k
+        while lo > 0 and Pe[lo] > half:
+            lo -= 1
+        hi = k
+        while hi < Pe.size - 1 and Pe[hi] > half:
+            hi += 1
+        zeta = float(np.clip((ww[hi] - ww[lo]) / (2 * wp), 0.005, 0.3))
+        text = (f"narrow residual peak at {_fmt(wp)} rad/s, {height:.0f} dB above the median "
+                f"residual spectrum" if height > 10 else
+                f"no narrow residual peak (largest {height:.0f} dB above the median, at "
+                f"{_fmt(wp)} rad/s)")
+        del w, pr, pn
+        starts = []
+        for om in (wp, w2):
+            for z in (zeta, 0.02, 0.1):
+                starts.append({"resonance": {"omega": om, "zeta": z}})
+        return text, starts
+
+    def offset(self):
+        e = self.e_given
+        m = float(e.mean())
+        r = np.correlate(e - m, e - m, "full")[self.N - 1:self.N + 50] / float((e - m) @ (e - m))
+        neff = self.N / max(1.0, 1 + 2 * float(np.sum(r[1:])))
+        t = m / (float(np.std(e)) / math.sqrt(max(neff, 1.0)))
+        text = (f"constant output offset of {_fmt(m)} (t = {t:.1f} with {neff:.0f} effective "
+                "samples)" if abs(t) > 3 else f"no constant offset in the residual (t = {t:.1f})")
+        return text, [{}]
+
+    def _static(self, kind, f, grid, label):
+        best = None
+        for g in grid:
+            z = self.filt(f(g) - self.u)
+            r, _ = self.corr(z)
+            if best is None or abs(r) > abs(best[1]):
+                best = (g, r)
+        r3, _ = self.corr(self.filt(self.u**3))
+        text = (f"residual correlates with the filtered {label} (r = {best[1]:.2f} at "
+                f"{_fmt(best[0])}) and with u^3 (r = {r3:.2f})")
+        return text, best[0]
+
+    def saturation(self):
+        grid = [q * self.umax for q in (0.4, 0.55, 0.7, 0.85, 0.95)]
+        text, g = self._static("saturation", lambda lv: np.clip(self.u, -lv, lv), grid,
+                               "part of u beyond the saturation level")
+        return text, [{"saturation": {"level": v}} for v in [g] + grid]
+
+    def deadzone(self):
+        grid = [q * self.umax for q in (0.02, 0.05, 0.1, 0.2, 0.35)]
+        text, g = self._static(
+            "deadzone", lambda w: np.sign(self.u) * np.maximum(np.abs(self.u) - w, 0), grid,
+            "part of u inside the deadzone")
+        return text, [{"deadzone": {"width": v}} for v in [g] + grid]
+
+    def cubic_stiffness(self):
+        y = self.y - self.y.mean()
+        y3 = y**3 - (float(y @ y**3) / float(y @ y)) * y  # the part of y^3 not linear in y
+        z = self.filt(y3)
+        r, c = self.corr(z)
+        b0 = float(self.lin.num[-1])
+        k3 = -c * b0
+        text = f"residual correlates with the filtered y^3 (r = {r:.2f}): a cubic restoring force"
+        return text, [{"cubic_stiffness": {"k3": k3}}, {"cubic_stiffness": {"k3": 0.0}}]
+
+
+def _applicable(kind: str, model: Model) -> str | None:
+    if kind == "cubic_stiffness":
+        if model.order != 2 or np.trim_zeros(model.num, "f").size != 1:
+            return "needs a second-order mechanical model b0/(s^2 + a1 s + a0)"
+        if set(model.kinds) & {"delay", "lag", "resonance"}:
+            return "cannot be combined with delay, lag or resonance"
+    if kind in ("delay", "lag", "resonance") and "cubic_stiffness" in model.kinds:
+        return "cannot be combined with cubic_stiffness"
+    return None
+
+
+def _existing_starts(model: Model) -> dict[str, dict[str, float]]:
+    return {e.kind: dict(e.params) for e in model.effects}
+
+
+def _merge(a: dict, b: dict) -> dict:
+    out = {k: dict(v) for k, v in a.items()}
+    for k, v in b.items():
+        out.setdefault(k, {}).update(v)
+    return out
+
+
+def _fit_summary(res: FitResult, y, dt, bands, ref_ser: float | None) -> dict[str, Any]:
+    ser = ser_db(y, res.residual)
+    return {
+        "model": res.model.describe(),
+        "spec": res.model.to_spec(),
+        "ser_db": ser,
+        "gain_db": None if ref_ser is None else ser - ref_ser,
+        "bic": res.bic,
+        "n_params": res.n_params,
+        "bands": _band_sers(y, res.residual, dt, bands),
+    }
+
+
+class Diagnosis(dict):
+    """The diagnose result: a dict (JSON form) with the fitted models kept on ``.fits``."""
+
+    fits: dict[str, FitResult]
+    compares: dict[str, CompareResult]
+
+
+def diagnose(
+    data: Data | None = None,
+    model: Any = None,
+    *,
+    add: list[str] | None = None,
+    kinds: list[str] | None = None,
+    bands: str | None = None,
+    windows: int = 4,
+    save: str | Path | None = None,
+    plot: str | Path | None = None,
+    max_nfev: int = 120,
+) -> Diagnosis:
+    """Compare, refit, try every catalogue effect, rank them; with ``add``, refit with them.
+
+    Parameters
+    ----------
+    data, model : the measurements and the model as given.  With neither, the first shipped demo
+        (``cases/demos``) and its model are used.
+    add : effects to add, ``"KIND"`` or ``"KIND=name:value,..."`` (the values start the fit).
+    kinds : restrict the catalogue (default: every effect).
+    bands : bands for every per-band table (default: octaves over the excited range).
+    save : write the spec of the model after ``add`` to this JSON file.
+    plot : folder for the compare figures of the baseline (and the model after ``add``).
+    """
+    if data is None:
+        if model is not None:
+            raise MorbenchError("give the data as well as the model (or neither, for the demo)")
+        data, model, _ = load_demo()
+    if model is None:
+        raise MorbenchError("give a model with --model (JSON spec, file or CASE:published:NAME)")
+    given = load_model(model)
+    if not given.siso:
+        raise MorbenchError("diagnose needs a SISO model; give num/den or a one-input state space")
+    u, y = data.siso("diagnose")
+    dt = data.dt
+    blist = parse_bands(bands, data.u, dt)
+    kinds = list(CATALOGUE) if kinds is None else list(kinds)
+    for k in kinds:
+        if k not in CATALOGUE:
+            raise MorbenchError(f"unknown effect kind '{k}'; choose from {sorted(CATALOGUE)}")
+    adds = [parse_add(a) for a in (add or [])]
+    for k, _ in adds:
+        if k in given.kinds:
+            raise MorbenchError(f"the model already has effect '{k}'; add another kind")
+    if save is not None and not adds:
+        raise MorbenchError("--save writes the model after --add; give at least one --add")
+    out = Diagnosis()
+    out.fits, out.compares = {}, {}
+    with single_threaded_blas():
+        base_cmp = compare(data, given, bands=blist, windows=windows,
+                           plot=None if plot is None else Path(plot) / "baseline")
+        out.compares["baseline"] = base_cmp
+        out["data"] = {"source": data.source, "n_samples": data.n, "dt": dt}
+        out["baseline"] = base_cmp.summary
+        ex_kinds = given.kinds
+        ex_starts = _existing_starts(given)
+        refit = fit(u, y, dt, given, ex_kinds, starts=[ex_starts], max_nfev=max_nfev,
+                    label="linear refit")
+        w_lo, w_hi = excited_range(u, dt)
+        up = None
+        if "cubic_stiffness" not in ex_kinds:
+            for p in (w_hi, math.sqrt(w_lo * w_hi), 3 * w_hi):
+                r = fit(u, y, dt, given, ex_kinds, starts=[ex_starts], extra_poles=[p],
+                        max_nfev=max_nfev, label="linear refit, one order higher")
+                if up is None or r.bic < up.bic:
+                    up = r
+        out.fits["linear_refit"] = refit
+        ref_ser = ser_db(y, refit.residual)
+        out["linear_refit"] = {
+            "same_order": _fit_summary(refit, y, dt, blist, None),
+            "order_plus_one": None if up is None else _fit_summary(up, y, dt, blist, ref_ser),
+            "x0_method": "free initial state (least squares on the free response) in every fit",
+        }
+        if up is not None:
+            out.fits["order_plus_one"] = up
+        ev = _Evidence(u, y, dt, given, refit, base_cmp)
+        best_lin_bic = min(refit.bic, up.bic if up is not None else math.inf)
+        cands = []
+        for kind in kinds:
+            if kind in ex_kinds:
+                continue
+            why = _applicable(kind, given)
+            if why is not None:
+                cands.append({"kind": kind, "applicable": False, "reason": why})
+                continue
+            text, starts = getattr(ev, kind)()
+            starts = [_merge(ex_starts, s) for s in starts]
+            if kind == "cubic_stiffness":
+                starts = [{**s, "x0": (float(y[0]), float((y[1] - y[0]) / dt))} for s in starts]
+            res = fit(u, y, dt, refit.model.with_effects(given.effects), ex_kinds + [kind],
+                      starts=starts, max_nfev=max_nfev, label=f"+{kind}", alt_bases=[given])
+            eff = res.model.effect(kind)
+            params = {k: v for k, v in eff.params.items()
+                      if not (kind == "offset" and k == "input")}
+            if kind == "offset":
+                g0 = complex(res.model.with_effects([]).linear_system()(0j))
+                if abs(g0) > 1e-12 and math.isfinite(abs(g0)):
+                    params["input_equivalent"] = float(params["output"] / g0.real) \
+                        if abs(g0.imag) < 1e-9 else None
+            if kind == "lag":
+                params["time_constant"] = 1.0 / params["pole"]
+            summ = _fit_summary(res, y, dt, blist, ref_ser)
+            cands.append({
+                "kind": kind,
+                "applicable": True,
+                "params": params,
+                "uncertainty": {k.split(".", 1)[1]: v for k, v in res.uncertainty.items()
+                                if k.startswith(kind + ".")},
+                "ser_db": summ["ser_db"],
+                "gain_db": summ["gain_db"],
+                "bands": summ["bands"],
+                "bic": res.bic,
+                "delta_bic": refit.bic - res.bic,
+                "significant": bool(refit.bic - res.bic >= SIGNIFICANT_DBIC
+                                    and res.bic < best_lin_bic),
+                "evidence": text,
+                "spec": summ["spec"],
+            })
+            out.fits[kind] = res
+        ok = sorted((c for c in cands if c["applicable"]), key=lambda c: c["bic"])
+        out["criterion"] = "BIC = N ln(RSS/N) + k ln N (output error, k = all estimated numbers)"
+        out["significance_rule"] = SIGNIFICANCE_RULE
+        out["candidates"] = ok + [c for c in cands if not c["applicable"]]
+        out["verdict"] = _verdict(ok, refit, up, ref_ser, base_cmp)
+        if adds:
+            _do_add(out, data, given, refit, ev, adds, blist, windows, save, plot, max_nfev)
+    return out
+
+
+def _params_text(c: dict[str, Any]) -> str:
+    bits = []
+    for k, v in c["params"].items():
+        if v is None or k in ("r0", "r1", "input"):
+            continue
+        sd = c["uncertainty"].get(k)
+        bits.append(f"{k} = {_fmt(v)}" + (f" +/- {_fmt(sd)}" if sd else ""))
+    return ", ".join(bits)
+
+
+def _verdict(ok, refit, up, ref_ser, base_cmp) -> str:
+    sig = [c for c in ok if c["significant"]]
+    base_ser = base_cmp.summary["ser_db"]
+    if not sig:
+        txt = ("no missing effect detected: the residual is consistent with noise "
+               f"(no catalogued effect lowers the BIC by {SIGNIFICANT_DBIC:g} or more against "
+               f"the linear refit; SER {base_ser:.1f} dB as given, {ref_ser:.1f} dB refitted")
+        if up is not None and refit.bic - up.bic >= SIGNIFICANT_DBIC:
+            txt += (f"; but a linear model one order higher fits better (BIC "
+                    f"{refit.bic - up.bic:.0f} lower): the model misses linear dynamics")
+        wh = base_cmp.summary["whiteness"]
+        if not wh["white"]:
+            txt += "; the residual of the model as given is not white, so refit it"
+        return txt + ")."
+    b = sig[0]
+    txt = (f"Best explanation: {b['kind']} ({_params_text(b)}). Evidence: {b['evidence']}. "
+           f"Adding it raises the SER from {ref_ser:.1f} dB (linear refit; {base_ser:.1f} dB as "
+           f"given) to {b['ser_db']:.1f} dB, BIC {b['delta_bic']:.0f} lower than the linear "
+           "refit")
+    if len(sig) > 1:
+        txt += "; also significant but weaker: " + ", ".join(
+            f"{c['kind']} ({c['ser_db']:.1f} dB)" for c in sig[1:3])
+    return txt + "."
+
+
+def _do_add(out, data, given, refit, ev, adds, blist, windows, save, plot, max_nfev) -> None:
+    u, y = data.siso()
+    dt = data.dt
+    kinds = given.kinds + [k for k, _ in adds]
+    probe = given.with_effects([])
+    for k, _ in adds:
+        why = _applicable(k, probe.with_effects(
+            [CATALOGUE[kk](**CATALOGUE[kk].defaults) for kk in []]))
+        if why is None and k == "cubic_stiffness" and set(kinds) & {"delay", "lag", "resonance"}:
+            why = "cannot be combined with delay, lag or resonance"
+        if why is not None:
+            raise MorbenchError(f"--add {k}: {why}")
+    # starting values: the best start of each effect's own candidate fit, then the user's values
+    starts = _existing_starts(given)
+    for k, given_params in adds:
+        f = out.fits.get(k)
+        if f is not None and f.model.effect(k) is not None:
+            starts[k] = dict(f.model.effect(k).params)
+        else:
+            starts[k] = dict(getattr(ev, k)()[1][0].get(k, {}))
+        starts[k].update(given_params)
+    st_list = [starts]
+    if "cubic_stiffness" in kinds:
+        st_list = [{**starts, "x0": (float(y[0]), float((y[1] - y[0]) / dt))}]
+    bases = [refit.model.with_effects(given.effects), given]
+    for k, _ in adds:
+        if k in out.fits:
+            bases.insert(0, out.fits[k].model.with_effects(given.effects))
+    res = fit(u, y, dt, bases[0], kinds, starts=st_list, max_nfev=max_nfev * 2, label="after",
+              alt_bases=bases[1:])
+    after = compare(data, res.model, bands=blist, windows=windows,
+                    plot=None if plot is None else Path(plot) / "after")
+    out.fits["after"] = res
+    out.compares["after"] = after
+    out["added"] = [k for k, _ in adds]
+    out["after"] = after.summary
+    out["after"]["bic"] = res.bic
+    before = out["baseline"]["bands"]
+    ref = out["linear_refit"]["same_order"]["bands"]
+    table = []
+    for b0, br, b1 in zip(before, ref, after.summary["bands"], strict=True):
+        s0, s1 = b0["ser_db"], b1["ser_db"]
+        table.append({
+            "band": b0["band"], "before_db": s0, "linear_refit_db": br["ser_db"], "after_db": s1,
+            "change_db": None if s0 is None or s1 is None else s1 - s0,
+            "failing_before": b0["failing"], "failing_after": b1["failing"],
+        })
+    table.append({"band": "overall", "before_db": out["baseline"]["ser_db"],
+                  "linear_refit_db": out["linear_refit"]["same_order"]["ser_db"],
+                  "after_db": after.summary["ser_db"],
+                  "change_db": after.summary["ser_db"] - out["baseline"]["ser_db"]})
+    out["before_after"] = table
+    spec = res.model.to_spec()
+    out["model"] = spec
+    out["uncertainty"] = res.uncertainty
+    if save is not None:
+        p = Path(save)
+        if p.parent and not p.parent.exists():
+            raise MorbenchError(f"--save: folder '{p.parent}' does not exist; create it first")
+        p.write_text(json.dumps(spec, indent=2) + "\n", encoding="utf-8")
+        out["saved"] = str(p)

@@ -1,0 +1,285 @@
+"""Model specs with effects: ``{"num": [...], "den": [...], "effects": [...]}``.
+
+The linear part is any spec :func:`morbench.systems.system_from_spec` accepts (transfer function
+or state space).  ``effects`` is a list of ``{"kind": ..., "params": {...}}`` from the catalogue in
+:mod:`morbench.diagnosis.effects`.  :meth:`Model.to_spec` writes a spec that :func:`load_model`
+(and so ``--model``) reads back, so the diagnose/add loop can continue from a saved file.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import control as ct
+import numpy as np
+
+from ..errors import MorbenchError
+from ..systems import coefficients, system_from_spec
+from .effects import PATH_ORDER, Effect, effect_from_spec
+from .simulate import discretize, duffing, forced_states, realize
+
+__all__ = ["Model", "load_model", "model_from_spec"]
+
+
+@dataclass
+class Model:
+    """A continuous-time SISO model ``num/den`` plus effects (or a fixed MIMO state space)."""
+
+    num: np.ndarray | None = None
+    den: np.ndarray | None = None
+    effects: list[Effect] = field(default_factory=list)
+    ss: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+    label: str = "model"
+
+    # --- construction -----------------------------------------------------------------------
+    @classmethod
+    def from_system(
+        cls, sys: ct.LTI, effects: Sequence[Effect] = (), label: str = "model"
+    ) -> Model:
+        if sys.ninputs == 1 and sys.noutputs == 1:
+            num, den = coefficients(sys)
+            num = np.trim_zeros(num, "f")
+            if num.size == 0:
+                num = np.array([0.0])
+            m = cls(num=num, den=den, effects=list(effects), label=label)
+        else:
+            if effects:
+                raise MorbenchError("effects need a SISO model; this model has several channels")
+            s = ct.ss(sys)
+            m = cls(ss=(s.A, s.B, s.C, s.D), label=label)
+        m._check()
+        return m
+
+    def _check(self) -> None:
+        kinds = [e.kind for e in self.effects]
+        for k in set(kinds):
+            if kinds.count(k) > 1:
+                raise MorbenchError(f"the model lists effect '{k}' twice; give each effect once")
+        self.effects.sort(key=lambda e: PATH_ORDER.index(e.kind))
+        if self.num is not None and self.num.size > self.den.size:
+            raise MorbenchError("the model is improper (numerator degree above denominator); "
+                                "give a proper transfer function")
+        if "cubic_stiffness" in kinds:
+            if self.order != 2 or np.trim_zeros(self.num, "f").size != 1:
+                raise MorbenchError(
+                    "cubic_stiffness needs a second-order mechanical model b0/(s^2 + a1 s + a0); "
+                    f"this model is {self.describe()}"
+                )
+            bad = {"delay", "lag", "resonance"} & set(kinds)
+            if bad:
+                raise MorbenchError(
+                    f"cubic_stiffness cannot be combined with {sorted(bad)} in this version; "
+                    "add one of them at a time"
+                )
+
+    # --- queries ----------------------------------------------------------------------------
+    @property
+    def siso(self) -> bool:
+        return self.ss is None
+
+    @property
+    def order(self) -> int:
+        if self.ss is not None:
+            return int(self.ss[0].shape[0])
+        return int(self.den.size - 1)
+
+    def effect(self, kind: str) -> Effect | None:
+        return next((e for e in self.effects if e.kind == kind), None)
+
+    @property
+    def kinds(self) -> list[str]:
+        return [e.kind for e in self.effects]
+
+    def describe(self) -> str:
+        if self.ss is not None:
+            A, B, C, _ = self.ss
+            return f"state space, {A.shape[0]} states, {B.shape[1]} inputs, {C.shape[0]} outputs"
+        s = f"order {self.order} (numerator degree {self.num.size - 1})"
+        if self.effects:
+            s += " + " + " + ".join(repr(e) for e in self.effects)
+        return s
+
+    def linear_system(self) -> ct.LTI:
+        """The linear part as a python-control system (without effects)."""
+        if self.ss is not None:
+            return ct.ss(*self.ss)
+        return ct.tf(self.num, self.den)
+
+    def to_spec(self) -> dict[str, Any]:
+        if self.ss is not None:
+            A, B, C, D = self.ss
+            return {"A": A.tolist(), "B": B.tolist(), "C": C.tolist(), "D": D.tolist()}
+        spec: dict[str, Any] = {"num": [float(v) for v in self.num],
+                                "den": [float(v) for v in self.den]}
+        if self.effects:
+            spec["effects"] = [e.to_spec() for e in self.effects]
+        return spec
+
+    def with_effects(self, effects: Sequence[Effect]) -> Model:
+        return Model(num=self.num.copy(), den=self.den.copy(), effects=list(effects),
+                     label=self.label)
+
+    # --- simulation -------------------------------------------------------------------------
+    def input_path(self, u: np.ndarray) -> np.ndarray:
+        """Static input effects (input bias, deadzone, saturation) applied to the samples."""
+        v = np.asarray(u, dtype=float)
+        for e in self.effects:
+            v = e.input_map(v)
+        return v
+
+    def output_row(self) -> tuple[np.ndarray, float, Any]:
+        """Output coefficients on the realization's states, feedthrough, and the realization."""
+        lag = self.effect("lag")
+        res = self.effect("resonance")
+        R = realize(self.den, lag.params["pole"] if lag else None,
+                    (res.params["omega"], res.params["zeta"]) if res else None)
+        n = self.order
+        num = np.zeros(n + 1)
+        num[n + 1 - self.num.size:] = self.num
+        b_asc = num[::-1]
+        bn = b_asc[n]
+        c = np.zeros(R.A.shape[0])
+        c[R.base] = b_asc[:n] - bn * R.a_asc
+        dfeed = bn
+        if res is not None:
+            c[R.res] = [res.params["r0"], res.params["r1"]]
+        return c, dfeed, R
+
+    def simulate(self, u: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """Zero-state response (N x p) and the free-response matrix Ob (N*p x nstates).
+
+        ``y = y_forced + Ob @ x0`` for an initial state ``x0`` of the model's realization (for SISO
+        models: [lag state], the companion states z, z', ... of 1/den, [resonance states]).
+        """
+        u = np.asarray(u, dtype=float)
+        if u.ndim == 1:
+            u = u[:, None]
+        N = u.shape[0]
+        if self.ss is not None:
+            A, B, C, D = self.ss
+            if B.shape[1] != u.shape[1]:
+                raise MorbenchError(f"the model has {B.shape[1]} inputs, the data {u.shape[1]}")
+            Phi, Ga, _, _ = discretize(A, B, dt)
+            X = sum(forced_states(Phi, Ga[:, [j]], np.zeros((A.shape[0], 1)), 0, u[:, j])
+                    for j in range(B.shape[1])) if A.shape[0] else np.zeros((N, 0))
+            y = X @ C.T + u @ D.T
+            Ob = _free_matrix(Phi, C, N)
+            return y, Ob
+        if u.shape[1] != 1:
+            raise MorbenchError(f"the model has 1 input, the data {u.shape[1]}")
+        v = self.input_path(u[:, 0])
+        off = self.effect("offset")
+        yoff = off.params["output"] if off else 0.0
+        cub = self.effect("cubic_stiffness")
+        if cub is not None:
+            raise MorbenchError("internal: use simulate_duffing for cubic_stiffness models")
+        delay = self.effect("delay")
+        tau = delay.params["tau"] if delay else 0.0
+        c, dfeed, R = self.output_row()
+        Phi, Ga, Gb, d = discretize(R.A, R.B, dt, tau)
+        X = forced_states(Phi, Ga, Gb, d, v)
+        y = X @ c + yoff
+        if dfeed:
+            vd = _delayed_input(v, R, X, dt, tau)
+            y = y + dfeed * vd
+        Ob = _free_matrix(Phi, c[None, :], N)
+        return y[:, None], Ob
+
+    def simulate_duffing(self, u: np.ndarray, dt: float, x0=(0.0, 0.0)) -> np.ndarray:
+        a1, a0 = float(self.den[1]), float(self.den[2])
+        b0 = float(self.num[-1])
+        k3 = self.effect("cubic_stiffness").params["k3"]
+        v = self.input_path(np.asarray(u, dtype=float).reshape(-1))
+        off = self.effect("offset")
+        return duffing(a1, a0, b0, k3, v, dt, x0) + (off.params["output"] if off else 0.0)
+
+
+def _delayed_input(v: np.ndarray, R, X: np.ndarray, dt: float, tau: float) -> np.ndarray:
+    """The signal entering the base feedthrough: lag state, or the delayed held input."""
+    if R.lag is not None:
+        return X[:, R.lag]
+    d = int(np.floor(tau / dt + 1e-12))
+    eps = tau - d * dt
+    out = np.zeros_like(v)
+    # sample of a delayed ZOH signal at t_k: u[k-d] if eps == 0 else u[k-d-1]
+    s = d if eps < 1e-12 * dt else d + 1
+    if s < v.size:
+        out[s:] = v[: v.size - s]
+    return out
+
+
+def _free_matrix(Phi: np.ndarray, C: np.ndarray, N: int) -> np.ndarray:
+    """O with rows C Phi^k (stacked per output) so that y_free = O x0."""
+    n = Phi.shape[0]
+    p = C.shape[0]
+    if n == 0:
+        return np.zeros((N * p, 0))
+    Ob = np.empty((N, p, n))
+    M = np.eye(n)
+    # doubling blocks keep it vectorised: rows k in [0, 1), [1, 2), [2, 4) ...
+    Ob[0] = C
+    filled = 1
+    P = Phi.copy()
+    while filled < N:
+        m = min(filled, N - filled)
+        Ob[filled:filled + m] = Ob[:m] @ P
+        filled += m
+        P = P @ P
+    del M
+    return Ob.reshape(N * p, n) if p > 1 else Ob[:, 0, :]
+
+
+def model_from_spec(spec: Mapping[str, Any], label: str = "model") -> Model:
+    """A :class:`Model` from a spec dict (linear spec keys plus optional ``effects``)."""
+    if not isinstance(spec, Mapping):
+        raise MorbenchError(f"a model spec must be an object with 'num' and 'den', got {spec!r}")
+    lin = {k: v for k, v in spec.items() if k not in ("effects", "name", "note", "x0")}
+    effects_spec = spec.get("effects", []) or []
+    if not isinstance(effects_spec, list):
+        raise MorbenchError("'effects' must be a list of {'kind': ..., 'params': {...}} objects")
+    effects = [effect_from_spec(e) for e in effects_spec]
+    return Model.from_system(system_from_spec(lin), effects, label=label)
+
+
+def load_model(text: str | Mapping[str, Any] | Model | ct.LTI) -> Model:
+    """``--model``: inline JSON, a JSON file, ``CASE:published:NAME`` or a spec/system/Model."""
+    if isinstance(text, Model):
+        return text
+    if isinstance(text, ct.LTI):
+        return Model.from_system(text)
+    if isinstance(text, Mapping):
+        return model_from_spec(text)
+    if not isinstance(text, str) or not text.strip():
+        raise MorbenchError("give a model: inline JSON, a JSON file, or CASE:published:NAME")
+    s = text.strip()
+    if s.startswith("{"):
+        try:
+            spec = json.loads(s)
+        except json.JSONDecodeError as e:
+            raise MorbenchError(f"--model is not valid JSON: {e.msg} at position {e.pos}") from None
+        return model_from_spec(spec, label="inline")
+    path = Path(s)
+    if path.is_file():
+        try:
+            spec = json.loads(path.read_text(encoding="utf-8"))
+        except json.JSONDecodeError as e:
+            raise MorbenchError(f"model file {path} is not valid JSON: {e.msg} (line {e.lineno})") \
+                from None
+        except UnicodeDecodeError:
+            raise MorbenchError(f"model file {path} is not a text JSON file") from None
+        if isinstance(spec, Mapping) and "model" in spec and "num" not in spec and "A" not in spec:
+            spec = spec["model"]
+        return model_from_spec(spec, label=path.name)
+    parts = s.split(":")
+    if len(parts) == 3 and parts[1] == "published":
+        from .. import cases
+
+        case = cases.get(parts[0])
+        return Model.from_system(case.model(parts[2]).system, label=s)
+    raise MorbenchError(
+        f"--model '{s}' is neither inline JSON, an existing JSON file, nor CASE:published:NAME"
+    )

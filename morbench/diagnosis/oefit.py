@@ -1,0 +1,424 @@
+"""Output-error fit of a linear model with effects (variable projection).
+
+The simulated output of a model with effects is linear in the numerator coefficients, the
+free-response (initial-state) coefficients, a resonance's residues and an output bias.  Those are
+solved by least squares inside every evaluation; only the denominator (in a parameterization
+that keeps every fitted pole stable: each real pole ``-exp(t)``, each pair ``s^2 + exp(t1) s +
+exp(t2)``) and the effects' nonlinear parameters (delay, lag pole, mode frequency and damping,
+saturation level, deadzone width) are iterated by ``scipy.optimize.least_squares``.  The Duffing
+model is not linear in its numerator and is fitted in full (all parameters iterated), started
+from a series-parallel estimate.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from ..errors import MorbenchError
+from .effects import CATALOGUE, Effect
+from .model import Model
+from .simulate import discretize, duffing, forced_states, mode_basis, realize
+
+__all__ = ["FitResult", "fit"]
+
+
+@dataclass
+class FitResult:
+    """An output-error fit: the model, its residual and information criterion."""
+
+    model: Model
+    yhat: np.ndarray
+    residual: np.ndarray
+    rss: float
+    n_params: int
+    bic: float
+    uncertainty: dict[str, float] = field(default_factory=dict)
+    nfev: int = 0
+    note: str = ""
+
+    @property
+    def sigma(self) -> float:
+        return math.sqrt(self.rss / max(1, self.residual.size - self.n_params))
+
+
+def lsq(M: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Least squares by scaled normal equations, without multi-threaded BLAS calls.
+
+    (A threaded BLAS on a shared 2-core machine made each 10000 x 10 solve ~30x slower; the
+    Gram matrix is formed by ``einsum``, which does not call BLAS.)
+    """
+    G = np.einsum("ij,ik->jk", M, M)
+    d = np.sqrt(np.diag(G))
+    d[d == 0] = 1.0
+    Gs = G / np.outer(d, d)
+    b = np.einsum("ij,i->j", M, y) / d
+    w, V = np.linalg.eigh(Gs)
+    keep = w > 1e-13 * w.max()
+    c = V[:, keep] @ ((V[:, keep].T @ b) / w[keep])
+    return c / d
+
+
+def _bic(rss: float, N: int, k: int) -> float:
+    return N * math.log(max(rss, 1e-300) / N) + k * math.log(N)
+
+
+# --- denominator parameterization ------------------------------------------------------------
+def _factor(den: np.ndarray) -> tuple[list[tuple[str, Any]], list[np.ndarray]]:
+    """Split den into fitted factors [('r', t) | ('q', (t1, t2))] and fixed (unstable) polys."""
+    roots = np.roots(den) if den.size > 1 else np.array([])
+    free: list[tuple[str, Any]] = []
+    fixed: list[np.ndarray] = []
+    used = np.zeros(roots.size, dtype=bool)
+    for i, r in enumerate(roots):
+        if used[i]:
+            continue
+        used[i] = True
+        if abs(r.imag) > 1e-9 * (1 + abs(r)):
+            j = next(j for j in range(roots.size) if not used[j]
+                     and abs(roots[j] - np.conj(r)) < 1e-6 * (1 + abs(r)))
+            used[j] = True
+            a1, a0 = -2 * r.real, abs(r) ** 2
+            if a1 > 0:
+                free.append(("q", (math.log(a1), math.log(a0))))
+            else:
+                fixed.append(np.array([1.0, a1, a0]))
+        elif r.real < -1e-12:
+            free.append(("r", math.log(-r.real)))
+        else:
+            fixed.append(np.array([1.0, -r.real]))
+    return free, fixed
+
+
+def _den_from(theta: np.ndarray, kinds: list[str], fixed: list[np.ndarray]) -> np.ndarray:
+    den = np.array([1.0])
+    i = 0
+    for k in kinds:
+        if k == "r":
+            den = np.polymul(den, [1.0, math.exp(theta[i])])
+            i += 1
+        else:
+            den = np.polymul(den, [1.0, math.exp(theta[i]), math.exp(theta[i + 1])])
+            i += 2
+    for f in fixed:
+        den = np.polymul(den, f)
+    return den
+
+
+# --- effect nonlinear parameters: transform to/from the fitted coordinates ----------------------
+_LOG = {("lag", "pole"), ("resonance", "omega"), ("resonance", "zeta")}
+
+
+def _to_t(kind: str, name: str, v: float) -> float:
+    return math.log(v) if (kind, name) in _LOG else v
+
+
+def _from_t(kind: str, name: str, t: float) -> float:
+    return math.exp(t) if (kind, name) in _LOG else t
+
+
+def _bounds(kind: str, name: str, ctx: dict[str, float]) -> tuple[float, float]:
+    umax, dt, T = ctx["umax"], ctx["dt"], ctx["T"]
+    wn = math.pi / dt
+    table = {
+        ("delay", "tau"): (0.0, 0.25 * T),
+        ("lag", "pole"): (math.log(1e-3 * wn), math.log(20 * wn)),
+        ("resonance", "omega"): (math.log(2 * math.pi / T), math.log(0.95 * wn)),
+        ("resonance", "zeta"): (math.log(1e-4), math.log(0.5)),
+        ("saturation", "level"): (0.01 * umax, 1.5 * umax),
+        ("deadzone", "width"): (0.0, 0.95 * umax),
+        ("cubic_stiffness", "k3"): (-np.inf, np.inf),
+    }
+    return table[(kind, name)]
+
+
+class _Problem:
+    """One output-error problem: data, a structure (base orders + effect kinds) and its layout."""
+
+    def __init__(self, u: np.ndarray, y: np.ndarray, dt: float, base: Model,
+                 kinds: list[str], n_num: int, extra_poles: list[float] | None = None):
+        self.u, self.y, self.dt = u, y, dt
+        self.N = y.size
+        den = np.asarray(base.den, dtype=float)
+        for p in extra_poles or []:
+            den = np.polymul(den, [1.0, p])
+        self.n = den.size - 1
+        self.n_num = n_num
+        if n_num > self.n + 1:
+            raise MorbenchError("the numerator degree exceeds the denominator degree")
+        free, self.fixed = _factor(den)
+        self.fkinds = [k for k, _ in free]
+        t0: list[float] = []
+        for k, v in free:
+            t0 += [v] if k == "r" else list(v)
+        self.n_den_t = len(t0)
+        self.t_den0 = np.array(t0)
+        self.kinds = [k for k in kinds if k in CATALOGUE]
+        self.nl = [(k, nm) for k in self.kinds for nm in CATALOGUE[k].nl]
+        self.ctx = {"umax": float(np.max(np.abs(u))), "dt": dt, "T": self.N * dt}
+        self.k_const = 1 if "offset" in self.kinds else 0
+        self.best: tuple[float, np.ndarray] | None = None
+
+    def theta0(self, eff: dict[str, dict[str, float]]) -> np.ndarray:
+        return np.r_[self.t_den0, [_to_t(k, nm, eff[k][nm]) for k, nm in self.nl]]
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        wl = math.log(0.01 * 2 * math.pi / self.ctx["T"])
+        wh = math.log(20 * math.pi / self.ctx["dt"])
+        dlo: list[float] = []
+        dhi: list[float] = []
+        for k in self.fkinds:  # poles between 1/100 of the record frequency and 20x Nyquist
+            if k == "r":
+                dlo, dhi = dlo + [wl], dhi + [wh]
+            else:
+                dlo, dhi = dlo + [math.log(2e-4) + wl, 2 * wl], dhi + [math.log(2) + wh, 2 * wh]
+        t0 = self.t_den0
+        dlo = [min(a, t - 1e-6) for a, t in zip(dlo, t0, strict=True)]
+        dhi = [max(a, t + 1e-6) for a, t in zip(dhi, t0, strict=True)]
+        lo = dlo + [_bounds(k, nm, self.ctx)[0] for k, nm in self.nl]
+        hi = dhi + [_bounds(k, nm, self.ctx)[1] for k, nm in self.nl]
+        return np.array(lo), np.array(hi)
+
+    def unpack(self, theta: np.ndarray) -> tuple[np.ndarray, dict[str, dict[str, float]]]:
+        den = _den_from(theta, self.fkinds, self.fixed)
+        eff: dict[str, dict[str, float]] = {k: {} for k in self.kinds}
+        for (k, nm), t in zip(self.nl, theta[self.n_den_t:], strict=True):
+            eff[k][nm] = _from_t(k, nm, float(t))
+        return den, eff
+
+    def design(self, theta: np.ndarray):
+        den, eff = self.unpack(theta)
+        v = self.u
+        if "deadzone" in eff:
+            w = eff["deadzone"]["width"]
+            v = np.sign(v) * np.maximum(np.abs(v) - w, 0.0)
+        if "saturation" in eff:
+            lv = eff["saturation"]["level"]
+            v = np.clip(v, -lv, lv)
+        tau = eff.get("delay", {}).get("tau", 0.0)
+        lag = eff["lag"]["pole"] if "lag" in eff else None
+        res = (eff["resonance"]["omega"], eff["resonance"]["zeta"]) if "resonance" in eff else None
+        R = realize(den, lag, res)
+        Phi, Ga, Gb, d = discretize(R.A, R.B, self.dt, tau)
+        X = forced_states(Phi, Ga, Gb, d, v)
+        Xb = X[:, R.base]
+        cols = []
+        n = self.n
+        for j in range(self.n_num):
+            if j < n:
+                cols.append(Xb[:, j])
+            else:
+                if R.lag is not None:
+                    vd = X[:, R.lag]
+                else:
+                    dd = int(np.floor(tau / self.dt + 1e-12))
+                    s = dd if tau - dd * self.dt < 1e-12 * self.dt else dd + 1
+                    vd = np.r_[np.zeros(min(s, v.size)), v[: max(0, v.size - s)]]
+                cols.append(vd - Xb @ R.a_asc)
+        if R.res is not None:
+            cols += [X[:, R.res][:, 0], X[:, R.res][:, 1]]
+        if self.k_const:
+            cols.append(np.ones(self.N))
+        F = mode_basis(Phi, self.N)
+        M = np.column_stack(cols + [F[:, i] for i in range(F.shape[1])])
+        return M, den, eff, F.shape[1]
+
+    def solve(self, theta: np.ndarray):
+        M, den, eff, nf = self.design(theta)
+        coef = lsq(M, self.y)
+        r = self.y - np.einsum("ij,j->i", M, coef)
+        return r, coef, M, den, eff, nf
+
+    def residual(self, theta: np.ndarray) -> np.ndarray:
+        try:
+            r = self.solve(theta)[0]
+        except (np.linalg.LinAlgError, ValueError, OverflowError):
+            return np.full(self.N, 1e6)
+        if not np.all(np.isfinite(r)):
+            return np.full(self.N, 1e6)
+        return r
+
+    @property
+    def n_linear(self) -> int:
+        return self.n_num + (2 if "resonance" in self.kinds else 0) + self.k_const + \
+            self.n + (1 if "lag" in self.kinds else 0) + (2 if "resonance" in self.kinds else 0)
+
+    def result(self, theta: np.ndarray, jac: np.ndarray | None, nfev: int, label: str) -> FitResult:
+        r, coef, M, den, eff, nf = self.solve(theta)
+        b_asc = coef[: self.n_num]
+        num = b_asc[::-1].copy()
+        i = self.n_num
+        effects: list[Effect] = []
+        unc: dict[str, float] = {}
+        rss = float(r @ r)
+        k = theta.size + coef.size
+        s2 = rss / max(1, self.N - k)
+        cov_lin = None
+        try:
+            cov_lin = s2 * np.linalg.pinv(np.einsum("ij,ik->jk", M, M))
+        except np.linalg.LinAlgError:
+            pass
+        cov_nl = None
+        if jac is not None and jac.size:
+            try:
+                cov_nl = s2 * np.linalg.pinv(np.einsum("ij,ik->jk", jac, jac))
+            except np.linalg.LinAlgError:
+                cov_nl = None
+        for kind in self.kinds:
+            params = dict(eff[kind])
+            if kind == "resonance":
+                params["r0"], params["r1"] = float(coef[i]), float(coef[i + 1])
+                i += 2
+            if kind == "offset":
+                ci = self.n_num + (2 if "resonance" in self.kinds else 0)
+                params["output"] = float(coef[ci])
+                params["input"] = 0.0
+                if cov_lin is not None:
+                    unc["offset.output"] = float(math.sqrt(max(cov_lin[ci, ci], 0.0)))
+            effects.append(CATALOGUE[kind](**params))
+        if cov_nl is not None:
+            for j, (kind, nm) in enumerate(self.nl):
+                sd = math.sqrt(max(cov_nl[self.n_den_t + j, self.n_den_t + j], 0.0))
+                v = eff[kind][nm]
+                unc[f"{kind}.{nm}"] = float(abs(v) * sd if (kind, nm) in _LOG else sd)
+        num = np.trim_zeros(num, "f")
+        if num.size == 0:
+            num = np.array([0.0])
+        model = Model(num=num, den=den, effects=effects, label=label)
+        model._check()
+        return FitResult(model, self.y - r, r, rss, k, _bic(rss, self.N, k), unc, nfev)
+
+
+def _inside(t: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    fin_lo = np.isfinite(lo)
+    fin_hi = np.isfinite(hi)
+    out = t.copy()
+    pad_lo = np.where(fin_lo, 1e-6 * (np.abs(np.where(fin_lo, lo, 0)) + 1), 0)
+    pad_hi = np.where(fin_hi, 1e-6 * (np.abs(np.where(fin_hi, hi, 0)) + 1), 0)
+    out = np.where(fin_lo, np.maximum(out, np.where(fin_lo, lo, 0) + pad_lo), out)
+    out = np.where(fin_hi, np.minimum(out, np.where(fin_hi, hi, 0) - pad_hi), out)
+    return out
+
+
+def fit(
+    u: np.ndarray,
+    y: np.ndarray,
+    dt: float,
+    base: Model,
+    kinds: list[str] | tuple[str, ...] = (),
+    *,
+    starts: list[dict[str, dict[str, float]]] | None = None,
+    n_num: int | None = None,
+    extra_poles: list[float] | None = None,
+    max_nfev: int = 120,
+    label: str = "fit",
+    alt_bases: list[Model] | None = None,
+) -> FitResult:
+    """Output-error fit of ``base`` (denominator and numerator free) with effects ``kinds``.
+
+    Parameters
+    ----------
+    u, y : 1-D arrays
+        Measured input and output (same length).
+    dt : float
+        Sample interval (s).
+    base : Model
+        Starting linear model (its numerator degree is kept unless ``n_num`` is given).
+    kinds : effect kinds to add (catalogue names).
+    starts : list of dicts ``{kind: {param: value}}``
+        Starting values for the effects' nonlinear parameters; the best (lowest cost with the
+        base denominator) is iterated.
+    extra_poles : real poles (rad/s, > 0) appended to the denominator (order-raising refit).
+    alt_bases : other starting linear models of the same structure; the start with the lowest
+        cost over all bases and effect starts is iterated.
+    """
+    kinds = list(kinds)
+    if "cubic_stiffness" in kinds:
+        return _fit_duffing(u, y, dt, base, kinds, starts or [{}], max_nfev, label)
+    if n_num is None:
+        n_num = base.num.size + len(extra_poles or [])
+    starts = starts or [{}]
+    best = None
+    for b in [base] + list(alt_bases or []):
+        prob = _Problem(u, y, dt, b, kinds, n_num, extra_poles)
+        lo, hi = prob.bounds()
+        for st in starts:
+            full = {k: dict(st.get(k, {})) for k in prob.kinds}
+            for k, nm in prob.nl:
+                if nm not in full[k]:
+                    raise MorbenchError(f"internal: no starting value for {k}.{nm}")
+            t0 = _inside(prob.theta0(full), lo, hi)
+            r = prob.residual(t0)
+            c = float(r @ r)
+            if best is None or c < best[0]:
+                best = (c, prob, t0, lo, hi)
+    _, prob, best_t, lo, hi = best
+    if best_t.size == 0:
+        return prob.result(best_t, None, 1, label)
+    sol = least_squares(prob.residual, best_t, bounds=(lo, hi), x_scale="jac", max_nfev=max_nfev,
+                        method="trf", xtol=1e-10, ftol=1e-10)
+    return prob.result(sol.x, sol.jac, int(sol.nfev), label)
+
+
+def _fit_duffing(u, y, dt, base: Model, kinds, starts, max_nfev, label) -> FitResult:
+    if base.order != 2 or np.trim_zeros(base.num, "f").size != 1:
+        raise MorbenchError(
+            "cubic_stiffness needs a second-order mechanical model b0/(s^2 + a1 s + a0); "
+            f"the model is {base.describe()}"
+        )
+    other = [k for k in kinds if k not in ("cubic_stiffness", "offset")]
+    if other:
+        raise MorbenchError(f"cubic_stiffness cannot be combined with {other} in this version")
+    a1, a0 = float(base.den[1]), float(base.den[2])
+    b0 = float(base.num[-1])
+    if a1 <= 0 or a0 <= 0:
+        raise MorbenchError("cubic_stiffness needs a stable second-order model (a1, a0 > 0)")
+    with_off = "offset" in kinds
+    N = y.size
+    best = None
+    for st in starts:
+        k3 = float(st.get("cubic_stiffness", {}).get("k3", 0.0))
+        x0 = st.get("x0", (float(y[0]), float((y[1] - y[0]) / dt)))
+        th = np.r_[math.log(a1), math.log(a0), b0, k3, x0[0], x0[1], [0.0] if with_off else []]
+        r = _duffing_res(th, u, y, dt, with_off)
+        c = float(r @ r)
+        if best is None or c < best[0]:
+            best = (c, th)
+    sol = least_squares(_duffing_res, best[1], args=(u, y, dt, with_off), x_scale="jac",
+                        max_nfev=max_nfev, method="trf")
+    th = sol.x
+    r = _duffing_res(th, u, y, dt, with_off)
+    rss = float(r @ r)
+    k = th.size
+    s2 = rss / max(1, N - k)
+    unc: dict[str, float] = {}
+    try:
+        cov = s2 * np.linalg.pinv(sol.jac.T @ sol.jac)
+        unc["cubic_stiffness.k3"] = float(math.sqrt(max(cov[3, 3], 0.0)))
+        if with_off:
+            unc["offset.output"] = float(math.sqrt(max(cov[6, 6], 0.0)))
+    except np.linalg.LinAlgError:
+        pass
+    effects: list[Effect] = [CATALOGUE["cubic_stiffness"](k3=float(th[3]))]
+    if with_off:
+        effects.append(CATALOGUE["offset"](output=float(th[6])))
+    model = Model(num=np.array([float(th[2])]),
+                  den=np.array([1.0, math.exp(th[0]), math.exp(th[1])]), effects=effects,
+                  label=label)
+    model._check()
+    return FitResult(model, y - r, r, rss, k, _bic(rss, N, k), unc, int(sol.nfev),
+                     note=f"x0 = [{th[4]:.4g}, {th[5]:.4g}] (position, velocity)")
+
+
+def _duffing_res(th, u, y, dt, with_off):
+    yh = duffing(math.exp(th[0]), math.exp(th[1]), th[2], th[3], u, dt, (th[4], th[5]))
+    if with_off:
+        yh = yh + th[6]
+    r = y - yh
+    if not np.all(np.isfinite(r)):
+        return np.full(y.size, 1e6)
+    return r

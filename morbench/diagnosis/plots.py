@@ -1,0 +1,88 @@
+"""Figures of a compare result (matplotlib, Agg backend)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..errors import MorbenchError
+
+if TYPE_CHECKING:
+    from .compare import CompareResult
+
+
+def compare_figures(res: CompareResult, folder: Path) -> list[Path]:
+    """overlay, residual, band SER bars, residual spectrum over the noise floor, correlations."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise MorbenchError(f"cannot create the plot folder {folder}: {e.strerror}") from None
+    s = res.summary
+    t, y, yh, e = res.data.t, res.data.y[:, 0], res.yhat[:, 0], res.residual[:, 0]
+    files = []
+
+    def done(fig, name):
+        p = folder / name
+        fig.tight_layout()
+        fig.savefig(p, dpi=90)
+        plt.close(fig)
+        files.append(p)
+
+    fig, ax = plt.subplots(figsize=(8, 3))
+    ax.plot(t, y, lw=0.8, label="measured")
+    ax.plot(t, yh, lw=0.8, label=f"model (fit {s['fit_percent']:.1f} %)")
+    ax.set_xlabel("t [s]")
+    ax.legend(loc="upper right")
+    ax.set_title(f"SER {s['ser_db']:.1f} dB")
+    done(fig, "overlay.png")
+
+    fig, ax = plt.subplots(figsize=(8, 2.5))
+    ax.plot(t, e, lw=0.6, color="C3")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("residual")
+    done(fig, "residual.png")
+
+    fig, ax = plt.subplots(figsize=(8, 3))
+    labels = [f"{b['band'][0]:.3g}-{b['band'][1]:.3g}" for b in s["bands"]]
+    vals = [b["ser_db"] if b["ser_db"] is not None else np.nan for b in s["bands"]]
+    ceil = [b["noise_ceiling_db"] if b["noise_ceiling_db"] is not None else np.nan
+            for b in s["bands"]]
+    cols = ["C3" if b["failing"] else "C0" for b in s["bands"]]
+    x = np.arange(len(vals))
+    ax.bar(x, vals, color=cols)
+    ax.plot(x, ceil, "k_", ms=20, label="noise ceiling")
+    ax.set_xticks(x, labels, rotation=30, fontsize=7)
+    ax.set_ylabel("SER [dB]")
+    ax.set_xlabel("band [rad/s] (red: failing)")
+    ax.legend()
+    done(fig, "bands.png")
+
+    sp = res.spectra
+    fig, ax = plt.subplots(figsize=(8, 3))
+    ok = sp["w"] > 0
+    ax.loglog(sp["w"][ok], sp["output_psd"][ok], lw=0.8, label="output")
+    ax.loglog(sp["w"][ok], sp["residual_psd"][ok], lw=0.8, label="residual")
+    ax.loglog(sp["w"][ok], sp["noise_psd"][ok], lw=0.8, ls="--", label="noise floor")
+    ax.set_xlabel("w [rad/s]")
+    ax.legend()
+    done(fig, "spectrum.png")
+
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(8, 3))
+    wh, ind = s["whiteness"], s["independence"]
+    a1.stem(np.arange(1, wh["lags"] + 1), wh["autocorrelation"])
+    a1.axhline(wh["bound_99"], color="k", ls="--")
+    a1.axhline(-wh["bound_99"], color="k", ls="--")
+    a1.set_title(f"residual autocorrelation (Ljung-Box p = {wh['p_value']:.2g})", fontsize=8)
+    a2.stem(ind["lags"], ind["cross_correlation"])
+    a2.axhline(ind["bound_99"], color="k", ls="--")
+    a2.axhline(-ind["bound_99"], color="k", ls="--")
+    a2.set_title("residual-input cross-correlation", fontsize=8)
+    done(fig, "correlations.png")
+    return files

@@ -1,0 +1,204 @@
+"""Excitation signals and exact simulation (the data the AWLS/MFT reducers synthesize).
+
+Shen §3.2: to reduce a known plant with an identification method, drive it with "a rich
+persistent signal, typically a Gaussian distributed random sequence" and simulate the output
+(MATLAB ``lsim``); for a plant known only by its Bode diagram, drive it with "frequencies
+coinciding with the modulating function frequencies ... randomizing the corresponding phases",
+or with low-crest-factor ("low-noise noise") phases.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import control as ct
+import numpy as np
+
+from .errors import MorbenchError
+from .systems import as_ss
+
+__all__ = [
+    "discrete_recursion",
+    "gaussian",
+    "multisine",
+    "multisine_phases",
+    "periodic_multisine",
+    "periodic_response",
+    "simulate",
+    "time_vector",
+]
+
+Phases = Literal["random", "schroeder"]
+
+
+def time_vector(fs: float, n_samples: int) -> np.ndarray:
+    """``n_samples + 1`` uniform samples covering exactly [0, N/Fs].
+
+    The thesis' resolving frequency is w0 = 2 pi Fs / N, i.e. the modulating window is
+    T = N / Fs; the record therefore includes both ends of that window.
+    """
+    if not (fs > 0 and math.isfinite(fs)):
+        raise MorbenchError(f"the sampling frequency must be positive, got {fs}")
+    if int(n_samples) < 4:
+        raise MorbenchError(f"need at least 4 samples, got {n_samples}")
+    return np.arange(int(n_samples) + 1) / float(fs)
+
+
+def gaussian(n: int, seed: int | None = 0, std: float = 1.0) -> np.ndarray:
+    """A seeded white Gaussian random sequence (numpy's PCG64 generator)."""
+    return std * np.random.default_rng(seed).standard_normal(int(n))
+
+
+def multisine(
+    t: np.ndarray,
+    w0: float,
+    lines: np.ndarray | int,
+    *,
+    phases: Phases = "random",
+    seed: int | None = 0,
+) -> np.ndarray:
+    """A multisine with unit-amplitude lines at ``k * w0`` (rad/s), normalized to unit RMS.
+
+    Parameters
+    ----------
+    lines : int or array of int
+        The harmonic indices k (an int K means k = 1..K).
+    phases : {"random", "schroeder"}
+        Uniform random phases (seeded), or Schroeder's phases
+        ``phi_k = -pi k (k - 1) / K``, a closed-form low crest factor (the "low-noise noise" of
+        Shen §3.2 minimizes the fourth moment instead; Schroeder's rule gets close without an
+        optimization).
+    """
+    k = np.arange(1, int(lines) + 1) if np.isscalar(lines) else np.asarray(lines, dtype=float)
+    ph = multisine_phases(k.size, phases, seed)
+    u = np.cos(np.outer(np.asarray(t, dtype=float), k * w0) + ph).sum(axis=1)
+    return u / np.sqrt(k.size / 2.0)
+
+
+def multisine_phases(n_lines: int, phases: Phases = "random", seed: int | None = 0) -> np.ndarray:
+    """Seeded uniform random phases, or Schroeder's ``-pi k (k-1) / K``."""
+    if n_lines < 1:
+        raise MorbenchError("a multisine needs at least one line")
+    if phases == "random":
+        return np.random.default_rng(seed).uniform(0.0, 2 * np.pi, n_lines)
+    if phases == "schroeder":
+        return -np.pi * np.arange(1, n_lines + 1) * np.arange(n_lines) / n_lines
+    raise MorbenchError(f"phases must be 'random' or 'schroeder', got '{phases}'")
+
+
+def periodic_multisine(
+    n_per_period: int, periods: int, lines: np.ndarray, phases: np.ndarray
+) -> np.ndarray:
+    """``periods`` periods of a unit-RMS multisine, ``n_per_period`` samples each, plus one.
+
+    Same signal as :func:`multisine` on the grid ``t = n T / n_per_period`` but built by one
+    inverse real FFT of one period and tiled: O(N) memory instead of O(N x lines).
+    """
+    k = np.asarray(lines, dtype=int)
+    n = int(n_per_period)
+    if k.size == 0 or k.min() < 1 or k.max() >= n // 2:
+        raise MorbenchError(f"multisine lines must lie in 1..{n // 2 - 1} for {n} samples/period")
+    c = np.zeros(n // 2 + 1, dtype=complex)
+    c[k] = np.exp(1j * np.asarray(phases, dtype=float))
+    one = np.fft.irfft(c, n) * (n / 2.0) / np.sqrt(k.size / 2.0)
+    return np.append(np.tile(one, int(periods)), one[0])
+
+
+def simulate(
+    sys: ct.LTI, t: np.ndarray, u: np.ndarray, *, method: str = "foh", x0: np.ndarray | None = None
+) -> np.ndarray:
+    """Output of ``sys`` for the sampled input ``u`` on the uniform grid ``t``, exactly.
+
+    ``method="foh"`` treats ``u`` as piecewise linear between samples (first-order hold),
+    ``"zoh"`` as piecewise constant; either way the discretization is exact (matrix
+    exponential, python-control ``c2d``), not a numerical integrator.  FOH is the default
+    because the MFT quadrature also treats the samples as a smooth (piecewise-polynomial)
+    signal.
+    """
+    t = np.asarray(t, dtype=float)
+    u = np.asarray(u, dtype=float)
+    if t.shape != u.shape or t.ndim != 1:
+        raise MorbenchError(f"t and u must be 1-D of equal length, got {t.shape} and {u.shape}")
+    dt = float(t[1] - t[0])
+    if method not in ("foh", "zoh"):
+        raise MorbenchError(f"discretization must be 'foh' or 'zoh', got '{method}'")
+    d = ct.c2d(as_ss(sys), dt, method)
+    n = d.nstates
+    x0 = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
+    if x0.size != n:
+        raise MorbenchError(f"x0 must have {n} entries (one per state), got {x0.size}")
+    return discrete_recursion(d.A, d.B, d.C, d.D, u, x0)
+
+
+def discrete_recursion(
+    A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, u: np.ndarray, x0: np.ndarray
+) -> np.ndarray:
+    """``x[k+1] = A x[k] + B u[k]``, ``y[k] = C x[k] + D u[k]`` for a SISO system, fast.
+
+    Written here because scipy's ``dlsim`` (used by python-control) steps in a Python loop,
+    ~5 us per sample, which dominated the AWLS reducers.  The complex Schur form
+    ``A = Q T Q^H`` (unitary, so no conditioning is lost, and it exists for defective A, e.g.
+    repeated poles) makes the recursion triangular: the last state is a first-order filter, and
+    each state above it is a first-order filter driven by the input and the states below.  That
+    is n calls of ``scipy.signal.lfilter`` (C loops), O(n^2 N) vector work, and the same result
+    as the step-by-step loop to rounding (tested against python-control's forced_response).
+    """
+    from scipy.linalg import schur
+    from scipy.signal import lfilter
+
+    n = A.shape[0]
+    u = np.asarray(u, dtype=float)
+    d = float(np.asarray(D).reshape(-1)[0]) if np.size(D) else 0.0
+    if n == 0:
+        return d * u
+    T, Q = schur(np.asarray(A, dtype=complex), output="complex")
+    bz = (Q.conj().T @ np.asarray(B, dtype=complex)).reshape(-1)
+    z0 = Q.conj().T @ x0.astype(complex)
+    cz = (np.asarray(C, dtype=complex) @ Q).reshape(-1)
+    z = np.empty((n, u.size), dtype=complex)
+    for i in range(n - 1, -1, -1):
+        drive = bz[i] * u
+        if i < n - 1:
+            drive = drive + T[i, i + 1 :] @ z[i + 1 :]
+        # z_i[k+1] = T_ii z_i[k] + drive[k], z_i[0] = z0_i
+        zi = lfilter([1.0], [1.0, -T[i, i]], drive[:-1], zi=[T[i, i] * z0[i]])[0]
+        z[i, 0] = z0[i]
+        z[i, 1:] = zi
+    return np.real(cz @ z) + d * u
+
+
+def periodic_response(
+    response: np.ndarray, lines: np.ndarray, phases: np.ndarray, n_samples: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Steady-state input and output of a multisine from frequency-response samples alone.
+
+    On the grid ``t_n = n T / N`` (n = 0..N, one period T = 2 pi / w0),
+    ``u(t) = sum_k cos(k w0 t + phi_k)`` and ``y(t) = sum_k |H_k| cos(k w0 t + phi_k + arg H_k)``
+    with ``H_k = H(j k w0)``: the exact periodic steady state with no simulation (the Bode-data
+    path of Shen §3.4), synthesized by one inverse real FFT per signal.
+
+    Parameters
+    ----------
+    response : complex array
+        ``H(j k w0)`` at the lines.
+    lines : int array
+        Harmonic indices k, 1 <= k < N/2.
+    phases : array
+        Phase of each line (rad).
+    n_samples : int
+        N, samples per period; N + 1 samples are returned (both ends of the period).
+    """
+    k = np.asarray(lines, dtype=int)
+    n = int(n_samples)
+    if k.size == 0 or k.min() < 1 or k.max() >= n // 2:
+        raise MorbenchError(f"multisine lines must lie in 1..{n // 2 - 1} for N = {n} samples")
+    cu = np.zeros(n // 2 + 1, dtype=complex)
+    cy = np.zeros(n // 2 + 1, dtype=complex)
+    e = np.exp(1j * np.asarray(phases, dtype=float))
+    cu[k] = e
+    cy[k] = e * np.asarray(response, dtype=complex)
+    scale = n / 2.0 / np.sqrt(k.size / 2.0)  # irfft divides by N; one cos per line
+    u = np.fft.irfft(cu, n) * scale
+    y = np.fft.irfft(cy, n) * scale
+    return np.append(u, u[0]), np.append(y, y[0])

@@ -1,0 +1,352 @@
+"""Frequency-limited balanced truncation (Gawronski and Juang 1990).
+
+Ordinary balanced truncation balances the Gramians
+
+.. math:: P = \\frac{1}{2\\pi}\\int_{-\\infty}^{\\infty} (j\\nu I - A)^{-1} B B^T
+          (j\\nu I - A)^{-H}\\, d\\nu, \\qquad Q = \\text{(dual, with } C^T C)
+
+Frequency-limited balanced truncation (FL-BT) integrates only over the band
+``w1 <= |nu| <= w2`` (both signs, so the Gramians stay real).  Gawronski and Juang show that the
+band Gramians have the closed form
+
+.. math:: P_\\Omega = S P + P S^T, \\qquad Q_\\Omega = S^T Q + Q S, \\qquad
+          S = S(\\omega_2) - S(\\omega_1),
+
+.. math:: S(\\omega) = \\frac{1}{2\\pi}\\int_{-\\omega}^{\\omega} (j\\nu I - A)^{-1} d\\nu
+          = \\frac{j}{2\\pi} \\log\\big((A + j\\omega I)(A - j\\omega I)^{-1}\\big)
+
+(principal matrix logarithm; ``S(0) = 0``, ``S(inf) = I/2``, so the band ``(0, inf)`` gives
+back ``P`` and ``Q``).  Because ``S`` is a function of ``A`` it commutes with ``A``, and the same
+``P_Omega`` solves ``A X + X A^T + S B B^T + B B^T S^T = 0``.
+
+Numerics, in order:
+
+1. The plant is first brought to an ordinary balanced realization (square-root method on the
+   Cholesky factors of P and Q from SLICOT SB03OD, Hammarling's method), so that ``A`` is well
+   scaled: the companion form python-control builds from a transfer function (H6 has
+   coefficients up to 3e10) is not.  States whose Hankel singular value is below
+   ``n * eps * sigma_1`` (uncontrollable or unobservable) are dropped there.
+2. ``S(omega)`` is computed as ``Im logm(-A + j omega I) / pi``.  This is the Gawronski-Juang
+   logarithm rewritten with ``log(Z W^-1) = log Z - log W`` for the commuting pair
+   ``Z = -A - j omega I``, ``W = conj(Z)``: both have their spectrum in the open right half
+   plane, so each principal logarithm is far from its branch cut, whereas
+   ``(A + j omega I)(A - j omega I)^-1`` has eigenvalues that tend to -1, *on* the cut, as
+   ``omega`` grows.  ``tests/test_reducer_flbt.py`` checks the two forms agree and both against
+   quadrature of the integral.
+3. **Definiteness.** ``P_Omega`` is an integral of positive semidefinite matrices, so it is PSD
+   in exact arithmetic (so is ``Q_Omega``); what is *indefinite* is the right-hand side
+   ``X = S B B^T + B B^T S^T`` of its Lyapunov equation (rank 2 for SISO, one negative
+   eigenvalue in general).  Two consequences, both known from the literature (Gugercin and
+   Antoulas 2004): the computed ``S P + P S^T`` can have negative eigenvalues at rounding level
+   (narrow bands subtract two nearly equal ``P(omega)``; plants with a huge Hankel-singular-value
+   spread), and the FL-balanced reduced model is *not guaranteed stable* (the reduced Lyapunov
+   equation has an indefinite right-hand side, so the usual stability proof fails).  Option
+   ``gramians``:
+
+   * ``"gj"`` (default): the Gawronski-Juang Gramians themselves, PSD part taken
+     (eigen-decomposition, negative eigenvalues set to zero; on H1..H6 the smallest eigenvalue
+     is positive, >= 1e-10 of the largest, so this changes nothing there).  Factors
+     ``L = U_+ sqrt(Lambda_+)``.  This is the method of the paper; its reduced model can be
+     unstable (on H1..H6 it is stable for every default band, unstable on some narrow ones).
+   * ``"modified"``: Gugercin and Antoulas (2004) (also Benner, Kuerschner and Saak 2016):
+     replace ``X = U Lambda U^T`` by ``|X| = U |Lambda| U^T`` and solve
+     ``A P~ + P~ A^T + |X| = 0`` (SB03OD, a Cholesky factor directly).  ``P~ >= P_Omega`` in the
+     Loewner order; truncation *and* residualization of the balanced ``(P~, Q~)`` are stable
+     (the reduced Lyapunov equations keep a PSD right-hand side), at the price of a less
+     sharp band selection.
+
+4. Square-root balancing: with ``P_Omega = Lc Lc^T``, ``Q_Omega = Lo Lo^T``, the SVD
+   ``Lo^T Lc = U Sigma V^T`` (LAPACK gesdd on an already balanced, well scaled product) gives
+   ``T = Lc V_r Sigma_r^-1/2``, ``W = Lo U_r Sigma_r^-1/2``, ``W^T T = I``, and the truncated
+   model ``(W^T A T, W^T B, C T, D)``.  Only the ``r`` kept singular values are inverted; the
+   order is refused when ``sigma_r`` is at rounding level (the band Gramians have lower rank).
+5. ``matchdc`` (class :class:`FrequencyLimitedBTMatchDC`): singular perturbation instead of
+   truncation in the same FL-balanced coordinates.  The discarded coordinates are spanned by
+   ``null(W^T)`` (uniquely determined by the oblique projection), so residualization needs no
+   inverse of the small singular values:
+   ``Ar = A11 - A12 A22^-1 A21``, ... with ``D_r = D - C2 A22^-1 B2``; the DC gain is exact.
+
+With ``gramians="gj"`` the plugin returns what the projection gives, stable or not; the harness
+scores an unstable model (``hinf_error = inf``).  ``gramians="modified"`` preserves stability.
+
+Limits tested: band ``(0, inf)`` reproduces ``control.balred(..., method="truncate")`` (and
+``"matchdc"``) to rounding; bands ``[1e-9, 1e9]`` to 1e-7 relative.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import control as ct
+import numpy as np
+import scipy.linalg as sla
+import slycot
+
+from morbench.bands import Band, parse_band
+from morbench.errors import MorbenchError
+from morbench.plugins import ReducerBase
+from morbench.systems import as_ss, check_plant, system_order
+
+__all__ = [
+    "FrequencyLimitedBT",
+    "FrequencyLimitedBTMatchDC",
+    "balanced_realization",
+    "band_s_matrix",
+    "fl_gramians",
+    "flbt_reduce",
+    "gramian_factors",
+]
+
+_GRAMIANS = ("gj", "modified")
+
+
+def gramian_factors(
+    a: np.ndarray, b: np.ndarray, c: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Cholesky factors ``Lc``, ``Lo`` with ``P = Lc Lc^T``, ``Q = Lo Lo^T`` (SLICOT SB03OD).
+
+    Hammarling's method computes the factors without forming ``P`` and ``Q``, which keeps the
+    small Hankel singular values accurate.  ``A`` must be stable.
+    """
+    n = a.shape[0]
+    m, p = b.shape[1], c.shape[0]
+    # A P + P A^T = -B B^T: trans='T' solves op(A)'X + X op(A) = -op(B)'op(B) with op = ^T;
+    # SB03OD returns U in the same array, so it must be at least n x n (zero padding).
+    bpad = np.zeros((n, max(m, n)))
+    bpad[:, :m] = b
+    # A^T Q + Q A = -C^T C: trans='N', B argument is C (p x n); Q = U^T U.
+    cpad = np.zeros((max(p, n), n))
+    cpad[:p] = c
+    try:
+        uc, sc, _ = slycot.sb03od(n, m, a.copy(), np.zeros((n, n)), bpad, "C", trans="T")
+        uo, so, _ = slycot.sb03od(n, p, a.copy(), np.zeros((n, n)), cpad, "C", trans="N")
+    except (ValueError, ArithmeticError) as e:
+        raise MorbenchError(
+            f"the Gramians could not be computed (SLICOT SB03OD: {e}); the plant must be "
+            "stable with poles not too close to the imaginary axis"
+        ) from None
+    return np.triu(uc[:n, :n]) / sc, np.triu(uo[:n, :n]).T / so
+
+
+def _project(
+    a: np.ndarray,
+    b: np.ndarray,
+    c: np.ndarray,
+    d: np.ndarray,
+    t: np.ndarray,
+    w: np.ndarray,
+    residualize: bool,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Oblique projection ``(W^T A T, W^T B, C T, D)``, or singular perturbation of the rest.
+
+    ``W^T T = I`` is assumed.  For residualization the discarded coordinates are
+    ``x = T2 z`` with ``span T2 = null(W^T)`` and dual ``W2`` spanning ``null(T^T)``, which are
+    fixed by the projection itself.
+    """
+    ar, br, cr, dr = w.T @ a @ t, w.T @ b, c @ t, d.copy()
+    if not residualize or t.shape[1] == a.shape[0]:
+        return ar, br, cr, dr
+    t2 = sla.null_space(w.T)
+    w2 = sla.null_space(t.T)
+    m = w2.T @ t2
+    w2 = w2 @ np.linalg.inv(m).T  # now W2^T T2 = I
+    a12, a21, a22 = w.T @ a @ t2, w2.T @ a @ t, w2.T @ a @ t2
+    b2, c2 = w2.T @ b, c @ t2
+    if np.linalg.cond(a22) > 1e12:
+        raise MorbenchError(
+            "residualization needs the discarded part's A22 to be invertible, and it is singular "
+            "here; use truncation (flbt) instead of flbt-matchdc"
+        )
+    x_a = np.linalg.solve(a22, a21)
+    x_b = np.linalg.solve(a22, b2)
+    return ar - a12 @ x_a, br - a12 @ x_b, cr - c2 @ x_a, dr - c2 @ x_b
+
+
+def _square_root(
+    lc: np.ndarray, lo: np.ndarray, order: int, what: str
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Square-root balancing projection from Gramian factors: ``(T, W, singular values)``."""
+    u, s, vt = np.linalg.svd(lo.T @ lc)
+    if s.size < order or s[order - 1] <= max(s.size, lc.shape[0]) * np.finfo(float).eps * s[0]:
+        raise MorbenchError(
+            f"the {what} have numerical rank below the requested order {order}; "
+            "lower the order or widen the band"
+        )
+    sr = 1.0 / np.sqrt(s[:order])
+    t = lc @ vt[:order].T * sr
+    w = lo @ u[:, :order] * sr
+    return t, w, s
+
+
+def balanced_realization(sys: ct.StateSpace) -> tuple[ct.StateSpace, np.ndarray]:
+    """A minimal balanced realization of a stable system and its Hankel singular values.
+
+    States with Hankel singular value below ``n * eps * sigma_1`` are removed.
+    """
+    a, b, c, d = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
+    n = a.shape[0]
+    lc, lo = gramian_factors(a, b, c)
+    s = np.linalg.svd(lo.T @ lc, compute_uv=False)
+    keep = int(np.sum(s > n * np.finfo(float).eps * s[0])) if s[0] > 0 else 0
+    if keep == 0:
+        raise MorbenchError("the plant has zero Hankel singular values (a constant gain)")
+    t, w, s = _square_root(lc, lo, keep, "Gramians")
+    ar, br, cr, dr = _project(a, b, c, d, t, w, residualize=False)
+    return ct.ss(ar, br, cr, dr), s[:keep]
+
+
+def band_s_matrix(a: np.ndarray, w: float) -> np.ndarray:
+    """``S(w) = (1/2pi) int_{-w}^{w} (j nu I - A)^-1 d nu`` of a stable ``A`` (real matrix).
+
+    Computed as ``Im logm(-A + j w I) / pi`` (see the module docstring); ``S(0) = 0`` and
+    ``S(inf) = I/2`` exactly.
+    """
+    n = a.shape[0]
+    if w == 0.0:
+        return np.zeros((n, n))
+    if math.isinf(w):
+        return 0.5 * np.eye(n)
+    lg = sla.logm(-a + 1j * w * np.eye(n))
+    return np.asarray(lg, dtype=complex).imag / math.pi
+
+
+def _check_edges(w1: float, w2: float) -> None:
+    if not (w1 >= 0 and w2 > w1) or math.isnan(w1) or math.isnan(w2):
+        raise MorbenchError(
+            f"flbt needs band edges 0 <= w1 < w2 (rad/s, inf allowed), got {w1}:{w2}"
+        )
+
+
+def _psd_factor(x: np.ndarray) -> tuple[np.ndarray, float]:
+    """A factor ``L`` with ``L L^T`` = PSD part of symmetric ``x``; and min eig / max eig."""
+    x = 0.5 * (x + x.T)
+    lam, u = np.linalg.eigh(x)
+    top = max(float(np.abs(lam).max()), np.finfo(float).tiny)
+    pos = lam > 0
+    return u[:, pos] * np.sqrt(lam[pos]), float(lam.min()) / top
+
+
+def fl_gramians(
+    a: np.ndarray, b: np.ndarray, c: np.ndarray, w1: float, w2: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The Gawronski-Juang band Gramians ``(P_Omega, Q_Omega)`` of ``(A, B, C)`` (A stable)."""
+    _check_edges(w1, w2)
+    lc, lo = gramian_factors(a, b, c)
+    s = band_s_matrix(a, w2) - band_s_matrix(a, w1)
+    p, q = lc @ lc.T, lo @ lo.T
+    pw = s @ p + p @ s.T
+    qw = s.T @ q + q @ s
+    return 0.5 * (pw + pw.T), 0.5 * (qw + qw.T)
+
+
+def _fl_factors(
+    a: np.ndarray, b: np.ndarray, c: np.ndarray, w1: float, w2: float, gramians: str
+) -> tuple[np.ndarray, np.ndarray]:
+    """Factors of the band Gramians, treated for indefiniteness as ``gramians`` says."""
+    s = band_s_matrix(a, w2) - band_s_matrix(a, w1)
+    if gramians == "gj":
+        lc, lo = gramian_factors(a, b, c)
+        p, q = lc @ lc.T, lo @ lo.T
+        fc, _ = _psd_factor(s @ p + p @ s.T)
+        fo, _ = _psd_factor(s.T @ q + q @ s)
+        return fc, fo
+    # "modified": |X| of the Lyapunov right-hand sides, Cholesky factors by SB03OD.
+    xb = s @ b @ b.T + b @ b.T @ s.T
+    xc = s.T @ c.T @ c + c.T @ c @ s
+    bt = _abs_factor(xb)
+    ct_ = _abs_factor(xc)
+    return gramian_factors(a, bt, ct_.T)
+
+
+def _abs_factor(x: np.ndarray) -> np.ndarray:
+    """``F`` with ``F F^T = |x|`` (eigenvalues made positive), columns for nonzero eigenvalues."""
+    x = 0.5 * (x + x.T)
+    lam, u = np.linalg.eigh(x)
+    keep = np.abs(lam) > x.shape[0] * np.finfo(float).eps * max(np.abs(lam).max(), 1e-300)
+    return u[:, keep] * np.sqrt(np.abs(lam[keep]))
+
+
+def flbt_reduce(
+    plant: ct.LTI,
+    order: int,
+    w1: float,
+    w2: float,
+    *,
+    matchdc: bool = False,
+    gramians: str = "gj",
+) -> ct.StateSpace:
+    """Frequency-limited balanced truncation (or residualization) of a stable plant.
+
+    ``w1 = 0`` and ``w2 = math.inf`` are allowed (ordinary balanced truncation is ``(0, inf)``).
+    """
+    check_plant(plant)
+    if gramians not in _GRAMIANS:
+        raise MorbenchError(
+            f"gramians must be one of {', '.join(_GRAMIANS)}, got {gramians!r}"
+        )
+    _check_edges(float(w1), float(w2))
+    n = system_order(plant)
+    if not isinstance(order, int | np.integer) or not 1 <= order < n:
+        raise MorbenchError(
+            f"order must be an integer between 1 and {n - 1} for this {n}-state plant, got {order}"
+        )
+    bal, _ = balanced_realization(as_ss(plant))
+    a, b, c, d = (np.asarray(m, dtype=float) for m in (bal.A, bal.B, bal.C, bal.D))
+    if order > a.shape[0]:
+        raise MorbenchError(
+            f"the plant is not minimal: it has {a.shape[0]} controllable and observable states, "
+            f"fewer than the order {order}; lower the order"
+        )
+    if order == a.shape[0]:
+        return ct.ss(a, b, c, d)
+    fc, fo = _fl_factors(a, b, c, float(w1), float(w2), gramians)
+    t, w, _ = _square_root(fc, fo, order, "band-limited Gramians")
+    return ct.ss(*_project(a, b, c, d, t, w, residualize=matchdc))
+
+
+def _resolve_band(band: Band | None, case: Any, name: str) -> Band:
+    if band is not None:
+        return parse_band(band)
+    if case is not None:
+        return case.band("default")
+    raise MorbenchError(
+        f"reducer '{name}' is band-aware and needs a band: pass band=W1:W2 (or a case, whose "
+        "default band is used)"
+    )
+
+
+class FrequencyLimitedBT(ReducerBase):
+    """Frequency-limited balanced truncation (Gawronski-Juang 1990) in the band passed in.
+
+    Options: ``gramians`` = ``"gj"`` (default; the paper's Gramians, PSD part) or
+    ``"modified"`` (Gugercin-Antoulas, stability preserving).  See the module docstring.
+    """
+
+    name = "flbt"
+    description = "frequency-limited balanced truncation in the band (Gawronski-Juang 1990)"
+    needs = "plant"
+    uses_band = True
+    _matchdc = False
+
+    def reduce(
+        self,
+        plant: ct.LTI,
+        order: int,
+        *,
+        band: Band | None = None,
+        case: Any = None,
+        gramians: str = "gj",
+        **options: Any,
+    ) -> ct.StateSpace:
+        self.reject_options(options)
+        b = _resolve_band(band, case, self.name)
+        return flbt_reduce(plant, order, b.w1, b.w2, matchdc=self._matchdc, gramians=gramians)
+
+
+class FrequencyLimitedBTMatchDC(FrequencyLimitedBT):
+    """Frequency-limited balanced residualization: FL-balanced coordinates, DC gain matched."""
+
+    name = "flbt-matchdc"
+    description = "frequency-limited balanced residualization, DC gain matched (Gawronski-Juang)"
+    _matchdc = True

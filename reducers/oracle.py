@@ -1,0 +1,207 @@
+"""The band-limited L2 optimum: a reference row, not a competitor.
+
+The stable order-r proper model maximizing SER_f (eq. 3.2) over a band, i.e. minimizing
+``sum_k |H0(jw_k) - Hr(jw_k)|^2`` on the scoring nodes ``morbench.score.frequency_grid(band)``
+(100 log-spaced points).  Method:
+
+* stable parametrization of the monic denominator (products of ``s^2 + a1 s + a0`` with
+  ``a1, a0 > 0`` and one ``s + c`` for odd r, log-parametrized: see
+  ``morbench_reducers.timefit.den_from_params``);
+* variable projection: for given poles the numerator (degree ``num_degree``, default r, i.e.
+  with feedthrough) is the exact linear least-squares solution over the complex samples, so
+  ``scipy.optimize.least_squares`` searches the r pole parameters only;
+* pole frequencies bounded to roughly [1e-3 w1, 1e3 w2]; a start outside is first moved inside;
+* multi-start: from the poles of every other reducer's model (``bt``, ``bt-matchdc``,
+  ``ffpade``, ``timefit``, and every other registered reducer), of every published model of the
+  case (when ``case`` is given), of any ``init_models`` passed, and of ``n_random`` seeded
+  random stable pole sets.  Unstable start poles are reflected into the left half plane.
+
+Because the numerator is optimal for the start's poles and the solver only accepts decreasing
+steps, the result's SER_f is at least that of every stable start model whose numerator degree
+is at most ``num_degree`` and whose poles lie inside the bounds (a start with a pole outside
+them is moved inside first, so there the guarantee is checked, not proved: the tests do).
+``model.info`` lists every start with its SER_f before and after, the number of starts, the
+winner and the wall time.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import control as ct
+import numpy as np
+
+from morbench.bands import Band
+from morbench.errors import MorbenchError
+from morbench.plugins import ReducerBase, available, get_reducer
+from morbench.score import frequency_grid, frequency_response, ser_db, ser_f
+from morbench.systems import check_plant, poles
+
+from .ffpade import FFPade, _resolve_band, check_order
+from .timefit import TimeFit, _solve, _VarPro, params_from_poles, random_params
+
+__all__ = ["Oracle"]
+
+#: Reducers always used as starts (imported directly, whether or not they are registered).
+DEFAULT_STARTS = ("bt", "bt-matchdc", "ffpade", "timefit")
+
+
+def _start_reducer(name: str):
+    if name == "ffpade":
+        return FFPade()
+    if name == "timefit":
+        return TimeFit()
+    return get_reducer(name)
+
+
+class Oracle(ReducerBase):
+    """Band-limited L2 optimum over stable order-r models (multi-start NLS); a reference row.
+
+    Options: ``num_degree`` (default r), ``n_random`` (seeded random starts, default 12),
+    ``seed`` (default 0), ``starts`` (reducer names; default bt, bt-matchdc, ffpade, timefit
+    plus every other registered reducer), ``init_models`` (extra start systems, list),
+    ``published`` (use the case's published models as starts, default True),
+    ``n_points`` (default 100), ``max_nfev`` (per start, default 300).
+    """
+
+    name = "oracle"
+    description = (
+        "reference, not a competitor: band-limited L2 optimum (stable, multi-start NLS on SER_f)"
+    )
+    needs = "plant"
+    uses_band = True
+
+    def reduce(
+        self,
+        plant: ct.LTI,
+        order: int,
+        *,
+        band: Band | None = None,
+        case: Any = None,
+        num_degree: int | None = None,
+        n_random: int = 12,
+        seed: int = 0,
+        starts: Any = None,
+        init_models: Any = (),
+        published: bool = True,
+        n_points: int = 100,
+        max_nfev: int = 300,
+        **options: Any,
+    ) -> ct.TransferFunction:
+        self.reject_options(options)
+        check_plant(plant, need_stable=True)
+        order = check_order(plant, order)
+        b = _resolve_band(band, case)
+        m = order if num_degree is None else num_degree
+        if isinstance(m, bool) or not isinstance(m, (int, np.integer)) or not 0 <= m <= order:
+            raise MorbenchError(f"num_degree must be an integer between 0 and {order}, got {m!r}")
+        if isinstance(n_random, bool) or not isinstance(n_random, (int, np.integer)):
+            raise MorbenchError(f"n_random must be a non-negative integer, got {n_random!r}")
+        if n_random < 0:
+            raise MorbenchError(f"n_random must be a non-negative integer, got {n_random}")
+        if isinstance(init_models, ct.LTI):
+            init_models = [init_models]
+        t_start = time.perf_counter()
+        w = frequency_grid(b, int(n_points))
+        h0 = frequency_response(plant, w)
+        ws = math.sqrt(b.w1 * b.w2)
+        target = np.concatenate([h0.real, h0.imag]) / np.linalg.norm(h0)
+
+        def basis_fn(den: np.ndarray) -> np.ndarray:
+            s = 1j * w
+            dj = np.polyval(den, s)
+            cols = np.stack([s**j / dj for j in range(order)], axis=1)
+            return np.vstack([cols.real, cols.imag]) / np.linalg.norm(h0)
+
+        d_col = np.concatenate([np.ones_like(w), np.zeros_like(w)]) / np.linalg.norm(h0)
+        vp = _VarPro(target, basis_fn, order, int(m), ws, d_col, None)
+
+        # pole-frequency bounds: roughly [1e-3 w1, 1e3 w2] (a pole far outside the band acts as
+        # a constant or an integrator there; without bounds the optimum can drift to infinity)
+        flo, fhi = math.log(1e-3 * b.w1 / ws), math.log(1e3 * b.w2 / ws)
+        lo_q, hi_q = [flo - math.log(50.0), 2 * flo], [fhi, 2 * fhi]
+        lo = np.array(lo_q * (order // 2) + [flo] * (order % 2))
+        hi = np.array(hi_q * (order // 2) + [fhi] * (order % 2))
+
+        # ---- collect start models
+        names = list(DEFAULT_STARTS) if starts is None else list(starts)
+        if starts is None:
+            names += sorted(n for n in available() if n not in names and n != self.name)
+        start_models: list[tuple[str, ct.LTI | None, str]] = []
+        for nm in names:
+            try:
+                red = _start_reducer(nm)
+                mod = red.reduce(plant, order, band=b, case=case)
+                start_models.append((nm, mod, ""))
+            except Exception as e:  # a failing start is recorded, not fatal
+                start_models.append((nm, None, f"{type(e).__name__}: {e}"))
+        if published and case is not None:
+            for pm in case.published.values():
+                start_models.append((f"published:{pm.name}", pm.system, ""))
+        for k, mod in enumerate(init_models):
+            if not isinstance(mod, ct.LTI):
+                raise MorbenchError(
+                    f"init_models[{k}] is not a python-control system; pass systems"
+                )
+            start_models.append((f"init_models[{k}]", mod, ""))
+
+        thetas: list[tuple[str, np.ndarray | None, float, str]] = []
+        for nm, mod, err in start_models:
+            if mod is None:
+                thetas.append((nm, None, math.nan, err))
+                continue
+            p = poles(mod)
+            if p.size != order:
+                thetas.append((nm, None, math.nan, f"has {p.size} poles, not {order}"))
+                continue
+            note = "" if np.all(p.real < 0) else "unstable poles reflected"
+            thetas.append((nm, params_from_poles(p, order, ws), ser_f(plant, mod, b), note))
+        rng = np.random.default_rng(seed)
+        for k in range(int(n_random)):
+            thetas.append((f"random[{k}]", random_params(rng, order, b.w1, b.w2, ws), math.nan, ""))
+
+        # ---- run every start
+        records = []
+        best = None
+        for nm, th, ser_start_model, note in thetas:
+            rec: dict[str, Any] = {"start": nm, "start_model_ser_f_db": ser_start_model}
+            if th is None:
+                rec.update(ok=False, note=note)
+                records.append(rec)
+                continue
+            t0 = time.perf_counter()
+            r0 = vp.residual(np.clip(th, lo + 1.0, hi - 1.0))
+            sol = _solve(vp, np.clip(th, lo + 1.0, hi - 1.0), int(max_nfev), lo, hi)
+            rec.update(
+                ok=True,
+                note=note,
+                ser_f_initial_db=ser_db(target, r0),
+                ser_f_final_db=ser_db(target, sol.fun),
+                nfev=int(sol.nfev),
+                status=int(sol.status),
+                time_s=time.perf_counter() - t0,
+            )
+            records.append(rec)
+            if best is None or sol.cost < best[1].cost:
+                best = (nm, sol)
+        if best is None:
+            raise MorbenchError("the oracle had no usable start; pass init_models or n_random > 0")
+        model = vp.model(best[1].x)
+        p = poles(model)
+        model.info = {
+            "method": "oracle (reference, not a competitor)",
+            "band": (b.w1, b.w2),
+            "num_degree": int(m),
+            "n_starts": sum(1 for r in records if r["ok"]),
+            "n_random": int(n_random),
+            "seed": int(seed),
+            "best_start": best[0],
+            "converged": bool(best[1].status > 0),
+            "ser_f_db": ser_f(plant, model, b, n_points=int(n_points)),
+            "stable": bool(np.all(p.real < 0)),
+            "time_s": time.perf_counter() - t_start,
+            "starts": records,
+        }
+        return model

@@ -1,0 +1,453 @@
+"""Time-domain optimal reduction in the manner of Sakr and Bahgat (Shen Example 6, eq. 3.27).
+
+The reduced model's parameters minimise the integral squared error (ISE) between the impulse
+(or step) responses of plant and model over [0, Ts]::
+
+    J = sum_k (h0(t_k) - hr(t_k))^2,   t_k = linspace(0, Ts, n_points)
+
+on exactly the grid that ``morbench.score.ser_t`` scores (2001 points), so minimising ``J``
+maximises SER_t (eq. 3.1).  Choices, all stated:
+
+* **Stable parametrization**: the monic denominator is a product of quadratics
+  ``s^2 + a1 s + a0`` (plus one ``s + c`` when the order is odd) with ``a1 = ws e^p``,
+  ``a0 = ws^2 e^q``, ``c = ws e^u``; every such polynomial is Hurwitz and every Hurwitz
+  polynomial has this form, so the search is over stable models only.
+* **Variable projection**: for given poles the response is linear in the numerator coefficients
+  (and the feedthrough ``d``), so those are solved exactly by (equality-constrained) linear
+  least squares inside the residual; ``scipy.optimize.least_squares`` (trust-region reflective)
+  then works on the r pole parameters alone.
+* **Exact-simulation residuals**: the responses of ``s^j / D(s)`` are the states of the
+  controllable companion realization, propagated with the matrix exponential on the uniform
+  grid (exact for impulse and step inputs); the plant's response is
+  ``morbench.score.time_response`` (also exact).
+* **Steady-state constraint** (``steady_state=True``, default, the variant Sakr and Bahgat found
+  better): the model's DC gain equals the plant's (the step response settles where the plant's
+  does), a linear equality on the numerator.
+* **Numerator degree**: ``num_degree`` = r by default (non-strictly proper, feedthrough ``d``:
+  the class of eq. 3.27 and of ``bt-matchdc``, so that starting from ``bt-matchdc`` the fit
+  can only improve on it); ``num_degree = r - 1`` gives a strictly proper model.
+  For impulse responses ``d`` (a Dirac ``d delta(t)``) is invisible to the ISE, so with the
+  steady-state constraint ``d`` is whatever makes the DC gain right — exactly the form of
+  eq. 3.27 (strictly proper part + constant) — and without it ``d = 0``.
+* **Start**: the poles of ``init`` (default the ``bt-matchdc`` model; a reducer name or a
+  system), unstable poles reflected into the left half plane.
+
+The returned transfer function carries ``info``: solver status and message, ``converged``,
+function evaluations, initial and final cost and SER_t, the start, the grid.
+
+``fit_output_error`` is the same machinery for measured data: an output-error ("response
+curve fitting", Denery 1971 §2.2) fit of a model driven by a sampled input.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import control as ct
+import numpy as np
+from scipy.linalg import expm
+from scipy.optimize import least_squares
+
+from morbench.bands import Band
+from morbench.errors import MorbenchError
+from morbench.plugins import ReducerBase, get_reducer
+from morbench.score import ser_db, time_grid, time_response
+from morbench.systems import check_plant, coefficients, poles
+
+from .ffpade import check_order, lsq_eq
+
+__all__ = [
+    "TimeFit",
+    "den_from_params",
+    "fit_output_error",
+    "h2_error",
+    "impulse_ise",
+    "params_from_poles",
+]
+
+
+# ---------------------------------------------------------------- stable parametrization
+
+
+def den_from_params(theta: np.ndarray, order: int, ws: float) -> np.ndarray:
+    """Monic Hurwitz denominator (descending) from the log-parameters ``theta``."""
+    theta = np.asarray(theta, dtype=float)
+    den = np.array([1.0])
+    for i in range(order // 2):
+        a1, a0 = ws * math.exp(theta[2 * i]), ws**2 * math.exp(theta[2 * i + 1])
+        den = np.polymul(den, [1.0, a1, a0])
+    if order % 2:
+        den = np.polymul(den, [1.0, ws * math.exp(theta[-1])])
+    return den
+
+
+def params_from_poles(p: np.ndarray, order: int, ws: float) -> np.ndarray:
+    """Log-parameters of the stable denominator with poles ``p`` (unstable ones reflected).
+
+    Complex pairs form the quadratic factors first; the real poles are paired in order of
+    magnitude and, for odd orders, the smallest-magnitude real pole is the first-order factor.
+    """
+    p = np.asarray(p, dtype=complex)
+    if p.size != order:
+        raise MorbenchError(f"a start model must have {order} poles, got {p.size}")
+    p = np.where(p.real > 0, -p.real + 1j * p.imag, p)
+    # nudge poles on the imaginary axis (or at 0) into the open left half plane
+    mag = np.maximum(np.abs(p), 1e-6 * ws)
+    p = np.where(p.real >= -1e-9 * mag, -1e-6 * mag + 1j * p.imag, p)
+    cplx = p[p.imag > 1e-12 * np.abs(p)]
+    real = np.sort(p[np.abs(p.imag) <= 1e-12 * np.abs(p)].real)[::-1]  # nearest 0 first
+    quads = [(-2 * z.real, abs(z) ** 2) for z in cplx]
+    theta: list[float] = []
+    lin = None
+    if order % 2:
+        if real.size:
+            lin, real = real[0], real[1:]
+        else:  # cannot happen for a real polynomial of odd degree
+            lin = -ws
+    for i in range(0, real.size - 1, 2):
+        quads.append((-(real[i] + real[i + 1]), real[i] * real[i + 1]))
+    for a1, a0 in quads:
+        theta += [math.log(a1 / ws), math.log(a0 / ws**2)]
+    if lin is not None:
+        theta.append(math.log(-lin / ws))
+    return np.asarray(theta, dtype=float)
+
+
+def random_params(rng: np.random.Generator, order: int, w1: float, w2: float, ws: float):
+    """Random stable start: natural frequencies log-uniform in [w1/3, 3 w2], damping 0.05..1.2."""
+    theta = []
+    lo, hi = math.log(w1 / 3.0), math.log(3.0 * w2)
+    for _ in range(order // 2):
+        wn = math.exp(rng.uniform(lo, hi))
+        zeta = rng.uniform(0.05, 1.2)
+        theta += [math.log(2 * zeta * wn / ws), math.log(wn**2 / ws**2)]
+    if order % 2:
+        theta.append(math.log(math.exp(rng.uniform(lo, hi)) / ws))
+    return np.asarray(theta)
+
+
+# ---------------------------------------------------------------- responses
+
+
+def _companion(den: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Controllable companion (A, B): state j+1 is the output of s^j / D(s)."""
+    r = den.size - 1
+    a = np.zeros((r, r))
+    a[:-1, 1:] = np.eye(r - 1)
+    a[-1, :] = -den[::-1][:-1]
+    b = np.zeros(r)
+    b[-1] = 1.0
+    return a, b
+
+
+def basis_responses(den: np.ndarray, t: np.ndarray, kind: str) -> np.ndarray:
+    """Columns: impulse or step responses of ``s^j / D(s)``, j = 0..r-1, on the uniform grid."""
+    a, b = _companion(den)
+    r = a.shape[0]
+    dt = float(t[1] - t[0])
+    n = t.size
+    out = np.empty((n, r))
+    if kind == "impulse":
+        phi = expm(a * dt)
+        x = b.copy()
+        for k in range(n):
+            out[k] = x
+            x = phi @ x
+        return out
+    if kind == "step":
+        big = np.zeros((r + 1, r + 1))
+        big[:r, :r] = a * dt
+        big[:r, r] = b * dt
+        e = expm(big)
+        phi, gam = e[:r, :r], e[:r, r]
+        x = np.zeros(r)
+        for k in range(n):
+            out[k] = x
+            x = phi @ x + gam
+        return out
+    raise MorbenchError(f"response must be 'step' or 'impulse', got '{kind}'")
+
+
+def _forced_basis(den: np.ndarray, t: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """States of the companion realization driven by ``u`` held constant between samples."""
+    from scipy.signal import lfilter
+
+    a, b = _companion(den)
+    r = a.shape[0]
+    dt = float(t[1] - t[0])
+    big = np.zeros((r + 1, r + 1))
+    big[:r, :r] = a * dt
+    big[:r, r] = b * dt
+    e = expm(big)
+    phi, gam = e[:r, :r], e[:r, r]
+    # x_{k+1} = phi x_k + gam u_k: per state, an IIR filter with den = charpoly(phi)
+    from scipy.signal import ss2tf
+
+    num, dz = ss2tf(phi, gam[:, None], np.eye(r), np.zeros((r, 1)))
+    return np.stack([lfilter(num[i], dz, u) for i in range(r)], axis=1)
+
+
+# ---------------------------------------------------------------- H2 / ISE
+
+
+def impulse_ise(plant: ct.LTI, model: ct.LTI, horizon: float, n_points: int = 20001) -> float:
+    """ISE of the impulse-response difference over [0, horizon] (trapezoid rule, exact samples).
+
+    Feedthrough (Dirac) parts are left out, as in ``morbench.score.time_response``.
+    """
+    t = time_grid(horizon, n_points)
+    e = time_response(plant, "impulse", t) - time_response(model, "impulse", t)
+    return float(np.trapezoid(e**2, t))
+
+
+def h2_error(plant: ct.LTI, model: ct.LTI) -> float:
+    """H2 norm of the strictly proper part of ``plant - model`` via the Lyapunov equation.
+
+    ``||E||_2^2 = C P C^T`` with ``A P + P A^T + B B^T = 0``; equals ``impulse_ise`` over
+    [0, inf).  ``inf`` when the error system is unstable.
+    """
+    from scipy.linalg import solve_continuous_lyapunov
+
+    err = ct.ss(plant) - ct.ss(model)
+    if err.nstates == 0:
+        return 0.0
+    if np.any(np.linalg.eigvals(err.A).real >= 0):
+        return math.inf
+    p = solve_continuous_lyapunov(err.A, -err.B @ err.B.T)
+    return float(math.sqrt(max(float((err.C @ p @ err.C.T)[0, 0]), 0.0)))
+
+
+# ---------------------------------------------------------------- the fit
+
+
+def _initial_model(init: Any, plant: ct.LTI, order: int, case: Any) -> tuple[ct.LTI, str]:
+    if init is None:
+        init = "bt-matchdc"
+    if isinstance(init, str):
+        red = get_reducer(init)
+        return red.reduce(plant, order, case=case), init
+    if isinstance(init, ct.LTI):
+        return init, "given model"
+    raise MorbenchError(
+        f"init must be a reducer name or a python-control system, got {type(init).__name__}"
+    )
+
+
+class _VarPro:
+    """Residuals of the separable problem: poles nonlinear, numerator (+ d) linear."""
+
+    def __init__(self, target, basis_fn, order, num_degree, ws, d_column, dc_gain, weight=1.0):
+        self.target = target
+        self.basis_fn = basis_fn
+        self.order = order
+        self.m = num_degree
+        self.ws = ws
+        self.d_column = d_column  # regressor of the feedthrough d (None: no d)
+        self.dc_gain = dc_gain  # None: no steady-state constraint
+        self.weight = weight
+
+    def design(self, theta):
+        den = den_from_params(theta, self.order, self.ws)
+        basis = self.basis_fn(den)  # columns for s^0..s^{r-1}
+        cols = [basis[:, : min(self.m, self.order - 1) + 1]]
+        has_d = self.m >= self.order
+        if has_d:
+            cols.append(self.d_column[:, None])
+        return den, np.hstack(cols), has_d
+
+    def solve(self, theta):
+        den, mat, has_d = self.design(theta)
+        c = g = None
+        if self.dc_gain is not None:
+            c = np.zeros((1, mat.shape[1]))
+            c[0, 0] = 1.0 / den[-1]
+            if has_d:
+                c[0, -1] = 1.0
+            g = np.array([self.dc_gain])
+        x = lsq_eq(mat * self.weight, self.target * self.weight, c, g)
+        return den, mat, x, has_d
+
+    def residual(self, theta):
+        _, mat, x, _ = self.solve(theta)
+        return (self.target - mat @ x) * self.weight
+
+    def model(self, theta) -> ct.TransferFunction:
+        den, _, x, has_d = self.solve(theta)
+        r = self.order
+        n_strict = x[:r] if not has_d else x[:-1]
+        num = np.zeros(r + 1)
+        num[r - np.arange(n_strict.size)] = n_strict  # descending: s^j at index r - j
+        if has_d:
+            num = num + x[-1] * den
+        return ct.tf(np.trim_zeros(num, "f") if np.any(num) else [0.0], den)
+
+
+def _solve(vp: _VarPro, theta0: np.ndarray, max_nfev: int, lo: Any = -25.0, hi: Any = 25.0):
+    """least_squares on the pole parameters; the bounds are widened to contain the start."""
+    lb = np.minimum(lo, theta0 - 1.0)
+    ub = np.maximum(hi, theta0 + 1.0)
+    return least_squares(
+        vp.residual,
+        theta0,
+        bounds=(lb, ub),
+        method="trf",
+        x_scale=1.0,
+        max_nfev=max_nfev,
+        xtol=1e-12,
+        ftol=1e-12,
+        gtol=1e-10,
+    )
+
+
+class TimeFit(ReducerBase):
+    """Sakr-Bahgat-style time-domain optimum: min ISE of impulse/step responses over [0, Ts].
+
+    Options: ``response`` ("impulse"/"step"; default the case's, else "step"), ``horizon``
+    (Ts; default the case's), ``steady_state`` (DC-gain constraint, default True),
+    ``num_degree`` (default r: non-strictly proper, as eq. 3.27; r-1: strictly proper),
+    ``init`` (start model: reducer name or system, default "bt-matchdc"),
+    ``n_points`` (grid, default 2001 as SER_t), ``max_nfev`` (default 400).
+    Diagnostics in ``model.info``.
+    """
+
+    name = "timefit"
+    description = "time-domain ISE optimum of impulse/step response (Sakr-Bahgat manner)"
+    needs = "plant"
+    uses_band = False
+
+    def reduce(
+        self,
+        plant: ct.LTI,
+        order: int,
+        *,
+        band: Band | None = None,
+        case: Any = None,
+        response: str | None = None,
+        horizon: float | None = None,
+        steady_state: bool = True,
+        num_degree: int | None = None,
+        init: Any = None,
+        n_points: int = 2001,
+        max_nfev: int = 400,
+        **options: Any,
+    ) -> ct.TransferFunction:
+        self.reject_options(options)
+        check_plant(plant, need_stable=True)
+        order = check_order(plant, order)
+        if response is None:
+            response = case.response if case is not None else "step"
+        if response not in ("step", "impulse"):
+            raise MorbenchError(f"response must be 'step' or 'impulse', got '{response}'")
+        if horizon is None:
+            if case is None:
+                raise MorbenchError("timefit needs a horizon Ts: pass horizon=<seconds> or a case")
+            horizon = case.horizon
+        num_degree = order if num_degree is None else num_degree
+        if isinstance(num_degree, bool) or not isinstance(num_degree, (int, np.integer)):
+            raise MorbenchError(f"num_degree must be an integer, got {num_degree!r}")
+        num_degree = int(num_degree)
+        if not 0 <= num_degree <= order:
+            raise MorbenchError(f"num_degree must be between 0 and the order {order}")
+        t = time_grid(float(horizon), int(n_points))
+        h0 = time_response(plant, response, t)
+        t0 = time.perf_counter()
+        start, start_name = _initial_model(init, plant, order, case)
+        p0 = poles(start)
+        ws = float(np.exp(np.mean(np.log(np.maximum(np.abs(p0), 1e-12)))))
+        theta0 = params_from_poles(p0, order, ws)
+        dc = complex(plant(0j)).real if steady_state else None
+        d_col = np.zeros_like(t) if response == "impulse" else np.ones_like(t)
+        vp = _VarPro(
+            h0, lambda den: basis_responses(den, t, response), order, num_degree, ws, d_col, dc
+        )
+        res0 = vp.residual(theta0)
+        sol = _solve(vp, theta0, int(max_nfev))
+        model = vp.model(sol.x)
+        ser0 = ser_db(h0, res0)
+        ser1 = ser_db(h0, sol.fun)
+        model.info = {
+            "method": "timefit",
+            "response": response,
+            "horizon": float(horizon),
+            "n_points": int(n_points),
+            "steady_state": bool(steady_state),
+            "num_degree": num_degree,
+            "init": start_name,
+            "solver": "scipy.optimize.least_squares (trf), variable projection",
+            "status": int(sol.status),
+            "message": str(sol.message),
+            "converged": bool(sol.status > 0),
+            "nfev": int(sol.nfev),
+            "cost_initial": float(0.5 * res0 @ res0),
+            "cost_final": float(sol.cost),
+            "ser_t_initial_db": ser0,
+            "ser_t_final_db": ser1,
+            "optimality": float(sol.optimality),
+            "time_s": time.perf_counter() - t0,
+            "stable": bool(np.all(poles(model).real < 0)),
+        }
+        return model
+
+
+def fit_output_error(
+    t: np.ndarray,
+    u: np.ndarray,
+    y: np.ndarray,
+    num_degree: int,
+    den_degree: int,
+    init: Any = None,
+    *,
+    max_nfev: int = 400,
+) -> ct.TransferFunction:
+    """Output-error fit ("response curve fitting", Denery 1971 §2.2) to sampled I/O data.
+
+    Minimises ``sum_k (y_k - yhat_k)^2`` where ``yhat`` is the response of
+    ``N(s)/D(s)`` (``deg N = num_degree <= den_degree = deg D``, D monic and Hurwitz by
+    construction) to ``u`` held constant between samples (zero-order hold), from rest.
+    ``t`` must be uniform.  ``init``: a start model (python-control system) or ``None``, which
+    starts from poles spread log-uniformly in [2/T, 0.5/dt] rad/s.  Returns the model with
+    ``info``; no noise model, no initial-state estimate — a simple fit.
+    """
+    t = np.asarray(t, dtype=float).reshape(-1)
+    u = np.asarray(u, dtype=float).reshape(-1)
+    y = np.asarray(y, dtype=float).reshape(-1)
+    if not (t.size == u.size == y.size) or t.size < 3:
+        raise MorbenchError("t, u and y must be 1-D arrays of the same length (at least 3)")
+    dtv = np.diff(t)
+    if np.any(dtv <= 0) or np.ptp(dtv) > 1e-6 * dtv.mean():
+        raise MorbenchError("t must be uniformly spaced and increasing; resample the data")
+    if not (isinstance(den_degree, (int, np.integer)) and den_degree >= 1):
+        raise MorbenchError(f"den_degree must be a positive integer, got {den_degree!r}")
+    if not 0 <= num_degree <= den_degree:
+        raise MorbenchError(f"num_degree must be between 0 and den_degree, got {num_degree}")
+    r = int(den_degree)
+    dt = float(dtv.mean())
+    if init is None:
+        wlo, whi = 2.0 / (t[-1] - t[0]), 0.5 / dt
+        mags = np.logspace(math.log10(wlo), math.log10(whi), r + 2)[1:-1]
+        p0 = -mags.astype(complex)
+    elif isinstance(init, ct.LTI):
+        p0 = poles(init)
+    else:
+        raise MorbenchError("init must be a python-control system or None")
+    ws = float(np.exp(np.mean(np.log(np.abs(p0)))))
+    theta0 = params_from_poles(p0, r, ws)
+    vp = _VarPro(y, lambda den: _forced_basis(den, t, u), r, int(num_degree), ws, u, None)
+    res0 = vp.residual(theta0)
+    sol = _solve(vp, theta0, int(max_nfev))
+    model = vp.model(sol.x)
+    num, den = coefficients(model)
+    model = ct.tf(num, den)
+    model.info = {
+        "method": "output-error (least_squares, variable projection, ZOH input)",
+        "status": int(sol.status),
+        "message": str(sol.message),
+        "converged": bool(sol.status > 0),
+        "nfev": int(sol.nfev),
+        "cost_initial": float(0.5 * res0 @ res0),
+        "cost_final": float(sol.cost),
+        "fit_db": ser_db(y, sol.fun),
+    }
+    return model

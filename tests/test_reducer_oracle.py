@@ -1,0 +1,106 @@
+"""oracle (reducers/oracle.py): the band-limited optimum dominates every row in its band."""
+
+import control as ct
+import pytest
+from morbench_reducers.ffpade import FFPade
+from morbench_reducers.oracle import DEFAULT_STARTS, Oracle
+
+import morbench
+from morbench.errors import MorbenchError
+from morbench.plugins import get_reducer
+from morbench.score import ser_f
+from morbench.systems import is_stable
+
+OR = Oracle()
+RUNS = [
+    ("H1", "low"),
+    ("H1", "high"),
+    ("H2", "low"),
+    ("H2", "high"),
+    ("H3", None),
+    ("H4", None),
+    ("H5", None),
+    ("H6", None),
+]
+
+
+@pytest.fixture(scope="module")
+def oracle_runs():
+    out = {}
+    for name, band in RUNS:
+        c = morbench.cases.get(name)
+        b = c.band(band)
+        out[(name, b.name)] = (
+            c,
+            b,
+            OR.reduce(c.plant, c.order, band=b, case=c, starts=DEFAULT_STARTS),
+        )
+    return out
+
+
+@pytest.mark.parametrize("run", RUNS, ids=[f"{n}-{b or 'default'}" for n, b in RUNS])
+def test_oracle_dominates_every_row(oracle_runs, run):
+    name, band = run
+    c = morbench.cases.get(name)
+    c, b, m = oracle_runs[(name, c.band(band).name)]
+    best = ser_f(c.plant, m, b)
+    assert is_stable(m) and m.info["stable"]
+    rows = {f"published:{k}": p.system for k, p in c.published.items()}
+    for r in ("bt", "bt-matchdc"):
+        rows[r] = get_reducer(r).reduce(c.plant, c.order)
+    rows["ffpade"] = FFPade().reduce(c.plant, c.order, band=b, case=c)
+    for k, sys in rows.items():
+        assert best >= ser_f(c.plant, sys, b) - 1e-6, k
+    # timefit (and every start) as scored inside the run
+    starts = {r["start"]: r for r in m.info["starts"]}
+    assert set(DEFAULT_STARTS) | {f"published:{k}" for k in c.published} <= set(starts)
+    assert all(starts[s]["ok"] for s in DEFAULT_STARTS)
+    for s in starts.values():
+        if s["ok"] and s["start_model_ser_f_db"] == s["start_model_ser_f_db"]:
+            assert best >= s["start_model_ser_f_db"] - 1e-6, s["start"]
+
+
+def test_info_counts_and_time(oracle_runs):
+    for c, b, m in oracle_runs.values():
+        info = m.info
+        assert info["n_starts"] == 4 + len(c.published) + 12
+        assert info["time_s"] > 0 and info["converged"]
+        assert info["ser_f_db"] == pytest.approx(ser_f(c.plant, m, b))
+    assert "reference, not a competitor" in OR.description
+    assert OR.uses_band
+
+
+def test_init_models_and_failing_starts_are_recorded():
+    c = morbench.cases.get("H6")
+    extra = ct.tf([1.0, -100.0], [1.0, 1.0, 50.0])
+    m = OR.reduce(
+        c.plant,
+        2,
+        band=c.band(),
+        starts=["bt", "timefit"],
+        init_models=[extra],
+        n_random=2,
+        published=False,
+    )
+    starts = {r["start"]: r for r in m.info["starts"]}
+    assert starts["init_models[0]"]["ok"]
+    assert not starts["timefit"]["ok"] and "horizon" in starts["timefit"]["note"]
+    assert m.info["n_starts"] == 4
+
+
+def test_errors():
+    c = morbench.cases.get("H3")
+    with pytest.raises(MorbenchError, match="unstable"):
+        OR.reduce(ct.tf([1.0], [1.0, -1.0, 2.0, 1.0]), 2, band=(0.1, 10.0))
+    with pytest.raises(MorbenchError, match="order"):
+        OR.reduce(c.plant, 7, case=c)
+    with pytest.raises(MorbenchError, match="num_degree"):
+        OR.reduce(c.plant, 3, case=c, num_degree=5)
+    with pytest.raises(MorbenchError, match="n_random"):
+        OR.reduce(c.plant, 3, case=c, n_random=-1)
+    with pytest.raises(MorbenchError, match="init_models"):
+        OR.reduce(c.plant, 3, case=c, starts=[], init_models=["bt"])
+    with pytest.raises(MorbenchError, match="no usable start"):
+        OR.reduce(c.plant, 3, case=c, starts=[], n_random=0, published=False)
+    with pytest.raises(MorbenchError, match="takes no option"):
+        OR.reduce(c.plant, 3, case=c, nrandom=3)
