@@ -21,6 +21,8 @@ as the package ``morbench_cases``); more folders can be added with the environme
     wb_over_pi = 10.0           #   modulating bandwidth wB / pi
     [bands]
     full = [0.1, 1e4]           # more named bands, rad/s
+    [mffm]                      # optional settings of one method (any table name)
+    fs = 200.0
     [[published]]               # published reduced models (reference rows)
     name = "BR"
     eq = "3.5"
@@ -115,6 +117,8 @@ class Case:
     bands: dict[str, tuple[float, float]]
     published: dict[str, PublishedModel]
     path: Path | None = field(default=None, compare=False)
+    #: per-method settings tables of the case file, e.g. ``[mffm]`` -> {"fs": 200.0, ...}
+    method_settings: dict[str, dict[str, Any]] = field(default_factory=dict, compare=False)
 
     @property
     def plant(self) -> ct.TransferFunction:
@@ -146,6 +150,9 @@ class Case:
         """The AWLS settings of a named band (default band when None), or None."""
         key = self.default_band if band in (None, "default") else band
         return self.awls.get(key)
+
+
+_KNOWN_TABLES = {"plants", "awls", "bands"}
 
 
 def _require(data: dict[str, Any], key: str, path: Path) -> Any:
@@ -222,6 +229,8 @@ def load_case(path: str | Path) -> Case:
         bands=bands,
         published=published,
         path=path,
+        method_settings={k: dict(v) for k, v in data.items()
+                         if isinstance(v, dict) and k not in _KNOWN_TABLES},
     )
 
 

@@ -18,7 +18,8 @@ import numpy as np
 from . import cases as cases_mod
 from .bands import parse_band
 from .errors import MorbenchError
-from .harness import computed_rows, score_row
+from .executors import map_ordered
+from .harness import grid_tasks, run_task, score_row
 from .plugins import available, get_reducer, is_available
 from .systems import system_from_spec
 
@@ -179,20 +180,24 @@ def _cmd_run(args: argparse.Namespace) -> int:
     for r in reducers:
         get_reducer(r)  # unknown reducer: fail before any work
     options = _parse_options(args.option)
-    rows: list[dict[str, Any]] = []
+    chosen, bands_by_case = [], {}
     for name in names:
         case = cases_mod.get(name, plant=args.plant)
-        if args.band == "all":
+        chosen.append(case)
+        if args.band in (None, "all"):
             bands = [case.band(b) for b in case.band_names]
         else:
             bands = [parse_band(args.band, case)]
+        bands_by_case[case.name] = bands
         if args.order is not None and not 1 <= args.order < case.plant_order:
             raise MorbenchError(
                 f"--order must be between 1 and {case.plant_order - 1} for case {case.name}, "
                 f"got {args.order}"
             )
-        for r in reducers:
-            rows += computed_rows(case, r, bands, order=args.order, options=options)
+    tasks = grid_tasks(chosen, reducers, bands_by_case, order=args.order, options=options)
+    results = map_ordered(run_task, tasks, workers=args.workers, dask=args.dask,
+                          quiet=args.quiet or args.json, desc="reducing")
+    rows = [r for rows_, _ in results for r in rows_]
     if (
         args.case
         and args.reducer
@@ -283,6 +288,56 @@ def _cmd_fit(args: argparse.Namespace) -> int:
     return 0
 
 
+def _int_list(text: str, what: str) -> list[int]:
+    if ":" in text:  # A:B -> range(A, B)
+        a, b = text.split(":", 1)
+        try:
+            return list(range(int(a), int(b)))
+        except ValueError:
+            raise MorbenchError(f"{what} must be N, A:B or a comma list, got '{text}'") from None
+    try:
+        vals = [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise MorbenchError(f"{what} must be N, A:B or a comma list, got '{text}'") from None
+    return list(range(vals[0])) if len(vals) == 1 and "," not in text else vals
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .sweep import reduction_sweep, summarize
+
+    out_path = Path(args.out) if args.out else None
+    if args.study:
+        if args.study != "shen-ch2":
+            raise MorbenchError(f"unknown study '{args.study}'; the studies are: shen-ch2")
+        from .mft.montecarlo import run_study
+
+        df = run_study(n_runs=args.runs, seed=args.seed, exact_weights=args.exact_weights,
+                       workers=args.workers, dask=args.dask, quiet=args.quiet)
+        summary = df
+    else:
+        if not (args.case and args.reducer):
+            raise MorbenchError("give --study shen-ch2, or --case and --reducer for a sweep")
+        reducers = [r.strip() for r in args.reducer.split(",") if r.strip()]
+        for r in reducers:
+            get_reducer(r)
+        try:
+            levels = [float(v) for v in args.nsr.split(",")]
+        except ValueError:
+            raise MorbenchError(f"--nsr must be comma-separated percentages, got '{args.nsr}'") \
+                from None
+        seeds = _int_list(args.seeds, "--seeds")
+        df = reduction_sweep(args.case, reducers, levels, seeds, band=args.band,
+                             workers=args.workers, dask=args.dask, quiet=args.quiet)
+        summary = summarize(df)
+    if out_path is not None:
+        out_path.parent.mkdir(parents=True, exist_ok=True)
+        df.to_csv(out_path, index=False, float_format="%.6g")
+    _emit(summary.to_dict(orient="records"), args.json,
+          summary.to_string(index=False, float_format=lambda v: f"{v:.4g}")
+          + (f"\nwrote {out_path}" if out_path else ""))
+    return 0
+
+
 def _cmd_results(args: argparse.Namespace) -> int:
     from .report import write_results
 
@@ -291,6 +346,26 @@ def _cmd_results(args: argparse.Namespace) -> int:
     )
     _emit([str(f) for f in files], args.json, f"wrote {len(files)} files under {args.out}/")
     return 0
+
+
+def _workers(text: str) -> int | None:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--workers takes a whole number, got '{text}'") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"--workers must be at least 1, got {n}")
+    return n
+
+
+def _executor_options(p: argparse.ArgumentParser, default_workers: int | None) -> None:
+    ex = p.add_mutually_exclusive_group()
+    ex.add_argument("--workers", type=_workers, default=default_workers, metavar="N",
+                    help="processes (default: " + ("one per core" if default_workers is None
+                                                    else str(default_workers)) + ")")
+    ex.add_argument("--dask", default=None, metavar="ADDRESS",
+                    help="a dask.distributed scheduler address, or 'local' for a LocalCluster")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -317,7 +392,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--case", default=None, help="case name (default: every case)")
     r.add_argument("--reducer", default=None, help="reducer name (default: every reducer)")
     r.add_argument("--order", type=int, default=None, help="reduced order (default: the case's)")
-    r.add_argument("--band", default=None, help="band name, W1:W2 in rad/s, or 'all'")
+    r.add_argument("--band", default=None,
+                   help="band name or W1:W2 in rad/s (default: every band of the case)")
     r.add_argument("--plant", default=None, help="plant variant of the case (e.g. printed)")
     r.add_argument(
         "--option",
@@ -327,6 +403,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="reducer option (value parsed as JSON when it can be); repeatable",
     )
     r.add_argument("--json", action="store_true")
+    _executor_options(r, default_workers=1)
     r.set_defaults(func=_cmd_run)
 
     d = sub.add_parser("reducers", help="list the registered reducers")
@@ -347,6 +424,21 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--json", action="store_true")
     f.set_defaults(func=_cmd_fit)
 
+    w = sub.add_parser("sweep", help="Monte Carlo sweep: noise level x seed x reducer")
+    w.add_argument("--study", default=None, help="a built-in study: shen-ch2 (Tables 2.3-2.5)")
+    w.add_argument("--runs", type=int, default=200, help="runs per noise level (study)")
+    w.add_argument("--seed", type=int, default=0, help="master seed (study)")
+    w.add_argument("--exact-weights", action="store_true", help="Lemma 4 weights (study)")
+    w.add_argument("--case", default=None)
+    w.add_argument("--reducer", default=None, help="comma-separated reducer names")
+    w.add_argument("--band", default=None, help="band name or W1:W2 (default: the case's)")
+    w.add_argument("--nsr", default="0", help="output-noise levels, %% of RMS, e.g. 0,5,10")
+    w.add_argument("--seeds", default="10", help="N (seeds 0..N-1), A:B, or a list 1,2,3")
+    w.add_argument("--out", default=None, metavar="FILE.csv", help="write every run's row")
+    w.add_argument("--json", action="store_true")
+    _executor_options(w, default_workers=None)
+    w.set_defaults(func=_cmd_sweep)
+
     from .diagnosis.cli import register
 
     register(sub)
@@ -356,6 +448,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--no-figures", action="store_true")
     g.add_argument("--no-readme", action="store_true", help="do not update the README table")
     g.add_argument("--json", action="store_true")
+    _executor_options(g, default_workers=None)
     g.set_defaults(func=_cmd_results)
     return p
 
@@ -371,6 +464,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except SystemExit as e:
         return int(e.code or 0)
+    except BrokenPipeError:  # output piped into `head` and closed: not an error of ours
+        sys.stderr.close()
+        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

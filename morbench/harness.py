@@ -6,9 +6,12 @@ on a case becomes a row with ``error`` set (and NaN scores) instead of stopping 
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from collections.abc import Iterable
+from dataclasses import dataclass
+from functools import cache
 from typing import Any
 
 import control as ct
@@ -17,11 +20,15 @@ import numpy as np
 from .bands import Band
 from .cases import Case
 from .errors import MorbenchError
+from .executors import map_ordered
 from .plugins import get_reducer
 from .score import score_model
 from .systems import coefficients, system_order
 
-__all__ = ["ROW_FIELDS", "computed_rows", "published_rows", "run_grid", "score_row"]
+__all__ = [
+    "ROW_FIELDS", "GridTask", "computed_rows", "grid_tasks", "published_rows", "run_grid",
+    "run_task", "score_row",
+]
 
 #: Column order of result tables.
 ROW_FIELDS = [
@@ -55,6 +62,31 @@ _NAN_SCORES = {
     "dc_gain_error": math.nan,
     "stable": None,
 }
+
+
+@cache
+def versions() -> str:
+    """The versions that produced a row (morbench and the numerical stack)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = []
+    for pkg in ("morbench", "numpy", "scipy", "control", "slycot"):
+        try:
+            out.append(f"{pkg} {version(pkg)}")
+        except PackageNotFoundError:  # pragma: no cover
+            out.append(f"{pkg} ?")
+    return ", ".join(out)
+
+
+def _settings(model: Any) -> str:
+    """The scalar diagnostics a reducer attached to its model (``model.info``), as JSON."""
+    info = getattr(model, "info", None)
+    if not isinstance(info, dict):
+        return ""
+    keep = {k: v for k, v in info.items()
+            if isinstance(v, (bool, int, float, str)) and not (isinstance(v, float)
+                                                              and not math.isfinite(v))}
+    return json.dumps(keep, sort_keys=True, default=str)
 
 
 def _round_list(x: np.ndarray) -> list[float]:
@@ -169,9 +201,63 @@ def computed_rows(
                 if models is not None:
                     models[(case.name, reducer.name, band.name)] = model
             row["reducer"] = reducer.name
+            row["options"] = json.dumps(options, sort_keys=True, default=str)
+            row["seed"] = int(options.get("seed", 0))
+            row["settings"] = _settings(model)
+            row["versions"] = versions()
             row["time_s"] = elapsed
             rows.append(row)
     return rows
+
+
+@dataclass(frozen=True)
+class GridTask:
+    """One reducer on one case over some bands: the unit the executors distribute."""
+
+    case: str
+    plant: str
+    reducer: str
+    bands: tuple[tuple[float, float, str], ...]
+    order: int | None = None
+    options: tuple[tuple[str, Any], ...] = ()
+
+
+def _to_wire(sys: ct.LTI) -> tuple:
+    """python-control systems do not pickle (a lambda inside); send their matrices instead."""
+    s = sys if isinstance(sys, ct.StateSpace) else ct.ss(sys)
+    return (s.A, s.B, s.C, s.D)
+
+
+def run_task(task: GridTask) -> tuple[list[dict[str, Any]], dict[tuple[str, str, str], tuple]]:
+    """Run a :class:`GridTask` (in this process or a worker); rows and the reduced models
+    (as state-space matrices; :func:`run_grid` rebuilds the systems)."""
+    from . import cases as cases_mod
+
+    case = cases_mod.get(task.case, plant=task.plant)
+    bands = [Band(w1, w2, name) for w1, w2, name in task.bands]
+    models: dict[tuple[str, str, str], ct.LTI] = {}
+    rows = computed_rows(case, task.reducer, bands, order=task.order,
+                         options=dict(task.options), models=models)
+    return rows, {k: _to_wire(m) for k, m in models.items()}
+
+
+def grid_tasks(
+    cases: Iterable[Case],
+    reducers: Iterable[str],
+    bands: dict[str, list[Band]] | None = None,
+    *,
+    order: int | None = None,
+    options: dict[str, Any] | None = None,
+) -> list[GridTask]:
+    """The tasks of a grid, in table order (case, then reducer)."""
+    opts = tuple(sorted((options or {}).items()))
+    out = []
+    reducers = list(reducers)
+    for case in cases:
+        bs = (bands or {}).get(case.name) or [case.band(b) for b in case.band_names]
+        spec = tuple((b.w1, b.w2, b.name) for b in bs)
+        out += [GridTask(case.name, case.default_plant, r, spec, order, opts) for r in reducers]
+    return out
 
 
 def run_grid(
@@ -180,17 +266,28 @@ def run_grid(
     *,
     with_published: bool = True,
     models: dict[tuple[str, str, str], ct.LTI] | None = None,
+    workers: int | None = 1,
+    dask: str | None = None,
+    quiet: bool = True,
 ) -> list[dict[str, Any]]:
     """Every band of every case: the published rows and every reducer's rows.
 
     ``models``, when given, collects the reduced systems (see :func:`computed_rows`).
+    ``workers``/``dask`` choose the executor (:func:`morbench.executors.map_ordered`); the
+    rows come back in the same order whichever is used.
     """
+    cases = list(cases)
+    results = map_ordered(run_task, grid_tasks(cases, reducers), workers=workers, dask=dask,
+                          quiet=quiet, desc="reducing")
+    by_case: dict[str, list[dict[str, Any]]] = {}
+    for rows_, models_ in results:
+        if rows_:
+            by_case.setdefault(rows_[0]["case"], []).extend(rows_)
+        if models is not None:
+            models.update({k: ct.ss(*abcd) for k, abcd in models_.items()})
     rows: list[dict[str, Any]] = []
-    reducers = list(reducers)
     for case in cases:
-        bands = [case.band(b) for b in case.band_names]
         if with_published:
-            rows += published_rows(case, bands)
-        for r in reducers:
-            rows += computed_rows(case, r, bands, models=models)
+            rows += published_rows(case, [case.band(b) for b in case.band_names])
+        rows += by_case.get(case.name, [])
     return rows

@@ -62,6 +62,8 @@ class ReducerBase:
     needs: ClassVar[str] = "plant"
     #: True when the model depends on the band (the harness then reduces once per band).
     uses_band: ClassVar[bool] = False
+    #: True for reducers that synthesize data: they take ``seed`` and ``output_nsr`` options.
+    seeded: ClassVar[bool] = False
 
     def reject_options(self, options: dict[str, Any]) -> None:
         """Refuse options this reducer does not know, instead of silently ignoring a typo."""

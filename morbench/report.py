@@ -285,6 +285,9 @@ def write_results(
     reducers: Iterable[str] | None = None,
     figures: bool = True,
     readme: str | Path | None = "README.md",
+    workers: int | None = 1,
+    dask: str | None = None,
+    quiet: bool = True,
 ) -> list[Path]:
     """Regenerate every table and figure under ``out``; return the files written."""
     out = Path(out)
@@ -292,7 +295,8 @@ def write_results(
     chosen = [cases_mod.get(n) for n in (case_names or cases_mod.names())]
     reducer_names = sorted(reducers or [n for n in available() if is_available(get_reducer(n))])
     models: dict[tuple[str, str, str], Any] = {}
-    rows = run_grid(chosen, reducer_names, models=models)
+    rows = run_grid(chosen, reducer_names, models=models, workers=workers, dask=dask,
+                    quiet=quiet)
     df = _add_oracle_gap(pd.DataFrame(rows))
     written: list[Path] = []
     table_cols = [c for c in ROW_FIELDS if c in df.columns]
@@ -322,7 +326,8 @@ def write_results(
                     plot_models(case, shown, band, out / "figures" / f"{case.name}-{band_name}.png")
                 )
     p = out / "all.csv"
-    df[table_cols].to_csv(p, index=False, float_format="%.6g")
+    extra = [c for c in ("seed", "options", "settings", "versions") if c in df.columns]
+    df[table_cols + extra].to_csv(p, index=False, float_format="%.6g")
     written.append(p)
     timings = df[df["kind"] == "computed"].drop_duplicates(["case", "model", "time_s"])
     p = out / "timings.csv"

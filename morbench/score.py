@@ -16,6 +16,7 @@ A model identical to its plant has zero error and an SER of ``+inf`` (returned a
 from __future__ import annotations
 
 import math
+import warnings
 from typing import Literal
 
 import control as ct
@@ -48,10 +49,13 @@ def ser_db(reference: np.ndarray, error: np.ndarray) -> float:
 
     ``inf`` when the error is exactly zero, ``-inf`` when it overflows, ``nan`` if undefined.
     """
-    num = float(np.linalg.norm(reference))
-    den = float(np.linalg.norm(error))
-    if math.isnan(den) or math.isnan(num):
+    with np.errstate(all="ignore"):
+        num = float(np.linalg.norm(reference))
+        den = float(np.linalg.norm(error))
+    if math.isnan(num):
         return math.nan
+    if math.isnan(den):  # the model's response overflowed to inf - inf
+        return -math.inf
     if math.isinf(den):  # e.g. an unstable model's response overflowed
         return -math.inf
     if den == 0.0:
@@ -128,15 +132,18 @@ def time_response(sys: ct.LTI, kind: Response, t: np.ndarray) -> np.ndarray:
     response the Dirac part ``D delta(t)`` of a non-strictly-proper model is left out: its L2 norm
     is infinite, and the thesis (Fig. 3.20) compares the regular parts.
     """
+    if kind not in ("step", "impulse"):
+        raise MorbenchError(f"response must be 'step' or 'impulse', got '{kind}'")
     s = as_ss(sys)
-    if kind == "step":
-        return np.asarray(ct.step_response(s, T=t).outputs, dtype=float).reshape(-1)
-    if kind == "impulse":
+    # an unstable model's response may overflow: that is a score (-inf dB), not a warning
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        if kind == "step":
+            return np.asarray(ct.step_response(s, T=t).outputs, dtype=float).reshape(-1)
         s0 = ct.ss(s.A, s.B, s.C, np.zeros_like(s.D))
         if s0.nstates == 0:
             return np.zeros_like(t)
         return np.asarray(ct.impulse_response(s0, T=t).outputs, dtype=float).reshape(-1)
-    raise MorbenchError(f"response must be 'step' or 'impulse', got '{kind}'")
 
 
 def ser_t(

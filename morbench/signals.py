@@ -45,6 +45,21 @@ def time_vector(fs: float, n_samples: int) -> np.ndarray:
     return np.arange(int(n_samples) + 1) / float(fs)
 
 
+def add_output_noise(y: np.ndarray, nsr_percent: float, seed: int | None = 0) -> np.ndarray:
+    """``y`` plus white Gaussian noise of RMS ``nsr_percent`` % of ``y``'s RMS (a new array).
+
+    The noise stream is ``SeedSequence([seed, 1])``, independent of the excitation's.
+    """
+    if not (np.isfinite(nsr_percent) and nsr_percent >= 0):
+        raise MorbenchError(f"the noise level must be a percentage >= 0, got {nsr_percent}")
+    y = np.asarray(y, dtype=float)
+    if nsr_percent == 0:
+        return y.copy()
+    rng = np.random.default_rng(np.random.SeedSequence([0 if seed is None else seed, 1]))
+    rms = float(np.sqrt(np.mean(y**2)))
+    return y + nsr_percent / 100.0 * rms * rng.standard_normal(y.shape)
+
+
 def gaussian(n: int, seed: int | None = 0, std: float = 1.0) -> np.ndarray:
     """A seeded white Gaussian random sequence (numpy's PCG64 generator)."""
     return std * np.random.default_rng(seed).standard_normal(int(n))

@@ -30,6 +30,7 @@ _REDUCTION_KEYS = {
     "settle",
     "oversample",
     "stable",
+    "output_nsr",
 }
 _ESTIMATOR_KEYS = {
     "mod_order",
@@ -68,6 +69,7 @@ class _MFTReducer(ReducerBase):
     method: ClassVar[str] = "awls"
     needs = "plant"
     uses_band = True
+    seeded = True
 
     def reduce(
         self,

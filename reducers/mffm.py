@@ -12,10 +12,13 @@ Two steps, as Shen describes Pan's scheme [26]:
    iterations (:func:`morbench.rational.sk_fit`) with sample weights ``|U_m|^2`` (the
    estimate's reliability: where the input put energy).
 
-Data: the same synthesized record as the AWLS reducers (the case's thesis Fs, N, wB for a
-thesis band, else derived from the band; white Gaussian excitation, seed 0, exact FOH
-simulation).  Pan himself used 8 s at 200 Hz; we give MFFM the AWLS data budget so that the two
-MFT methods are compared on equal data.  No stability enforcement: reported, never hidden.
+Data: the case's ``[mffm]`` settings when it has them (H1, H2: Pan's own 8 s at 200 Hz), else
+the same record length and rate as the AWLS reducers (the case's thesis Fs, N for a thesis
+band, else derived from the band); wB from the band.  Excitation: a random-phase multisine at
+the modulating lines in periodic steady state (seed 0), simulated exactly: the nonparametric
+step needs energy at every line, and with one white-noise record the ratio Y_m/U_m is poor
+wherever U_m nearly cancels (H1 low: 9 dB with Gaussian input against 25 dB with the
+multisine).  No stability enforcement: reported, never hidden.
 Options: ``fs``, ``n_samples``, ``wb``, ``num_degree``, ``mod_order`` (p, default r),
 ``excitation``, ``seed``, ``iterations`` (SK, default 50), ``weighting`` (``"input"`` or
 ``"uniform"``).
@@ -23,6 +26,7 @@ Options: ``fs``, ``n_samples``, ``wb``, ``num_degree``, ``mod_order`` (p, defaul
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import control as ct
@@ -35,6 +39,7 @@ from morbench.mft.modulation import modulated_derivatives, modulation_grid
 from morbench.mft.reduction import synthesize_io
 from morbench.plugins import ReducerBase
 from morbench.rational import sk_fit
+from morbench.signals import add_output_noise
 from morbench.systems import check_plant, is_stable, system_order
 
 __all__ = ["MFFM", "mft_frequency_response"]
@@ -60,6 +65,7 @@ class MFFM(ReducerBase):
     description = "MFFM (Pan): nonparametric MFT frequency response + weighted rational fit"
     needs = "plant"
     uses_band = True
+    seeded = True
 
     def reduce(
         self,
@@ -76,16 +82,22 @@ class MFFM(ReducerBase):
             raise MorbenchError(f"order must be between 1 and {n - 1} for this plant, got {order}")
         options = dict(options)
         band = band if band is not None else (case.band() if case is not None else None)
+        budget = (getattr(case, "method_settings", {}) or {}).get("mffm", {})
+        if budget and band is not None and band.w2 < 0.5 * math.pi * float(budget["fs"]):
+            for k, v in budget.items():  # the case's MFFM data (Pan's, for H1 and H2), when
+                options.setdefault(k, v)  # its Nyquist rate covers the band with margin
         s = resolve_settings(band, case, options)
         p = int(options.pop("mod_order", order))
         excitation = options.pop("excitation", "multisine")
         seed = int(options.pop("seed", 0))
         iterations = int(options.pop("iterations", 50))
         weighting = options.pop("weighting", "input")
+        output_nsr = float(options.pop("output_nsr", 0.0))
         self.reject_options(options)
         if weighting not in ("input", "uniform"):
             raise MorbenchError(f"weighting must be 'input' or 'uniform', got '{weighting}'")
         t, u, y = synthesize_io(plant, s, p, excitation, seed, "foh", None, 8)
+        y = add_output_noise(y, output_nsr, seed)
         w, h, mag_u = mft_frequency_response(t, u, y, s.w0, s.M, p)
         lo, hi = (band.w1, band.w2) if band is not None else (w[0], w[-1])
         keep = (w >= lo * (1 - 1e-9)) & (w <= hi * (1 + 1e-9))

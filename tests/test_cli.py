@@ -79,10 +79,15 @@ def test_identical_model_scores_null_ser_in_json(capsys):
 
 
 def test_run_rows(capsys):
-    code, out, _ = run(capsys, "run", "--case", "H3", "--reducer", "bt-matchdc", "--json")
+    code, out, _ = run(capsys, "run", "--case", "H3", "--reducer", "bt-matchdc", "--band",
+                       "default", "--json")
     assert code == 0
     rows = json.loads(out)
     assert len(rows) == 1 and RUN_FIELDS <= set(rows[0])
+    assert {"seed", "options", "settings", "versions"} <= set(rows[0])
+    assert "control" in rows[0]["versions"]
+    code, out, _ = run(capsys, "run", "--case", "H3", "--reducer", "bt-matchdc", "--json")
+    assert [r["band_name"] for r in json.loads(out)] == ["default", "full"]  # every band
     assert rows[0]["order"] == 3 and rows[0]["stable"] is True
     code, out, _ = run(
         capsys, "run", "--case", "H1", "--reducer", "bt", "--band", "all", "--order", "2", "--json"

@@ -386,6 +386,15 @@ def diagnose(
                         if abs(g0.imag) < 1e-9 else None
             if kind == "lag":
                 params["time_constant"] = 1.0 / params["pole"]
+            if kind == "offset":  # the residual of the given model hides a bias its free
+                # initial state absorbed; the fitted bias and its standard error do not
+                sd = res.uncertainty.get("offset.output")
+                if (text.startswith("no constant offset") and sd and math.isfinite(sd)
+                        and sd > 0 and abs(params["output"]) > 3 * sd):
+                    text = (f"constant output offset of {_fmt(params['output'])} "
+                            f"+/- {_fmt(sd)} once fitted with a free initial state "
+                            f"(t = {params['output'] / sd:.0f}); the given model's residual "
+                            f"hides it ({text})")
             summ = _fit_summary(res, y, dt, blist, ref_ser)
             cands.append({
                 "kind": kind,

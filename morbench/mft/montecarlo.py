@@ -160,6 +160,28 @@ def crlb(exp: Experiment, sigma: float) -> np.ndarray:
     return np.linalg.inv(F)
 
 
+def _level_estimates(task: tuple) -> tuple[dict[str, np.ndarray], int | None, float | None]:
+    """All runs of one NSR level (a task for :func:`morbench.executors.map_ordered`)."""
+    level, ss, n_runs, methods, wb, mod_order, exact_weights, quadrature, n_samples = task
+    exp = make_experiment(n_samples=n_samples)
+    rng = np.random.default_rng(ss)
+    sig = exp.sigma(level)
+    est = {m: np.full((n_runs, 3), np.nan) for m in methods}
+    M_used = w0_used = None
+    for r in range(n_runs):
+        y = exp.y + sig * rng.standard_normal(exp.t.size)
+        for m in methods:
+            try:
+                res = mft_estimate(exp.t, exp.u, y, 2, method=m, num_degree=0, wb=wb,
+                                   mod_order=mod_order, exact_weights=exact_weights,
+                                   quadrature=quadrature)
+            except MorbenchError:
+                continue
+            est[m][r] = res.theta
+            M_used, w0_used = res.M, res.w0
+    return est, M_used, w0_used
+
+
 def run_study(
     n_runs: int = 200,
     seed: int = 0,
@@ -171,8 +193,14 @@ def run_study(
     exact_weights: bool = False,
     quadrature: str = "gregory",
     n_samples: int = 257,
+    workers: int | None = 1,
+    dask: str | None = None,
+    quiet: bool = True,
 ) -> pd.DataFrame:
     """Run the §2.4.1 Monte Carlo study.
+
+    ``workers``/``dask`` spread the NSR levels over processes or a Dask cluster
+    (:func:`morbench.executors.map_ordered`); the result is the same either way.
 
     Every noisy record is passed to all methods (as in the thesis).  Noise is
     drawn from ``numpy.random.default_rng(SeedSequence(seed).spawn(...))``,
@@ -200,32 +228,20 @@ def run_study(
     exp = make_experiment(n_samples=n_samples)
     wb = 2.0 * np.pi * fb
     streams = np.random.SeedSequence(seed).spawn(len(nsr))
+    tasks = [
+        (level, ss, n_runs, tuple(methods), wb, mod_order, exact_weights, quadrature, n_samples)
+        for level, ss in zip(nsr, streams, strict=True)
+    ]
+    from ..executors import map_ordered
+
+    done = map_ordered(_level_estimates, tasks, workers=workers, dask=dask, quiet=quiet,
+                       desc="Monte Carlo")
     rows = []
     M_used = w0_used = None
-    for level, ss in zip(nsr, streams, strict=True):
-        rng = np.random.default_rng(ss)
+    for level, (est, m_used, w_used) in zip(nsr, done, strict=True):
         sig = exp.sigma(level)
-        est = {m: np.full((n_runs, 3), np.nan) for m in methods}
-        for r in range(n_runs):
-            y = exp.y + sig * rng.standard_normal(exp.t.size)
-            for m in methods:
-                try:
-                    res = mft_estimate(
-                        exp.t,
-                        exp.u,
-                        y,
-                        2,
-                        method=m,
-                        num_degree=0,
-                        wb=wb,
-                        mod_order=mod_order,
-                        exact_weights=exact_weights,
-                        quadrature=quadrature,
-                    )
-                except MorbenchError:
-                    continue
-                est[m][r] = res.theta
-                M_used, w0_used = res.M, res.w0
+        M_used = m_used if m_used is not None else M_used
+        w0_used = w_used if w_used is not None else w0_used
         C = np.diag(crlb(exp, sig))
         for m in methods:
             v = est[m][~np.isnan(est[m][:, 0])]

@@ -24,6 +24,7 @@ import numpy as np
 
 from ..errors import MorbenchError
 from ..signals import (
+    add_output_noise,
     gaussian,
     multisine_phases,
     periodic_multisine,
@@ -137,24 +138,27 @@ def reduce_plant(
     settle: int | None = None,
     oversample: int = 8,
     stable: bool = True,
+    output_nsr: float = 0.0,
     **estimator_options: Any,
 ) -> tuple[ct.TransferFunction, MFTResult]:
     """Reduce ``plant`` to ``order`` by LS/WLS/AWLS-MFT on synthesized data.
 
     Returns the model and the estimator's :class:`~morbench.mft.estimate.MFTResult`.
-    ``stable=True`` (default for reduction) applies Algorithm 3.
+    ``stable=True`` (default for reduction) applies Algorithm 3.  ``output_nsr`` adds white
+    output noise (percent of the output's RMS; :func:`morbench.signals.add_output_noise`) to
+    the synthesized record, for noise sweeps.
     """
     with single_threaded_blas():
         return _reduce_plant(plant, order, settings, method=method, source=source,
                              excitation=excitation, seed=seed, discretization=discretization,
                              settle=settle, oversample=oversample, stable=stable,
-                             **estimator_options)
+                             output_nsr=output_nsr, **estimator_options)
 
 
 def _reduce_plant(
     plant: ct.LTI, order: int, settings: MFTSettings, *, method: str, source: str,
     excitation: str, seed: int, discretization: str, settle: int | None, oversample: int,
-    stable: bool, **estimator_options: Any,
+    stable: bool, output_nsr: float, **estimator_options: Any,
 ) -> tuple[ct.TransferFunction, MFTResult]:
     check_plant(plant)
     p = int(estimator_options.get("mod_order") or order)
@@ -168,6 +172,8 @@ def _reduce_plant(
         t, u, y = _freq_data(h, settings, lines, excitation, seed)
     else:
         raise MorbenchError(f"source must be 'io' or 'freq', got '{source}'")
+    if output_nsr:
+        y = add_output_noise(y, output_nsr, seed)
     if settings.num_degree is not None:
         estimator_options.setdefault("num_degree", settings.num_degree)
     res = mft_estimate(

@@ -1,0 +1,78 @@
+"""Monte Carlo sweeps: noise level x seed x reducer, on the same executors as the grid.
+
+* :func:`reduction_sweep` — reduce a case with each reducer from data synthesized with each
+  excitation seed and output-noise level (option ``output_nsr`` of the data-driven reducers),
+  and score every model; a summary per reducer and level.
+* :func:`morbench.mft.montecarlo.run_study` — Shen's chapter-2 study (Tables 2.3-2.5),
+  parallel over noise levels.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import pandas as pd
+
+from . import cases as cases_mod
+from .bands import Band
+from .executors import map_ordered
+from .harness import computed_rows
+from .plugins import get_reducer
+
+__all__ = ["reduction_sweep", "summarize"]
+
+
+def _reduction_task(task: tuple[str, str, str, tuple[float, float, str], float, int]) -> dict:
+    case_name, plant, reducer, (w1, w2, bname), nsr, seed = task
+    case = cases_mod.get(case_name, plant=plant)
+    seeded = bool(getattr(get_reducer(reducer), "seeded", False))
+    options: dict[str, Any] = {}
+    if seeded:
+        options["seed"] = seed
+        if nsr:
+            options["output_nsr"] = nsr
+    row = computed_rows(case, reducer, [Band(w1, w2, bname)], options=options)[0]
+    row["nsr_percent"] = nsr
+    row["seed"] = seed
+    if not seeded:
+        row["note"] = (row["note"] + "; " if row["note"] else "") + (
+            "deterministic, from the plant: seed and noise do not apply (reference)")
+    return row
+
+
+def reduction_sweep(
+    case: str,
+    reducers: Sequence[str],
+    nsr: Sequence[float],
+    seeds: Sequence[int],
+    *,
+    band: str | None = None,
+    plant: str | None = None,
+    workers: int | None = 1,
+    dask: str | None = None,
+    quiet: bool = True,
+) -> pd.DataFrame:
+    """One row per (reducer, noise level, seed), in that order."""
+    c = cases_mod.get(case, plant=plant)
+    b = c.band(band)
+    tasks = [(c.name, c.default_plant, r, (b.w1, b.w2, b.name), float(level), int(s))
+             for r in reducers for level in nsr for s in seeds]
+    rows = map_ordered(_reduction_task, tasks, workers=workers, dask=dask, quiet=quiet,
+                       desc="sweep")
+    df = pd.DataFrame(rows)
+    cols = ["case", "model", "band_name", "w1", "w2", "nsr_percent", "seed", "ser_f_db",
+            "ser_t_db", "hinf_error", "stable", "note"]
+    return df[cols]
+
+
+def summarize(df: pd.DataFrame) -> pd.DataFrame:
+    """Mean, standard deviation and worst SER per reducer and noise level."""
+    g = df.groupby(["model", "nsr_percent"], sort=False)
+    out = g.agg(
+        runs=("ser_f_db", "size"),
+        ser_f_mean=("ser_f_db", "mean"), ser_f_std=("ser_f_db", "std"),
+        ser_f_min=("ser_f_db", "min"), ser_t_mean=("ser_t_db", "mean"),
+        stable_fraction=("stable", lambda s: float(pd.Series(s, dtype=float).mean())),
+    )
+    return out.reset_index()

@@ -1,0 +1,51 @@
+"""A reducer from a separately installed package, found through the entry point."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+FIXTURE = Path(__file__).parent / "fixtures" / "thirdparty"
+
+
+@pytest.fixture(scope="module")
+def installed(tmp_path_factory):
+    target = tmp_path_factory.mktemp("site")
+    proc = subprocess.run(
+        [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation",
+         "--target", str(target), str(FIXTURE)],
+        capture_output=True, text=True, check=False,
+    )
+    if proc.returncode != 0:
+        pytest.fail(f"could not install the fixture package: {proc.stderr[-2000:]}")
+    env = dict(os.environ, PYTHONPATH=str(target) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    return env
+
+
+def _morbench(env, *args):
+    return subprocess.run([sys.executable, "-m", "morbench.cli", *args], capture_output=True,
+                          text=True, check=False, env=env)
+
+
+def test_third_party_reducer_is_listed_and_runs(installed):
+    proc = _morbench(installed, "reducers", "--json")
+    assert proc.returncode == 0, proc.stderr
+    names = {r["name"]: r for r in json.loads(proc.stdout)}
+    assert "modal" in names and names["modal"]["available"]
+    proc = _morbench(installed, "run", "--case", "H3", "--reducer", "modal", "--band", "default",
+                     "--json")
+    assert proc.returncode == 0, proc.stderr
+    (row,) = json.loads(proc.stdout)
+    assert row["reducer"] == "modal" and row["order"] == 3
+    assert row["dc_gain_error"] < 1e-9  # its DC correction
+    assert row["ser_f_db"] > 3.0
+
+
+def test_without_the_package_the_reducer_is_unknown():
+    proc = subprocess.run([sys.executable, "-m", "morbench.cli", "run", "--case", "H3",
+                           "--reducer", "modal"], capture_output=True, text=True, check=False)
+    assert proc.returncode == 2
+    assert "unknown reducer 'modal'" in proc.stderr
