@@ -11,7 +11,7 @@ from .errors import MorbenchError, UnknownNameError
 if TYPE_CHECKING:  # pragma: no cover
     from .cases import Case
 
-__all__ = ["Band", "parse_band"]
+__all__ = ["Band", "parse_band", "resolve_band"]
 
 
 @dataclass(frozen=True)
@@ -84,3 +84,16 @@ def parse_band(spec: str | Band | tuple[float, float] | None, case: Case | None 
         )
     w1, w2 = bands[key]
     return Band(w1, w2, key)
+
+
+def resolve_band(band: Band | str | tuple[float, float] | None, case: Case | None,
+                 reducer: str = "this reducer") -> Band:
+    """The band a band-aware reducer works in: the one passed, else the case's default band."""
+    if band is not None:
+        return parse_band(band, case)
+    if case is not None:
+        return case.band("default")
+    raise MorbenchError(
+        f"{reducer} is band-aware and needs a band: pass band=W1:W2 (or a case, whose default "
+        "band is used)"
+    )

@@ -46,35 +46,18 @@ import control as ct
 
 from .bands import Band, parse_band
 from .errors import MorbenchError, UnknownNameError
+from .mft.reduction import MFTSettings
 from .systems import check_plant, tf_from_spec
 
 __all__ = ["AwlsSettings", "Case", "PublishedModel", "get", "names", "all_cases"]
 
 
 @dataclass(frozen=True)
-class AwlsSettings:
-    """The thesis' AWLS/MFT settings for one band (Shen §3.2)."""
+class AwlsSettings(MFTSettings):
+    """The thesis' AWLS/MFT settings for one band (Shen §3.2): Fs, N, wB; w0 and M derived."""
 
-    name: str
-    fs: float
-    n_samples: int
-    wb: float
-    num_degree: int | None = None
+    name: str = ""
     eq: str = ""
-
-    @property
-    def w0(self) -> float:
-        """Resolving frequency w0 = 2*pi*Fs/N (rad/s)."""
-        return 2.0 * math.pi * self.fs / self.n_samples
-
-    @property
-    def M(self) -> int:
-        """Maximum modulating index M = floor(wB / w0)."""
-        return int(math.floor(self.wb / self.w0 + 1e-9))
-
-    @property
-    def duration(self) -> float:
-        return self.n_samples / self.fs
 
 
 @dataclass(frozen=True)
@@ -183,6 +166,7 @@ def load_case(path: str | Path) -> Case:
             n_samples=int(v["n_samples"]),
             wb=float(v["wb_over_pi"]) * math.pi if "wb_over_pi" in v else float(v["wb"]),
             num_degree=v.get("num_degree"),
+            origin=f"thesis ({v.get('eq', '')})",
             eq=str(v.get("eq", "")),
         )
         for k, v in data.get("awls", {}).items()

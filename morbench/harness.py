@@ -24,6 +24,7 @@ from .executors import map_ordered
 from .plugins import get_reducer
 from .score import score_model
 from .systems import coefficients, system_order
+from .threads import single_threaded_blas
 
 __all__ = [
     "ROW_FIELDS", "GridTask", "computed_rows", "grid_tasks", "published_rows", "run_grid",
@@ -236,8 +237,11 @@ def run_task(task: GridTask) -> tuple[list[dict[str, Any]], dict[tuple[str, str,
     case = cases_mod.get(task.case, plant=task.plant)
     bands = [Band(w1, w2, name) for w1, w2, name in task.bands]
     models: dict[tuple[str, str, str], ct.LTI] = {}
-    rows = computed_rows(case, task.reducer, bands, order=task.order,
-                         options=dict(task.options), models=models)
+    # one BLAS thread everywhere: the same sums in the same order whatever the executor (a
+    # Dask worker runs single-threaded BLAS, a serial run would not), so tables are identical
+    with single_threaded_blas():
+        rows = computed_rows(case, task.reducer, bands, order=task.order,
+                             options=dict(task.options), models=models)
     return rows, {k: _to_wire(m) for k, m in models.items()}
 
 

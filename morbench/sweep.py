@@ -19,6 +19,7 @@ from .bands import Band
 from .executors import map_ordered
 from .harness import computed_rows
 from .plugins import get_reducer
+from .threads import single_threaded_blas
 
 __all__ = ["reduction_sweep", "summarize"]
 
@@ -32,7 +33,8 @@ def _reduction_task(task: tuple[str, str, str, tuple[float, float, str], float, 
         options["seed"] = seed
         if nsr:
             options["output_nsr"] = nsr
-    row = computed_rows(case, reducer, [Band(w1, w2, bname)], options=options)[0]
+    with single_threaded_blas():  # executor-independent results (see harness.run_task)
+        row = computed_rows(case, reducer, [Band(w1, w2, bname)], options=options)[0]
     row["nsr_percent"] = nsr
     row["seed"] = seed
     if not seeded:

@@ -23,6 +23,7 @@ from .errors import MorbenchError
 __all__ = [
     "as_ss",
     "as_tf",
+    "check_order",
     "check_plant",
     "coefficients",
     "is_stable",
@@ -173,6 +174,18 @@ def system_order(sys: ct.LTI) -> int:
     if isinstance(sys, ct.StateSpace):
         return int(sys.nstates)
     return int(coefficients(sys)[1].size - 1)
+
+
+def check_order(plant: ct.LTI, order: Any) -> int:
+    """Validate a reduction order, ``1 <= order < plant order``, and return it as an int."""
+    n = system_order(plant)
+    if isinstance(order, bool) or not isinstance(order, int | np.integer):
+        raise MorbenchError(f"order must be an integer between 1 and {n - 1}, got {order!r}")
+    if not 1 <= int(order) < n:
+        raise MorbenchError(
+            f"order must be between 1 and {n - 1} for this {n}-state plant, got {order}"
+        )
+    return int(order)
 
 
 def check_plant(sys: ct.LTI, *, need_stable: bool = True) -> None:

@@ -43,7 +43,7 @@ from typing import Any
 import control as ct
 import numpy as np
 
-from morbench.bands import Band
+from morbench.bands import Band, resolve_band
 from morbench.errors import MorbenchError
 from morbench.plugins import ReducerBase
 from morbench.score import frequency_grid, frequency_response
@@ -286,7 +286,6 @@ class AAAReducer(ReducerBase):
             "max_candidates",
         }
         self.reject_options({k: v for k, v in options.items() if k not in known})
-        from morbench_reducers.flbt import _resolve_band
 
-        b = _resolve_band(band, case, self.name)
+        b = resolve_band(band, case, self.name)
         return aaa_reduce(plant, order, b, **options)

@@ -20,7 +20,7 @@ from morbench.bands import Band
 from morbench.errors import MorbenchError
 from morbench.mft.reduction import MFTSettings, info_dict, reduce_plant, settings_for_band
 from morbench.plugins import ReducerBase
-from morbench.systems import check_plant, system_order
+from morbench.systems import check_order, check_plant
 
 _REDUCTION_KEYS = {
     "source",
@@ -48,8 +48,7 @@ def resolve_settings(band: Band | None, case: Any, options: dict[str, Any]) -> M
     """The settings for this band: explicit options > the case's thesis settings > derived."""
     s: MFTSettings | None = None
     if case is not None and band is not None and band.name in getattr(case, "awls", {}):
-        a = case.awls[band.name]
-        s = MFTSettings(a.fs, a.n_samples, a.wb, a.num_degree, origin=f"thesis ({a.eq})")
+        s = case.awls[band.name]
     elif band is not None:
         s = settings_for_band(band.w1, band.w2)
     explicit = {k: options.pop(k) for k in ("fs", "n_samples", "wb", "num_degree") if k in options}
@@ -81,9 +80,7 @@ class _MFTReducer(ReducerBase):
         **options: Any,
     ) -> ct.TransferFunction:
         check_plant(plant)
-        n = system_order(plant)
-        if not 1 <= order < n:
-            raise MorbenchError(f"order must be between 1 and {n - 1} for this plant, got {order}")
+        order = check_order(plant, order)
         options = dict(options)  # never modify the caller's dict
         settings = resolve_settings(band, case, options)
         unknown = set(options) - _REDUCTION_KEYS - _ESTIMATOR_KEYS

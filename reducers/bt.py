@@ -15,7 +15,7 @@ import control as ct
 from morbench.bands import Band
 from morbench.errors import MorbenchError
 from morbench.plugins import ReducerBase
-from morbench.systems import as_ss, check_plant, is_stable, poles, system_order
+from morbench.systems import as_ss, check_order, check_plant, is_stable, poles
 
 
 def _balred(plant: ct.LTI, order: int, method: str, allow_unstable: bool) -> ct.StateSpace:
@@ -27,11 +27,7 @@ def _balred(plant: ct.LTI, order: int, method: str, allow_unstable: bool) -> ct.
             "needs a stable plant. Pass allow_unstable=True to keep the unstable part exactly "
             "and reduce the stable part (SLICOT's stable/unstable split)"
         )
-    n = system_order(plant)
-    if not 1 <= order < n:
-        raise MorbenchError(
-            f"order must be between 1 and {n - 1} for this {n}-state plant, got {order}"
-        )
+    order = check_order(plant, order)
     sys = as_ss(plant)
     try:
         red = ct.balred(sys, order, method=method)

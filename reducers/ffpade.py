@@ -40,12 +40,12 @@ from typing import Any
 import control as ct
 import numpy as np
 
-from morbench.bands import Band, parse_band
+from morbench.bands import Band, resolve_band
 from morbench.errors import MorbenchError
 from morbench.plugins import ReducerBase
 from morbench.rational import lsq_eq, sk_fit
 from morbench.score import frequency_grid, frequency_response
-from morbench.systems import check_plant, coefficients, system_order
+from morbench.systems import check_order, check_plant, coefficients
 
 __all__ = ["FFPade", "lsq_eq", "taylor_coefficients"]
 
@@ -71,28 +71,6 @@ def taylor_coefficients(sys: ct.LTI, k: int) -> np.ndarray:
             acc -= d[j] * c[i - j]
         c[i] = acc / d[0]
     return c
-
-
-def _resolve_band(band: Any, case: Any) -> Band:
-    if band is None and case is not None:
-        return case.band()
-    if band is None:
-        raise MorbenchError(
-            "this reducer fits a frequency band; pass band=(w1, w2) or a case with a default band"
-        )
-    return parse_band(band, case) if isinstance(band, str) else parse_band(band)
-
-
-def check_order(plant: ct.LTI, order: Any) -> int:
-    """Validate ``1 <= order < plant order`` and return it as an int."""
-    n = system_order(plant)
-    if isinstance(order, bool) or not isinstance(order, (int, np.integer)):
-        raise MorbenchError(f"order must be an integer between 1 and {n - 1}, got {order!r}")
-    if not 1 <= int(order) < n:
-        raise MorbenchError(
-            f"order must be between 1 and {n - 1} for this {n}-state plant, got {order}"
-        )
-    return int(order)
 
 
 def ffpade_fit(
@@ -186,7 +164,7 @@ class FFPade(ReducerBase):
         self.reject_options(options)
         check_plant(plant, need_stable=False)
         order = check_order(plant, order)
-        b = _resolve_band(band, case)
+        b = resolve_band(band, case, "ffpade")
         model, info = ffpade_fit(
             plant,
             order,

@@ -83,7 +83,7 @@ import numpy as np
 import scipy.linalg as sla
 import slycot
 
-from morbench.bands import Band, parse_band
+from morbench.bands import Band, resolve_band
 from morbench.errors import MorbenchError
 from morbench.plugins import ReducerBase
 from morbench.systems import as_ss, check_plant, system_order
@@ -305,17 +305,6 @@ def flbt_reduce(
     return ct.ss(*_project(a, b, c, d, t, w, residualize=matchdc))
 
 
-def _resolve_band(band: Band | None, case: Any, name: str) -> Band:
-    if band is not None:
-        return parse_band(band)
-    if case is not None:
-        return case.band("default")
-    raise MorbenchError(
-        f"reducer '{name}' is band-aware and needs a band: pass band=W1:W2 (or a case, whose "
-        "default band is used)"
-    )
-
-
 class FrequencyLimitedBT(ReducerBase):
     """Frequency-limited balanced truncation (Gawronski-Juang 1990) in the band passed in.
 
@@ -340,7 +329,7 @@ class FrequencyLimitedBT(ReducerBase):
         **options: Any,
     ) -> ct.StateSpace:
         self.reject_options(options)
-        b = _resolve_band(band, case, self.name)
+        b = resolve_band(band, case, self.name)
         return flbt_reduce(plant, order, b.w1, b.w2, matchdc=self._matchdc, gramians=gramians)
 
 

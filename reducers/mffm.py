@@ -40,7 +40,7 @@ from morbench.mft.reduction import synthesize_io
 from morbench.plugins import ReducerBase
 from morbench.rational import sk_fit
 from morbench.signals import add_output_noise
-from morbench.systems import check_plant, is_stable, system_order
+from morbench.systems import check_order, check_plant, is_stable
 
 __all__ = ["MFFM", "mft_frequency_response"]
 
@@ -77,9 +77,7 @@ class MFFM(ReducerBase):
         **options: Any,
     ) -> ct.TransferFunction:
         check_plant(plant)
-        n = system_order(plant)
-        if not 1 <= order < n:
-            raise MorbenchError(f"order must be between 1 and {n - 1} for this plant, got {order}")
+        order = check_order(plant, order)
         options = dict(options)
         band = band if band is not None else (case.band() if case is not None else None)
         budget = (getattr(case, "method_settings", {}) or {}).get("mffm", {})

@@ -33,13 +33,13 @@ from typing import Any
 import control as ct
 import numpy as np
 
-from morbench.bands import Band
+from morbench.bands import Band, resolve_band
 from morbench.errors import MorbenchError
 from morbench.plugins import ReducerBase, available, get_reducer
 from morbench.score import frequency_grid, frequency_response, ser_db, ser_f
-from morbench.systems import check_plant, poles
+from morbench.systems import check_order, check_plant, poles
 
-from .ffpade import FFPade, _resolve_band, check_order
+from .ffpade import FFPade
 from .timefit import TimeFit, _solve, _VarPro, params_from_poles, random_params
 
 __all__ = ["Oracle"]
@@ -93,7 +93,7 @@ class Oracle(ReducerBase):
         self.reject_options(options)
         check_plant(plant, need_stable=True)
         order = check_order(plant, order)
-        b = _resolve_band(band, case)
+        b = resolve_band(band, case, "oracle")
         m = order if num_degree is None else num_degree
         if isinstance(m, bool) or not isinstance(m, (int, np.integer)) or not 0 <= m <= order:
             raise MorbenchError(f"num_degree must be an integer between 0 and {order}, got {m!r}")

@@ -53,10 +53,9 @@ from scipy.optimize import least_squares
 from morbench.bands import Band
 from morbench.errors import MorbenchError
 from morbench.plugins import ReducerBase, get_reducer
+from morbench.rational import lsq_eq
 from morbench.score import ser_db, time_grid, time_response
-from morbench.systems import check_plant, coefficients, poles
-
-from .ffpade import check_order, lsq_eq
+from morbench.systems import check_order, check_plant, coefficients, poles
 
 __all__ = [
     "TimeFit",

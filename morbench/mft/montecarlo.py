@@ -162,6 +162,13 @@ def crlb(exp: Experiment, sigma: float) -> np.ndarray:
 
 def _level_estimates(task: tuple) -> tuple[dict[str, np.ndarray], int | None, float | None]:
     """All runs of one NSR level (a task for :func:`morbench.executors.map_ordered`)."""
+    from ..threads import single_threaded_blas
+
+    with single_threaded_blas():  # executor-independent results (see harness.run_task)
+        return _level_estimates_st(task)
+
+
+def _level_estimates_st(task: tuple) -> tuple[dict[str, np.ndarray], int | None, float | None]:
     level, ss, n_runs, methods, wb, mod_order, exact_weights, quadrature, n_samples = task
     exp = make_experiment(n_samples=n_samples)
     rng = np.random.default_rng(ss)

@@ -60,10 +60,12 @@ class MFTSettings:
 
     @property
     def w0(self) -> float:
+        """Resolving frequency w0 = 2*pi*Fs/N (rad/s)."""
         return 2.0 * math.pi * self.fs / self.n_samples
 
     @property
     def M(self) -> int:
+        """Maximum modulating index M = floor(wB / w0)."""
         return int(math.floor(self.wb / self.w0 + 1e-9))
 
 
