@@ -17,6 +17,8 @@ import pandas as pd
 from .report import markdown_table
 
 REFERENCE = "bt-matchdc"
+#: the reference of a group: bt-matchdc where measured, else bt (the 2000-state scale group)
+FALLBACKS = (REFERENCE, "bt")
 
 
 def table(bench_json: str | Path) -> pd.DataFrame:
@@ -36,11 +38,16 @@ def table(bench_json: str | Path) -> pd.DataFrame:
             }
         )
     df = pd.DataFrame(rows)
-    ref = df[df["benchmark"] == REFERENCE].set_index("group")["median_ms"]
-    df[f"ratio to {REFERENCE}"] = [
-        r.median_ms / ref[r.group] if r.group in ref.index else float("nan")
-        for r in df.itertuples()
-    ]
+    refs: dict[str, tuple[str, float]] = {}
+    for group, sub in df.groupby("group"):
+        for name in FALLBACKS:  # the reference measured in the same group
+            hit = sub[sub["benchmark"].isin([name, f"scale_{name.replace('-', '_')}"])]
+            if len(hit):
+                refs[group] = (name, float(hit["median_ms"].iloc[0]))
+                break
+    df["reference"] = [refs.get(g, ("—", 0.0))[0] for g in df["group"]]
+    df["ratio"] = [m / refs[g][1] if g in refs else float("nan")
+                   for g, m in zip(df["group"], df["median_ms"], strict=True)]
     return df.sort_values(["group", "benchmark"]).reset_index(drop=True)
 
 
@@ -52,12 +59,13 @@ def main(argv: list[str] | None = None) -> int:
     head = (
         "# Benchmarks (pytest-benchmark, `make bench`)\n\n"
         f"Machine: {machine.get('cpu', {}).get('brand_raw', '?')}, "
-        f"Python {machine.get('python_version', '?')}. Medians of repeated rounds; the ratio "
-        f"is to `{REFERENCE}` on the same case in the same run.\n\n"
+        f"Python {machine.get('python_version', '?')}. Medians of repeated rounds; `ratio` is "
+        f"the median over that of `reference` in the same group (same case) and the same run: "
+        f"`{REFERENCE}`, or `bt` in the 2000-state scale group.\n\n"
     )
     dst.write_text(
         head
-        + markdown_table(df, {"median_ms": ".3f", "iqr_ms": ".3f", f"ratio to {REFERENCE}": ".2f"}),
+        + markdown_table(df, {"median_ms": ".3f", "iqr_ms": ".3f", "ratio": ".4g"}),
         encoding="utf-8",
     )
     return 0
