@@ -81,7 +81,8 @@ class MFFM(ReducerBase):
         options = dict(options)
         band = band if band is not None else (case.band() if case is not None else None)
         budget = (getattr(case, "method_settings", {}) or {}).get("mffm", {})
-        if budget and band is not None and band.w2 < 0.5 * math.pi * float(budget["fs"]):
+        nyquist_half = 0.5 * math.pi * float(budget.get("fs", 0.0))
+        if budget and band is not None and band.w2 <= nyquist_half * (1 + 1e-9):
             for k, v in budget.items():  # the case's MFFM data (Pan's, for H1 and H2), when
                 options.setdefault(k, v)  # its Nyquist rate covers the band with margin
         s = resolve_settings(band, case, options)

@@ -1,0 +1,53 @@
+"""Pan's MFFM (Shen Examples 1-2) against the printed MFFM models eq. 3.4, 3.7, 3.10."""
+
+import numpy as np
+import pytest
+from morbench_reducers.mffm import mft_frequency_response
+
+from morbench import cases
+from morbench.errors import MorbenchError
+from morbench.plugins import get_reducer
+from morbench.score import ser_f
+from morbench.systems import is_stable
+
+MFFM = get_reducer("mffm")
+
+
+@pytest.mark.parametrize("name, band, model", [("H1", "low", "MFFM-low"),
+                                               ("H1", "high", "MFFM-high"),
+                                               ("H2", "high", "MFFM-high")])
+def test_against_the_printed_mffm_models(name, band, model):
+    case = cases.get(name)
+    b = case.band(band)
+    live = MFFM.reduce(case.plant, case.order, band=b, case=case)
+    assert live.info["fs"] == 200.0 and live.info["n_samples"] == 1600  # Pan's 8 s at 200 Hz
+    assert is_stable(live)
+    got = ser_f(case.plant, live, b)
+    printed = ser_f(case.plant, case.published[model].system, b)
+    if model == "MFFM-low":
+        assert got == pytest.approx(printed, abs=3.0)  # 22.67 vs 23.94 dB
+    else:
+        # the high-band fits beat Pan's printed models by far more than 3 dB (43.1 vs 25.7,
+        # 21.7 vs 4.8): the reconstruction is not Pan's exact scheme; docs/thesis-peers.md
+        assert got >= printed + 3.0
+
+
+def test_nonparametric_step_recovers_the_frequency_response():
+    h4 = cases.get("H4")
+    from morbench_reducers.awls import resolve_settings
+
+    from morbench.mft.reduction import synthesize_io
+
+    s = resolve_settings(h4.band(), h4, {})
+    t, u, y = synthesize_io(h4.plant, s, 3, "multisine", 0, "foh", None, 8)
+    w, h, mag = mft_frequency_response(t, u, y, s.w0, s.M, 3)
+    true = np.asarray(h4.plant(1j * w)).reshape(-1)
+    # measured: median relative error 2.3 % (smoothing over the p+1 lines of each function)
+    assert np.median(np.abs(h - true) / np.abs(true)) < 0.04
+    assert np.all(mag > 0)
+
+
+def test_too_few_lines_in_band_is_refused():
+    h2 = cases.get("H2")
+    with pytest.raises(MorbenchError, match="modulating frequencies fall in the band"):
+        MFFM.reduce(h2.plant, 3, band=h2.band("low"), case=h2, fs=256.0, n_samples=1024)
