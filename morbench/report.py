@@ -164,34 +164,39 @@ def _add_oracle_gap(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def _headline(df: pd.DataFrame, all_cases: Sequence[cases_mod.Case]) -> pd.DataFrame:
+    """Per case-band (the thesis bands, then `full`): the best live reducer by SER_f, its
+    distance to the oracle, and the published AWLS (of that band) and B-R rows."""
     out = []
     for case in all_cases:
-        band = case.band("default")
-        sub = df[(df["case"] == case.name) & (df["band_name"] == band.name)]
-        live = sub[
-            (sub["kind"] == "computed") & sub["ser_f_db"].notna() & (sub["model"] != "oracle")
-        ]
-        orc = sub[sub["model"] == "oracle"]
-        best = live.sort_values("ser_f_db", ascending=False).iloc[0] if len(live) else None
-        pub = {r["model"]: r for _, r in sub[sub["kind"] == "published"].iterrows()}
-        awls = next((pub[k] for k in pub if k.startswith("AWLS")), None)
-        br = pub.get("BR")
-        out.append(
-            {
+        for band_name in case.band_names:
+            band = case.band(band_name)
+            sub = df[(df["case"] == case.name) & (df["band_name"] == band.name)]
+            live = sub[(sub["kind"] == "computed") & sub["ser_f_db"].notna()
+                       & (sub["model"] != "oracle")]
+            orc = sub[sub["model"] == "oracle"]
+            best = live.sort_values("ser_f_db", ascending=False).iloc[0] if len(live) else None
+            pub = {r["model"]: r for _, r in sub[sub["kind"] == "published"].iterrows()}
+            awls = next((pub[k] for k, m in case.published.items()
+                         if k.startswith("AWLS") and m.band in (None, band_name)
+                         and k in pub), None)
+            br = pub.get("BR")
+
+            def pick(row: Any, col: str) -> float:
+                return row[col] if row is not None else math.nan
+
+            out.append({
                 "case": case.name,
                 "band [rad/s]": f"{band.name} [{band.w1:.3g}, {band.w2:.3g}]",
                 "r": case.order,
                 "best live": best["model"] if best is not None else "—",
-                "live SER_f": best["ser_f_db"] if best is not None else math.nan,
-                "short of oracle": best["oracle_gap_db"] if best is not None else math.nan,
-                "live SER_t": best["ser_t_db"] if best is not None else math.nan,
-                "live hinf/sigma": best["hinf_over_bound"] if best is not None else math.nan,
-                "published AWLS SER_f": awls["ser_f_db"] if awls is not None else math.nan,
-                "published AWLS SER_t": awls["ser_t_db"] if awls is not None else math.nan,
-                "published BR SER_f": br["ser_f_db"] if br is not None else math.nan,
+                "live SER_f": pick(best, "ser_f_db"),
+                "short of oracle": pick(best, "oracle_gap_db"),
+                "live SER_t": pick(best, "ser_t_db"),
+                "live hinf/sigma": pick(best, "hinf_over_bound"),
+                "published AWLS SER_f": pick(awls, "ser_f_db"),
+                "published BR SER_f": pick(br, "ser_f_db"),
                 "oracle SER_f": orc["ser_f_db"].iloc[0] if len(orc) else math.nan,
-            }
-        )
+            })
     return pd.DataFrame(out)
 
 
