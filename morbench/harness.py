@@ -86,7 +86,8 @@ def _settings(model: Any) -> str:
         return ""
     keep = {k: v for k, v in info.items()
             if isinstance(v, (bool, int, float, str)) and not (isinstance(v, float)
-                                                              and not math.isfinite(v))}
+                                                              and not math.isfinite(v))
+            and "time" not in k}  # run times vary from run to run: they go to timings.csv
     return json.dumps(keep, sort_keys=True, default=str)
 
 
