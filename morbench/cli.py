@@ -10,6 +10,7 @@ import argparse
 import json
 import math
 import sys
+import warnings
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -20,8 +21,9 @@ from .bands import parse_band
 from .errors import MorbenchError
 from .executors import map_ordered
 from .harness import grid_tasks, run_task, score_row
+from .paths import check_output_path
 from .plugins import available, get_reducer, is_available
-from .systems import system_from_spec
+from .systems import check_spec_keys, system_from_spec
 
 __all__ = ["main"]
 
@@ -60,6 +62,8 @@ def _parse_options(pairs: list[str] | None) -> dict[str, Any]:
         if "=" not in p:
             raise MorbenchError(f"option '{p}' must be KEY=VALUE")
         k, v = p.split("=", 1)
+        if not k.strip():
+            raise MorbenchError(f"option '{p}' has no name; write KEY=VALUE")
         try:
             out[k.strip()] = json.loads(v)
         except json.JSONDecodeError:
@@ -82,6 +86,7 @@ def _load_model(case: cases_mod.Case, text: str) -> tuple[str, Any, str]:
             spec = json.loads(text)
         except json.JSONDecodeError as e:
             raise MorbenchError(f"--model is not valid JSON: {e.msg} at position {e.pos}") from None
+        check_spec_keys(spec)
         return "inline", system_from_spec(spec), ""
     path = Path(text)
     if not path.is_file():
@@ -96,6 +101,7 @@ def _load_model(case: cases_mod.Case, text: str) -> tuple[str, Any, str]:
         ) from None
     except UnicodeDecodeError:
         raise MorbenchError(f"model file {path} is not a text JSON file") from None
+    check_spec_keys(spec)
     return str(path), system_from_spec(spec), ""
 
 
@@ -263,10 +269,12 @@ def _cmd_fit(args: argparse.Namespace) -> int:
     )
     info = model.info
     y_hat = simulate(model, data.t - data.t[0], u)
+    stable = bool(np.all(np.real(np.roots(info.den)) < 0))
     out = {
         "data": args.data,
         "method": args.method,
         "order": args.order,
+        "stable": stable,
         "num": info.num.tolist(),
         "den": info.den.tolist(),
         "iterations": info.iterations,
@@ -283,7 +291,9 @@ def _cmd_fit(args: argparse.Namespace) -> int:
         out,
         args.json,
         f"num [{num}]  den [{den}]  {info.iterations} iterations  "
-        f"M {info.M}  SER {out['ser_db']:.2f} dB",
+        f"M {info.M}  SER {out['ser_db']:.2f} dB"
+        + ("" if info.converged else "  (did NOT converge)")
+        + ("" if stable else "  (UNSTABLE: try --stable)"),
     )
     return 0
 
@@ -305,7 +315,7 @@ def _int_list(text: str, what: str) -> list[int]:
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from .sweep import reduction_sweep, summarize
 
-    out_path = Path(args.out) if args.out else None
+    out_path = check_output_path(args.out) if args.out else None
     if args.study:
         if args.study != "shen-ch2":
             raise MorbenchError(f"unknown study '{args.study}'; the studies are: shen-ch2")
@@ -318,6 +328,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         if not (args.case and args.reducer):
             raise MorbenchError("give --study shen-ch2, or --case and --reducer for a sweep")
         reducers = [r.strip() for r in args.reducer.split(",") if r.strip()]
+        if not reducers:
+            raise MorbenchError("--reducer names no reducer; give e.g. awls,bt-matchdc")
         for r in reducers:
             get_reducer(r)
         try:
@@ -325,12 +337,18 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         except ValueError:
             raise MorbenchError(f"--nsr must be comma-separated percentages, got '{args.nsr}'") \
                 from None
+        if not levels or not all(math.isfinite(v) and v >= 0 for v in levels):
+            raise MorbenchError(f"--nsr levels must be percentages >= 0, got '{args.nsr}'")
         seeds = _int_list(args.seeds, "--seeds")
+        if not seeds or min(seeds) < 0:
+            raise MorbenchError(
+                f"--seeds '{args.seeds}' selects no valid seed; give N >= 1, A:B with 0 <= A < B, "
+                "or a list of seeds >= 0"
+            )
         df = reduction_sweep(args.case, reducers, levels, seeds, band=args.band,
                              workers=args.workers, dask=args.dask, quiet=args.quiet)
         summary = summarize(df)
     if out_path is not None:
-        out_path.parent.mkdir(parents=True, exist_ok=True)
         df.to_csv(out_path, index=False, float_format="%.6g")
     _emit(summary.to_dict(orient="records"), args.json,
           summary.to_string(index=False, float_format=lambda v: f"{v:.4g}")
@@ -456,9 +474,21 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit status (0 ok, 2 bad request)."""
     parser = build_parser()
+    raw, argv, i = list(sys.argv[1:] if argv is None else argv), [], 0
+    while i < len(raw):  # "--band -1:10" would read as an option: join it into --band=-1:10
+        if raw[i] in ("--band", "--bands") and i + 1 < len(raw) and raw[i + 1].startswith("-"):
+            argv.append(f"{raw[i]}={raw[i + 1]}")
+            i += 2
+        else:
+            argv.append(raw[i])
+            i += 1
     try:
         args = parser.parse_args(argv)
-        return int(args.func(args))
+        with warnings.catch_warnings():
+            # numerical warnings (an unstable model's response overflowing...) are not for
+            # the user: the scores already say -inf or nan
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return int(args.func(args))
     except MorbenchError as e:
         sys.stderr.write(f"morbench: error: {e}\n")
         return 2

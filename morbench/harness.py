@@ -204,7 +204,7 @@ def computed_rows(
                     models[(case.name, reducer.name, band.name)] = model
             row["reducer"] = reducer.name
             row["options"] = json.dumps(options, sort_keys=True, default=str)
-            row["seed"] = int(options.get("seed", 0))
+            row["seed"] = options.get("seed", 0)
             row["settings"] = _settings(model)
             row["versions"] = versions()
             row["time_s"] = elapsed

@@ -24,6 +24,7 @@ __all__ = [
     "as_ss",
     "as_tf",
     "check_order",
+    "check_spec_keys",
     "check_plant",
     "coefficients",
     "is_stable",
@@ -77,6 +78,19 @@ def _side(spec: Mapping[str, Any], key: str, ascending: bool) -> np.ndarray:
     raise MorbenchError(f"model spec needs '{key}' (or '{key}_factors'); got keys {sorted(spec)}")
 
 
+def check_spec_keys(spec: Any, extra: tuple[str, ...] = ("name", "note")) -> None:
+    """Refuse a user's model spec with keys we would otherwise silently ignore (a typo)."""
+    if not isinstance(spec, Mapping):
+        raise MorbenchError(f"a model spec must be an object with 'num' and 'den', got {spec!r}")
+    allowed = _SPEC_KEYS | set(extra)
+    unknown = sorted(set(spec) - allowed)
+    if unknown:
+        raise MorbenchError(
+            f"unknown key(s) {', '.join(repr(k) for k in unknown)} in the model spec; "
+            f"allowed: {', '.join(sorted(allowed))}"
+        )
+
+
 def tf_from_spec(spec: Mapping[str, Any]) -> ct.TransferFunction:
     """Build a SISO transfer function from a polynomial model specification.
 
@@ -109,6 +123,12 @@ def tf_from_spec(spec: Mapping[str, Any]) -> ct.TransferFunction:
     num = gain * num
     if d != 0.0:
         num = np.polyadd(num, d * den)
+    num = np.trim_zeros(num, "f") if np.any(num) else np.array([0.0])
+    if num.size > den.size:
+        raise MorbenchError(
+            f"the model is improper (numerator degree {num.size - 1} above denominator degree "
+            f"{den.size - 1}); give a proper transfer function"
+        )
     lead = den[0]
     return ct.tf(num / lead, den / lead)
 

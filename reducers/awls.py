@@ -11,6 +11,7 @@ option: ``fs``, ``n_samples``, ``wb`` (rad/s), ``num_degree``, ``excitation``
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 from typing import Any, ClassVar
 
@@ -44,8 +45,41 @@ _ESTIMATOR_KEYS = {
 }
 
 
+def _number(options: dict[str, Any], key: str, *, integer: bool = False, minimum: float = 0.0,
+            strict: bool = True) -> None:
+    """Check one numeric option in place (and make integers ints)."""
+    if key not in options or options[key] is None:
+        return
+    v = options[key]
+    ok = isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+    if ok and integer:
+        ok = float(v).is_integer()
+    if ok:
+        ok = v > minimum if strict else v >= minimum
+    if not ok:
+        kind = "an integer" if integer else "a number"
+        rel = ">" if strict else ">="
+        raise MorbenchError(f"option {key} must be {kind} {rel} {minimum:g}, got {v!r}")
+    if integer:
+        options[key] = int(v)
+
+
+def check_data_options(options: dict[str, Any]) -> None:
+    """Validate the data options every data-synthesizing reducer takes."""
+    _number(options, "seed", integer=True, minimum=0, strict=False)
+    _number(options, "output_nsr", minimum=0, strict=False)
+    _number(options, "fs")
+    _number(options, "wb")
+    _number(options, "n_samples", integer=True, minimum=3)
+    _number(options, "num_degree", integer=True, minimum=0, strict=False)
+    _number(options, "mod_order", integer=True, minimum=0)
+    _number(options, "settle", integer=True, minimum=0)
+    _number(options, "oversample", integer=True, minimum=0)
+
+
 def resolve_settings(band: Band | None, case: Any, options: dict[str, Any]) -> MFTSettings:
     """The settings for this band: explicit options > the case's thesis settings > derived."""
+    check_data_options(options)
     s: MFTSettings | None = None
     if case is not None and band is not None and band.name in getattr(case, "awls", {}):
         s = case.awls[band.name]

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import argparse
 import math
+from pathlib import Path
 from typing import Any
 
 from ..errors import MorbenchError
+from ..paths import check_output_path
 from .compare import compare
 from .data import load_csv
 from .diagnose import diagnose
@@ -62,6 +64,11 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
         raise MorbenchError("give --model with the data (JSON spec, file or CASE:published:NAME)")
     if data is None and args.dt is not None:
         raise MorbenchError("--dt needs a data file")
+    if args.save is not None:
+        check_output_path(args.save, inputs=(args.data, args.model), overwrite=args.force,
+                          option="--save")
+    if args.plot is not None and Path(args.plot).exists() and not Path(args.plot).is_dir():
+        raise MorbenchError(f"--plot {args.plot} is a file; give a folder for the figures")
     res = diagnose(data, args.model, add=args.add, bands=args.bands, windows=args.windows,
                    save=args.save, plot=args.plot)
     lines = ["baseline: " + _compare_text(res["baseline"]).splitlines()[0],
@@ -105,6 +112,7 @@ def register(sub: Any) -> None:
     d.add_argument("--add", action="append", default=None, metavar="KIND[=k:v,...]",
                    help="refit with this effect (repeatable)")
     d.add_argument("--save", default=None, metavar="OUT.json", help="write the model after --add")
+    d.add_argument("--force", action="store_true", help="let --save replace an existing file")
     d.add_argument("--plot", default=None, metavar="DIR", help="write compare figures into DIR")
     d.add_argument("--json", action="store_true")
     d.set_defaults(func=_cmd_diagnose)

@@ -22,8 +22,8 @@ from ..bands import parse_band
 from ..errors import MorbenchError
 from ..score import ser_db
 from ._threads import single_threaded_blas
-from .data import Data
-from .model import Model, load_model
+from .data import Data, load_csv
+from .model import Model, load_model, require_stable
 from .oefit import lsq
 
 __all__ = ["CompareResult", "compare", "excited_range", "octave_bands", "parse_bands"]
@@ -302,7 +302,10 @@ def compare(
         ``.summary`` (JSON form) has ``ser_db, fit_percent, bands, windows, whiteness,
         independence, x0``.
     """
+    if isinstance(data, str | Path):
+        data = load_csv(data)
     model = load_model(model)
+    require_stable(model, "compare")
     u, y, dt = data.u, data.y, data.dt
     if model.siso and (data.ninputs != 1 or data.noutputs != 1):
         data.siso("a SISO model")

@@ -29,7 +29,7 @@ from ._threads import single_threaded_blas
 from .compare import CompareResult, _welch_n, compare, excited_range, parse_bands
 from .data import Data, load_csv
 from .effects import CATALOGUE, parse_add
-from .model import Model, load_model
+from .model import Model, load_model, require_stable
 from .oefit import FitResult, fit
 
 __all__ = ["Diagnosis", "demo_dir", "demo_names", "diagnose", "load_demo"]
@@ -315,7 +315,10 @@ def diagnose(
         data, model, _ = load_demo()
     if model is None:
         raise MorbenchError("give a model with --model (JSON spec, file or CASE:published:NAME)")
+    if isinstance(data, str | Path):
+        data = load_csv(data)
     given = load_model(model)
+    require_stable(given, "diagnose")
     if not given.siso:
         raise MorbenchError("diagnose needs a SISO model; give num/den or a one-input state space")
     u, y = data.siso("diagnose")

@@ -183,6 +183,12 @@ def effect_from_spec(spec: Any) -> Effect:
             f"an effect must be an object {{'kind': ..., 'params': {{...}}}}, got {spec!r}"
         )
     kind = str(spec["kind"])
+    extra = sorted(set(spec) - {"kind", "params"})
+    if extra:
+        raise MorbenchError(
+            f"unknown key(s) {', '.join(map(repr, extra))} in effect '{kind}'; an effect is "
+            "{'kind': ..., 'params': {...}}"
+        )
     if kind not in CATALOGUE:
         raise MorbenchError(f"unknown effect kind '{kind}'; choose one of {sorted(CATALOGUE)}")
     params = spec.get("params", {}) or {}
@@ -212,4 +218,11 @@ def parse_add(text: str) -> tuple[str, dict[str, float]]:
             params[k.strip()] = float(v)
         except ValueError:
             raise MorbenchError(f"--add '{text}': '{v}' is not a number") from None
+    if params:
+        try:  # the same checks as in a model spec (ranges such as pole > 0)
+            CATALOGUE[kind](**params)
+        except MorbenchError as e:
+            raise MorbenchError(f"--add '{text}': {e}") from None
+        except TypeError:  # an effect that needs all of its parameters at once
+            pass
     return kind, params

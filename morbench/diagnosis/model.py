@@ -18,7 +18,7 @@ import control as ct
 import numpy as np
 
 from ..errors import MorbenchError
-from ..systems import coefficients, system_from_spec
+from ..systems import check_spec_keys, coefficients, poles, system_from_spec
 from .effects import PATH_ORDER, Effect, effect_from_spec
 from .simulate import discretize, duffing, forced_states, realize
 
@@ -235,14 +235,24 @@ def _free_matrix(Phi: np.ndarray, C: np.ndarray, N: int) -> np.ndarray:
 
 def model_from_spec(spec: Mapping[str, Any], label: str = "model") -> Model:
     """A :class:`Model` from a spec dict (linear spec keys plus optional ``effects``)."""
-    if not isinstance(spec, Mapping):
-        raise MorbenchError(f"a model spec must be an object with 'num' and 'den', got {spec!r}")
+    check_spec_keys(spec, extra=("effects", "name", "note", "x0"))
     lin = {k: v for k, v in spec.items() if k not in ("effects", "name", "note", "x0")}
     effects_spec = spec.get("effects", []) or []
     if not isinstance(effects_spec, list):
         raise MorbenchError("'effects' must be a list of {'kind': ..., 'params': {...}} objects")
     effects = [effect_from_spec(e) for e in effects_spec]
     return Model.from_system(system_from_spec(lin), effects, label=label)
+
+
+def require_stable(model: Model, what: str) -> None:
+    """Refuse an unstable model for a comparison with data: its simulation diverges."""
+    p = np.asarray(poles(model.linear_system()))
+    bad = p[p.real >= 0]
+    if bad.size:
+        raise MorbenchError(
+            f"{what} needs a stable model; this one has a pole at {bad[0]:.4g} "
+            "(a simulation from it diverges): fix the model or identify one first (morbench fit)"
+        )
 
 
 def load_model(text: str | Mapping[str, Any] | Model | ct.LTI) -> Model:
