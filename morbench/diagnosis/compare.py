@@ -224,33 +224,48 @@ def band_table(y: np.ndarray, e: np.ndarray, u: np.ndarray, dt: float,
     Y = np.abs(np.fft.rfft(y - y.mean(axis=0), axis=0)) ** 2
     E = np.abs(np.fft.rfft(e - e.mean(axis=0), axis=0)) ** 2
     Y, E = Y.sum(axis=1), E.sum(axis=1)
-    nper = _welch_n(N)
-    nseg = max(1, 2 * N // nper - 1)
-    fw, Pyy = signal.welch(y, fs=1 / dt, nperseg=nper, axis=0)
-    noise = np.zeros_like(fw)
-    for j in range(y.shape[1]):
-        v = fir_residual(y[:, j], u)
-        noise += signal.welch(v, fs=1 / dt, nperseg=min(nper, v.size))[1]
-    ww = 2 * math.pi * fw
-    _, Pee = signal.welch(e, fs=1 / dt, nperseg=nper, axis=0)
-    Pee = Pee.sum(axis=1)
+    cache: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
+
+    def spectra_at(nper: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Welch spectra (w, output, residual, noise floor) with segments of ``nper``."""
+        if nper not in cache:
+            fw, pyy = signal.welch(y, fs=1 / dt, nperseg=nper, axis=0)
+            noise_ = np.zeros_like(fw)
+            for j in range(y.shape[1]):
+                v = fir_residual(y[:, j], u)
+                noise_ += signal.welch(v, fs=1 / dt, nperseg=min(nper, v.size))[1]
+            pee = signal.welch(e, fs=1 / dt, nperseg=nper, axis=0)[1].sum(axis=1)
+            cache[nper] = (2 * math.pi * fw, pyy.sum(axis=1), pee, noise_)
+        return cache[nper]
+
+    nper0 = _welch_n(N)
+    ww, Pyy_sum, Pee, noise = spectra_at(nper0)
     rows = []
     for (w1, w2) in bands:
         sel = (w >= w1) & (w < w2)
-        selw = (ww >= w1) & (ww < w2)
         if not sel.any():
             rows.append({"band": [w1, w2], "ser_db": None, "noise_ceiling_db": None,
                          "residual_over_floor_db": None, "failing": False})
             continue
         ser = 10 * math.log10(Y[sel].sum() / max(E[sel].sum(), 1e-300))
-        if selw.any():
-            pn = float(noise[selw].sum())
-            pe = float(Pee[selw].sum())
-            py = float(Pyy.sum(axis=1)[selw].sum())
-            nb = int(selw.sum())
-        else:  # band narrower than the Welch resolution: use the nearest Welch bin
-            k = int(np.argmin(np.abs(ww - math.sqrt(w1 * w2))))
-            pn, pe, py, nb = float(noise[k]), float(Pee[k]), float(Pyy.sum(axis=1)[k]), 1
+        # a band narrower than the Welch resolution gets longer segments (finer bins, fewer
+        # averages) until it holds a bin; if even the whole record cannot resolve it, the
+        # floor is reported as unresolved rather than borrowed from a neighbouring band
+        nper = nper0
+        bw, bpy, bpe, bpn = ww, Pyy_sum, Pee, noise
+        selw = (bw >= w1) & (bw < w2)
+        while not selw.any() and nper < N:
+            nper = min(2 * nper, N)
+            bw, bpy, bpe, bpn = spectra_at(nper)
+            selw = (bw >= w1) & (bw < w2)
+        if not selw.any():
+            rows.append({"band": [w1, w2], "ser_db": ser, "noise_ceiling_db": None,
+                         "residual_over_floor_db": None, "failing": False,
+                         "note": "band narrower than the record's frequency resolution"})
+            continue
+        nseg = max(1, 2 * N // nper - 1)
+        pn, pe, py = float(bpn[selw].sum()), float(bpe[selw].sum()), float(bpy[selw].sum())
+        nb = int(selw.sum())
         ratio = pe / max(pn, 1e-300)
         thr = max(2.0, float(stats.f.ppf(0.99, 2 * nb * nseg, 2 * nb * nseg)))
         rows.append({
@@ -260,7 +275,7 @@ def band_table(y: np.ndarray, e: np.ndarray, u: np.ndarray, dt: float,
             "residual_over_floor_db": 10 * math.log10(max(ratio, 1e-300)),
             "failing": bool(ratio > thr),
         })
-    spectra = {"w": ww, "residual_psd": Pee, "noise_psd": noise, "output_psd": Pyy.sum(axis=1)}
+    spectra = {"w": ww, "residual_psd": Pee, "noise_psd": noise, "output_psd": Pyy_sum}
     return rows, spectra
 
 

@@ -104,3 +104,15 @@ def test_case_model_and_saved_spec_roundtrip(tmp_path):
 
     p.write_text(json.dumps(spec))
     assert load_model(str(p)).to_spec() == model_from_spec(spec).to_spec()
+
+
+def test_every_octave_band_gets_its_own_noise_floor():
+    # bands narrower than the default Welch resolution once borrowed the nearest bin, so the
+    # lowest two octaves reported the same floor; now each is resolved with longer segments
+    from morbench.diagnosis import compare, load_demo
+
+    data, model, _ = load_demo("f18_actuator")
+    bands = compare(data, model).summary["bands"]
+    floors = [b["noise_ceiling_db"] for b in bands if b["noise_ceiling_db"] is not None]
+    assert len(floors) == len(bands)
+    assert len(set(round(f, 9) for f in floors)) == len(floors)
