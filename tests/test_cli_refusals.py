@@ -110,3 +110,9 @@ def test_python_api_takes_paths():
     d = morbench.diagnose(str(DATA), str(MODEL))
     assert d["candidates"][0]["kind"] == "lag"
     assert morbench.compare(str(DATA), str(MODEL)).summary["ser_db"] > 10
+
+
+@pytest.mark.parametrize("bands, fragment", [("0.001:0.01", "holds no frequency"),
+                                             ("x", "W1:W2")])
+def test_compare_bands_outside_the_data(capsys, bands, fragment):
+    refused(capsys, "compare", DATA, "--model", MODEL, f"--bands={bands}", fragment=fragment)

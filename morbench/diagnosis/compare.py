@@ -95,10 +95,20 @@ def parse_bands(text: str | None, u: np.ndarray, dt: float) -> list[tuple[float,
     if text is None or text == "octaves":
         return octave_bands(*excited_range(u, dt))
     out = []
+    n = int(np.asarray(u).shape[0])
+    w_res = 2 * math.pi / (n * dt)  # the record's frequency resolution (rad/s)
     for part in text.split(","):
+        if ":" not in part:
+            raise MorbenchError(f"--bands '{part}': write each band as W1:W2 in rad/s, e.g. 0.1:1")
         b = parse_band(part.strip())
         if b.w1 >= nyq:
             raise MorbenchError(f"band {part} starts above the Nyquist frequency {nyq:.4g} rad/s")
+        k1, k2 = math.ceil(b.w1 / w_res - 1e-9), min(b.w2, nyq) / w_res
+        if k2 < k1:  # no DFT bin inside the band
+            raise MorbenchError(
+                f"band {part} holds no frequency of this record (resolution {w_res:.4g} rad/s "
+                f"over {n * dt:g} s): widen it or measure longer"
+            )
         out.append((b.w1, min(b.w2, nyq)))
     return out
 
