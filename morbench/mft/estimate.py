@@ -71,7 +71,8 @@ class MFTResult:
         noise variance was given and the method is weighted, else ``nan``.
     converged : stopping rule met (always ``True`` for LS/WLS).
     mod_order : order ``p`` of the modulating functions.
-    stable : whether the stability constraint (Algorithm 3) was applied.
+    stability_constraint : whether Algorithm 3 (the stability constraint) was applied;
+        not whether the model is stable.
     """
 
     num: np.ndarray
@@ -86,7 +87,7 @@ class MFTResult:
     chi2_pvalue: float
     converged: bool
     mod_order: int = 0
-    stable: bool = False
+    stability_constraint: bool = False
 
     @property
     def theta(self) -> np.ndarray:
@@ -498,5 +499,5 @@ def mft_estimate(
         chi2_pvalue=pval,
         converged=converged,
         mod_order=p,
-        stable=bool(stable),
+        stability_constraint=bool(stable),
     )

@@ -94,7 +94,7 @@ def test_stability_constraint_algorithm3():
         con = mft_estimate(t, uf(t), y, 1, method=method, M=6, stable=True)
         assert np.all(np.roots(con.den).real < 0), method
         assert con.den[1] == pytest.approx(0.5, rel=1e-6)  # pole mirrored +0.5 -> -0.5
-        assert con.stable
+        assert con.stability_constraint
 
 
 def test_mirror_unstable():
