@@ -24,10 +24,9 @@ import control as ct
 import numpy as np
 
 from ..errors import MorbenchError
-from ..signals import multisine_phases, periodic_response, time_vector
 from ..threads import single_threaded_blas
-from .estimate import MFTResult, mft_estimate
-from .reduction import MFTSettings
+from .estimate import MFTResult
+from .reduction import MFTSettings, estimate_from_lines
 
 __all__ = ["fit_lines", "line_frequencies"]
 
@@ -87,21 +86,7 @@ def fit_lines(
         raise MorbenchError("the line values contain NaN or inf")
     if excitation not in ("multisine", "lowcrest"):
         raise MorbenchError(f"excitation must be 'multisine' or 'lowcrest', got '{excitation}'")
-    lines = np.arange(1, wl.size + 1)
-    ph = multisine_phases(lines.size, "schroeder" if excitation == "lowcrest" else "random", seed)
-    if settings.num_degree is not None:
-        estimator_options.setdefault("num_degree", settings.num_degree)
     with single_threaded_blas():
-        u, y = periodic_response(h, lines, ph, settings.n_samples)
-        res = mft_estimate(
-            time_vector(settings.fs, settings.n_samples),
-            u,
-            y,
-            order,
-            method=method,
-            M=settings.M,
-            w0=settings.w0,
-            stable=stable,
-            **estimator_options,
-        )
-    return res.to_tf(), res
+        return estimate_from_lines(h, order, settings, method=method, excitation=excitation,
+                                   seed=seed, stable=stable, **estimator_options)
+

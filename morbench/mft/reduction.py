@@ -38,6 +38,7 @@ from .estimate import MFTResult, mft_estimate
 
 __all__ = [
     "MFTSettings",
+    "estimate_from_lines",
     "fit_frequency_samples",
     "reduce_plant",
     "settings_for_band",
@@ -176,20 +177,32 @@ def _reduce_plant(
         raise MorbenchError(f"source must be 'io' or 'freq', got '{source}'")
     if output_nsr:
         y = add_output_noise(y, output_nsr, seed)
+    return _estimate(t, u, y, order, settings, method=method, stable=stable,
+                     **estimator_options)
+
+
+def _estimate(
+    t: np.ndarray, u: np.ndarray, y: np.ndarray, order: int, settings: MFTSettings, *,
+    method: str, stable: bool, **estimator_options: Any,
+) -> tuple[ct.TransferFunction, MFTResult]:
+    """The estimator at the settings' M and w0 (numerator degree from the settings)."""
     if settings.num_degree is not None:
         estimator_options.setdefault("num_degree", settings.num_degree)
-    res = mft_estimate(
-        t,
-        u,
-        y,
-        order,
-        method=method,
-        M=settings.M,
-        w0=settings.w0,
-        stable=stable,
-        **estimator_options,
-    )
+    res = mft_estimate(t, u, y, order, method=method, M=settings.M, w0=settings.w0,
+                       stable=stable, **estimator_options)
     return res.to_tf(), res
+
+
+def estimate_from_lines(
+    response: np.ndarray, order: int, settings: MFTSettings, *, method: str = "awls",
+    excitation: str = "multisine", seed: int = 0, stable: bool = True,
+    **estimator_options: Any,
+) -> tuple[ct.TransferFunction, MFTResult]:
+    """Estimate from H(j k w0) at the lines k = 1..M+p: the multisine's exact steady state."""
+    lines = np.arange(1, np.asarray(response).size + 1)
+    t, u, y = _freq_data(np.asarray(response, dtype=complex), settings, lines, excitation, seed)
+    return _estimate(t, u, y, order, settings, method=method, stable=stable,
+                     **estimator_options)
 
 
 def fit_frequency_samples(
@@ -232,21 +245,8 @@ def fit_frequency_samples(
     mag = np.interp(np.log(wl), lw, np.log(np.abs(h)))
     ph = np.interp(np.log(wl), lw, np.unwrap(np.angle(h)))
     hk = np.exp(mag + 1j * ph)
-    t, u, y = _freq_data(hk, settings, lines, excitation, seed)
-    if settings.num_degree is not None:
-        estimator_options.setdefault("num_degree", settings.num_degree)
-    res = mft_estimate(
-        t,
-        u,
-        y,
-        order,
-        method=method,
-        M=settings.M,
-        w0=settings.w0,
-        stable=stable,
-        **estimator_options,
-    )
-    return res.to_tf(), res
+    return estimate_from_lines(hk, order, settings, method=method, excitation=excitation,
+                               seed=seed, stable=stable, **estimator_options)
 
 
 def info_dict(settings: MFTSettings, res: MFTResult, **extra: Any) -> dict[str, Any]:
