@@ -242,6 +242,15 @@ def measurement_noise_covariance(
     return banded_from_spectrum(D, p, M, sigma2 / T)
 
 
+def _real_imag_spectra(D: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Lemma 4 (eq. 2.82/2.83): the real part's spectrum has D_0 doubled, the imaginary's zeroed."""
+    DR = np.array(D, dtype=float)
+    DR[0] *= 2.0
+    DI = np.array(D, dtype=float)
+    DI[0] = 0.0
+    return DR, DI
+
+
 def real_imag_covariances(
     D: np.ndarray, p: int, M: int, scale: float = 1.0, *, exact: bool = False
 ) -> tuple[BandedSPD, BandedSPD]:
@@ -256,10 +265,7 @@ def real_imag_covariances(
     if not exact:
         W = banded_from_spectrum(D, p, M, 0.5 * scale)
         return W, W
-    DR = D.copy()
-    DR[0] *= 2.0
-    DI = D.copy()
-    DI[0] = 0.0
+    DR, DI = _real_imag_spectra(D)
     return banded_from_spectrum(DR, p, M, 0.5 * scale), banded_from_spectrum(DI, p, M, 0.5 * scale)
 
 
@@ -351,8 +357,5 @@ def whiteners(
     if not exact:
         F = SpectralFactor(D, p, M, 0.5 * scale)
         return F, F
-    DR = D.copy()
-    DR[0] *= 2.0
-    DI = D.copy()
-    DI[0] = 0.0
+    DR, DI = _real_imag_spectra(D)
     return SpectralFactor(DR, p, M, 0.5 * scale), SpectralFactor(DI, p, M, 0.5 * scale)
