@@ -219,9 +219,23 @@ def load_case(path: str | Path) -> Case:
 
 
 def _case_dirs() -> list[Path]:
+    """The built-in case folder, then every entry of ``MORBENCH_CASES``.
+
+    Empty entries (a trailing ``os.pathsep``) are skipped; an entry that is not an existing
+    folder is refused rather than silently ignored, so a typo does not hide its cases.
+    """
     dirs = [Path(str(resources.files("morbench_cases")))]
     extra = os.environ.get("MORBENCH_CASES", "")
-    dirs += [Path(p) for p in extra.split(os.pathsep) if p]
+    for p in extra.split(os.pathsep):
+        if not p:
+            continue
+        d = Path(p)
+        if not d.is_dir():
+            what = "does not exist" if not d.exists() else "is not a directory"
+            raise MorbenchError(
+                f"MORBENCH_CASES entry '{p}' {what}; fix the path or unset MORBENCH_CASES"
+            )
+        dirs.append(d)
     return dirs
 
 

@@ -11,7 +11,6 @@ import json
 import math
 import sys
 import warnings
-from pathlib import Path
 from typing import Any, NoReturn
 
 import numpy as np
@@ -21,6 +20,7 @@ from .bands import parse_band
 from .errors import MorbenchError
 from .executors import map_ordered
 from .harness import grid_tasks, run_task, score_row
+from .modelspec import resolve_model
 from .paths import check_output_path
 from .plugins import available, get_reducer, is_available
 from .systems import check_spec_keys, system_from_spec
@@ -72,37 +72,12 @@ def _parse_options(pairs: list[str] | None) -> dict[str, Any]:
 
 
 def _load_model(case: cases_mod.Case, text: str) -> tuple[str, Any, str]:
-    """``published:NAME[:printed]``, inline JSON, or a JSON file -> (label, system, eq)."""
-    if text.startswith("published:"):
-        parts = text.split(":")
-        m = case.model(parts[1] if len(parts) > 1 else "")
-        if len(parts) > 2:
-            if parts[2] != "printed":
-                raise MorbenchError(f"'{text}': the only qualifier is ':printed'")
-            return text, m.printed_system, m.eq
-        return text, m.system, m.eq
-    if text.lstrip().startswith("{"):
-        try:
-            spec = json.loads(text)
-        except json.JSONDecodeError as e:
-            raise MorbenchError(f"--model is not valid JSON: {e.msg} at position {e.pos}") from None
-        check_spec_keys(spec)
-        return "inline", system_from_spec(spec), ""
-    path = Path(text)
-    if not path.is_file():
-        raise MorbenchError(
-            f"--model '{text}' is neither published:NAME, inline JSON, nor an existing JSON file"
-        )
-    try:
-        spec = json.loads(path.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as e:
-        raise MorbenchError(
-            f"model file {path} is not valid JSON: {e.msg} (line {e.lineno})"
-        ) from None
-    except UnicodeDecodeError:
-        raise MorbenchError(f"model file {path} is not a text JSON file") from None
-    check_spec_keys(spec)
-    return str(path), system_from_spec(spec), ""
+    """``--model`` of ``score`` (see :mod:`morbench.modelspec`) -> (label, system, eq)."""
+    src = resolve_model(text, default_case=case)
+    if src.system is not None:
+        return src.label, src.system, src.eq
+    check_spec_keys(src.spec)
+    return src.label, system_from_spec(src.spec), ""
 
 
 def _cmd_cases(args: argparse.Namespace) -> int:
@@ -316,12 +291,30 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from .sweep import reduction_sweep, summarize
 
     out_path = check_output_path(args.out) if args.out else None
+    # each mode's options are refused in the other mode rather than silently ignored
+    study_only = [o for o, v in (("--runs", args.runs), ("--seed", args.seed),
+                                 ("--exact-weights", args.exact_weights or None))
+                  if v is not None]
+    sweep_only = [o for o, v in (("--case", args.case), ("--reducer", args.reducer),
+                                 ("--band", args.band), ("--nsr", args.nsr),
+                                 ("--seeds", args.seeds)) if v is not None]
+    if args.study and sweep_only:
+        raise MorbenchError(
+            f"{', '.join(sweep_only)} {'does' if len(sweep_only) == 1 else 'do'} not apply to "
+            "--study (it has its own setup: --runs, --seed); drop "
+            f"{'it' if len(sweep_only) == 1 else 'them'}, or drop --study")
+    if not args.study and study_only:
+        raise MorbenchError(
+            f"{', '.join(study_only)} {'applies' if len(study_only) == 1 else 'apply'} only to "
+            "--study shen-ch2; a --case sweep takes --seeds and --nsr instead")
     if args.study:
         if args.study != "shen-ch2":
             raise MorbenchError(f"unknown study '{args.study}'; the studies are: shen-ch2")
         from .mft.montecarlo import run_study
 
-        df = run_study(n_runs=args.runs, seed=args.seed, exact_weights=args.exact_weights,
+        df = run_study(n_runs=200 if args.runs is None else args.runs,
+                       seed=0 if args.seed is None else args.seed,
+                       exact_weights=args.exact_weights,
                        workers=args.workers, dask=args.dask, quiet=args.quiet)
         summary = df
     else:
@@ -332,18 +325,20 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             raise MorbenchError("--reducer names no reducer; give e.g. awls,bt-matchdc")
         for r in reducers:
             get_reducer(r)
+        nsr = "0" if args.nsr is None else args.nsr
         try:
-            levels = [float(v) for v in args.nsr.split(",")]
+            levels = [float(v) for v in nsr.split(",")]
         except ValueError:
-            raise MorbenchError(f"--nsr must be comma-separated percentages, got '{args.nsr}'") \
+            raise MorbenchError(f"--nsr must be comma-separated percentages, got '{nsr}'") \
                 from None
         if not levels or not all(math.isfinite(v) and v >= 0 for v in levels):
-            raise MorbenchError(f"--nsr levels must be percentages >= 0, got '{args.nsr}'")
-        seeds = _int_list(args.seeds, "--seeds")
+            raise MorbenchError(f"--nsr levels must be percentages >= 0, got '{nsr}'")
+        seeds_text = "10" if args.seeds is None else args.seeds
+        seeds = _int_list(seeds_text, "--seeds")
         if not seeds or min(seeds) < 0:
             raise MorbenchError(
-                f"--seeds '{args.seeds}' selects no valid seed; give N >= 1, A:B with 0 <= A < B, "
-                "or a list of seeds >= 0"
+                f"--seeds '{seeds_text}' selects no valid seed; give N >= 1, A:B with "
+                "0 <= A < B, or a list of seeds >= 0"
             )
         df = reduction_sweep(args.case, reducers, levels, seeds, band=args.band,
                              workers=args.workers, dask=args.dask, quiet=args.quiet)
@@ -399,7 +394,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument(
         "--model",
         required=True,
-        help='published:NAME[:printed], a JSON file, or inline JSON {"num":...,"den":...}',
+        help='published:NAME[:printed] (of --case), CASE:published:NAME[:printed], a JSON file, '
+        'or inline JSON {"num":...,"den":...}',
     )
     s.add_argument("--band", default=None, help="band name of the case or W1:W2 in rad/s")
     s.add_argument("--plant", default=None, help="plant variant of the case (e.g. printed)")
@@ -444,14 +440,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     w = sub.add_parser("sweep", help="Monte Carlo sweep: noise level x seed x reducer")
     w.add_argument("--study", default=None, help="a built-in study: shen-ch2 (Tables 2.3-2.5)")
-    w.add_argument("--runs", type=int, default=200, help="runs per noise level (study)")
-    w.add_argument("--seed", type=int, default=0, help="master seed (study)")
+    w.add_argument("--runs", type=int, default=None, help="runs per noise level (study; 200)")
+    w.add_argument("--seed", type=int, default=None, help="master seed (study; 0)")
     w.add_argument("--exact-weights", action="store_true", help="Lemma 4 weights (study)")
     w.add_argument("--case", default=None)
     w.add_argument("--reducer", default=None, help="comma-separated reducer names")
     w.add_argument("--band", default=None, help="band name or W1:W2 (default: the case's)")
-    w.add_argument("--nsr", default="0", help="output-noise levels, %% of RMS, e.g. 0,5,10")
-    w.add_argument("--seeds", default="10", help="N (seeds 0..N-1), A:B, or a list 1,2,3")
+    w.add_argument("--nsr", default=None,
+                   help="output-noise levels, %% of RMS, e.g. 0,5,10 (default 0)")
+    w.add_argument("--seeds", default=None,
+                   help="N (seeds 0..N-1), A:B, or a list 1,2,3 (default 10)")
     w.add_argument("--out", default=None, metavar="FILE.csv", help="write every run's row")
     w.add_argument("--json", action="store_true")
     _executor_options(w, default_workers=None)

@@ -202,7 +202,7 @@ def _headline(df: pd.DataFrame, all_cases: Sequence[cases_mod.Case]) -> pd.DataF
 
 def _write_mft_tables(out: Path) -> list[Path]:
     """Chapter-3 AWLS comparison and chapter-2 Monte Carlo study (Tables 2.3-2.5)."""
-    from .mft.tables import SEEDS, chapter3_table, montecarlo_table
+    from .mft.tables import SEEDS, chapter3_table, ls_variance_spread, montecarlo_table
 
     written = []
     ch3 = chapter3_table()
@@ -265,7 +265,18 @@ def _write_mft_tables(out: Path) -> list[Path]:
         ),
         encoding="utf-8",
     )
-    written += [out / "mft_montecarlo.csv", out / "mft_montecarlo.md"]
+    spread = ls_variance_spread()
+    spread.to_csv(out / "mft_ls_spread.csv", index=False, float_format="%.6g")
+    with (out / "mft_montecarlo.md").open("a", encoding="utf-8") as fh:
+        fh.write(
+            "\n## LS variance at NSR 12.7 %: how much a 200-run study moves\n\n"
+            "The target is LS within 35 % of the printed variances at every level. Each row "
+            "below is a whole independent 200-run study (seed 0 is the table above); the last "
+            "row pools the ten (2000 runs). The printed variances are one 200-run study each, so "
+            "they carry the same spread.\n\n"
+            + markdown_table(spread, {c: ".2f" for c in spread.columns if c.startswith("var_")})
+        )
+    written += [out / "mft_montecarlo.csv", out / "mft_montecarlo.md", out / "mft_ls_spread.csv"]
     return written
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -11,7 +12,7 @@ from ..errors import MorbenchError
 from ..paths import check_output_path
 from .compare import compare
 from .data import load_csv
-from .diagnose import diagnose
+from .diagnose import add_warning, diagnose
 
 __all__ = ["register"]
 
@@ -83,6 +84,9 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
         if "saved" in res:
             lines.append(f"saved {res['saved']}")
     _emit(dict(res), args.json, "\n".join(lines))
+    warn = add_warning(res)
+    if warn is not None:  # a warning, not an error: the fit and its output stand
+        sys.stderr.write(f"morbench: warning: {warn}\n")
     return 0
 
 
@@ -92,7 +96,7 @@ def register(sub: Any) -> None:
     c.add_argument("data", help="CSV with columns t,u,y (or u,y with --dt)")
     c.add_argument("--model", required=True,
                    help='JSON spec {"num":..,"den":..,"effects":[..]}, a JSON file, '
-                        "or CASE:published:NAME")
+                        "or CASE:published:NAME[:printed]")
     c.add_argument("--dt", default=None, help="sample interval in s (data without a t column)")
     g = c.add_mutually_exclusive_group()
     g.add_argument("--bands", default=None, help="W1:W2,W3:W4 in rad/s (default: octaves)")

@@ -32,7 +32,7 @@ from .effects import CATALOGUE, parse_add
 from .model import Model, load_model, require_stable
 from .oefit import FitResult, fit
 
-__all__ = ["Diagnosis", "demo_dir", "demo_names", "diagnose", "load_demo"]
+__all__ = ["Diagnosis", "add_warning", "demo_dir", "demo_names", "diagnose", "load_demo"]
 
 SIGNIFICANT_DBIC = 10.0
 SIGNIFICANCE_RULE = (
@@ -426,6 +426,30 @@ def diagnose(
     return out
 
 
+def add_warning(res: dict[str, Any]) -> str | None:
+    """One line saying that the ``--add`` effects are not supported by the data, or None.
+
+    The measure is the one the candidates use (:data:`SIGNIFICANCE_RULE`): the model after
+    ``add`` must have a BIC at least :data:`SIGNIFICANT_DBIC` below the same-order linear refit
+    and below the one-order-higher refit; ``res["after"]["significant"]`` holds the outcome.
+    The SER gain quoted is that over the linear refit (not over the model as given, whose
+    parameters the refit alone may improve a lot).
+    """
+    if "after" not in res or res["after"].get("significant", True):
+        return None
+    what = " + ".join(res["added"])
+    lin = res["linear_refit"]["same_order"]
+    gain = res["after"]["ser_db"] - lin["ser_db"]
+    dbic = lin["bic"] - res["after"]["bic"]
+    if dbic >= SIGNIFICANT_DBIC:
+        return (f"adding {what} improved SER by {gain:.2f} dB over the linear refit, but a "
+                "linear model one order higher fits better (lower BIC); the data do not "
+                "support it")
+    return (f"adding {what} improved SER by only {gain:.2f} dB over the linear refit (BIC "
+            f"{-dbic:+.1f}; significance needs -{SIGNIFICANT_DBIC:g} or lower); the data do not "
+            "support it")
+
+
 def _params_text(c: dict[str, Any]) -> str:
     bits = []
     for k, v in c["params"].items():
@@ -498,6 +522,10 @@ def _do_add(out, data, given, refit, ev, adds, blist, windows, save, plot, max_n
     out["added"] = [k for k, _ in adds]
     out["after"] = after.summary
     out["after"]["bic"] = res.bic
+    up = out["linear_refit"]["order_plus_one"]
+    out["after"]["significant"] = bool(
+        refit.bic - res.bic >= SIGNIFICANT_DBIC and res.bic < (math.inf if up is None
+                                                                else up["bic"]))
     before = out["baseline"]["bands"]
     ref = out["linear_refit"]["same_order"]["bands"]
     table = []

@@ -8,16 +8,15 @@ or state space).  ``effects`` is a list of ``{"kind": ..., "params": {...}}`` fr
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import control as ct
 import numpy as np
 
 from ..errors import MorbenchError
+from ..modelspec import resolve_model
 from ..systems import check_spec_keys, coefficients, poles, system_from_spec
 from .effects import PATH_ORDER, Effect, effect_from_spec
 from .simulate import discretize, duffing, forced_states, realize
@@ -256,40 +255,17 @@ def require_stable(model: Model, what: str) -> None:
 
 
 def load_model(text: str | Mapping[str, Any] | Model | ct.LTI) -> Model:
-    """``--model``: inline JSON, a JSON file, ``CASE:published:NAME`` or a spec/system/Model."""
+    """``--model``: inline JSON, a JSON file, ``CASE:published:NAME[:printed]``, or a
+    spec/system/Model (the text forms are resolved by :func:`morbench.modelspec.resolve_model`).
+    """
     if isinstance(text, Model):
         return text
     if isinstance(text, ct.LTI):
         return Model.from_system(text)
     if isinstance(text, Mapping):
         return model_from_spec(text)
-    if not isinstance(text, str) or not text.strip():
-        raise MorbenchError("give a model: inline JSON, a JSON file, or CASE:published:NAME")
-    s = text.strip()
-    if s.startswith("{"):
-        try:
-            spec = json.loads(s)
-        except json.JSONDecodeError as e:
-            raise MorbenchError(f"--model is not valid JSON: {e.msg} at position {e.pos}") from None
-        return model_from_spec(spec, label="inline")
-    path = Path(s)
-    if path.is_file():
-        try:
-            spec = json.loads(path.read_text(encoding="utf-8"))
-        except json.JSONDecodeError as e:
-            raise MorbenchError(f"model file {path} is not valid JSON: {e.msg} (line {e.lineno})") \
-                from None
-        except UnicodeDecodeError:
-            raise MorbenchError(f"model file {path} is not a text JSON file") from None
-        if isinstance(spec, Mapping) and "model" in spec and "num" not in spec and "A" not in spec:
-            spec = spec["model"]
-        return model_from_spec(spec, label=path.name)
-    parts = s.split(":")
-    if len(parts) == 3 and parts[1] == "published":
-        from .. import cases
-
-        case = cases.get(parts[0])
-        return Model.from_system(case.model(parts[2]).system, label=s)
-    raise MorbenchError(
-        f"--model '{s}' is neither inline JSON, an existing JSON file, nor CASE:published:NAME"
-    )
+    src = resolve_model(text)
+    if src.system is not None:
+        return Model.from_system(src.system, label=src.label)
+    label = src.path.name if src.path is not None else src.label
+    return model_from_spec(src.spec, label=label)

@@ -13,7 +13,7 @@ from ..score import ser_f
 from ..systems import is_stable
 from .montecarlo import run_study
 
-__all__ = ["chapter3_table", "montecarlo_table", "SEEDS"]
+__all__ = ["chapter3_table", "ls_variance_spread", "montecarlo_table", "SEEDS"]
 
 #: Seeds of the excitation realizations shown in the chapter-3 spread columns.
 SEEDS = tuple(range(10))
@@ -27,6 +27,31 @@ def montecarlo_table(n_runs: int = 200, seed: int = 0) -> pd.DataFrame:
     b = run_study(n_runs=n_runs, seed=seed, methods=("wls", "awls"), exact_weights=True)
     b.insert(1, "weights", "exact (2.104-2.105)")
     return pd.concat([a, b], ignore_index=True)
+
+
+def ls_variance_spread(
+    seeds: tuple[int, ...] = SEEDS, n_runs: int = 200, level: float = 12.7
+) -> pd.DataFrame:
+    """LS variance over the printed one at one NSR level, for several 200-run studies.
+
+    Each seed is a whole independent study of ``n_runs`` runs (seed 0 is the main table's);
+    the last row pools them (the mean of the per-study variances, i.e. the within-study
+    variance of ``len(seeds) * n_runs`` runs).  It shows how far a 200-run variance moves from
+    one study to the next, which is what the printed variances (one 200-run study each) are.
+    """
+    rows = []
+    for sd in seeds:
+        d = run_study(n_runs=n_runs, seed=sd, methods=("ls",), nsr=(level,))
+        ratios = dict(zip(d["param"], d["var_ratio"], strict=True))
+        rows.append({"study": f"seed {sd}", "runs": n_runs,
+                     **{f"var_ratio_{p}": r for p, r in ratios.items()}})
+    table = pd.DataFrame(rows)
+    pooled = {"study": f"pooled seeds {seeds[0]}-{seeds[-1]}", "runs": n_runs * len(seeds)}
+    pooled.update(table.filter(like="var_ratio_").mean().to_dict())
+    table = pd.concat([table, pd.DataFrame([pooled])], ignore_index=True)
+    ratios = table.filter(like="var_ratio_")
+    table["within_35_percent"] = ((ratios - 1).abs() <= 0.35).all(axis=1)
+    return table
 
 
 def _published_awls(case: cases_mod.Case, band: str) -> Any:

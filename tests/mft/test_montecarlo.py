@@ -39,3 +39,16 @@ def test_run_study_validation():
         run_study(n_runs=5, methods=("pem",))
     with pytest.raises(MorbenchError):
         run_study(n_runs=5, nsr=(-1.0,))
+
+
+def test_ls_variance_spread_over_independent_200_run_studies():
+    from morbench.mft.tables import ls_variance_spread
+
+    t = ls_variance_spread(seeds=(0, 1, 2, 3), n_runs=200)
+    # seed 0 is the committed table's study: 1.31 / 1.50 / 1.39, outside 35 % on a0 and b0
+    assert t.loc[0, "var_ratio_a0"] == pytest.approx(1.50, abs=0.01)
+    assert not t.loc[0, "within_35_percent"]
+    # the next three independent studies meet it (measured 1.04-1.30), and so does the pool
+    assert t.loc[1:3, "within_35_percent"].all()
+    pooled = t.iloc[-1]
+    assert pooled["runs"] == 800 and pooled["within_35_percent"]
