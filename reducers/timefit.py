@@ -35,8 +35,9 @@ maximises SER_t (eq. 3.1).  Choices, all stated:
 The returned transfer function carries ``info``: solver status and message, ``converged``,
 function evaluations, initial and final cost and SER_t, the start, the grid.
 
-``fit_output_error`` is the same machinery for measured data: an output-error ("response
-curve fitting", Denery 1971 §2.2) fit of a model driven by a sampled input.
+``fit_output_error`` fits measured data: an output-error ("response curve fitting", Denery
+1971 §2.2) fit of a model driven by a sampled input, through the suite's one output-error
+fitter, :func:`morbench.diagnosis.oefit.fit`.
 """
 
 from __future__ import annotations
@@ -55,7 +56,7 @@ from morbench.errors import MorbenchError
 from morbench.plugins import ReducerBase, get_reducer
 from morbench.rational import lsq_eq
 from morbench.score import ser_db, time_grid, time_response
-from morbench.systems import check_order, check_plant, coefficients, poles
+from morbench.systems import check_order, check_plant, poles
 
 __all__ = [
     "TimeFit",
@@ -167,25 +168,6 @@ def basis_responses(den: np.ndarray, t: np.ndarray, kind: str) -> np.ndarray:
             x = phi @ x + gam
         return out
     raise MorbenchError(f"response must be 'step' or 'impulse', got '{kind}'")
-
-
-def _forced_basis(den: np.ndarray, t: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """States of the companion realization driven by ``u`` held constant between samples."""
-    from scipy.signal import lfilter
-
-    a, b = _companion(den)
-    r = a.shape[0]
-    dt = float(t[1] - t[0])
-    big = np.zeros((r + 1, r + 1))
-    big[:r, :r] = a * dt
-    big[:r, r] = b * dt
-    e = expm(big)
-    phi, gam = e[:r, :r], e[:r, r]
-    # x_{k+1} = phi x_k + gam u_k: per state, an IIR filter with den = charpoly(phi)
-    from scipy.signal import ss2tf
-
-    num, dz = ss2tf(phi, gam[:, None], np.eye(r), np.zeros((r, 1)))
-    return np.stack([lfilter(num[i], dz, u) for i in range(r)], axis=1)
 
 
 # ---------------------------------------------------------------- H2 / ISE
@@ -404,16 +386,25 @@ def fit_output_error(
 
     Minimises ``sum_k (y_k - yhat_k)^2`` where ``yhat`` is the response of
     ``N(s)/D(s)`` (``deg N = num_degree <= den_degree = deg D``, D monic and Hurwitz by
-    construction) to ``u`` held constant between samples (zero-order hold), from rest.
-    ``t`` must be uniform.  ``init``: a start model (python-control system) or ``None``, which
-    starts from poles spread log-uniformly in [2/T, 0.5/dt] rad/s.  Returns the model with
-    ``info``; no noise model, no initial-state estimate — a simple fit.
+    construction) to ``u`` held constant between samples (zero-order hold), plus the free
+    response of an estimated initial state.  ``t`` must be uniform.  ``init``: a start model
+    (python-control system) or ``None``, which starts from poles spread log-uniformly in
+    [2/T, 0.5/dt] rad/s.  Returns the model with ``info``.
+
+    This is a thin front end to :func:`morbench.diagnosis.oefit.fit`, the suite's one
+    output-error fitter (variable projection over stable pole factors), without effects; the
+    diagnosis workbench adds effects, several starts and information criteria on top.
     """
+    from morbench.diagnosis.model import Model
+    from morbench.diagnosis.oefit import fit
+
     t = np.asarray(t, dtype=float).reshape(-1)
     u = np.asarray(u, dtype=float).reshape(-1)
     y = np.asarray(y, dtype=float).reshape(-1)
     if not (t.size == u.size == y.size) or t.size < 3:
         raise MorbenchError("t, u and y must be 1-D arrays of the same length (at least 3)")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(u)) and np.all(np.isfinite(y))):
+        raise MorbenchError("t, u and y must be finite (no NaN or inf); clean or cut the record")
     dtv = np.diff(t)
     if np.any(dtv <= 0) or np.ptp(dtv) > 1e-6 * dtv.mean():
         raise MorbenchError("t must be uniformly spaced and increasing; resample the data")
@@ -425,28 +416,27 @@ def fit_output_error(
     dt = float(dtv.mean())
     if init is None:
         wlo, whi = 2.0 / (t[-1] - t[0]), 0.5 / dt
-        mags = np.logspace(math.log10(wlo), math.log10(whi), r + 2)[1:-1]
-        p0 = -mags.astype(complex)
+        p0 = -np.logspace(math.log10(wlo), math.log10(whi), r + 2)[1:-1].astype(complex)
     elif isinstance(init, ct.LTI):
         p0 = poles(init)
+        if p0.size != r:
+            raise MorbenchError(f"init has {p0.size} poles but den_degree is {r}")
+        p0 = np.where(p0.real >= 0, -np.abs(p0.real) - 1e-6 + 1j * p0.imag, p0)
     else:
         raise MorbenchError("init must be a python-control system or None")
-    ws = float(np.exp(np.mean(np.log(np.abs(p0)))))
-    theta0 = params_from_poles(p0, r, ws)
-    vp = _VarPro(y, lambda den: _forced_basis(den, t, u), r, int(num_degree), ws, u, None)
-    res0 = vp.residual(theta0)
-    sol = _solve(vp, theta0, int(max_nfev))
-    model = vp.model(sol.x)
-    num, den = coefficients(model)
-    model = ct.tf(num, den)
+    den0 = np.real(np.poly(p0))
+    num0 = np.zeros(int(num_degree) + 1)
+    num0[-1] = den0[-1]
+    res = fit(u, y, dt, Model(num=num0, den=den0), n_num=int(num_degree) + 1,
+              max_nfev=int(max_nfev), label="output-error")
+    model = ct.tf(res.model.num, res.model.den)
     model.info = {
-        "method": "output-error (least_squares, variable projection, ZOH input)",
-        "status": int(sol.status),
-        "message": str(sol.message),
-        "converged": bool(sol.status > 0),
-        "nfev": int(sol.nfev),
-        "cost_initial": float(0.5 * res0 @ res0),
-        "cost_final": float(sol.cost),
-        "fit_db": ser_db(y, sol.fun),
+        "method": "output-error (morbench.diagnosis.oefit: variable projection, ZOH input, "
+                  "estimated initial state)",
+        "converged": res.converged,
+        "nfev": res.nfev,
+        "rss": res.rss,
+        "bic": res.bic,
+        "fit_db": ser_db(y, res.residual),
     }
     return model

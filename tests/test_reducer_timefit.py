@@ -104,6 +104,23 @@ def test_output_error_fit_recovers_a_system():
         fit_output_error(t[::-1], u, y, 1, 2)
     with pytest.raises(MorbenchError, match="num_degree"):
         fit_output_error(t, u, y, 3, 2)
+    with pytest.raises(MorbenchError, match="finite"):
+        fit_output_error(t, u, np.r_[y[:-1], np.nan], 1, 2)
+    with pytest.raises(MorbenchError, match="poles but den_degree"):
+        fit_output_error(t, u, y, 1, 2, init=ct.tf([1.0], [1.0, 1.0]))
+
+
+def test_output_error_fit_estimates_the_initial_state_and_mirrors_an_unstable_start():
+    true = ct.tf([2.0, 3.0], [1.0, 1.2, 4.0])
+    rng = np.random.default_rng(2)
+    t = np.arange(0, 20.0, 0.01)
+    u = np.repeat(rng.standard_normal(t.size // 20), 20)
+    sys_d = ct.c2d(ct.ss(true), 0.01)
+    y = ct.forced_response(sys_d, T=t, U=u, X0=[0.5, -0.3]).outputs  # not from rest
+    m = fit_output_error(t, u, y, 1, 2, init=ct.tf([1.0], [1.0, -0.5, 2.0]))  # unstable start
+    den = m.den[0][0]
+    assert np.allclose(den / den[0], [1.0, 1.2, 4.0], rtol=1e-4)
+    assert m.info["fit_db"] > 60
 
 
 def test_errors():

@@ -40,6 +40,7 @@ class FitResult:
     uncertainty: dict[str, float] = field(default_factory=dict)
     nfev: int = 0
     note: str = ""
+    converged: bool = True
 
     @property
     def sigma(self) -> float:
@@ -69,10 +70,18 @@ def _bic(rss: float, N: int, k: int) -> float:
 
 # --- denominator parameterization ------------------------------------------------------------
 def _factor(den: np.ndarray) -> tuple[list[tuple[str, Any]], list[np.ndarray]]:
-    """Split den into fitted factors [('r', t) | ('q', (t1, t2))] and fixed (unstable) polys."""
+    """Split den into fitted factors [('r', t) | ('q', (t1, t2))] and fixed (unstable) polys.
+
+    Stable real poles are paired (neighbours in magnitude) into quadratics
+    ``s^2 + (p1 + p2) s + p1 p2``: the quadratic's coefficients stay positive for any stable
+    pair, real or complex, so the fit can turn two real poles into a resonance and back (a
+    real-pole factor ``s + exp(t)`` alone could never leave the real axis).  An odd one out
+    stays a real factor.
+    """
     roots = np.roots(den) if den.size > 1 else np.array([])
     free: list[tuple[str, Any]] = []
     fixed: list[np.ndarray] = []
+    stable_real: list[float] = []
     used = np.zeros(roots.size, dtype=bool)
     for i, r in enumerate(roots):
         if used[i]:
@@ -88,9 +97,15 @@ def _factor(den: np.ndarray) -> tuple[list[tuple[str, Any]], list[np.ndarray]]:
             else:
                 fixed.append(np.array([1.0, a1, a0]))
         elif r.real < -1e-12:
-            free.append(("r", math.log(-r.real)))
+            stable_real.append(-float(r.real))
         else:
             fixed.append(np.array([1.0, -r.real]))
+    stable_real.sort()
+    for k in range(0, len(stable_real) - 1, 2):
+        p1, p2 = stable_real[k], stable_real[k + 1]
+        free.append(("q", (math.log(p1 + p2), math.log(p1 * p2))))
+    if len(stable_real) % 2:
+        free.append(("r", math.log(stable_real[-1])))
     return free, fixed
 
 
@@ -361,7 +376,9 @@ def fit(
         return prob.result(best_t, None, 1, label)
     sol = least_squares(prob.residual, best_t, bounds=(lo, hi), x_scale="jac", max_nfev=max_nfev,
                         method="trf", xtol=1e-10, ftol=1e-10)
-    return prob.result(sol.x, sol.jac, int(sol.nfev), label)
+    out = prob.result(sol.x, sol.jac, int(sol.nfev), label)
+    out.converged = bool(sol.status > 0)
+    return out
 
 
 def _fit_duffing(u, y, dt, base: Model, kinds, starts, max_nfev, label) -> FitResult:
