@@ -157,8 +157,8 @@ def main(argv: list[str] | None = None) -> None:
             f" ({ser_aw - ser_bt:+.2f} dB), stable: {st_aw}."
         ),
         f"flbt, which uses the band, scores {rows['flbt'][1]:.2f} dB in "
-        f"{rows['flbt'][0]:.3g} s ({t_bt / rows['flbt'][0]:.2g}x bt's time): better in the band "
-        "than both, at the cost of the dense Gramians."
+        f"{rows['flbt'][0]:.3g} s ({t_bt / rows['flbt'][0]:.2g}x faster than bt): better in the "
+        "band than both, at the cost of the dense Gramians."
         if rows["flbt"][1] > max(ser_aw, ser_bt)
         else f"flbt scores {rows['flbt'][1]:.2f} dB in {rows['flbt'][0]:.3g} s.",
         "",

@@ -23,7 +23,7 @@ from .errors import MorbenchError
 from .executors import map_ordered
 from .plugins import get_reducer
 from .score import score_model
-from .systems import coefficients, system_order
+from .systems import coefficients, poles, system_order
 from .threads import single_threaded_blas
 
 __all__ = [
@@ -93,6 +93,17 @@ def _settings(model: Any) -> str:
 
 def _round_list(x: np.ndarray) -> list[float]:
     return [float(f"{v:.10g}") for v in np.asarray(x, dtype=float)]
+
+
+def instability_note(model: ct.LTI, reducer: Any = None) -> str:
+    """``""`` for a stable model, else "unstable: ..." with the poles and the method's reason."""
+    p = poles(model)
+    bad = p[p.real >= 0]
+    if bad.size == 0:
+        return ""
+    why = getattr(reducer, "unstable_reason", "") or "the method does not enforce stability"
+    return (f"unstable: {bad.size} pole(s) in the closed right half-plane (largest Re "
+            f"{float(np.max(bad.real)):+.4g}); {why}")
 
 
 def score_row(
@@ -199,7 +210,8 @@ def computed_rows(
                     "note": f"failed: {error}",
                 }
             else:
-                row = score_row(case, model, band, kind="computed", name=reducer.name)
+                row = score_row(case, model, band, kind="computed", name=reducer.name,
+                                note=instability_note(model, reducer))
                 if models is not None:
                     models[(case.name, reducer.name, band.name)] = model
             row["reducer"] = reducer.name

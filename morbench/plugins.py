@@ -64,6 +64,8 @@ class ReducerBase:
     uses_band: ClassVar[bool] = False
     #: True for reducers that synthesize data: they take ``seed`` and ``output_nsr`` options.
     seeded: ClassVar[bool] = False
+    #: Why this method can return an unstable model (written in the row of an unstable result).
+    unstable_reason: ClassVar[str] = "the method does not enforce stability"
 
     def reject_options(self, options: dict[str, Any]) -> None:
         """Refuse options this reducer does not know, instead of silently ignoring a typo."""

@@ -144,6 +144,10 @@ class FFPade(ReducerBase):
     """
 
     name = "ffpade"
+    unstable_reason = (
+        "time-moment (Pade) matching does not preserve stability "
+        "(Shen: H4's printed FF-Pade model is unstable)"
+    )
     description = "FF-Padé (Hu 1987): time-moment matching at s=0 + SK-iterated mid-band LS fit"
     needs = "plant"
     uses_band = True

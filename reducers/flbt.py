@@ -47,7 +47,9 @@ Numerics, in order:
      (eigen-decomposition, negative eigenvalues set to zero; on H1..H6 the smallest eigenvalue
      is positive, >= 1e-10 of the largest, so this changes nothing there).  Factors
      ``L = U_+ sqrt(Lambda_+)``.  This is the method of the paper; its reduced model can be
-     unstable (on H1..H6 it is stable for every default band, unstable on some narrow ones).
+     unstable: in the committed results the truncated ``flbt`` model is stable in every
+     band of H1..H6, while the residualized ``flbt-matchdc`` one is unstable on H1 high,
+     H2 high and the default bands of H4, H5 and H6 (each such row says so in its note).
    * ``"modified"``: Gugercin and Antoulas (2004) (also Benner, Kuerschner and Saak 2016):
      replace ``X = U Lambda U^T`` by ``|X| = U |Lambda| U^T`` and solve
      ``A P~ + P~ A^T + |X| = 0`` (SB03OD, a Cholesky factor directly).  ``P~ >= P_Omega`` in the
@@ -316,6 +318,10 @@ class FrequencyLimitedBT(ReducerBase):
     description = "frequency-limited balanced truncation in the band (Gawronski-Juang 1990)"
     needs = "plant"
     uses_band = True
+    unstable_reason = (
+        "Gawronski-Juang band Gramians do not guarantee a stable reduced model "
+        "(use -o gramians=modified for a stability-preserving variant)"
+    )
     _matchdc = False
 
     def reduce(

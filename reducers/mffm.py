@@ -24,7 +24,8 @@ the excitation's realization (H1 low: 22.7 dB at seed 0 but a 9.2 dB median, 3 o
 unstable); with K = 10 records and the per-decade weight H1 low has a 26.3 dB median and every
 seed gives a stable model.
 
-Data: the case's ``[mffm]`` settings when it has them (H1, H2: Pan's own 8 s at 200 Hz), else
+Data: the case's ``[mffm]`` settings when it has them (H1, H2: Pan's own 8 s at 200 Hz) and
+the band's top lies within half their Nyquist frequency (so not for the ``full`` bands), else
 the same record length and rate as the AWLS reducers (the case's thesis Fs, N for a thesis
 band, else derived from the band); wB from the band.  Excitation: random-phase multisines at
 the modulating lines in periodic steady state (record k has phase seed ``seed * K + k``),
@@ -86,6 +87,10 @@ class MFFM(ReducerBase):
     """Pan's MFFM: nonparametric MFT frequency response, then a weighted rational fit."""
 
     name = "mffm"
+    unstable_reason = (
+        "Pan's frequency matching has no stability constraint; the SK fit can settle on an "
+        "unstable pole"
+    )
     description = "MFFM (Pan): nonparametric MFT frequency response + weighted rational fit"
     needs = "plant"
     uses_band = True

@@ -126,6 +126,7 @@ class IRKAReducer(_PyMORPeer):
     name = "irka"
     description = "H2-optimal IRKA (pyMOR IRKAReductor; optional extra morbench[peers])"
     uses_band = False
+    unstable_reason = "IRKA does not guarantee a stable reduced model"
 
     def reduce(
         self,
@@ -243,6 +244,7 @@ class LoewnerReducer(_PyMORPeer):
     name = "loewner"
     description = "Loewner framework on the band samples (pyMOR LoewnerReductor; morbench[peers])"
     uses_band = True
+    unstable_reason = "Loewner interpolation of band samples does not constrain the poles"
 
     def reduce(
         self,
