@@ -120,8 +120,12 @@ def main() -> None:
     else:
         lines.append("(the shared data folder was absent when this page was generated)")
     lines += ["", "## Limits", "",
-              "- The noise floor is the residual of a long FIR fit (N/8 taps); in the lowest "
-              "octave it can be overestimated, so `failing` is conservative there.",
+              "- The noise floor is the smaller residual of an N/8-tap FIR fit of u -> y and of "
+              "the compared model plus an N/8-tap FIR correction of its residual "
+              "(`morbench.diagnosis.compare.noise_floor`); below 128 samples it is not "
+              "estimated, and when halving the taps moves it by more than 1 dB the ceiling is "
+              "reported as a lower bound. In the lowest octave it can be overestimated, so "
+              "`failing` is conservative there.",
               "- x0 is estimated by least squares on the free response, not by Shen's "
               "appendix C observer (same estimate on noise-free data).",
               "- An input bias and an output bias are indistinguishable with a free initial "

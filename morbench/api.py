@@ -8,7 +8,7 @@ import control as ct
 
 from .bands import Band, parse_band
 from .errors import MorbenchError
-from .plugins import Reducer, get_reducer
+from .plugins import Reducer, check_options, get_reducer
 from .systems import check_plant, system_order
 
 __all__ = ["reduce"]
@@ -55,5 +55,6 @@ def reduce(
             f"order must be an integer between 1 and {n - 1} for this plant, got {order!r}"
         )
     reducer = get_reducer(method)
+    options = check_options(reducer, options)
     b = parse_band(band, case) if (band is not None or case is not None) else None
     return reducer.reduce(plant, order, band=b, case=case, **options)

@@ -1,7 +1,10 @@
 """The ``morbench`` command line.
 
 Every command takes ``--json``.  A problem with the request (unknown case, model or reducer,
-malformed band or JSON, order out of range...) prints one line on stderr and exits with status 2.
+malformed band or JSON, order out of range...) prints one line on stderr and exits with status 2;
+the line names the command-line option at fault and, for a usage error, the command's own
+``--help``.  A command never replaces an existing file it is asked to write unless given
+``--force``.
 """
 
 from __future__ import annotations
@@ -29,11 +32,49 @@ __all__ = ["main"]
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse, but a usage error is one line on stderr and exit status 2."""
+    """argparse, but a usage error is one line on stderr and exit status 2.
+
+    The line points to the help of the command at fault: an unknown option of ``morbench run``
+    says ``see morbench run --help``, not ``morbench --help``.
+    """
 
     def error(self, message: str) -> NoReturn:
         sys.stderr.write(f"{self.prog}: error: {message} (see {self.prog} --help)\n")
         raise SystemExit(2)
+
+    def parse_args(self, args: Any = None, namespace: Any = None) -> argparse.Namespace:
+        ns, extras = self.parse_known_args(args, namespace)
+        if extras:  # argparse would report these with the top-level parser
+            self._command_parser(ns).error(f"unrecognized arguments: {' '.join(extras)}")
+        return ns
+
+    def _command_parser(self, ns: argparse.Namespace) -> argparse.ArgumentParser:
+        for action in self._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                chosen = action.choices.get(getattr(ns, action.dest, None) or "")
+                return chosen if chosen is not None else self
+        return self
+
+
+JSON_HELP = "print the result as JSON on stdout (non-finite numbers become null)"
+
+
+def _json_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--json", action="store_true", help=JSON_HELP)
+
+
+def _usable_reducer(name: str) -> Any:
+    """Load a reducer by name and refuse it up front when its optional dependency is missing."""
+    r = get_reducer(name)
+    if not is_available(r):
+        reason = getattr(r, "unavailable_reason", "") or "its optional dependency is missing"
+        raise MorbenchError(f"reducer '{name}' is unavailable: {reason}")
+    return r
+
+
+def _option_names(reducer: Any) -> list[str]:
+    """The ``-o`` options a reducer accepts (its ``option_names``; none when it has none)."""
+    return [str(o) for o in (getattr(reducer, "option_names", ()) or ())]
 
 
 def _clean(v: Any) -> Any:
@@ -159,7 +200,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
     names = [args.case] if args.case else cases_mod.names()
     reducers = [args.reducer] if args.reducer else sorted(available())
     for r in reducers:
-        get_reducer(r)  # unknown reducer: fail before any work
+        # unknown reducer, or one named with --reducer that cannot run: fail before any work
+        if args.reducer:
+            _usable_reducer(r)
+        else:
+            get_reducer(r)
     options = _parse_options(args.option)
     chosen, bands_by_case = [], {}
     for name in names:
@@ -201,13 +246,15 @@ def _cmd_reducers(args: argparse.Namespace) -> int:
                 "description": r.description,
                 "needs": r.needs,
                 "available": is_available(r),
+                "options": _option_names(r),
             }
             if not row["available"]:
                 row["reason"] = getattr(r, "unavailable_reason", "")
             out.append(row)
         except MorbenchError as e:
             out.append(
-                {"name": name, "description": "", "needs": "", "available": False, "reason": str(e)}
+                {"name": name, "description": "", "needs": "", "available": False,
+                 "options": [], "reason": str(e)}
             )
     _emit(
         out,
@@ -216,10 +263,28 @@ def _cmd_reducers(args: argparse.Namespace) -> int:
             f"{r['name']:<12} needs {r['needs'] or '?':<6} "
             f"{r['description'] or r.get('reason', '')}"
             + ("" if r["available"] else f"  [unavailable: {r.get('reason', '')}]")
+            + f"\n{'':<12} -o options: {', '.join(r['options']) or 'none'}"
             for r in out
         ),
     )
     return 0
+
+
+def _check_fit_options(args: argparse.Namespace) -> None:
+    """Range checks of ``fit``'s options, so that the message names the option as typed."""
+    if args.order < 1:
+        raise MorbenchError(f"--order must be >= 1 (the denominator degree), got {args.order}")
+    for opt, v, unit in (("--fb", args.fb, "Hz"), ("--wb", args.wb, "rad/s")):
+        if v is not None and not (math.isfinite(v) and v > 0):
+            raise MorbenchError(f"{opt} must be a positive bandwidth in {unit}, got {v:g}")
+    if args.M is not None and args.M < 0:
+        raise MorbenchError(f"--M must be >= 0 (a modulating index), got {args.M}")
+    if args.num_degree is not None and not 0 <= args.num_degree <= args.order:
+        raise MorbenchError(
+            f"--num-degree must be between 0 and --order ({args.order}), got {args.num_degree}"
+        )
+    if args.dt is not None and not (math.isfinite(args.dt) and args.dt > 0):
+        raise MorbenchError(f"--dt must be a positive number of seconds, got {args.dt:g}")
 
 
 def _cmd_fit(args: argparse.Namespace) -> int:
@@ -228,6 +293,7 @@ def _cmd_fit(args: argparse.Namespace) -> int:
     from .score import ser_db
     from .signals import simulate
 
+    _check_fit_options(args)
     data = load_csv(args.data, dt=args.dt)
     u, y = data.siso("fit")
     model = fit(
@@ -256,6 +322,8 @@ def _cmd_fit(args: argparse.Namespace) -> int:
         "converged": info.converged,
         "M": info.M,
         "w0": info.w0,
+        "wb": info.M * info.w0,
+        "bandwidth_rule": info.bandwidth_rule,
         "cost": info.cost,
         "ser_db": ser_db(y, y - y_hat),
         "note": "SER of the model simulated from rest with the measured input (FOH)",
@@ -266,7 +334,8 @@ def _cmd_fit(args: argparse.Namespace) -> int:
         out,
         args.json,
         f"num [{num}]  den [{den}]  {info.iterations} iterations  "
-        f"M {info.M}  SER {out['ser_db']:.2f} dB"
+        f"M {info.M} (wB {out['wb']:.3g} rad/s, {info.bandwidth_rule})  "
+        f"SER {out['ser_db']:.2f} dB"
         + ("" if info.converged else "  (did NOT converge)")
         + ("" if stable else "  (UNSTABLE: try --stable)"),
     )
@@ -284,13 +353,27 @@ def _int_list(text: str, what: str) -> list[int]:
         vals = [int(v) for v in text.split(",") if v.strip()]
     except ValueError:
         raise MorbenchError(f"{what} must be N, A:B or a comma list, got '{text}'") from None
+    _refuse_repeats(vals, what)
     return list(range(vals[0])) if len(vals) == 1 and "," not in text else vals
+
+
+def _refuse_repeats(vals: list[Any], what: str) -> None:
+    """A value listed twice would count the same run twice: refuse it."""
+    seen: set[Any] = set()
+    for v in vals:
+        if v in seen:
+            raise MorbenchError(f"{what} lists {v:g} more than once; give each value once"
+                                if isinstance(v, float) else
+                                f"{what} lists {v} more than once; give each value once")
+        seen.add(v)
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from .sweep import reduction_sweep, summarize
 
-    out_path = check_output_path(args.out) if args.out else None
+    out_path = (check_output_path(args.out, overwrite=args.force) if args.out else None)
+    if args.force and not args.out:
+        raise MorbenchError("--force applies only with --out (it lets --out replace a file)")
     # each mode's options are refused in the other mode rather than silently ignored
     study_only = [o for o, v in (("--runs", args.runs), ("--seed", args.seed),
                                  ("--exact-weights", args.exact_weights or None))
@@ -312,6 +395,11 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             raise MorbenchError(f"unknown study '{args.study}'; the studies are: shen-ch2")
         from .mft.montecarlo import run_study
 
+        if args.runs is not None and args.runs < 2:
+            raise MorbenchError(f"--runs must be at least 2 (runs per noise level), "
+                                f"got {args.runs}")
+        if args.seed is not None and args.seed < 0:
+            raise MorbenchError(f"--seed must be >= 0, got {args.seed}")
         df = run_study(n_runs=200 if args.runs is None else args.runs,
                        seed=0 if args.seed is None else args.seed,
                        exact_weights=args.exact_weights,
@@ -323,8 +411,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         reducers = [r.strip() for r in args.reducer.split(",") if r.strip()]
         if not reducers:
             raise MorbenchError("--reducer names no reducer; give e.g. awls,bt-matchdc")
+        _refuse_repeats(reducers, "--reducer")
         for r in reducers:
-            get_reducer(r)
+            _usable_reducer(r)
         nsr = "0" if args.nsr is None else args.nsr
         try:
             levels = [float(v) for v in nsr.split(",")]
@@ -333,6 +422,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
                 from None
         if not levels or not all(math.isfinite(v) and v >= 0 for v in levels):
             raise MorbenchError(f"--nsr levels must be percentages >= 0, got '{nsr}'")
+        _refuse_repeats(levels, "--nsr")
         seeds_text = "10" if args.seeds is None else args.seeds
         seeds = _int_list(seeds_text, "--seeds")
         if not seeds or min(seeds) < 0:
@@ -352,10 +442,20 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_results(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
     from .report import write_results
 
+    out = Path(args.out)
+    # writing into an existing folder is this command's job; a file, or a missing parent, is not
+    if out.exists() and not out.is_dir():
+        raise MorbenchError(f"--out {out} is a file; give a folder for the results")
+    if not out.exists() and not out.parent.exists():
+        raise MorbenchError(
+            f"--out {out}: the folder {out.parent} does not exist; create it first")
     files = write_results(
-        args.out, figures=not args.no_figures, readme=None if args.no_readme else "README.md"
+        out, figures=not args.no_figures, readme=None if args.no_readme else "README.md",
+        workers=args.workers, dask=args.dask, quiet=args.quiet or args.json,
     )
     _emit([str(f) for f in files], args.json, f"wrote {len(files)} files under {args.out}/")
     return 0
@@ -386,11 +486,11 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     c = sub.add_parser("cases", help="list the cases, their bands and published models")
-    c.add_argument("--json", action="store_true")
+    _json_option(c)
     c.set_defaults(func=_cmd_cases)
 
     s = sub.add_parser("score", help="score a model against a case's plant")
-    s.add_argument("--case", required=True)
+    s.add_argument("--case", required=True, help="case name (see morbench cases)")
     s.add_argument(
         "--model",
         required=True,
@@ -399,7 +499,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     s.add_argument("--band", default=None, help="band name of the case or W1:W2 in rad/s")
     s.add_argument("--plant", default=None, help="plant variant of the case (e.g. printed)")
-    s.add_argument("--json", action="store_true")
+    _json_option(s)
     s.set_defaults(func=_cmd_score)
 
     r = sub.add_parser("run", help="reduce a case's plant with a reducer and score it")
@@ -414,28 +514,32 @@ def build_parser() -> argparse.ArgumentParser:
         "-o",
         action="append",
         metavar="KEY=VALUE",
-        help="reducer option (value parsed as JSON when it can be); repeatable",
+        help="reducer option (value parsed as JSON when it can be); repeatable; "
+        "morbench reducers lists each reducer's options",
     )
-    r.add_argument("--json", action="store_true")
+    _json_option(r)
     _executor_options(r, default_workers=1)
     r.set_defaults(func=_cmd_run)
 
     d = sub.add_parser("reducers", help="list the registered reducers")
-    d.add_argument("--json", action="store_true")
+    _json_option(d)
     d.set_defaults(func=_cmd_reducers)
 
     f = sub.add_parser("fit", help="identify a transfer function from CSV data by AWLS/MFT")
     f.add_argument("data", help="CSV with columns t,u,y (or u,y with --dt)")
     f.add_argument("--order", type=int, required=True, help="denominator degree n")
-    f.add_argument("--method", default="awls", choices=["awls", "wls", "ls"])
+    f.add_argument("--method", default="awls", choices=["awls", "wls", "ls"],
+                   help="adaptive weighted, weighted or plain least squares (default awls)")
     bw = f.add_mutually_exclusive_group()
-    bw.add_argument("--fb", type=float, default=None, help="modulating bandwidth in Hz")
+    bw.add_argument("--fb", type=float, default=None,
+                    help="modulating bandwidth in Hz (default: where the output has 99 %% of "
+                         "its energy, at least 4 (n + m + 1) lines)")
     bw.add_argument("--wb", type=float, default=None, help="modulating bandwidth in rad/s")
     bw.add_argument("--M", type=int, default=None, help="highest modulating index")
     f.add_argument("--num-degree", type=int, default=None, help="numerator degree (default n-1)")
     f.add_argument("--stable", action="store_true", help="Algorithm 3: mirror unstable poles")
     f.add_argument("--dt", type=float, default=None, help="sample interval (data without t)")
-    f.add_argument("--json", action="store_true")
+    _json_option(f)
     f.set_defaults(func=_cmd_fit)
 
     w = sub.add_parser("sweep", help="Monte Carlo sweep: noise level x seed x reducer")
@@ -443,7 +547,7 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--runs", type=int, default=None, help="runs per noise level (study; 200)")
     w.add_argument("--seed", type=int, default=None, help="master seed (study; 0)")
     w.add_argument("--exact-weights", action="store_true", help="Lemma 4 weights (study)")
-    w.add_argument("--case", default=None)
+    w.add_argument("--case", default=None, help="case to reduce (sweep; see morbench cases)")
     w.add_argument("--reducer", default=None, help="comma-separated reducer names")
     w.add_argument("--band", default=None, help="band name or W1:W2 (default: the case's)")
     w.add_argument("--nsr", default=None,
@@ -451,19 +555,25 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--seeds", default=None,
                    help="N (seeds 0..N-1), A:B, or a list 1,2,3 (default 10)")
     w.add_argument("--out", default=None, metavar="FILE.csv", help="write every run's row")
-    w.add_argument("--json", action="store_true")
+    w.add_argument("--force", action="store_true", help="let --out replace an existing file")
+    _json_option(w)
     _executor_options(w, default_workers=None)
     w.set_defaults(func=_cmd_sweep)
 
     from .diagnosis.cli import register
 
     register(sub)
+    for command in sub.choices.values():  # every command takes --json: one help for all
+        for action in command._actions:
+            if action.dest == "json" and action.help is None:
+                action.help = JSON_HELP
 
     g = sub.add_parser("results", help="regenerate every table and figure under results/")
-    g.add_argument("--out", default="results")
-    g.add_argument("--no-figures", action="store_true")
+    g.add_argument("--out", default="results", metavar="DIR",
+                   help="folder to (re)write the tables and figures in (default: results)")
+    g.add_argument("--no-figures", action="store_true", help="write the tables only")
     g.add_argument("--no-readme", action="store_true", help="do not update the README table")
-    g.add_argument("--json", action="store_true")
+    _json_option(g)
     _executor_options(g, default_workers=None)
     g.set_defaults(func=_cmd_results)
     return p

@@ -21,7 +21,7 @@ from .bands import Band
 from .cases import Case
 from .errors import MorbenchError
 from .executors import map_ordered
-from .plugins import get_reducer
+from .plugins import check_options, get_reducer
 from .score import score_model
 from .systems import coefficients, poles, system_order
 from .threads import single_threaded_blas
@@ -175,7 +175,7 @@ def computed_rows(
     """
     reducer = get_reducer(reducer_name)
     order = case.order if order is None else order
-    options = options or {}
+    options = check_options(reducer, options or {})
     runs: list[tuple[Band | None, list[Band]]] = (
         [(b, [b]) for b in bands] if getattr(reducer, "uses_band", False) else [(None, bands)]
     )

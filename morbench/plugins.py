@@ -19,6 +19,8 @@ The entry point may name a class (instantiated without arguments) or an instance
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
 from functools import cache
 from importlib.metadata import entry_points
 from typing import Any, ClassVar, Protocol, runtime_checkable
@@ -29,7 +31,8 @@ from .bands import Band
 from .errors import MorbenchError, UnknownNameError
 
 __all__ = [
-    "ENTRY_POINT_GROUP", "Reducer", "ReducerBase", "available", "get_reducer", "is_available",
+    "ENTRY_POINT_GROUP", "Option", "Reducer", "ReducerBase", "available", "check_options",
+    "get_reducer", "is_available",
 ]
 
 ENTRY_POINT_GROUP = "morbench.reducers"
@@ -54,8 +57,103 @@ class Reducer(Protocol):
     ) -> ct.LTI: ...
 
 
+@dataclass(frozen=True)
+class Option:
+    """One ``-o KEY=VALUE`` option of a reducer: its type and range, checked before a run.
+
+    ``kind`` is ``"int"``, ``"float"``, ``"bool"``, ``"str"`` or ``"any"`` (objects such as
+    start models, checked by the reducer itself).  ``lo``/``hi`` bound numbers (``lo_strict``:
+    ``> lo``); ``hi`` also keeps sizes (sample or point counts) from exhausting memory.
+    ``choices`` restricts strings; ``nullable`` admits ``None`` (the reducer's "automatic").
+    """
+
+    kind: str
+    lo: float | None = None
+    hi: float | None = None
+    lo_strict: bool = False
+    choices: tuple[str, ...] = ()
+    nullable: bool = False
+    help: str = ""
+
+    def _want(self) -> str:
+        if self.kind == "bool":
+            return "true or false"
+        if self.kind == "str":
+            return "one of " + ", ".join(repr(c) for c in self.choices) if self.choices \
+                else "a string"
+        what = "an integer" if self.kind == "int" else "a number"
+        def num(x: float) -> str:
+            return str(int(x)) if self.kind == "int" else f"{x:g}"
+
+        rng = []
+        if self.lo is not None:
+            rng.append(f"{'>' if self.lo_strict else '>='} {num(self.lo)}")
+        if self.hi is not None:
+            rng.append(f"<= {num(self.hi)}")
+        return what + (" " + " and ".join(rng) if rng else "")
+
+    def check(self, name: str, value: Any) -> Any:
+        """The value, coerced (``2.0`` -> ``2`` for an integer), or a :class:`MorbenchError`."""
+        if value is None and (self.nullable or self.kind == "any"):
+            return None
+        if self.kind == "any":
+            return value
+        bad = MorbenchError(f"option {name} must be {self._want()}, got {value!r}")
+        if self.kind == "bool":
+            if not isinstance(value, bool):
+                raise bad
+            return value
+        if self.kind == "str":
+            if not isinstance(value, str) or (self.choices and value not in self.choices):
+                raise bad
+            return value
+        if isinstance(value, bool) or not isinstance(value, int | float) \
+                or not math.isfinite(value):
+            raise bad
+        if self.kind == "int":
+            if not float(value).is_integer():
+                raise bad
+            value = int(value)
+        else:
+            value = float(value)
+        if self.lo is not None and (value <= self.lo if self.lo_strict else value < self.lo):
+            raise bad
+        if self.hi is not None and value > self.hi:
+            raise bad
+        return value
+
+
+def check_options(reducer: Any, options: dict[str, Any]) -> dict[str, Any]:
+    """Check ``options`` against ``reducer.option_spec`` and return a checked copy.
+
+    Unknown names are refused with the list of known ones; a reducer without an
+    ``option_spec`` (a third-party plugin that checks its own) gets the options unchanged.
+    The caller's dict is never modified.
+    """
+    spec: dict[str, Option] = getattr(reducer, "option_spec", None) or {}
+    options = dict(options)
+    if not spec:
+        return options
+    unknown = sorted(set(options) - set(spec))
+    if unknown:
+        raise MorbenchError(_unknown_message(reducer, unknown, spec))
+    return {k: spec[k].check(k, v) for k, v in options.items()}
+
+
+def _unknown_message(reducer: Any, unknown: list[str], spec: dict[str, Option]) -> str:
+    name = getattr(reducer, "name", "?")
+    known = ", ".join(sorted(spec)) if spec else "none"
+    return (f"reducer '{name}' takes no option(s) {', '.join(unknown)}; its options: {known} "
+            "(`morbench reducers` lists them)")
+
+
 class ReducerBase:
-    """Convenience base class: class attributes for the metadata, a readable repr."""
+    """Convenience base class: class attributes for the metadata, a readable repr.
+
+    ``option_spec`` declares the ``-o`` options (:class:`Option` per name); the harness and
+    :func:`morbench.reduce` check them with :func:`check_options` before calling ``reduce``,
+    and ``option_names`` lists them (``morbench reducers``).
+    """
 
     name: ClassVar[str] = ""
     description: ClassVar[str] = ""
@@ -66,13 +164,19 @@ class ReducerBase:
     seeded: ClassVar[bool] = False
     #: Why this method can return an unstable model (written in the row of an unstable result).
     unstable_reason: ClassVar[str] = "the method does not enforce stability"
+    #: The ``-o`` options: name -> :class:`Option`.
+    option_spec: ClassVar[dict[str, Option]] = {}
+    #: Their names, sorted (set for each subclass from ``option_spec``).
+    option_names: ClassVar[tuple[str, ...]] = ()
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        cls.option_names = tuple(sorted(cls.option_spec))
 
     def reject_options(self, options: dict[str, Any]) -> None:
         """Refuse options this reducer does not know, instead of silently ignoring a typo."""
         if options:
-            raise MorbenchError(
-                f"reducer '{self.name}' takes no option(s) {', '.join(sorted(options))}"
-            )
+            raise MorbenchError(_unknown_message(self, sorted(options), self.option_spec))
 
     def reduce(
         self,

@@ -20,6 +20,7 @@ from .systems import as_ss
 
 __all__ = [
     "discrete_recursion",
+    "energy_bandwidth",
     "gaussian",
     "multisine",
     "multisine_phases",
@@ -217,3 +218,21 @@ def periodic_response(
     u = np.fft.irfft(cu, n) * scale
     y = np.fft.irfft(cy, n) * scale
     return np.append(u, u[0]), np.append(y, y[0])
+
+
+def energy_bandwidth(y: np.ndarray, dt: float, fraction: float = 0.99) -> float:
+    """The frequency (rad/s) below which ``fraction`` of the signal's energy lies.
+
+    From the periodogram of the mean-removed samples (one real FFT), DC excluded; the
+    frequency of the first bin where the cumulative energy reaches ``fraction`` of the total.
+    ``nan`` for a constant signal.
+    """
+    y = np.asarray(y, dtype=float).reshape(-1)
+    if not 0.0 < fraction <= 1.0:
+        raise MorbenchError(f"fraction must be in (0, 1], got {fraction}")
+    power = np.abs(np.fft.rfft(y - y.mean())[1:]) ** 2
+    total = float(power.sum())
+    if y.size < 4 or not np.isfinite(total) or total <= 0.0:
+        return math.nan
+    k = int(np.searchsorted(np.cumsum(power), fraction * total))
+    return float(2.0 * np.pi * np.fft.rfftfreq(y.size, dt)[1:][min(k, power.size - 1)])

@@ -37,7 +37,8 @@ def _reduction_task(task: tuple[str, str, str, tuple[float, float, str], float, 
         row = computed_rows(case, reducer, [Band(w1, w2, bname)], options=options)[0]
     row["nsr_percent"] = nsr
     row["seed"] = seed
-    if not seeded:
+    if not seeded and not str(row["note"]).startswith("failed"):
+        # a failed row is no reference: its note stays the reason it failed
         row["note"] = (row["note"] + "; " if row["note"] else "") + (
             "deterministic, from the plant: seed and noise do not apply (reference)")
     return row

@@ -45,7 +45,7 @@ import numpy as np
 
 from morbench.bands import Band, resolve_band
 from morbench.errors import MorbenchError
-from morbench.plugins import ReducerBase
+from morbench.plugins import Option, ReducerBase
 from morbench.score import frequency_grid, frequency_response
 from morbench.systems import check_plant, system_order
 
@@ -268,6 +268,15 @@ class AAAReducer(ReducerBase):
     """
 
     name = "aaa"
+    option_spec = {
+        "n_points": Option("int", lo=2, hi=100_000, help="frequency samples in the band"),
+        "spacing": Option("str", choices=("log", "linear")),
+        "max_terms": Option("int", lo=2, hi=1000, nullable=True),
+        "rtol": Option("float", lo=0, lo_strict=True, nullable=True),
+        "unstable": Option("str", choices=("flip", "drop")),
+        "feedthrough": Option("bool"),
+        "max_candidates": Option("int", lo=1, hi=1000),
+    }
     description = "AAA rational fit of the band samples, stable real poles, LS refit at order r"
     needs = "plant"
     uses_band = True

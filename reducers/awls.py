@@ -20,7 +20,7 @@ import control as ct
 from morbench.bands import Band
 from morbench.errors import MorbenchError
 from morbench.mft.reduction import MFTSettings, info_dict, reduce_plant, settings_for_band
-from morbench.plugins import ReducerBase
+from morbench.plugins import Option, ReducerBase
 from morbench.systems import check_order, check_plant
 
 _REDUCTION_KEYS = {
@@ -45,36 +45,45 @@ _ESTIMATOR_KEYS = {
 }
 
 
-def _number(options: dict[str, Any], key: str, *, integer: bool = False, minimum: float = 0.0,
-            strict: bool = True) -> None:
-    """Check one numeric option in place (and make integers ints)."""
-    if key not in options or options[key] is None:
-        return
-    v = options[key]
-    ok = isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
-    if ok and integer:
-        ok = float(v).is_integer()
-    if ok:
-        ok = v > minimum if strict else v >= minimum
-    if not ok:
-        kind = "an integer" if integer else "a number"
-        rel = ">" if strict else ">="
-        raise MorbenchError(f"option {key} must be {kind} {rel} {minimum:g}, got {v!r}")
-    if integer:
-        options[key] = int(v)
+#: Largest record a reducer synthesizes (samples): a typo such as n_samples=1e9 must not try to
+#: allocate terabytes.
+MAX_SAMPLES = 10_000_000
+
+#: The data options every data-synthesizing reducer (awls, wls, ls, mffm) takes.
+DATA_OPTIONS: dict[str, Option] = {
+    "fs": Option("float", lo=0, lo_strict=True, help="sampling frequency, Hz"),
+    "n_samples": Option("int", lo=3, lo_strict=True, hi=MAX_SAMPLES, help="record length N"),
+    "wb": Option("float", lo=0, lo_strict=True, help="modulating bandwidth, rad/s"),
+    "num_degree": Option("int", lo=0, nullable=True, help="numerator degree (default r-1)"),
+    "seed": Option("int", lo=0, help="excitation seed"),
+    "output_nsr": Option("float", lo=0, help="output noise-to-signal ratio, %"),
+    "mod_order": Option("int", lo=1, hi=50, help="modulating-function order p (default r)"),
+    "excitation": Option("str", choices=("gaussian", "multisine", "lowcrest")),
+}
+
+#: AWLS/WLS/LS reducer options (reduction path and estimator).
+MFT_OPTIONS: dict[str, Option] = {
+    **DATA_OPTIONS,
+    "source": Option("str", choices=("io", "freq"), help="simulated I/O data or H(j k w0)"),
+    "discretization": Option("str", choices=("foh", "zoh")),
+    "settle": Option("int", lo=0, nullable=True, hi=10_000, help="multisine settling periods"),
+    "oversample": Option("int", lo=1, hi=64, help="multisine simulation grid factor"),
+    "stable": Option("bool", help="Algorithm 3 (mirror unstable poles), default true"),
+    "exact_weights": Option("bool", help="Lemma 4's exact real/imaginary weights"),
+    "noise": Option("str", choices=("output", "input", "both")),
+    "variance_ratio": Option("float", lo=0, help="input/output noise variance ratio"),
+    "max_iter": Option("int", lo=1, hi=10_000),
+    "tol": Option("float", lo=0, lo_strict=True),
+    "quadrature": Option("str", choices=("gregory", "trapezoid", "periodic")),
+    "whitening": Option("str", choices=("auto", "banded", "spectral")),
+}
 
 
 def check_data_options(options: dict[str, Any]) -> None:
-    """Validate the data options every data-synthesizing reducer takes."""
-    _number(options, "seed", integer=True, minimum=0, strict=False)
-    _number(options, "output_nsr", minimum=0, strict=False)
-    _number(options, "fs")
-    _number(options, "wb")
-    _number(options, "n_samples", integer=True, minimum=3)
-    _number(options, "num_degree", integer=True, minimum=0, strict=False)
-    _number(options, "mod_order", integer=True, minimum=0)
-    _number(options, "settle", integer=True, minimum=0)
-    _number(options, "oversample", integer=True, minimum=0)
+    """Validate (in place) the options of :data:`MFT_OPTIONS` present in ``options``."""
+    for key, opt in MFT_OPTIONS.items():
+        if key in options:
+            options[key] = opt.check(key, options[key])
 
 
 def resolve_settings(band: Band | None, case: Any, options: dict[str, Any]) -> MFTSettings:
@@ -95,6 +104,11 @@ def resolve_settings(band: Band | None, case: Any, options: dict[str, Any]) -> M
         s = MFTSettings(float(explicit["fs"]), int(explicit["n_samples"]), float(explicit["wb"]))
     if explicit:
         s = replace(s, **explicit, origin=s.origin + " with options")
+    if s.wb > math.pi * s.fs:
+        raise MorbenchError(
+            f"wb = {s.wb:g} rad/s is above the record's Nyquist frequency pi*fs = "
+            f"{math.pi * s.fs:g} rad/s; lower wb or raise fs"
+        )
     return s
 
 
@@ -103,6 +117,7 @@ class _MFTReducer(ReducerBase):
     needs = "plant"
     uses_band = True
     seeded = True
+    option_spec = MFT_OPTIONS
 
     def reduce(
         self,
@@ -117,11 +132,8 @@ class _MFTReducer(ReducerBase):
         order = check_order(plant, order)
         options = dict(options)  # never modify the caller's dict
         settings = resolve_settings(band, case, options)
-        unknown = set(options) - _REDUCTION_KEYS - _ESTIMATOR_KEYS
-        if unknown:
-            raise MorbenchError(
-                f"reducer '{self.name}' takes no option(s) {', '.join(sorted(unknown))}"
-            )
+        self.reject_options({k: v for k, v in options.items()
+                             if k not in _REDUCTION_KEYS | _ESTIMATOR_KEYS})
         model, res = reduce_plant(plant, order, settings, method=self.method, **options)
         model.info = info_dict(
             settings, res, **{k: options[k] for k in _REDUCTION_KEYS if k in options}

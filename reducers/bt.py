@@ -14,7 +14,7 @@ import control as ct
 
 from morbench.bands import Band
 from morbench.errors import MorbenchError
-from morbench.plugins import ReducerBase
+from morbench.plugins import Option, ReducerBase
 from morbench.systems import as_ss, check_order, check_plant, is_stable, poles
 
 
@@ -48,6 +48,7 @@ class BalancedTruncation(ReducerBase):
     """
 
     name = "bt"
+    option_spec = {"allow_unstable": Option("bool", help="reduce the stable part only")}
     description = "balanced truncation (SLICOT AB09AD via python-control balred)"
     needs = "plant"
 
@@ -73,6 +74,7 @@ class BalancedResidualization(ReducerBase):
     """
 
     name = "bt-matchdc"
+    option_spec = {"allow_unstable": Option("bool", help="reduce the stable part only")}
     description = "balanced residualization, DC gain matched (SLICOT AB09ND; MATLAB modred MatchDC)"
     needs = "plant"
 

@@ -42,7 +42,7 @@ import numpy as np
 
 from morbench.bands import Band, resolve_band
 from morbench.errors import MorbenchError
-from morbench.plugins import ReducerBase
+from morbench.plugins import Option, ReducerBase
 from morbench.rational import lsq_eq, sk_fit
 from morbench.score import frequency_grid, frequency_response
 from morbench.systems import check_order, check_plant, coefficients
@@ -144,6 +144,12 @@ class FFPade(ReducerBase):
     """
 
     name = "ffpade"
+    option_spec = {
+        "moments": Option("int", lo=1, hi=50, help="time moments matched at s = 0"),
+        "num_degree": Option("int", lo=0, nullable=True, help="numerator degree (default r-1)"),
+        "iterations": Option("int", lo=0, hi=10_000, help="SK iterations"),
+        "n_points": Option("int", lo=2, hi=100_000, help="frequency samples in the band"),
+    }
     unstable_reason = (
         "time-moment (Pade) matching does not preserve stability "
         "(Shen: H4's printed FF-Pade model is unstable)"

@@ -87,7 +87,7 @@ import slycot
 
 from morbench.bands import Band, resolve_band
 from morbench.errors import MorbenchError
-from morbench.plugins import ReducerBase
+from morbench.plugins import Option, ReducerBase
 from morbench.systems import as_ss, check_plant, system_order
 
 __all__ = [
@@ -315,6 +315,7 @@ class FrequencyLimitedBT(ReducerBase):
     """
 
     name = "flbt"
+    option_spec = {"gramians": Option("str", choices=("gj", "modified"))}
     description = "frequency-limited balanced truncation in the band (Gawronski-Juang 1990)"
     needs = "plant"
     uses_band = True

@@ -51,7 +51,7 @@ from morbench_reducers.flbt import balanced_realization
 
 from morbench.bands import Band
 from morbench.errors import MorbenchError
-from morbench.plugins import ReducerBase
+from morbench.plugins import Option, ReducerBase
 from morbench.systems import as_ss, check_plant, system_order
 
 __all__ = ["HankelNormApproximation", "allpass_dilation", "hankel_reduce"]
@@ -220,6 +220,10 @@ class HankelNormApproximation(ReducerBase):
     """
 
     name = "hankel"
+    option_spec = {
+        "feedthrough": Option("str", choices=("glover", "none")),
+        "repeat_rtol": Option("float", lo=0, lo_strict=True),
+    }
     description = "optimal Hankel-norm approximation (Glover 1984 all-pass dilation, D-term)"
     needs = "plant"
 

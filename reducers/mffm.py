@@ -43,13 +43,13 @@ from typing import Any
 
 import control as ct
 import numpy as np
-from morbench_reducers.awls import resolve_settings
+from morbench_reducers.awls import DATA_OPTIONS, resolve_settings
 
 from morbench.bands import Band
 from morbench.errors import MorbenchError
 from morbench.mft.modulation import modulated_derivatives, modulation_grid
 from morbench.mft.reduction import synthesize_io
-from morbench.plugins import ReducerBase
+from morbench.plugins import Option, ReducerBase
 from morbench.rational import sk_fit
 from morbench.signals import add_output_noise
 from morbench.systems import check_order, check_plant, is_stable
@@ -95,6 +95,12 @@ class MFFM(ReducerBase):
     needs = "plant"
     uses_band = True
     seeded = True
+    option_spec = {
+        **DATA_OPTIONS,
+        "records": Option("int", lo=1, hi=1000, help="I/O records pooled (default 10)"),
+        "iterations": Option("int", lo=0, hi=10_000, help="SK iterations (0: Levy only)"),
+        "weighting": Option("str", choices=_WEIGHTINGS),
+    }
 
     def reduce(
         self,
@@ -115,7 +121,9 @@ class MFFM(ReducerBase):
             for k, v in budget.items():  # the case's MFFM data (Pan's, for H1 and H2), when
                 options.setdefault(k, v)  # its Nyquist rate covers the band with margin
         s = resolve_settings(band, case, options)
-        p = int(options.pop("mod_order", order))
+        options = {k: self.option_spec[k].check(k, v) if k in self.option_spec else v
+                   for k, v in options.items()}
+        p = int(options.pop("mod_order", None) or order)
         excitation = options.pop("excitation", "multisine")
         seed = int(options.pop("seed", 0))
         records = int(options.pop("records", 10))
@@ -123,12 +131,6 @@ class MFFM(ReducerBase):
         weighting = options.pop("weighting", "input-log")
         output_nsr = float(options.pop("output_nsr", 0.0))
         self.reject_options(options)
-        if records < 1:
-            raise MorbenchError(f"records must be a positive number of I/O records, got {records}")
-        if weighting not in _WEIGHTINGS:
-            raise MorbenchError(
-                f"weighting must be one of {', '.join(map(repr, _WEIGHTINGS))}, got {weighting!r}"
-            )
         us, ys = [], []
         for k in range(records):  # record k of seed `seed`: excitation seed seed*records + k
             t, u, y = synthesize_io(plant, s, p, excitation, seed * records + k, "foh", None, 8)

@@ -35,7 +35,7 @@ import numpy as np
 
 from morbench.bands import Band, resolve_band
 from morbench.errors import MorbenchError
-from morbench.plugins import ReducerBase, available, get_reducer
+from morbench.plugins import Option, ReducerBase, available, get_reducer
 from morbench.score import frequency_grid, frequency_response, ser_db, ser_f
 from morbench.systems import check_order, check_plant, poles
 
@@ -67,6 +67,16 @@ class Oracle(ReducerBase):
     """
 
     name = "oracle"
+    option_spec = {
+        "num_degree": Option("int", lo=0, nullable=True, help="numerator degree (default r-1)"),
+        "n_random": Option("int", lo=0, hi=1000, help="seeded random starts"),
+        "seed": Option("int", lo=0),
+        "starts": Option("any", help="reducer names to start from (default: every one)"),
+        "init_models": Option("any", help="extra start models (Python API)"),
+        "published": Option("bool", help="start from the case's published models too"),
+        "n_points": Option("int", lo=2, hi=100_000, help="frequency samples in the band"),
+        "max_nfev": Option("int", lo=1, hi=100_000),
+    }
     description = (
         "reference, not a competitor: band-limited L2 optimum (stable, multi-start NLS on SER_f)"
     )

@@ -28,7 +28,7 @@ import numpy as np
 
 from morbench.bands import Band
 from morbench.errors import MorbenchError
-from morbench.plugins import ReducerBase
+from morbench.plugins import Option, ReducerBase
 from morbench.score import frequency_grid, frequency_response
 from morbench.systems import as_ss, check_plant, system_order
 
@@ -124,6 +124,11 @@ class IRKAReducer(_PyMORPeer):
     """
 
     name = "irka"
+    option_spec = {
+        "tol": Option("float", lo=0, lo_strict=True),
+        "maxit": Option("int", lo=1, hi=10_000),
+        "init": Option("str", choices=("bt", "random")),
+    }
     description = "H2-optimal IRKA (pyMOR IRKAReductor; optional extra morbench[peers])"
     uses_band = False
     unstable_reason = "IRKA does not guarantee a stable reduced model"
@@ -178,6 +183,11 @@ class VectorFittingReducer(_PyMORPeer):
     """
 
     name = "vf"
+    option_spec = {
+        "n_points": Option("int", lo=2, hi=100_000, help="frequency samples in the band"),
+        "spacing": Option("str", choices=("log", "linear")),
+        "maxit": Option("int", lo=1, hi=10_000),
+    }
     description = "vector fitting of the band samples (pyMOR VectorFittingReductor; peers extra)"
     uses_band = True
 
@@ -242,6 +252,11 @@ class LoewnerReducer(_PyMORPeer):
     """
 
     name = "loewner"
+    option_spec = {
+        "n_points": Option("int", lo=2, hi=100_000, help="frequency samples in the band"),
+        "spacing": Option("str", choices=("log", "linear")),
+        "partitioning": Option("str", choices=("even-odd", "half-half")),
+    }
     description = "Loewner framework on the band samples (pyMOR LoewnerReductor; morbench[peers])"
     uses_band = True
     unstable_reason = "Loewner interpolation of band samples does not constrain the poles"

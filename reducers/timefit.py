@@ -53,7 +53,7 @@ from scipy.optimize import least_squares
 
 from morbench.bands import Band
 from morbench.errors import MorbenchError
-from morbench.plugins import ReducerBase, get_reducer
+from morbench.plugins import Option, ReducerBase, get_reducer
 from morbench.rational import lsq_eq
 from morbench.score import ser_db, time_grid, time_response
 from morbench.systems import check_order, check_plant, poles
@@ -294,6 +294,15 @@ class TimeFit(ReducerBase):
     """
 
     name = "timefit"
+    option_spec = {
+        "response": Option("str", choices=("step", "impulse"), nullable=True),
+        "horizon": Option("float", lo=0, lo_strict=True, nullable=True, help="Ts, s"),
+        "steady_state": Option("bool", help="match the DC gain (Sakr-Bahgat constraint)"),
+        "num_degree": Option("int", lo=0, nullable=True, help="numerator degree (default r-1)"),
+        "init": Option("any", help="start model: reducer name or system (default bt-matchdc)"),
+        "n_points": Option("int", lo=10, hi=1_000_000, help="time samples over [0, Ts]"),
+        "max_nfev": Option("int", lo=1, hi=100_000),
+    }
     description = "time-domain ISE optimum of impulse/step response (Sakr-Bahgat manner)"
     needs = "plant"
     uses_band = False

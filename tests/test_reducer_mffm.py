@@ -69,8 +69,9 @@ def test_pooled_records_reduce_to_the_single_record_ratio():
     assert np.all(mag_two > mag_one)
 
 
-@pytest.mark.parametrize("opt, match", [({"records": 0}, "records must be a positive"),
-                                        ({"weighting": "log"}, "weighting must be one of")])
+@pytest.mark.parametrize("opt, match", [({"records": 0}, "option records must be an integer >= 1"),
+                                        ({"records": 2.7}, "option records must be an integer"),
+                                        ({"weighting": "log"}, "option weighting must be one of")])
 def test_bad_options_are_refused(opt, match):
     h1 = cases.get("H1")
     with pytest.raises(MorbenchError, match=match):

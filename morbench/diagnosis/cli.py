@@ -13,6 +13,7 @@ from ..paths import check_output_path
 from .compare import compare
 from .data import load_csv
 from .diagnose import add_warning, diagnose
+from .effects import CATALOGUE
 
 __all__ = ["register"]
 
@@ -39,9 +40,16 @@ def _f(v: Any) -> str:
     return "n/a" if v is None else f"{v:.2f}"
 
 
+def _ceiling_text(s: dict[str, Any]) -> str:
+    if s.get("noise_ceiling_db") is None:
+        return f"noise ceiling: {s.get('noise_ceiling_note') or 'not estimable'}"
+    bound = ">= " if s.get("noise_ceiling_lower_bound") else ""
+    return f"noise ceiling {bound}{_f(s['noise_ceiling_db'])} dB"
+
+
 def _compare_text(s: dict[str, Any]) -> str:
-    lines = [f"SER {_f(s['ser_db'])} dB   fit {_f(s['fit_percent'])} %   noise ceiling "
-             f"{_f(s['noise_ceiling_db'])} dB   x0 {[f'{v:.4g}' for v in s['x0']]}"]
+    lines = [f"SER {_f(s['ser_db'])} dB   fit {_f(s['fit_percent'])} %   {_ceiling_text(s)}   "
+             f"x0 {[f'{v:.4g}' for v in s['x0']]}"]
     for b in s["bands"]:
         lines.append(f"  band [{b['band'][0]:.4g}, {b['band'][1]:.4g}] rad/s  SER "
                      f"{_f(b['ser_db'])} dB{'  FAILING' if b['failing'] else ''}")
@@ -101,22 +109,30 @@ def register(sub: Any) -> None:
     g = c.add_mutually_exclusive_group()
     g.add_argument("--bands", default=None, help="W1:W2,W3:W4 in rad/s (default: octaves)")
     g.add_argument("--octaves", action="store_true", help="octave bands over the excited range")
-    c.add_argument("--windows", type=int, default=4, help="time windows for the SER (default 4)")
+    c.add_argument("--windows", type=int, default=4, metavar="N",
+                   help="split the record into N equal time windows and report the SER of each "
+                        "(default 4; at most N_samples/8)")
     c.add_argument("--plot", default=None, metavar="DIR", help="write the figures into DIR")
-    c.add_argument("--json", action="store_true")
+    c.add_argument("--json", action="store_true",
+                   help="print the full result as JSON (bands, windows, whiteness, noise ceiling)")
     c.set_defaults(func=_cmd_compare)
 
     d = sub.add_parser("diagnose", help="find the physical effect a model misses; --add it")
     d.add_argument("data", nargs="?", default=None,
                    help="CSV data (default: the first shipped demo and its model)")
-    d.add_argument("--model", default=None, help="as for compare")
+    d.add_argument("--model", default=None,
+                   help='the model to diagnose: JSON spec {"num":..,"den":..,"effects":[..]}, '
+                        "a JSON file, or CASE:published:NAME[:printed]")
     d.add_argument("--dt", default=None, help="sample interval in s (data without a t column)")
     d.add_argument("--bands", default=None, help="W1:W2,... in rad/s (default: octaves)")
-    d.add_argument("--windows", type=int, default=4)
+    d.add_argument("--windows", type=int, default=4, metavar="N",
+                   help="time windows for the per-window SER of each compare (default 4)")
     d.add_argument("--add", action="append", default=None, metavar="KIND[=k:v,...]",
-                   help="refit with this effect (repeatable)")
+                   help="refit with this effect added, values start the fit, e.g. lag=pole:4 "
+                        f"(repeatable; kinds: {', '.join(CATALOGUE)})")
     d.add_argument("--save", default=None, metavar="OUT.json", help="write the model after --add")
     d.add_argument("--force", action="store_true", help="let --save replace an existing file")
     d.add_argument("--plot", default=None, metavar="DIR", help="write compare figures into DIR")
-    d.add_argument("--json", action="store_true")
+    d.add_argument("--json", action="store_true",
+                   help="print the full result as JSON (candidates, refits, before/after table)")
     d.set_defaults(func=_cmd_diagnose)

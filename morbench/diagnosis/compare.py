@@ -1,10 +1,10 @@
 """compare: where a model fails against measured data.
 
 Overall SER and fit % (MATLAB ``compare``'s NRMSE), SER per frequency band and per time window,
-a noise floor per band (the part of the measured output not coherent with the input, from Welch
-spectra), ``failing`` bands, residual whiteness (autocorrelation, Ljung-Box) and residual-input
-cross-correlation with 99 % bounds (as MATLAB ``resid``).  The initial state is estimated by least
-squares on the free response (see :mod:`morbench.diagnosis.simulate`).
+a noise floor and noise ceiling overall and per band (defined in :func:`noise_floor`),
+``failing`` bands, residual whiteness (autocorrelation, Ljung-Box) and residual-input
+cross-correlation with 99 % bounds (as MATLAB ``resid``).  The initial state is estimated by
+least squares on the free response (see :mod:`morbench.diagnosis.simulate`).
 """
 
 from __future__ import annotations
@@ -26,9 +26,16 @@ from .data import Data, load_csv
 from .model import Model, load_model, require_stable
 from .oefit import lsq
 
-__all__ = ["CompareResult", "compare", "excited_range", "octave_bands", "parse_bands"]
+__all__ = ["CompareResult", "check_output_varies", "compare", "excited_range", "noise_floor",
+           "octave_bands", "parse_bands"]
 
 Z99 = 2.5758293035489004  # two-sided 99 % normal quantile
+CEILING_MIN_SAMPLES = 128  # fewer samples: no noise ceiling (16 FIR taps, 7 Welch averages)
+CEILING_DEFINITION = (
+    "noise ceiling = output power / noise-floor power, the noise floor being what the best of "
+    "(a) a FIR model of u -> y with min(N/8, 800) taps and (b) the compared model plus such a FIR "
+    "correction leaves unexplained; the SER any model can reach without fitting noise"
+)
 X0_METHOD = "least squares on the free response (all initial states free)"
 
 
@@ -50,12 +57,29 @@ class CompareResult:
         return self.summary[key]
 
 
+def _norm(x: np.ndarray) -> float:
+    """The 2-norm without under/overflow for tiny or huge values (``np.linalg.norm`` squares)."""
+    x = np.asarray(x, dtype=float)
+    m = float(np.max(np.abs(x))) if x.size else 0.0
+    if m == 0 or not math.isfinite(m):
+        return m
+    return m * float(np.linalg.norm(x / m))
+
+
+def safe_ser_db(reference: np.ndarray, error: np.ndarray) -> float:
+    """:func:`morbench.score.ser_db` computed from scaled norms (no underflow at 1e-200)."""
+    num, den = _norm(reference), _norm(error)
+    if num > 0 and den > 0 and math.isfinite(num) and math.isfinite(den):
+        return 20.0 * (math.log10(num) - math.log10(den))
+    return ser_db(reference, error)
+
+
 def fit_percent(y: np.ndarray, yhat: np.ndarray) -> float:
     """MATLAB ``compare``'s fit: 100 (1 - ||y - yhat|| / ||y - mean(y)||)."""
-    den = float(np.linalg.norm(y - y.mean()))
+    den = _norm(y - y.mean())
     if den == 0:
         return -math.inf
-    return 100.0 * (1.0 - float(np.linalg.norm(y - yhat)) / den)
+    return 100.0 * (1.0 - _norm(y - yhat) / den)
 
 
 def _welch_n(N: int) -> int:
@@ -226,10 +250,69 @@ def fir_residual(y: np.ndarray, u: np.ndarray, taps: int | None = None) -> np.nd
     return r * math.sqrt(N / max(1, N - m * L))
 
 
+def noise_floor(y: np.ndarray, e: np.ndarray, u: np.ndarray) -> dict[str, Any]:
+    """The noise-floor residual of each output and how it was obtained.
+
+    The noise floor is what no linear correction with a memory of ``L`` taps (default N/8, see
+    :func:`fir_residual`) explains: the smaller (in power) of the residual of
+
+    (a) an ``L``-tap FIR model of u -> y (a pure data estimate; it cannot follow a system whose
+        impulse response outlasts ``L`` samples, so on short records it overestimates the
+        noise), and
+    (b) the compared model plus an ``L``-tap FIR fitted to its residual ``e`` (the model carries
+        the long memory, the FIR only corrects what it misses).
+
+    The noise ceiling is ``10 log10(output power / floor power)``: the SER a model could reach
+    without fitting the noise.  Because (b) includes the model, a model cannot beat its own
+    ceiling by more than the degrees-of-freedom correction.  When halving the taps raises the
+    floor by more than 1 dB the FIR has not converged and the ceiling is only a lower bound
+    (``lower_bound``).  Fewer than :data:`CEILING_MIN_SAMPLES` samples: no estimate (None).
+    """
+    N, p = y.shape
+    if N < CEILING_MIN_SAMPLES:
+        return {"residuals": None, "method": None, "lower_bound": False,
+                "note": f"not estimable from {N} samples (need >= {CEILING_MIN_SAMPLES})"}
+    L = min(800, max(8, N // 8))
+    out, methods, lower = [], [], False
+    for j in range(p):
+        best = None
+        for name, z in (("FIR", y[:, j]), ("model + FIR correction", e[:, j])):
+            v = fir_residual(z, u, L)
+            pw = float(np.mean(v**2))
+            if best is None or pw < best[0]:
+                best = (pw, v, name, z)
+        pw, v, name, z = best
+        half = fir_residual(best[3], u, max(4, L // 2))
+        if float(np.mean(half**2)) > 10 ** 0.1 * pw:
+            lower = True
+        out.append(v)
+        methods.append(name)
+    return {"residuals": out, "method": methods[0] if len(set(methods)) == 1 else methods,
+            "taps": L, "lower_bound": lower, "note": None}
+
+
 def band_table(y: np.ndarray, e: np.ndarray, u: np.ndarray, dt: float,
-               bands: list[tuple[float, float]]) -> tuple[list[dict[str, Any]], dict[str, Any]]:
-    """SER and noise floor per band; ``failing`` when the residual is significantly above it."""
+               bands: list[tuple[float, float]],
+               floor: dict[str, Any] | None = None,
+               ) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+    """SER and noise floor per band; ``failing`` when the residual is significantly above it.
+
+    ``floor`` is :func:`noise_floor` (computed when not given).  Without a floor estimate (too
+    few samples) every band has ``noise_ceiling_db`` None and is never ``failing``.
+    """
     N = y.shape[0]
+    if floor is None:
+        floor = noise_floor(y, e, u)
+    # power ratios are scale free: y and e are normalised separately (and the ratios corrected
+    # by 20 log10(se/sy)) so that tiny or huge signals neither underflow nor overflow
+    scale = float(np.max(np.abs(y - y.mean(axis=0))))
+    if not (math.isfinite(scale) and scale > 0):
+        raise MorbenchError("the output y is zero (or constant); nothing to compare")
+    se = float(np.max(np.abs(e - e.mean(axis=0))))
+    se = se if math.isfinite(se) and se > 0 else scale
+    eoff = 20 * math.log10(se / scale)  # dB to add to a ratio (residual / output)
+    y, e = y / scale, e / se
+    vres = None if floor["residuals"] is None else [v / scale for v in floor["residuals"]]
     w = 2 * math.pi * np.fft.rfftfreq(N, dt)
     Y = np.abs(np.fft.rfft(y - y.mean(axis=0), axis=0)) ** 2
     E = np.abs(np.fft.rfft(e - e.mean(axis=0), axis=0)) ** 2
@@ -240,13 +323,17 @@ def band_table(y: np.ndarray, e: np.ndarray, u: np.ndarray, dt: float,
         """Welch spectra (w, output, residual, noise floor) with segments of ``nper``."""
         if nper not in cache:
             fw, pyy = signal.welch(y, fs=1 / dt, nperseg=nper, axis=0)
-            noise_ = np.zeros_like(fw)
-            for j in range(y.shape[1]):
-                v = fir_residual(y[:, j], u)
+            noise_ = np.zeros_like(fw) if vres is not None else np.full_like(fw, np.nan)
+            for v in vres or []:
                 noise_ += signal.welch(v, fs=1 / dt, nperseg=min(nper, v.size))[1]
             pee = signal.welch(e, fs=1 / dt, nperseg=nper, axis=0)[1].sum(axis=1)
             cache[nper] = (2 * math.pi * fw, pyy.sum(axis=1), pee, noise_)
         return cache[nper]
+
+    def db(num: float, den: float) -> float | None:
+        if not num > 0:
+            return None
+        return 10 * (math.log10(num) - math.log10(max(den, 1e-300)))
 
     nper0 = _welch_n(N)
     ww, Pyy_sum, Pee, noise = spectra_at(nper0)
@@ -257,7 +344,13 @@ def band_table(y: np.ndarray, e: np.ndarray, u: np.ndarray, dt: float,
             rows.append({"band": [w1, w2], "ser_db": None, "noise_ceiling_db": None,
                          "residual_over_floor_db": None, "failing": False})
             continue
-        ser = 10 * math.log10(Y[sel].sum() / max(E[sel].sum(), 1e-300))
+        ser = db(float(Y[sel].sum()), float(E[sel].sum()))
+        ser = None if ser is None else ser - eoff
+        if vres is None:
+            rows.append({"band": [w1, w2], "ser_db": ser, "noise_ceiling_db": None,
+                         "residual_over_floor_db": None, "failing": False,
+                         "note": f"noise ceiling {floor['note']}"})
+            continue
         # a band narrower than the Welch resolution gets longer segments (finer bins, fewer
         # averages) until it holds a bin; if even the whole record cannot resolve it, the
         # floor is reported as unresolved rather than borrowed from a neighbouring band
@@ -276,16 +369,19 @@ def band_table(y: np.ndarray, e: np.ndarray, u: np.ndarray, dt: float,
         nseg = max(1, 2 * N // nper - 1)
         pn, pe, py = float(bpn[selw].sum()), float(bpe[selw].sum()), float(bpy[selw].sum())
         nb = int(selw.sum())
-        ratio = pe / max(pn, 1e-300)
+        over = db(pe, pn)  # residual over floor, dB
+        over = -300.0 if over is None else over + eoff
         thr = max(2.0, float(stats.f.ppf(0.99, 2 * nb * nseg, 2 * nb * nseg)))
         rows.append({
             "band": [w1, w2],
             "ser_db": ser,
-            "noise_ceiling_db": 10 * math.log10(py / max(pn, 1e-300)),
-            "residual_over_floor_db": 10 * math.log10(max(ratio, 1e-300)),
-            "failing": bool(ratio > thr),
+            "noise_ceiling_db": db(py, pn),
+            "residual_over_floor_db": over,
+            "failing": bool(over > 10 * math.log10(thr)),
         })
-    spectra = {"w": ww, "residual_psd": Pee, "noise_psd": noise, "output_psd": Pyy_sum}
+    with np.errstate(over="ignore", under="ignore"):
+        spectra = {"w": ww, "residual_psd": Pee * se**2, "noise_psd": noise * scale**2,
+                   "output_psd": Pyy_sum * scale**2}
     return rows, spectra
 
 
@@ -296,8 +392,32 @@ def windows_table(y: np.ndarray, e: np.ndarray, t: np.ndarray, n: int) -> list[d
     for idx in np.array_split(np.arange(y.shape[0]), n):
         yy, ee = y[idx], e[idx]
         out.append({"t": [float(t[idx[0]]), float(t[idx[-1]])],
-                    "ser_db": ser_db(yy - yy.mean(axis=0), ee)})
+                    "ser_db": safe_ser_db(yy - yy.mean(axis=0), ee)})
     return out
+
+
+def check_output_varies(data: Data) -> None:
+    """Refuse an output that is zero or constant (SER, output power / error power, is undefined)
+    or whose variation is beyond 1e+-100 (the fits under/overflow)."""
+    for j in range(data.noutputs):
+        yj = data.y[:, j]
+        if float(np.ptp(yj)) <= 1e-12 * float(np.max(np.abs(yj))):
+            name = "the output y" if data.noutputs == 1 else f"output {data.output_names[j]}"
+            what = "zero" if not np.any(yj) else "constant"
+            raise MorbenchError(
+                f"{name} is {what} (no variation over the {data.n} samples); "
+                "nothing to compare: give measurements in which the output responds to the input"
+            )
+        spread = float(np.ptp(yj))
+        if not 1e-100 <= spread <= 1e100:
+            name = "the output y" if data.noutputs == 1 else f"output {data.output_names[j]}"
+            raise MorbenchError(
+                f"{name} varies by only {spread:.3g} over the record; rescale it (e.g. to SI "
+                "units) so that its variation is between 1e-100 and 1e100"
+                if spread < 1 else
+                f"{name} varies by {spread:.3g}; rescale it so that its variation is between "
+                "1e-100 and 1e100"
+            )
 
 
 def compare(
@@ -325,7 +445,9 @@ def compare(
     -------
     CompareResult
         ``.summary`` (JSON form) has ``ser_db, fit_percent, bands, windows, whiteness,
-        independence, x0``.
+        independence, x0`` and ``noise_ceiling_db`` (None below :data:`CEILING_MIN_SAMPLES`
+        samples, with the reason in ``noise_ceiling_note``; ``noise_ceiling_lower_bound`` when
+        the FIR floor has not converged; definition in :func:`noise_floor`).
     """
     if isinstance(data, str | Path):
         data = load_csv(data)
@@ -334,6 +456,7 @@ def compare(
     u, y, dt = data.u, data.y, data.dt
     if model.siso and (data.ninputs != 1 or data.noutputs != 1):
         data.siso("a SISO model")
+    check_output_varies(data)
     if isinstance(bands, str) or bands is None:
         blist = parse_bands(bands, u, dt)
     else:
@@ -344,19 +467,29 @@ def compare(
     if not np.all(np.isfinite(yhat)):
         raise MorbenchError("the model's simulated output is not finite (unstable model?); "
                             "give a stable model or shorter data")
-    rows, spectra = band_table(y, e, u, dt, blist)
+    floor = noise_floor(y, e, u)
+    rows, spectra = band_table(y, e, u, dt, blist, floor)
     yc = y - y.mean(axis=0)
-    noise_total = float(np.sum(spectra["noise_psd"]))
+    if floor["residuals"] is None:
+        ceiling = None
+    else:
+        # powers per sample (the floor residual is shorter than y: its first taps are dropped)
+        py = _norm(yc) ** 2 / y.shape[0]
+        pn = sum(_norm(v) ** 2 / v.size for v in floor["residuals"])
+        ceiling = 10 * (math.log10(py) - math.log10(pn)) if pn > 0 else math.inf
     summary: dict[str, Any] = {
         "model": model.describe(),
         "n_samples": data.n,
         "dt": dt,
-        "ser_db": ser_db(y, e),
-        "ser_ac_db": ser_db(yc, e - e.mean(axis=0)),
+        "ser_db": safe_ser_db(y, e),
+        "ser_ac_db": safe_ser_db(yc, e - e.mean(axis=0)),
         "fit_percent": float(np.mean([fit_percent(y[:, j], yhat[:, j])
                                       for j in range(y.shape[1])])),
-        "noise_ceiling_db": 10 * math.log10(float(np.sum(spectra["output_psd"]))
-                                            / max(noise_total, 1e-300)),
+        "noise_ceiling_db": ceiling,
+        "noise_ceiling_lower_bound": bool(floor["lower_bound"]) if ceiling is not None else None,
+        "noise_ceiling_note": floor["note"],
+        "noise_ceiling_method": floor["method"],
+        "noise_ceiling_definition": CEILING_DEFINITION,
         "excited_range": list(excited_range(u, dt)),
         "bands": rows,
         "failing_bands": [r["band"] for r in rows if r["failing"]],
@@ -368,7 +501,7 @@ def compare(
     }
     if y.shape[1] > 1:
         summary["outputs"] = [
-            {"name": data.output_names[j], "ser_db": ser_db(y[:, j], e[:, j]),
+            {"name": data.output_names[j], "ser_db": safe_ser_db(y[:, j], e[:, j]),
              "fit_percent": fit_percent(y[:, j], yhat[:, j])} for j in range(y.shape[1])]
     res = CompareResult(data, model, yhat, e, summary, spectra)
     if plot is not None:

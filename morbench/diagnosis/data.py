@@ -97,7 +97,10 @@ def from_arrays(
         )
     n = uu.shape[0]
     if n < MIN_SAMPLES:
-        raise MorbenchError(f"only {n} samples; give at least {MIN_SAMPLES} for a comparison")
+        raise MorbenchError(
+            f"only {n} sample{'' if n == 1 else 's'}; give at least {MIN_SAMPLES} samples "
+            "(time steps)"
+        )
     for arr, what in ((uu, "input"), (yy, "output")):
         bad = ~np.isfinite(arr)
         if bad.any():
@@ -151,12 +154,17 @@ _Y = re.compile(r"^y(\d*)$")
 
 
 def load_csv(path: str | Path, *, dt: float | None = None) -> Data:
-    """Read ``t,u,y`` / ``u,y`` / ``t,u1,u2,y1,...`` CSV data (header row required)."""
+    """Read ``t,u,y`` / ``u,y`` / ``t,u1,u2,y1,...`` CSV data (header row required).
+
+    UTF-8 text, with or without a byte-order mark; ``#`` lines and blank lines are skipped.
+    """
     p = Path(path)
+    if p.is_dir():
+        raise MorbenchError(f"data file '{path}' is a folder; give a CSV file with u and y")
     if not p.is_file():
         raise MorbenchError(f"data file '{path}' does not exist; give a CSV file with u and y")
     try:
-        text = p.read_text(encoding="utf-8")
+        text = p.read_text(encoding="utf-8-sig")  # -sig: a byte-order mark (Excel) is dropped
     except UnicodeDecodeError:
         raise MorbenchError(f"data file '{path}' is not a text CSV file") from None
     lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]

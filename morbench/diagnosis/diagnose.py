@@ -26,7 +26,14 @@ from scipy import signal
 from ..errors import MorbenchError
 from ..score import ser_db
 from ._threads import single_threaded_blas
-from .compare import CompareResult, _welch_n, compare, excited_range, parse_bands
+from .compare import (
+    CompareResult,
+    _welch_n,
+    check_output_varies,
+    compare,
+    excited_range,
+    parse_bands,
+)
 from .data import Data, load_csv
 from .effects import CATALOGUE, parse_add
 from .model import Model, load_model, require_stable
@@ -71,12 +78,19 @@ def load_demo(name: str | None = None) -> tuple[Data, Model, dict[str, Any]]:
 def _band_sers(y: np.ndarray, e: np.ndarray, dt: float, bands) -> list[dict[str, Any]]:
     N = y.size
     w = 2 * math.pi * np.fft.rfftfreq(N, dt)
-    Y = np.abs(np.fft.rfft(y - y.mean())) ** 2
-    E = np.abs(np.fft.rfft(e - e.mean())) ** 2
+    # y and e normalised separately (tiny or huge data neither underflow nor overflow)
+    sy = float(np.max(np.abs(y - y.mean()))) or 1.0
+    se = float(np.max(np.abs(e - e.mean())))
+    se = se if math.isfinite(se) and se > 0 else sy
+    Y = np.abs(np.fft.rfft((y - y.mean()) / sy)) ** 2
+    E = np.abs(np.fft.rfft((e - e.mean()) / se)) ** 2
     out = []
     for w1, w2 in bands:
         sel = (w >= w1) & (w < w2)
-        s = 10 * math.log10(Y[sel].sum() / max(E[sel].sum(), 1e-300)) if sel.any() else None
+        s = None
+        if sel.any() and Y[sel].sum() > 0:
+            s = 10 * (math.log10(Y[sel].sum()) - math.log10(max(E[sel].sum(), 1e-300))) \
+                + 20 * math.log10(sy / se)
         out.append({"band": [w1, w2], "ser_db": s})
     return out
 
@@ -322,6 +336,7 @@ def diagnose(
     if not given.siso:
         raise MorbenchError("diagnose needs a SISO model; give num/den or a one-input state space")
     u, y = data.siso("diagnose")
+    check_output_varies(data)
     dt = data.dt
     blist = parse_bands(bands, data.u, dt)
     kinds = list(CATALOGUE) if kinds is None else list(kinds)
@@ -420,7 +435,7 @@ def diagnose(
         out["criterion"] = "BIC = N ln(RSS/N) + k ln N (output error, k = all estimated numbers)"
         out["significance_rule"] = SIGNIFICANCE_RULE
         out["candidates"] = ok + [c for c in cands if not c["applicable"]]
-        out["verdict"] = _verdict(ok, refit, up, ref_ser, base_cmp)
+        out["verdict"] = _verdict(ok, refit, up, ref_ser, base_cmp, y)
         if adds:
             _do_add(out, data, given, refit, ev, adds, blist, windows, save, plot, max_nfev)
     return out
@@ -441,11 +456,17 @@ def add_warning(res: dict[str, Any]) -> str | None:
     lin = res["linear_refit"]["same_order"]
     gain = res["after"]["ser_db"] - lin["ser_db"]
     dbic = lin["bic"] - res["after"]["bic"]
+    if gain < 0:
+        change = f"made SER worse by {-gain:.2f} dB"
+    elif dbic >= SIGNIFICANT_DBIC:
+        change = f"improved SER by {gain:.2f} dB"
+    else:
+        change = f"improved SER by only {gain:.2f} dB"
     if dbic >= SIGNIFICANT_DBIC:
-        return (f"adding {what} improved SER by {gain:.2f} dB over the linear refit, but a "
+        return (f"adding {what} {change} over the linear refit, but a "
                 "linear model one order higher fits better (lower BIC); the data do not "
                 "support it")
-    return (f"adding {what} improved SER by only {gain:.2f} dB over the linear refit (BIC "
+    return (f"adding {what} {change} over the linear refit (BIC "
             f"{-dbic:+.1f}; significance needs -{SIGNIFICANT_DBIC:g} or lower); the data do not "
             "support it")
 
@@ -460,17 +481,28 @@ def _params_text(c: dict[str, Any]) -> str:
     return ", ".join(bits)
 
 
-def _verdict(ok, refit, up, ref_ser, base_cmp) -> str:
+def _verdict(ok, refit, up, ref_ser, base_cmp, y=None) -> str:
     sig = [c for c in ok if c["significant"]]
     base_ser = base_cmp.summary["ser_db"]
+    wh = base_cmp.summary["whiteness"]
+    if not sig and up is not None and refit.bic - up.bic >= SIGNIFICANT_DBIC:
+        # the one-order-higher linear refit wins by the significance rule: that is the finding
+        up_ser = ser_db(y, up.residual) if y is not None else math.nan
+        txt = (f"missing linear dynamics: a model one order higher fits significantly better "
+               f"(BIC {refit.bic - up.bic:.0f} lower than the same-order refit; SER "
+               f"{up_ser:.1f} dB against {ref_ser:.1f} dB refitted and {base_ser:.1f} dB as "
+               f"given). No catalogued effect beats it (the rule: {SIGNIFICANCE_RULE})")
+        better = [c for c in ok if refit.bic - c["bic"] >= SIGNIFICANT_DBIC]
+        if better:
+            c = better[0]
+            txt += (f"; the best effect, {c['kind']}, reaches {c['ser_db']:.1f} dB but its BIC "
+                    f"is {c['bic'] - up.bic:.0f} above the higher-order refit")
+        txt += f". Refit with order {up.model.order} (morbench fit DATA --order {up.model.order})"
+        return txt + "."
     if not sig:
         txt = ("no missing effect detected: the residual is consistent with noise "
-               f"(no catalogued effect lowers the BIC by {SIGNIFICANT_DBIC:g} or more against "
-               f"the linear refit; SER {base_ser:.1f} dB as given, {ref_ser:.1f} dB refitted")
-        if up is not None and refit.bic - up.bic >= SIGNIFICANT_DBIC:
-            txt += (f"; but a linear model one order higher fits better (BIC "
-                    f"{refit.bic - up.bic:.0f} lower): the model misses linear dynamics")
-        wh = base_cmp.summary["whiteness"]
+               f"(no catalogued effect meets the significance rule, {SIGNIFICANCE_RULE}; "
+               f"SER {base_ser:.1f} dB as given, {ref_ser:.1f} dB refitted")
         if not wh["white"]:
             txt += "; the residual of the model as given is not white, so refit it"
         return txt + ")."

@@ -20,8 +20,14 @@ def compare_figures(res: CompareResult, folder: Path) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    if folder.exists() and not folder.is_dir():
+        raise MorbenchError(f"--plot {folder} is a file; give a folder for the figures")
+    if not folder.parent.exists():
+        raise MorbenchError(
+            f"--plot {folder}: the folder {folder.parent} does not exist; create it first"
+        )
     try:
-        folder.mkdir(parents=True, exist_ok=True)
+        folder.mkdir(exist_ok=True)
     except OSError as e:
         raise MorbenchError(f"cannot create the plot folder {folder}: {e.strerror}") from None
     s = res.summary

@@ -28,6 +28,8 @@ def companion(den: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Controllable canonical form of 1/den(s) (monic, descending): states z, ..., z^(n-1)."""
     a = np.asarray(den, dtype=float)[::-1][:-1]  # a_0 .. a_{n-1}
     n = a.size
+    if n == 0:  # a static gain: no states
+        return np.zeros((0, 0)), np.zeros((0, 1))
     A = np.zeros((n, n))
     if n > 1:
         A[:-1, 1:] = np.eye(n - 1)

@@ -73,6 +73,7 @@ class MFTResult:
     mod_order : order ``p`` of the modulating functions.
     stability_constraint : whether Algorithm 3 (the stability constraint) was applied;
         not whether the model is stable.
+    bandwidth_rule : how :func:`morbench.fit` chose M when none was given ("" otherwise).
     """
 
     num: np.ndarray
@@ -88,6 +89,7 @@ class MFTResult:
     converged: bool
     mod_order: int = 0
     stability_constraint: bool = False
+    bandwidth_rule: str = ""
 
     @property
     def theta(self) -> np.ndarray:

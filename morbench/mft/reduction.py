@@ -84,6 +84,15 @@ def settings_for_band(
     return MFTSettings(fs=fs, n_samples=n, wb=w2, origin="derived from band")
 
 
+#: Most samples a synthesized record (with its settling periods and fine grid) may have.
+MAX_SIMULATED = 20_000_000
+
+
+def slowest_pole(plant: ct.LTI) -> float:
+    """The smallest ``|Re p|`` of the plant's poles (rad/s)."""
+    return float(np.min(np.abs(np.real(poles(plant)))))
+
+
 def synthesize_io(
     plant: ct.LTI,
     s: MFTSettings,
@@ -96,6 +105,11 @@ def synthesize_io(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The record (t, u, y) of ``excitation`` through ``plant`` at the settings' Fs and N."""
     t = time_vector(s.fs, s.n_samples)
+    if s.n_samples > MAX_SIMULATED:
+        raise MorbenchError(
+            f"n_samples = {s.n_samples} is above the {MAX_SIMULATED} samples a synthesized record "
+            "may have; lower n_samples (or fs)"
+        )
     if excitation == "gaussian":
         u = gaussian(t.size, seed)
         return t, u, simulate(plant, t, u, method=discretization)
@@ -107,10 +121,17 @@ def synthesize_io(
         # The multisine is known between samples: simulate on a grid `oversample` times finer
         # so that the hold's interpolation error does not enter the data, then decimate.
         if settle is None:  # transient below e^-10 of its start: 10 slowest time constants
-            slowest = float(np.min(np.abs(np.real(poles(plant)))))
-            settle = max(1, math.ceil(10.0 / (slowest * s.n_samples / s.fs)))
+            settle = max(1, math.ceil(10.0 / (slowest_pole(plant) * s.n_samples / s.fs)))
         q = int(oversample)
-        fine = time_vector(s.fs * q, s.n_samples * (settle + 1) * q)
+        total = s.n_samples * (settle + 1) * q
+        if total > MAX_SIMULATED:
+            raise MorbenchError(
+                f"the multisine needs {settle} record periods of {s.n_samples / s.fs:.3g} s to "
+                f"settle (slowest pole {slowest_pole(plant):.3g} rad/s) on a {q}x grid: "
+                f"{total:.3g} samples, above {MAX_SIMULATED}; raise the band's lower edge "
+                "(a longer record), lower oversample, or use excitation='gaussian'"
+            )
+        fine = time_vector(s.fs * q, total)
         u = periodic_multisine(s.n_samples * q, settle + 1, lines, ph)
         y = simulate(plant, fine, u, method=discretization)
         keep = slice(s.n_samples * settle * q, None, q)
