@@ -17,6 +17,7 @@ import warnings
 from typing import Any, NoReturn
 
 import numpy as np
+from scipy.signal import BadCoefficients
 
 from . import cases as cases_mod
 from .bands import parse_band
@@ -117,6 +118,13 @@ def _load_model(case: cases_mod.Case, text: str) -> tuple[str, Any, str]:
     src = resolve_model(text, default_case=case)
     if src.system is not None:
         return src.label, src.system, src.eq
+    if isinstance(src.spec, dict) and src.spec.get("effects"):
+        kinds = ", ".join(str(e.get("kind", "?")) if isinstance(e, dict) else "?"
+                          for e in src.spec["effects"])
+        raise MorbenchError(
+            f"--model {src.label} has effects ({kinds}); score compares linear models with the "
+            "plant: drop the effects, or compare the model with data (morbench compare)"
+        )
     check_spec_keys(src.spec)
     return src.label, system_from_spec(src.spec), ""
 
@@ -596,6 +604,7 @@ def main(argv: list[str] | None = None) -> int:
             # numerical warnings (an unstable model's response overflowing...) are not for
             # the user: the scores already say -inf or nan
             warnings.simplefilter("ignore", RuntimeWarning)
+            warnings.simplefilter("ignore", BadCoefficients)  # scipy's tf normalization
             return int(args.func(args))
     except MorbenchError as e:
         sys.stderr.write(f"morbench: error: {e}\n")

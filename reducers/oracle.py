@@ -37,7 +37,7 @@ from morbench.bands import Band, resolve_band
 from morbench.errors import MorbenchError
 from morbench.plugins import Option, ReducerBase, available, get_reducer
 from morbench.score import frequency_grid, frequency_response, ser_db, ser_f
-from morbench.systems import check_order, check_plant, poles
+from morbench.systems import check_order, check_plant, coefficients, poles
 
 from .ffpade import FFPade
 from .timefit import TimeFit, _solve, _VarPro, params_from_poles, random_params
@@ -199,6 +199,18 @@ class Oracle(ReducerBase):
         if best is None:
             raise MorbenchError("the oracle had no usable start; pass init_models or n_random > 0")
         model = vp.model(best[1].x)
+        best_name = best[0]
+        # the search keeps pole frequencies within bounds around the band; a stable start model
+        # with poles outside them (a band far from the plant's dynamics) can score higher than
+        # every bounded optimum: then that start, as given, is the answer
+        ser_best = ser_f(plant, model, b, n_points=int(n_points))
+        for nm, mod, _ in start_models:
+            if mod is None or poles(mod).size != order or not np.all(poles(mod).real < 0):
+                continue
+            ser_mod = ser_f(plant, mod, b, n_points=int(n_points))
+            if ser_mod > ser_best:
+                num_s, den_s = coefficients(mod)
+                model, ser_best, best_name = ct.tf(num_s, den_s), ser_mod, f"{nm} (as given)"
         p = poles(model)
         model.info = {
             "method": "oracle (reference, not a competitor)",
@@ -207,9 +219,9 @@ class Oracle(ReducerBase):
             "n_starts": sum(1 for r in records if r["ok"]),
             "n_random": int(n_random),
             "seed": int(seed),
-            "best_start": best[0],
+            "best_start": best_name,
             "converged": bool(best[1].status > 0),
-            "ser_f_db": ser_f(plant, model, b, n_points=int(n_points)),
+            "ser_f_db": ser_best,
             "stable": bool(np.all(p.real < 0)),
             "time_s": time.perf_counter() - t_start,
             "starts": records,

@@ -114,3 +114,17 @@ def test_compare_names_the_fix_for_a_caseless_published_model(capsys):
     refused(capsys, "compare", DATA, "--model", "published:BR",
             fragment="write CASE:published:BR")
     refused(capsys, "compare", DATA, "--model", "nope.json", fragment="neither")
+
+
+def test_score_names_the_fix_for_a_model_with_effects(capsys, tmp_path):
+    import json
+
+    from morbench.cli import main
+
+    p = tmp_path / "after.json"
+    p.write_text(json.dumps({"num": [1.0], "den": [1.0, 1.0],
+                             "effects": [{"kind": "lag", "params": {"pole": 4.0}}]}))
+    code = main(["score", "--case", "H3", "--model", str(p)])
+    out, err = capsys.readouterr()
+    assert code == 2 and out == ""
+    assert "has effects (lag)" in err and "morbench compare" in err

@@ -104,3 +104,18 @@ def test_errors():
         OR.reduce(c.plant, 3, case=c, starts=[], n_random=0, published=False)
     with pytest.raises(MorbenchError, match="takes no option"):
         OR.reduce(c.plant, 3, case=c, nrandom=3)
+
+
+def test_a_start_outside_the_pole_bounds_is_kept_as_given():
+    # H3's poles lie far below [1e4, 1e6] rad/s, outside the search bounds [1e-3 w1, 1e3 w2]:
+    # the bounded optimum from aaa's start falls short of aaa's own model (179.8 vs 307 dB),
+    # so the oracle must return that start as given, never a worse model
+    from morbench.bands import parse_band
+
+    h3 = morbench.cases.get("H3")
+    b = parse_band("1e4:1e6")
+    aaa = get_reducer("aaa").reduce(h3.plant, 3, band=b)
+    o = get_reducer("oracle").reduce(h3.plant, 3, band=b, starts=("aaa",), n_random=0,
+                                     published=False)
+    assert o.info["best_start"] == "aaa (as given)"
+    assert ser_f(h3.plant, o, b) >= ser_f(h3.plant, aaa, b) - 1e-6
