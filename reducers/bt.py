@@ -8,7 +8,7 @@ i.e. balanced residualization, MATLAB's ``modred(..., 'MatchDC')``, which is wha
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import control as ct
 
@@ -41,16 +41,12 @@ def _balred(plant: ct.LTI, order: int, method: str, allow_unstable: bool) -> ct.
     return red
 
 
-class BalancedTruncation(ReducerBase):
-    """Square-root balanced truncation: keeps the ``order`` largest Hankel singular values.
+class _Balanced(ReducerBase):
+    """Shared by truncation and residualization: one option, one call into SLICOT."""
 
-    Error bound: ``sigma_{r+1} <= ||G - Gr||_inf <= 2 * sum_{k>r} sigma_k``.
-    """
-
-    name = "bt"
-    option_spec = {"allow_unstable": Option("bool", help="reduce the stable part only")}
-    description = "balanced truncation (SLICOT AB09AD via python-control balred)"
     needs = "plant"
+    option_spec = {"allow_unstable": Option("bool", help="reduce the stable part only")}
+    _method: ClassVar[str] = "truncate"
 
     def reduce(
         self,
@@ -63,10 +59,21 @@ class BalancedTruncation(ReducerBase):
         **options: Any,
     ) -> ct.StateSpace:
         self.reject_options(options)
-        return _balred(plant, order, "truncate", allow_unstable)
+        return _balred(plant, order, self._method, allow_unstable)
 
 
-class BalancedResidualization(ReducerBase):
+class BalancedTruncation(_Balanced):
+    """Square-root balanced truncation: keeps the ``order`` largest Hankel singular values.
+
+    Error bound: ``sigma_{r+1} <= ||G - Gr||_inf <= 2 * sum_{k>r} sigma_k``.
+    """
+
+    name = "bt"
+    description = "balanced truncation (SLICOT AB09AD via python-control balred)"
+    _method = "truncate"
+
+
+class BalancedResidualization(_Balanced):
     """Balanced residualization (singular perturbation): matches the DC gain exactly.
 
     The thesis' B-R models are this method: MATLAB ``modred`` defaults to ``'MatchDC'``.
@@ -74,19 +81,5 @@ class BalancedResidualization(ReducerBase):
     """
 
     name = "bt-matchdc"
-    option_spec = {"allow_unstable": Option("bool", help="reduce the stable part only")}
     description = "balanced residualization, DC gain matched (SLICOT AB09ND; MATLAB modred MatchDC)"
-    needs = "plant"
-
-    def reduce(
-        self,
-        plant: ct.LTI,
-        order: int,
-        *,
-        band: Band | None = None,
-        case: Any = None,
-        allow_unstable: bool = False,
-        **options: Any,
-    ) -> ct.StateSpace:
-        self.reject_options(options)
-        return _balred(plant, order, "matchdc", allow_unstable)
+    _method = "matchdc"

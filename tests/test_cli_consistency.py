@@ -11,31 +11,17 @@ import json
 from pathlib import Path
 
 import pytest
+from clirun import refused, run
 
 import morbench.cli as cli
 import morbench.sweep as sweep_mod
-from morbench.cli import build_parser, main
+from morbench.cli import build_parser
 from morbench.plugins import ReducerBase, get_reducer, is_available
 
 DEMOS = Path(cli.__file__).resolve().parents[1] / "cases" / "demos"
 DATA = DEMOS / "f18_actuator.csv"
 SWEEP = ["sweep", "--case", "H3", "--reducer", "bt", "--seeds", "1", "--quiet", "--workers", "1"]
 
-
-def run(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def refused(capsys, *argv, fragment=""):
-    code, out, err = run(capsys, *argv)
-    assert code == 2, err
-    assert out == ""
-    assert len(err.strip().splitlines()) == 1, err
-    assert "Traceback" not in err
-    assert fragment in err, err
-    return err
 
 
 def digest(p):

@@ -5,31 +5,16 @@ import os
 from pathlib import Path
 
 import pytest
+from clirun import refused, run
 
 import morbench
 from morbench import cases
-from morbench.cli import main
 from morbench.errors import MorbenchError
 
 DEMOS = Path(morbench.__file__).resolve().parents[1] / "cases" / "demos"
 DATA = DEMOS / "f18_actuator.csv"
 MODEL = DEMOS / "f18_actuator.model.json"
 
-
-def run(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def refused(capsys, *argv, fragment=""):
-    code, out, err = run(capsys, *argv)
-    assert code == 2, err
-    assert out == ""
-    assert len(err.strip().splitlines()) == 1, err
-    assert "Traceback" not in err
-    assert fragment in err, err
-    return err
 
 
 # --- MORBENCH_CASES -------------------------------------------------------------------------

@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from clirun import refused, run
 
 import morbench
 from morbench import cases
@@ -17,21 +18,6 @@ from morbench.systems import coefficients
 DEMOS = Path(morbench.__file__).resolve().parents[1] / "cases" / "demos"
 DATA = DEMOS / "f18_actuator.csv"
 
-
-def run(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def refused(capsys, *argv, fragment=""):
-    code, out, err = run(capsys, *argv)
-    assert code == 2, err
-    assert out == ""
-    assert len(err.strip().splitlines()) == 1, err
-    assert "Traceback" not in err
-    assert fragment in err, err
-    return err
 
 
 def same(a, b):
@@ -119,7 +105,6 @@ def test_compare_names_the_fix_for_a_caseless_published_model(capsys):
 def test_score_names_the_fix_for_a_model_with_effects(capsys, tmp_path):
     import json
 
-    from morbench.cli import main
 
     p = tmp_path / "after.json"
     p.write_text(json.dumps({"num": [1.0], "den": [1.0, 1.0],
