@@ -119,8 +119,13 @@ def _load_model(case: cases_mod.Case, text: str) -> tuple[str, Any, str]:
     if src.system is not None:
         return src.label, src.system, src.eq
     if isinstance(src.spec, dict) and src.spec.get("effects"):
-        kinds = ", ".join(str(e.get("kind", "?")) if isinstance(e, dict) else "?"
-                          for e in src.spec["effects"])
+        eff = src.spec["effects"]
+        if not isinstance(eff, list):
+            raise MorbenchError(
+                f"--model {src.label}: 'effects' must be a list of {{\"kind\": ..., "
+                "\"params\": ...} entries; score takes linear models, so leave it out"
+            )
+        kinds = ", ".join(str(e.get("kind", "?")) if isinstance(e, dict) else "?" for e in eff)
         raise MorbenchError(
             f"--model {src.label} has effects ({kinds}); score compares linear models with the "
             "plant: drop the effects, or compare the model with data (morbench compare)"
@@ -540,8 +545,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="adaptive weighted, weighted or plain least squares (default awls)")
     bw = f.add_mutually_exclusive_group()
     bw.add_argument("--fb", type=float, default=None,
-                    help="modulating bandwidth in Hz (default: where the output has 99 %% of "
-                         "its energy, at least 4 (n + m + 1) lines)")
+                    help="modulating bandwidth in Hz (default: below which 99.5 %% of the "
+                         "output's coherent power lies, at least 4 (n + m + 1) lines)")
     bw.add_argument("--wb", type=float, default=None, help="modulating bandwidth in rad/s")
     bw.add_argument("--M", type=int, default=None, help="highest modulating index")
     f.add_argument("--num-degree", type=int, default=None, help="numerator degree (default n-1)")

@@ -20,12 +20,14 @@ The entry point may name a class (instantiated without arguments) or an instance
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 from functools import cache
 from importlib.metadata import entry_points
 from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import control as ct
+import numpy as np
 
 from .bands import Band
 from .errors import MorbenchError, UnknownNameError
@@ -100,14 +102,14 @@ class Option:
             return value
         bad = MorbenchError(f"option {name} must be {self._want()}, got {value!r}")
         if self.kind == "bool":
-            if not isinstance(value, bool):
+            if not isinstance(value, bool | np.bool_):
                 raise bad
-            return value
+            return bool(value)
         if self.kind == "str":
             if not isinstance(value, str) or (self.choices and value not in self.choices):
                 raise bad
             return value
-        if isinstance(value, bool) or not isinstance(value, int | float) \
+        if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real) \
                 or not math.isfinite(value):
             raise bad
         if self.kind == "int":

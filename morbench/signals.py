@@ -220,19 +220,40 @@ def periodic_response(
     return np.append(u, u[0]), np.append(y, y[0])
 
 
-def energy_bandwidth(y: np.ndarray, dt: float, fraction: float = 0.99) -> float:
+def energy_bandwidth(
+    y: np.ndarray, dt: float, fraction: float = 0.99, u: np.ndarray | None = None
+) -> float:
     """The frequency (rad/s) below which ``fraction`` of the signal's energy lies.
 
-    From the periodogram of the mean-removed samples (one real FFT), DC excluded; the
-    frequency of the first bin where the cumulative energy reaches ``fraction`` of the total.
-    ``nan`` for a constant signal.
+    Welch estimate (Hann segments of N/8 samples, at least 64; linear trend removed per
+    segment, so a record's end-to-start jump does not spread energy to high frequency), DC
+    bin excluded.  With the input ``u`` the spectrum is the *coherent* output power
+    ``|S_uy|^2 / S_uu``, the part of ``y`` the input explains: output noise does not widen
+    the band.  ``nan`` when there is no energy.
     """
+    from scipy.signal import csd, welch
+
     y = np.asarray(y, dtype=float).reshape(-1)
     if not 0.0 < fraction <= 1.0:
         raise MorbenchError(f"fraction must be in (0, 1], got {fraction}")
-    power = np.abs(np.fft.rfft(y - y.mean())[1:]) ** 2
+    if y.size < 8:
+        return math.nan
+    seg = int(min(y.size, max(64, y.size // 8)))
+    kw = {"fs": 1.0 / dt, "window": "hann", "nperseg": seg, "detrend": "linear"}
+    f, power = welch(y, **kw)
+    if u is not None:
+        uu = np.asarray(u, dtype=float).reshape(-1)
+        _, suu = welch(uu, **kw)
+        _, suy = csd(uu, y, **kw)
+        coherent = np.where(suu > 0, np.abs(suy) ** 2 / np.where(suu > 0, suu, 1.0), 0.0)
+        # |S_uy|^2 of K averaged segments carries a noise bias S_nn / K (S_nn = the incoherent
+        # output power); remove it so that output noise does not leak into the band
+        k_avg = max(1, (y.size - seg) // (seg // 2) + 1)
+        power = np.maximum(coherent - np.maximum(power - coherent, 0.0) / k_avg, 0.0)
+    f, power = f[1:], power[1:]
     total = float(power.sum())
-    if y.size < 4 or not np.isfinite(total) or total <= 0.0:
+    scale = float(np.mean(y**2)) * dt  # a constant leaves only rounding after detrending
+    if not np.isfinite(total) or total <= 1e-20 * scale:
         return math.nan
     k = int(np.searchsorted(np.cumsum(power), fraction * total))
-    return float(2.0 * np.pi * np.fft.rfftfreq(y.size, dt)[1:][min(k, power.size - 1)])
+    return float(2.0 * np.pi * f[min(k, f.size - 1)])

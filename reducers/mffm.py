@@ -48,7 +48,7 @@ from morbench_reducers.awls import DATA_OPTIONS, resolve_settings
 from morbench.bands import Band
 from morbench.errors import MorbenchError
 from morbench.mft.modulation import modulated_derivatives, modulation_grid
-from morbench.mft.reduction import synthesize_io
+from morbench.mft.reduction import MAX_SIMULATED, synthesize_io
 from morbench.plugins import Option, ReducerBase
 from morbench.rational import sk_fit
 from morbench.signals import add_output_noise
@@ -131,6 +131,11 @@ class MFFM(ReducerBase):
         weighting = options.pop("weighting", "input-log")
         output_nsr = float(options.pop("output_nsr", 0.0))
         self.reject_options(options)
+        if records * s.n_samples > MAX_SIMULATED:
+            raise MorbenchError(
+                f"{records} records of {s.n_samples} samples exceed the {MAX_SIMULATED} samples "
+                "the pooled data may hold; lower records or n_samples"
+            )
         us, ys = [], []
         for k in range(records):  # record k of seed `seed`: excitation seed seed*records + k
             t, u, y = synthesize_io(plant, s, p, excitation, seed * records + k, "foh", None, 8)

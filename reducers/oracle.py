@@ -68,7 +68,7 @@ class Oracle(ReducerBase):
 
     name = "oracle"
     option_spec = {
-        "num_degree": Option("int", lo=0, nullable=True, help="numerator degree (default r-1)"),
+        "num_degree": Option("int", lo=0, nullable=True, help="numerator degree (default r)"),
         "n_random": Option("int", lo=0, hi=1000, help="seeded random starts"),
         "seed": Option("int", lo=0),
         "starts": Option("any", help="reducer names to start from (default: every one)"),
@@ -113,6 +113,19 @@ class Oracle(ReducerBase):
             raise MorbenchError(f"n_random must be a non-negative integer, got {n_random}")
         if isinstance(init_models, ct.LTI):
             init_models = [init_models]
+        if not isinstance(init_models, list | tuple):
+            raise MorbenchError(
+                f"init_models must be a python-control system or a list of them, got "
+                f"{init_models!r}"
+            )
+        if isinstance(starts, str):
+            starts = [starts]
+        if starts is not None and (not isinstance(starts, list | tuple)
+                                   or not all(isinstance(x, str) for x in starts)):
+            raise MorbenchError(
+                f"starts must be a reducer name or a list of names, e.g. [\"bt\", \"timefit\"], "
+                f"got {starts!r}"
+            )
         t_start = time.perf_counter()
         w = frequency_grid(b, int(n_points))
         h0 = frequency_response(plant, w)
@@ -204,13 +217,17 @@ class Oracle(ReducerBase):
         # with poles outside them (a band far from the plant's dynamics) can score higher than
         # every bounded optimum: then that start, as given, is the answer
         ser_best = ser_f(plant, model, b, n_points=int(n_points))
+        converged = bool(best[1].status > 0)
         for nm, mod, _ in start_models:
             if mod is None or poles(mod).size != order or not np.all(poles(mod).real < 0):
                 continue
+            num_s, den_s = coefficients(mod)
+            if np.trim_zeros(num_s, "f").size - 1 > m:  # outside the class asked for
+                continue
             ser_mod = ser_f(plant, mod, b, n_points=int(n_points))
             if ser_mod > ser_best:
-                num_s, den_s = coefficients(mod)
                 model, ser_best, best_name = ct.tf(num_s, den_s), ser_mod, f"{nm} (as given)"
+                converged = True  # nothing iterated for this model
         p = poles(model)
         model.info = {
             "method": "oracle (reference, not a competitor)",
@@ -220,7 +237,7 @@ class Oracle(ReducerBase):
             "n_random": int(n_random),
             "seed": int(seed),
             "best_start": best_name,
-            "converged": bool(best[1].status > 0),
+            "converged": converged,
             "ser_f_db": ser_best,
             "stable": bool(np.all(p.real < 0)),
             "time_s": time.perf_counter() - t_start,

@@ -298,7 +298,7 @@ class TimeFit(ReducerBase):
         "response": Option("str", choices=("step", "impulse"), nullable=True),
         "horizon": Option("float", lo=0, lo_strict=True, nullable=True, help="Ts, s"),
         "steady_state": Option("bool", help="match the DC gain (Sakr-Bahgat constraint)"),
-        "num_degree": Option("int", lo=0, nullable=True, help="numerator degree (default r-1)"),
+        "num_degree": Option("int", lo=0, nullable=True, help="numerator degree (default r)"),
         "init": Option("any", help="start model: reducer name or system (default bt-matchdc)"),
         "n_points": Option("int", lo=10, hi=1_000_000, help="time samples over [0, Ts]"),
         "max_nfev": Option("int", lo=1, hi=100_000),

@@ -2,6 +2,7 @@
 
 import inspect
 
+import numpy as np
 import pytest
 
 import morbench
@@ -30,6 +31,9 @@ def test_every_reducer_declares_its_keyword_options(name):
     ("bool", {}, False, False),
     ("str", {"choices": ("a", "b")}, "b", "b"),
     ("int", {"nullable": True}, None, None),
+    ("int", {"lo": 1}, np.int64(50), 50),
+    ("float", {}, np.float32(0.5), 0.5),
+    ("bool", {}, np.False_, False),
 ])
 def test_option_accepts_and_coerces(kind, kw, value, expect):
     got = Option(kind, **kw).check("x", value)
@@ -94,3 +98,22 @@ def test_cli_refuses_bad_option_values_in_one_line(capsys, args, match):
     lines = err.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in err
     assert match in lines[0]
+
+
+def test_pooled_mffm_records_are_capped():
+    h3 = cases.get("H3")
+    with pytest.raises(MorbenchError, match="records of .* samples exceed"):
+        get_reducer("mffm").reduce(h3.plant, 3, band=h3.band(), case=h3, records=1000,
+                                   n_samples=1_000_000)
+
+
+def test_oracle_start_options_are_checked():
+    h3 = cases.get("H3")
+    oracle = get_reducer("oracle")
+    with pytest.raises(MorbenchError, match="starts must be a reducer name or a list"):
+        oracle.reduce(h3.plant, 3, band=h3.band(), case=h3, starts=5)
+    with pytest.raises(MorbenchError, match="init_models must be a python-control system"):
+        oracle.reduce(h3.plant, 3, band=h3.band(), case=h3, init_models=5)
+    one = oracle.reduce(h3.plant, 3, band=h3.band(), case=h3, starts="bt", n_random=0,
+                        published=False)
+    assert [r["start"] for r in one.info["starts"]] == ["bt"]  # a name, not its letters

@@ -1,6 +1,7 @@
 """oracle (reducers/oracle.py): the band-limited optimum dominates every row in its band."""
 
 import control as ct
+import numpy as np
 import pytest
 from morbench_reducers.ffpade import FFPade
 from morbench_reducers.oracle import DEFAULT_STARTS, Oracle
@@ -119,3 +120,15 @@ def test_a_start_outside_the_pole_bounds_is_kept_as_given():
                                      published=False)
     assert o.info["best_start"] == "aaa (as given)"
     assert ser_f(h3.plant, o, b) >= ser_f(h3.plant, aaa, b) - 1e-6
+
+
+def test_an_as_given_start_must_be_in_the_class_asked_for():
+    s = ct.tf("s")
+    plant = 6e12 * (s + 0.5) * (s + 0.7) / ((s + 1e4) * (s + 2e4) * (s + 3e4))
+    start = 2e8 * (s + 0.5) * (s + 0.7) / ((s + 1e4) * (s + 2e4))  # degree-2 numerator
+    o = get_reducer("oracle").reduce(plant, 2, band=morbench.bands.parse_band("0.1:1"),
+                                     num_degree=0, init_models=[start], starts=(), n_random=2,
+                                     published=False)
+    num = o.num[0][0]
+    assert len(np.trim_zeros(num, "f")) == 1  # a constant numerator, as asked
+    assert not o.info["best_start"].endswith("(as given)")
