@@ -139,12 +139,20 @@ def simulate(
     dt = float(t[1] - t[0])
     if method not in ("foh", "zoh"):
         raise MorbenchError(f"discretization must be 'foh' or 'zoh', got '{method}'")
+    gain = 1.0
+    if isinstance(sys, ct.TransferFunction) and sys.ninputs == sys.noutputs == 1:
+        # the state-space conversion drops states whose coupling looks negligible in absolute
+        # terms (a 1e-30 numerator simulated as zero): simulate the unit-scaled numerator
+        num, den = np.asarray(sys.num[0][0], float), np.asarray(sys.den[0][0], float)
+        g = float(np.max(np.abs(num))) if num.size else 0.0
+        if g > 0 and math.isfinite(g) and x0 is None:
+            gain, sys = g, ct.tf(num / g, den)
     d = ct.c2d(as_ss(sys), dt, method)
     n = d.nstates
     x0 = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
     if x0.size != n:
         raise MorbenchError(f"x0 must have {n} entries (one per state), got {x0.size}")
-    return discrete_recursion(d.A, d.B, d.C, d.D, u, x0)
+    return gain * discrete_recursion(d.A, d.B, d.C, d.D, u, x0)
 
 
 def discrete_recursion(
