@@ -49,7 +49,7 @@ from morbench.bands import Band
 from morbench.errors import MorbenchError
 from morbench.mft.modulation import modulated_derivatives, modulation_grid
 from morbench.mft.reduction import MAX_SIMULATED, synthesize_io
-from morbench.plugins import Option, ReducerBase
+from morbench.plugins import Option, ReducerBase, check_options
 from morbench.rational import sk_fit
 from morbench.signals import add_output_noise
 from morbench.systems import check_order, check_plant, is_stable
@@ -120,9 +120,8 @@ class MFFM(ReducerBase):
         if budget and band is not None and band.w2 <= nyquist_half * (1 + 1e-9):
             for k, v in budget.items():  # the case's MFFM data (Pan's, for H1 and H2), when
                 options.setdefault(k, v)  # its Nyquist rate covers the band with margin
+        options = check_options(self, options)  # the one option check (plugins.Option)
         s = resolve_settings(band, case, options)
-        options = {k: self.option_spec[k].check(k, v) if k in self.option_spec else v
-                   for k, v in options.items()}
         p = int(options.pop("mod_order", None) or order)
         excitation = options.pop("excitation", "multisine")
         seed = int(options.pop("seed", 0))
