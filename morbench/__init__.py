@@ -13,7 +13,7 @@ from . import cases, score
 from .api import reduce
 from .bands import Band, parse_band
 from .diagnosis import Model, compare, diagnose, load_csv, model_from_spec
-from .errors import MorbenchError
+from .errors import MorbenchError, MorbenchWarning
 from .fit import fit
 from .score import dc_gain_error, hankel_bound, hinf_error, score_model, ser_f, ser_t
 
@@ -27,6 +27,7 @@ __all__ = [
     "load_csv",
     "model_from_spec",
     "MorbenchError",
+    "MorbenchWarning",
     "cases",
     "dc_gain_error",
     "fit",

@@ -17,3 +17,9 @@ class UnknownNameError(MorbenchError, KeyError):
 
     def __str__(self) -> str:  # KeyError would quote the message
         return str(self.args[0]) if self.args else ""
+
+
+class MorbenchWarning(UserWarning):
+    """Something a method did that the user should know and that did not stop it
+    (non-convergence, spurious poles, a bound not met, a fallback taken).  Issued with
+    :func:`warnings.warn`, never silenced globally; filter it by category."""
