@@ -108,7 +108,7 @@ def test_noise_free_recovery_of_c8_to_1e6(name, hold):
         _, y, _ = sig.lsim(C8, u, t)
     else:
         d = sig.cont2discrete(sig.tf2ss(*C8), 0.05, "zoh")
-        _, y = sig.dlsim((*d[:4], 0.05), u)
+        _, y, _ = sig.dlsim((*d[:4], 0.05), u)
         y = y.ravel()
     r = get_identifier(name).identify(t, u, y, 2, intersample=hold)
     assert r.converged
