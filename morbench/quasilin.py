@@ -286,12 +286,20 @@ def fit(
     prev = _free_vector(model, structure, g_free)
     cost0 = None
     for it, mode in enumerate(plan, start=1):
-        yN, A = _jacobian(model, lay, u, y, dt, mode, reading, method)
-        resid = y - yN
-        cost = float(np.sum((resid * sw) ** 2))
+        with np.errstate(all="ignore"):
+            yN, A = _jacobian(model, lay, u, y, dt, mode, reading, method)
+            resid = y - yN
+            cost = float(np.sum((resid * sw) ** 2))
+            Aw = (A * sw[:, :, None]).reshape(N * m, -1)
+        if not (np.isfinite(cost) and np.all(np.isfinite(Aw))):
+            warn.append(f"diverged at iteration {it} ({mode}): the model response overflowed")
+            break
         cost0 = cost if cost0 is None else cost0
-        Aw = (A * sw[:, :, None]).reshape(N * m, -1)
-        gamma, *_ = np.linalg.lstsq(Aw, (resid * sw).reshape(-1), rcond=None)
+        try:
+            gamma, *_ = np.linalg.lstsq(Aw, (resid * sw).reshape(-1), rcond=None)
+        except np.linalg.LinAlgError:
+            warn.append(f"diverged at iteration {it} ({mode}): least squares failed")
+            break
         new = _apply(model, lay, gamma)
         modes.append(mode)
         cur = _free_vector(new, structure, g_free)
@@ -313,9 +321,11 @@ def fit(
     if not converged and not warn:
         warn.append(f"not converged after {len(modes)} iterations (tolerance {tol:g})")
     finite = all(np.all(np.isfinite(v)) for v in (model.F, model.G, model.H))
-    yN = model.response(u, dt, reading) if finite else np.full_like(y, np.nan)
-    resid = y - yN
-    mse = np.mean(resid ** 2, axis=0)
+    with np.errstate(all="ignore"):
+        yN = model.response(u, dt, reading) if finite else np.full_like(y, np.nan)
+    with np.errstate(all="ignore"):
+        resid = y - yN
+        mse = np.mean(resid ** 2, axis=0)
     theta, names = ss_theta(model.F, model.G, model.H) if finite else (np.full(1, np.nan), [])
     gamma_cov = theta_cov = None
     if finite and converged:

@@ -36,6 +36,21 @@ READINGS = ("zoh", "average", "next", "foh")
 
 
 def transition(F: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cached :func:`_transition` (one model is solved for several driving signals)."""
+    F = np.atleast_2d(np.asarray(F, dtype=float))
+    key = (F.shape[0], F.tobytes(), float(dt))
+    hit = _CACHE.get(key)
+    if hit is None:
+        if len(_CACHE) > 256:
+            _CACHE.clear()
+        hit = _CACHE[key] = _transition(F, dt)
+    return hit
+
+
+_CACHE: dict = {}
+
+
+def _transition(F: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``Phi = e^{F dt}``, ``Gamma0 = int_0^dt e^{F s} ds`` and the first-order-hold part
     ``Gamma1 = int_0^dt e^{F (dt - tau)} tau / dt dtau`` (all n x n), from one matrix exponential
     of the block matrix ``[[F, I, 0], [0, 0, I/dt], [0, 0, 0]] dt``."""
