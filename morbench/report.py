@@ -354,6 +354,9 @@ def write_results(
     written.append(p)
     if set(reducer_names) >= {"awls", "bt-matchdc"} and len(chosen) == len(cases_mod.names()):
         written += _write_mft_tables(out)
+        from .ident_results import write_denery_passeri  # Denery C-8, Passeri F-105B tables
+
+        written += write_denery_passeri(out)
     head = _headline(df, chosen)
     head_md = markdown_table(
         head,
