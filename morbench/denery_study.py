@@ -298,7 +298,7 @@ def _identify_set(recs, opts):
 
 
 def effect_scatter(records, order: int = 2, effects=None, *, reading: str = "average",
-                   switch: int = 2) -> pd.DataFrame:
+                   switch: int = 2, structure=None) -> pd.DataFrame:
     """For each candidate effect, the parameter scatter across records and the residual.
 
     ``records`` are (t, u, y) of one system.  Every candidate (``none``, ``initial-state``,
@@ -322,7 +322,10 @@ def effect_scatter(records, order: int = 2, effects=None, *, reading: str = "ave
         "none": {}, "initial-state": {"estimate_x0": True}, "input-bias": {"estimate_bias": True},
         "initial-state+input-bias": {"estimate_x0": True, "estimate_bias": True},
     }
-    st = denery_structure((order,))
+    st = denery_structure(tuple(structure) if structure is not None else (order,))
+    if st.n != order:
+        raise MorbenchError(f"the canonical structure {list(st.p)} sums to {st.n}, not the "
+                            f"order {order}")
     out = []
     for name, opts in effects.items():
         ests, mses, bad = [], [], 0
@@ -334,7 +337,7 @@ def effect_scatter(records, order: int = 2, effects=None, *, reading: str = "ave
                 continue
             ests.append(r.theta)
             mses.append(float(np.mean(r.residual_mse)))
-        e = np.array(ests)
+        e = np.array(ests).reshape(len(ests), -1)
         scatter = float(np.mean(e.var(axis=0) / np.maximum(e.mean(axis=0) ** 2, 1e-300))) \
             if len(e) > 1 else np.nan
         out.append({"effect": name, "scatter": scatter, "residual_mse": float(np.mean(mses))
