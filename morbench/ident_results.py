@@ -121,4 +121,22 @@ def write_denery_passeri(out: str | Path) -> list[Path]:
             "our runs with an error at or below the printed one (50 = typical; a faithful "
             "reproduction puts ~80 % of printed entries inside our 10-90 % band).",
             [("Summary per table and iteration", summ), ("Every entry", tabs)])
+        from .ident_bench import run_experiment
+
+        fast, t_fast = run_experiment(runs=30, dt=0.05, T=20.0)
+        slow, t_slow = run_experiment(runs=25, dt=0.3, T=90.0)
+        written += _write(
+            out, "ident_bench_c8", "Identification benchmark: C-8 (eq. 6.3), five identifiers",
+            "Same records for every identifier: white Gaussian input (std 0.1) held over each "
+            "sample, white output noise std 0.005 (signal/noise variance ratio about 20), seeds "
+            "1500..; dt = 0.05 s over 20 s (Denery's sampling, 30 runs) and dt = 0.3 s over 90 s "
+            "(Passeri's ~12 samples per short-period cycle, 25 runs). `crlb`: the Cramer-Rao "
+            "bound for white Gaussian output noise with the input known (sigma^2 (J^T J)^-1 at "
+            "the truth); MSE/CRLB near 1 is efficient (30 runs: +/- ~25 %). `passeri` is given "
+            "the noise variance; `awls` is `morbench.fit` with its defaults. Median times per "
+            "fit: `ident_bench_timings.csv` (they vary; the timed comparison is `make bench`).",
+            [("dt = 0.05 s", fast), ("dt = 0.3 s", slow)])
+        p = out / "ident_bench_timings.csv"
+        pd.concat([t_fast, t_slow]).to_csv(p, index=False, float_format="%.3g")
+        written.append(p)
     return written

@@ -34,7 +34,7 @@ import numpy as np
 
 from .canonical import CanonicalStructure, ss_theta
 from .errors import MorbenchError
-from .sensitivity import READINGS, simulate, unit_responses
+from .sensitivity import READINGS, exact_f_sensitivities, simulate, unit_responses
 
 __all__ = [
     "SCHEDULES", "QuasilinResult", "StateModel", "default_structure", "fit", "identify",
@@ -58,6 +58,9 @@ def option_spec(schedule: str) -> dict:
         "nominal_pole": Option("float", lo=0, lo_strict=True,
                                help="poles -x of the default start F_N (1.0)"),
         "start": Option("any", help="a StateModel to start from (default: nominal)"),
+        "exact_sensitivity": Option(
+            "bool", help="output-error passes: exact sampled-model sensitivities (true) or "
+            "Denery's (4.16) driven by the sampled y_N (false)"),
     }
     if schedule == "combined":
         spec["switch"] = Option("int", lo=0, hi=1000,
@@ -154,24 +157,37 @@ def _apply(model: StateModel, lay, gamma: np.ndarray) -> StateModel:
     return new
 
 
-def _jacobian(model: StateModel, lay, u, y, dt, mode, reading, method):
-    """y_N and the matrix of sensitivity functions A (N, m, q) of (4.6)/(4.16)."""
+def _jacobian(model: StateModel, lay, u, y, dt, mode, reading, method, exact=True):
+    """y_N and the matrix of sensitivity functions A (N, m, q) of (4.6)/(4.16).
+
+    Output-error passes with ``exact`` use the exact sensitivities of the sampled model to the
+    F parameters (:func:`morbench.sensitivity.exact_f_sensitivities`) instead of (4.16) driven
+    by the sampled y_N; equation-error passes are always (4.9) driven by the measured y.
+    """
     m = model.H.shape[0]
     N = u.shape[0]
     ub = u + model.bias
-    yN = model.response(u, dt, reading)
+    XN = simulate(model.F, model.G, ub, dt, model.x0, reading)
+    yN = XN @ model.H.T
     drive = y if mode == "ee" else yN
     HT = model.H.T
     need = {kind for kind, _ in lay}
+    exact_k = exact and mode == "oe" and "K" in need
+    if exact_k:
+        kl = [(a, b) for kind, (a, b) in lay if kind == "K"]
+        dirs = [np.outer(np.eye(model.F.shape[0])[a], model.H[b]) for a, b in kl]
+        SK = dict(zip(kl, exact_f_sensitivities(model.F, model.G, XN, ub, dt, reading, dirs),
+                      strict=True))
     # y and y_N are continuous whatever the input's hold: read them linearly between samples
-    RK = unit_responses(model.F, drive, dt, "foh", method=method) if "K" in need else None
+    RK = (unit_responses(model.F, drive, dt, "foh", method=method)
+          if "K" in need and not exact_k else None)
     RG = unit_responses(model.F, ub, dt, reading, method=method) if "G" in need else None
     RX = (unit_responses(model.F, drive, dt, reading, homogeneous=True, method=method)
           if "x0" in need else None)
     cols = []
     for kind, (a, b) in lay:
         if kind == "K":
-            cols.append(RK[b][:, :, a] @ HT)
+            cols.append(SK[(a, b)] @ HT if exact_k else RK[b][:, :, a] @ HT)
         elif kind == "L":
             c = np.zeros((N, m))
             c[:, a] = drive[:, b]
@@ -231,6 +247,7 @@ def fit(
     reading: str = "average",
     nominal_pole: float = 1.0,
     method: str = "cyclic",
+    exact_sensitivity: bool = True,
 ) -> QuasilinResult:
     """Run one of Denery's three schedules on sampled data.
 
@@ -256,6 +273,10 @@ def fit(
         Diagonal of W in (4.1) (default 1 / variance of each measured output).
     reading : str
         How sampled signals are read between samples (:mod:`morbench.sensitivity`).
+    exact_sensitivity : bool
+        Output-error passes use the exact sensitivities of the sampled model (default); False
+        follows (4.16) literally (sensitivity equations driven by the sampled y_N, an O(dt^2)
+        approximation whose fixed point on noisy data is not quite the least-squares point).
     """
     u = np.asarray(u, dtype=float)
     y = np.asarray(y, dtype=float)
@@ -287,7 +308,7 @@ def fit(
     cost0 = None
     for it, mode in enumerate(plan, start=1):
         with np.errstate(all="ignore"):
-            yN, A = _jacobian(model, lay, u, y, dt, mode, reading, method)
+            yN, A = _jacobian(model, lay, u, y, dt, mode, reading, method, exact_sensitivity)
             resid = y - yN
             cost = float(np.sum((resid * sw) ** 2))
             Aw = (A * sw[:, :, None]).reshape(N * m, -1)
@@ -329,7 +350,7 @@ def fit(
     theta, names = ss_theta(model.F, model.G, model.H) if finite else (np.full(1, np.nan), [])
     gamma_cov = theta_cov = None
     if finite and converged:
-        _, A = _jacobian(model, lay, u, y, dt, "oe", reading, method)
+        _, A = _jacobian(model, lay, u, y, dt, "oe", reading, method, exact_sensitivity)
         Aw = (A * sw[:, :, None]).reshape(N * m, -1)
         q = Aw.shape[1]
         dof = max(N * m - q, 1)

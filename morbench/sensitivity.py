@@ -30,7 +30,10 @@ import scipy.linalg as sla
 
 from .errors import MorbenchError
 
-__all__ = ["READINGS", "read_signal", "simulate", "transition", "unit_responses"]
+__all__ = [
+    "READINGS", "exact_f_sensitivities", "propagate", "read_signal", "simulate", "transition",
+    "unit_responses",
+]
 
 READINGS = ("zoh", "average", "next", "foh")
 
@@ -99,7 +102,12 @@ def simulate(F: np.ndarray, B: np.ndarray, w: np.ndarray, dt: float, x0=None,
         drive = w @ (G0 @ B).T + d @ ((G1 @ B).T)
     else:
         drive = read_signal(w, reading) @ (G0 @ B).T
-    N = w.shape[0]
+    return propagate(Phi, drive, x0)
+
+
+def propagate(Phi: np.ndarray, drive: np.ndarray, x0=None) -> np.ndarray:
+    """States of ``x_{k+1} = Phi x_k + drive_k`` from ``x_0`` (N x n)."""
+    N, n = drive.shape
     X = np.empty((N, n))
     x = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float).reshape(n)
     PhiT = Phi.T
@@ -107,6 +115,43 @@ def simulate(F: np.ndarray, B: np.ndarray, w: np.ndarray, dt: float, x0=None,
         X[k] = x
         x = x @ PhiT + drive[k]
     return X
+
+
+def exact_f_sensitivities(F: np.ndarray, G: np.ndarray, X: np.ndarray, w: np.ndarray, dt: float,
+                          reading: str, directions: list[np.ndarray]) -> list[np.ndarray]:
+    """Exact sensitivities (N x n) of the *sampled* model states to ``F + eps dF``.
+
+    The sampled model is ``x_{k+1} = Phi x_k + Gamma w_bar_k`` (its hold: ``reading``); its
+    derivative along dF is ``s_{k+1} = Phi s_k + dPhi x_k + dGamma w_bar_k`` with (dPhi, dGamma)
+    the Frechet derivative of the block matrix exponential (``scipy.linalg.expm_frechet``).
+    This is what Denery's sensitivity equations (4.16) approximate when they are driven by the
+    sampled model output; it makes Gauss-Newton converge to the least-squares point itself.
+    """
+    _check_reading(reading)
+    n = F.shape[0]
+    w = np.asarray(w, dtype=float)
+    w = w[:, None] if w.ndim == 1 else w
+    r = w.shape[1]
+    if reading == "foh":
+        M = np.zeros((n + 2 * r, n + 2 * r))
+        M[:n, :n] = F * dt
+        M[:n, n:n + r] = G * dt
+        M[n:n + r, n + r:] = np.eye(r)
+        wb = np.hstack([w, np.diff(w, axis=0, append=w[-1:])])
+    else:
+        M = np.zeros((n + r, n + r))
+        M[:n, :n] = F * dt
+        M[:n, n:] = G * dt
+        wb = read_signal(w, reading)
+    Phi = sla.expm(M)[:n, :n]
+    out = []
+    for dF in directions:
+        dM = np.zeros_like(M)
+        dM[:n, :n] = dF * dt
+        _, dE = sla.expm_frechet(M, dM)
+        drive = X @ dE[:n, :n].T + wb @ dE[:n, n:].T
+        out.append(propagate(Phi, drive))
+    return out
 
 
 def _krylov(F: np.ndarray, lam: np.ndarray) -> np.ndarray:

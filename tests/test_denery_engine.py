@@ -86,18 +86,21 @@ def test_cyclic_sensitivities_equal_direct_ones_and_finite_differences():
     model = quasilin.nominal_model(st, 1, 1.5)
     model.G[:] = [[0.3], [-0.2], [1.0]]
     lay = quasilin._gamma_layout(st, np.ones((3, 1), bool), True, True, 1)
-    yN, A = quasilin._jacobian(model, lay, u[:, None], np.zeros((u.size, 1)), 0.05, "oe",
-                               "foh", "cyclic")
-    for j in range(len(lay)):
-        e = np.zeros(len(lay))
-        e[j] = 1e-6
-        yp = quasilin._apply(model, lay, e).response(u[:, None], 0.05, "foh")
-        ym = quasilin._apply(model, lay, -e).response(u[:, None], 0.05, "foh")
-        fd = (yp - ym) / 2e-6
-        # G, x0, bias columns are exact; a K column is the sensitivity ODE driven by the
-        # sampled y_N (read linearly between samples): O(dt^2) from the exact derivative
-        tol = 5e-2 * np.max(np.abs(fd)) if lay[j][0] == "K" else 1e-6
-        np.testing.assert_allclose(fd, A[:, :, j], atol=tol)
+    for reading in ("foh", "zoh", "average"):
+        for exact in (True, False):
+            _, A = quasilin._jacobian(model, lay, u[:, None], np.zeros((u.size, 1)), 0.05, "oe",
+                                      reading, "cyclic", exact)
+            for j in range(len(lay)):
+                e = np.zeros(len(lay))
+                e[j] = 1e-6
+                yp = quasilin._apply(model, lay, e).response(u[:, None], 0.05, reading)
+                ym = quasilin._apply(model, lay, -e).response(u[:, None], 0.05, reading)
+                fd = (yp - ym) / 2e-6
+                # exact: every column; Denery's (4.16) driven by the sampled y_N: the K
+                # columns are O(dt^2) off (measured <= 4 % of the column's peak here)
+                approx = lay[j][0] == "K" and not exact
+                tol = 5e-2 * np.max(np.abs(fd)) if approx else 1e-6
+                np.testing.assert_allclose(fd, A[:, :, j], atol=tol)
 
 
 @pytest.mark.parametrize("name", ["equation-error", "output-error", "combined"])
