@@ -13,8 +13,8 @@ import scipy.signal as sig
 from scipy.optimize import least_squares
 
 from morbench import passeri_study as ps
-from morbench.identifiers import get_identifier
 from morbench.ident_bench import C8_THETA, record
+from morbench.identifiers import get_identifier
 from morbench.passeri import PasseriSetup, estimate
 from morbench.threads import single_threaded_blas
 

@@ -12,9 +12,15 @@ from typing import Any
 
 from .errors import UnknownNameError
 
-__all__ = ["load", "names"]
+__all__ = ["BENCH_CASES", "load", "load_bench", "names"]
 
-_FILES = {"c8": "c8.toml", "f105b-long": "f105b_long.toml", "f105b-lat": "f105b_lat.toml"}
+#: the study files (this module's format; sub-folders, so that the identification harness'
+#: registry of cases/ident/*.toml does not see them)
+_FILES = {"c8": "denery/c8_study.toml", "f105b-long": "passeri/f105b_long.toml",
+          "f105b-lat": "passeri/f105b_lat.toml"}
+#: the same experiments as identification-benchmark cases (h13-ident's format, cases/ident/)
+BENCH_CASES = {"c8": "c8.toml", "c8-maneuvers": "c8-maneuvers.toml",
+               "f105b-long": "f105b-long.toml", "f105b-lat": "f105b-lat.toml"}
 
 
 def names() -> list[str]:
@@ -27,5 +33,14 @@ def load(name: str) -> dict[str, Any]:
     if name not in _FILES:
         raise UnknownNameError(
             f"unknown identification case '{name}'; the cases are {', '.join(names())}")
-    text = resources.files("morbench_cases").joinpath("ident", _FILES[name]).read_text()
-    return tomllib.loads(text)
+    text = resources.files("morbench_cases").joinpath("ident", *_FILES[name].split("/"))
+    return tomllib.loads(text.read_text())
+
+
+def load_bench(name: str) -> dict[str, Any]:
+    """The parsed TOML of benchmark case ``name`` (format of h13-ident's case loader)."""
+    if name not in BENCH_CASES:
+        raise UnknownNameError(
+            f"unknown benchmark case '{name}'; the cases are {', '.join(sorted(BENCH_CASES))}")
+    f = resources.files("morbench_cases").joinpath("ident", BENCH_CASES[name])
+    return tomllib.loads(f.read_text())

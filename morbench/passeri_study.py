@@ -124,8 +124,9 @@ def run(system: str, snr_db: float, seed: int, checkpoints=CHECKPOINTS):
 
 
 def printed_tables() -> pd.DataFrame:
-    """Passeri's printed Tables 4.3-4.8 (``cases/ident/f105b_printed.csv``)."""
-    text = resources.files("morbench_cases").joinpath("ident/f105b_printed.csv").read_text()
+    """Passeri's printed Tables 4.3-4.8 (``cases/ident/passeri/f105b_printed.csv``)."""
+    path = resources.files("morbench_cases").joinpath("ident", "passeri", "f105b_printed.csv")
+    text = path.read_text()
     from io import StringIO
 
     return pd.read_csv(StringIO(text), comment="#")

@@ -29,3 +29,26 @@ def test_f105b_long_case_rebuilds_the_study_truth():
 def test_unknown_case_is_refused():
     with pytest.raises(MorbenchError, match="unknown identification case 'x'"):
         ident_cases.load("x")
+
+
+def test_benchmark_cases_hold_the_study_truths():
+    import scipy.linalg as sla
+
+    c8 = ident_cases.load_bench("c8")
+    np.testing.assert_allclose(c8["model"]["den"], [1.0, 2.276, 2.558])
+    np.testing.assert_allclose(c8["model"]["num"], [-1.913, -1.82])
+    a = np.exp(-0.05 / 0.2)  # the AR(1) of the printed 0.2 s correlation time, unit variance
+    np.testing.assert_allclose(c8["noise"]["filter"]["den"], [1.0, -a], rtol=1e-7)
+    np.testing.assert_allclose(c8["noise"]["filter"]["num"], [np.sqrt(1 - a * a)], rtol=1e-7)
+    man = ident_cases.load_bench("c8-maneuvers")
+    np.testing.assert_allclose(man["model"]["A"], denery_study.C8["F"])
+    for name, builder, T in (("f105b-long", passeri_study.longitudinal, 0.783),
+                             ("f105b-lat", passeri_study.lateral, 0.318)):
+        c = ident_cases.load_bench(name)
+        A, B = np.array(c["model"]["A"]), np.array(c["model"]["B"])
+        assert c["sampling"]["dt"] == T
+        F, G, _ = builder()
+        # the same continuous system: the canonical discrete F of the study has its spectrum
+        np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(sla.expm(A * T))),
+                                   np.sort_complex(np.linalg.eigvals(F)), rtol=1e-6)
+        assert B.shape[1] == G.shape[1]
