@@ -436,9 +436,12 @@ def identify(t, u, y, order: int, *, schedule: str, num_degree: int | None = Non
             f"intersample '{intersample}' is not one of {', '.join(READINGS)} (how the input is "
             "read between samples)")
     g_free = np.ones((order, u2.shape[1]), dtype=bool)
-    if num_degree is not None:
-        if m != 1 or u2.shape[1] != 1:
-            raise MorbenchError("num_degree is for single-input single-output data")
+    siso = m == 1 and u2.shape[1] == 1
+    if num_degree is not None and not siso and num_degree != order - 1:
+        raise MorbenchError(
+            f"a multi-channel model has numerators of degree n-1 = {order - 1} in the canonical "
+            f"form; num_degree {num_degree} is for single-input single-output data")
+    if num_degree is not None and siso:
         if not 0 <= num_degree <= order - 1:
             raise MorbenchError(f"num_degree must be 0 .. {order - 1}, got {num_degree}")
         g_free[: order - 1 - num_degree] = False

@@ -149,7 +149,7 @@ def test_noise_free_two_output_fourth_order_from_the_nominal_start():
     out = ct.forced_response(ct.ss(F, G, H, 0), t, u)
     y = np.asarray(out.outputs).T
     r = get_identifier("combined").identify(t, u, y, 4, intersample="foh", structure=[2, 2],
-                                            max_iter=60)
+                                            max_iter=60, num_degree=3)  # as the harness asks
     assert r.converged
     theta, _ = ss_theta(F, G, H)
     np.testing.assert_allclose(r.params, theta, rtol=1e-6, atol=1e-9)
