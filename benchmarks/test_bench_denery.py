@@ -26,8 +26,10 @@ def c8():
 
 
 def _sim(theta, u, dt):
-    a0, a1, b0, b1 = theta
-    d = sig.cont2discrete(sig.tf2ss([b1, b0], [1.0, a1, a0]), dt, "zoh")
+    a0, a1, b0, b1 = theta  # observer form: no transfer-function normalization warnings
+    A = np.array([[-a1, 1.0], [-a0, 0.0]])
+    d = sig.cont2discrete((A, np.array([[b1], [b0]]), np.array([[1.0, 0.0]]), np.zeros((1, 1))),
+                          dt, "zoh")
     return sig.dlsim((*d[:4], dt), u)[1].ravel()
 
 

@@ -32,10 +32,11 @@ NAMES = ["a0", "a1", "b0", "b1"]
 
 
 def _response(theta: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:
-    a0, a1, b0, b1 = theta
-    d = sig.cont2discrete(sig.tf2ss([b1, b0], [1.0, a1, a0]), dt, "zoh")
-    _, y, _ = sig.dlsim((*d[:4], dt), u)
-    return y.ravel()
+    a0, a1, b0, b1 = theta  # observer form: no transfer-function normalization warnings
+    A = np.array([[-a1, 1.0], [-a0, 0.0]])
+    d = sig.cont2discrete((A, np.array([[b1], [b0]]), np.array([[1.0, 0.0]]), np.zeros((1, 1))),
+                          dt, "zoh")
+    return sig.dlsim((*d[:4], dt), u)[1].ravel()
 
 
 def record(seed: int, sigma: float, *, T: float = 20.0, dt: float = 0.05):
