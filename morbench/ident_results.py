@@ -121,6 +121,17 @@ def write_denery_passeri(out: str | Path) -> list[Path]:
             "our runs with an error at or below the printed one (50 = typical; a faithful "
             "reproduction puts ~80 % of printed entries inside our 10-90 % band).",
             [("Summary per table and iteration", summ), ("Every entry", tabs)])
+        from . import vtol
+
+        written += _write(
+            out, "denery_vtol", "Denery section 6.2: the nonlinear VTOL model (6.14)",
+            "Truth: figure 17's simulated values; u0 = 40, w0 = 2 ft/s, theta0 and g from the "
+            "trim; a 3-2-1-1 elevator multistep of 0.015 rad (1 s unit), 10 s at 0.05 s, white "
+            "noise of figure 17(b)'s R (seed 62).  Equation error = the derivative method on "
+            "the measured states; five quasi-linearization passes, W = R^-1 re-estimated from "
+            "the residuals from pass 3; estimated std from (2.32).  Printed columns beside "
+            "(Cornell's data, a different and larger maneuver: compare the pattern).",
+            [("Parameters", vtol.study())], digits=4)
         from .ident_bench import run_experiment
 
         fast, t_fast = run_experiment(runs=30, dt=0.05, T=20.0)
