@@ -86,15 +86,18 @@ def _check_reading(reading: str) -> None:
             f"unknown input reading '{reading}'; choose one of {', '.join(READINGS)}")
 
 
+def _prep(F, w, reading: str):
+    """Checked reading; F as (n, n) floats, n, and the signals as (N, q) floats."""
+    _check_reading(reading)
+    F = np.atleast_2d(np.asarray(F, dtype=float))
+    w = np.asarray(w, dtype=float)
+    return F, F.shape[0], (w[:, None] if w.ndim == 1 else w)
+
+
 def simulate(F: np.ndarray, B: np.ndarray, w: np.ndarray, dt: float, x0=None,
              reading: str = "average", *, _trans=None) -> np.ndarray:
     """Sampled states (N x n) of ``x' = F x + B w(t)``, ``x(0) = x0``, w sampled (N x q)."""
-    _check_reading(reading)
-    F = np.atleast_2d(np.asarray(F, dtype=float))
-    n = F.shape[0]
-    w = np.asarray(w, dtype=float)
-    if w.ndim == 1:
-        w = w[:, None]
+    F, n, w = _prep(F, w, reading)
     B = np.asarray(B, dtype=float).reshape(n, w.shape[1])
     Phi, G0, G1 = _trans if _trans is not None else transition(F, dt)
     if reading == "foh":
@@ -127,10 +130,7 @@ def exact_f_sensitivities(F: np.ndarray, G: np.ndarray, X: np.ndarray, w: np.nda
     This is what Denery's sensitivity equations (4.16) approximate when they are driven by the
     sampled model output; it makes Gauss-Newton converge to the least-squares point itself.
     """
-    _check_reading(reading)
-    n = F.shape[0]
-    w = np.asarray(w, dtype=float)
-    w = w[:, None] if w.ndim == 1 else w
+    F, n, w = _prep(F, w, reading)
     r = w.shape[1]
     if reading == "foh":
         M = np.zeros((n + 2 * r, n + 2 * r))
@@ -181,12 +181,7 @@ def unit_responses(F: np.ndarray, signals: np.ndarray, dt: float, reading: str =
     (q, N, n, n) array ``R`` with ``R[j, k, :, r]`` the state at t_k for the unit vector e_r
     (q = 1 when ``homogeneous``).
     """
-    _check_reading(reading)
-    F = np.atleast_2d(np.asarray(F, dtype=float))
-    n = F.shape[0]
-    signals = np.asarray(signals, dtype=float)
-    if signals.ndim == 1:
-        signals = signals[:, None]
+    F, n, signals = _prep(F, signals, reading)
     N, q = signals.shape
     trans = transition(F, dt)
     if method == "cyclic":
