@@ -58,6 +58,8 @@ def option_spec(schedule: str) -> dict:
         "nominal_pole": Option("float", lo=0, lo_strict=True,
                                help="poles -x of the default start F_N (1.0)"),
         "start": Option("any", help="a StateModel to start from (default: nominal)"),
+        "step_control": Option("bool", help="halve output-error steps that raise the cost "
+                               "(false: Denery's full quasi-linearization step)"),
         "exact_sensitivity": Option(
             "bool", help="output-error passes: exact sampled-model sensitivities (true) or "
             "Denery's (4.16) driven by the sampled y_N (false)"),
@@ -248,6 +250,7 @@ def fit(
     nominal_pole: float = 1.0,
     method: str = "cyclic",
     exact_sensitivity: bool = True,
+    step_control: bool = False,
 ) -> QuasilinResult:
     """Run one of Denery's three schedules on sampled data.
 
@@ -277,6 +280,9 @@ def fit(
         Output-error passes use the exact sensitivities of the sampled model (default); False
         follows (4.16) literally (sensitivity equations driven by the sampled y_N, an O(dt^2)
         approximation whose fixed point on noisy data is not quite the least-squares point).
+    step_control : bool
+        Halve an output-error step until the cost does not rise (not in Denery: his
+        quasi-linearization takes the full step; off by default).
     """
     u = np.asarray(u, dtype=float)
     y = np.asarray(y, dtype=float)
@@ -322,6 +328,14 @@ def fit(
             warn.append(f"diverged at iteration {it} ({mode}): least squares failed")
             break
         new = _apply(model, lay, gamma)
+        if step_control and mode == "oe":
+            for _ in range(10):  # halve the step until the output-error cost does not rise
+                with np.errstate(all="ignore"):
+                    trial = float(np.sum(((y - new.response(u, dt, reading)) * sw) ** 2))
+                if np.isfinite(trial) and trial <= cost * (1 + 1e-12):
+                    break
+                gamma = gamma / 2
+                new = _apply(model, lay, gamma)
         modes.append(mode)
         cur = _free_vector(new, structure, g_free)
         if not np.all(np.isfinite(cur)) or (np.isfinite(cost) and cost > 1e12 * max(cost0, 1e-300)):

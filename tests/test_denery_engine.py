@@ -176,3 +176,14 @@ def test_refusals():
         get_identifier("output-error").identify(t ** 1.1, u, u, 2)
     with pytest.raises(MorbenchError, match="intersample 'bl'"):
         get_identifier("equation-error").identify(t, u, u, 2, intersample="bl")
+
+
+def test_step_control_never_raises_the_output_error_cost():
+    t, u = _record(5, T=6.0)
+    _, y, _ = sig.lsim(C8, u, t)
+    y = y + 0.3 * np.std(y) * np.random.default_rng(5).standard_normal(y.size)
+    st = denery_structure((2,))
+    r = quasilin.fit(0.05, u, y, st, schedule="output-error", start=quasilin.nominal_model(st, 1),
+                     step_control=True, max_iter=15)
+    costs = [h["cost"] for h in r.history]
+    assert all(b <= a * (1 + 1e-9) for a, b in zip(costs, costs[1:], strict=False))
