@@ -18,9 +18,11 @@ __all__ = ["BENCH_CASES", "load", "load_bench", "names"]
 #: registry of cases/ident/*.toml does not see them)
 _FILES = {"c8": "denery/c8_study.toml", "f105b-long": "passeri/f105b_long.toml",
           "f105b-lat": "passeri/f105b_lat.toml"}
-#: the same experiments as identification-benchmark cases (h13-ident's format, cases/ident/)
+#: the same experiments as identification-benchmark cases (h13-ident's format): the SISO ones in
+#: cases/ident/, the MIMO F-105B ones in cases/ident/mimo/ (add that folder with
+#: MORBENCH_IDENT_CASES; the harness' built-in results grid runs SISO-only identifiers)
 BENCH_CASES = {"c8": "c8.toml", "c8-maneuvers": "c8-maneuvers.toml",
-               "f105b-long": "f105b-long.toml", "f105b-lat": "f105b-lat.toml"}
+               "f105b-long": "mimo/f105b-long.toml", "f105b-lat": "mimo/f105b-lat.toml"}
 
 
 def names() -> list[str]:
@@ -42,5 +44,5 @@ def load_bench(name: str) -> dict[str, Any]:
     if name not in BENCH_CASES:
         raise UnknownNameError(
             f"unknown benchmark case '{name}'; the cases are {', '.join(sorted(BENCH_CASES))}")
-    f = resources.files("morbench_cases").joinpath("ident", BENCH_CASES[name])
+    f = resources.files("morbench_cases").joinpath("ident", *BENCH_CASES[name].split("/"))
     return tomllib.loads(f.read_text())
