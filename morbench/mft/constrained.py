@@ -1,0 +1,359 @@
+"""Pole-constrained SIMO and MIMO AWLS/MFT (Shen 1993, ch. 5, Algorithms 6 and 7).
+
+Every output ``k = 1..p`` of an ``m``-input system shares one monic denominator (the aircraft's
+modes, eq. 5.5 / 5.17)::
+
+    A(p) y_k(t) = B_k1(p) u_1(t) + ... + B_km(p) u_m(t),       k = 1..p
+
+Modulating each row with the order-``p_mod`` Fourier functions (eq. 2.4) gives one complex
+regression per output, ``Y_k = Gamma_k theta_k + eps_k`` with ``Gamma_k = [Gamma_ak, Gamma_bk]``
+(eq. 5.7): the ``Gamma_ak`` columns come from ``y_k`` and are the same for the common
+``theta_a``, the ``Gamma_bk`` columns from the inputs.  Under white output noise of equal
+intensity the modulated-noise covariance of Lemma 3 (eq. 2.46) depends on ``A`` only, so
+``W_1 = ... = W_p = W(theta_a)`` and one factor serves all outputs.  The joint cost (5.6 /
+5.18) is
+
+    J = sum_k nu_k (Y_k + Gamma_ak theta_a - Gamma_bk theta_bk)^T W^{-1} (...),   nu_1 = 1,
+
+and Algorithms 6 and 7 solve its normal equations (5.9-5.11 / 5.20-5.24) by relaxation:
+
+1. ``theta_a`` from the SISO (MISO for several inputs) model of the summed outputs,
+   ``A(p) sum_k y_k = sum_j (sum_k B_kj(p)) u_j``, by WLS then AWLS;
+2. ``W = W(theta_a)`` (Lemma 3, real/imaginary parts as in §2.3, eq. 2.95-2.105);
+3. ``theta_bk`` from (5.10)-(5.11) / (5.21)-(5.24) given ``(theta_a, W)``;
+4. a new ``theta_a`` from (5.9) / (5.20) given ``(theta_bk, W)``;
+5. back to 2 until ``||theta_a`` change`` <= tol`` relative;
+6. the per-output S/E ratios are reported (``ser_db``) so the user can re-pick ``nu``.
+
+Step 3-4 is one sweep of block coordinate descent on ``J`` at fixed ``W``;
+``inner_sweeps`` > 1 repeats it before ``W`` is re-evaluated (the thesis does one).
+
+The numerics are those of :mod:`morbench.mft.estimate` (one FFT per signal, column scaling by
+the mid-band frequency, banded whitening from :mod:`morbench.mft.weights`, QR least squares).
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from morbench.errors import MorbenchError
+from morbench.mft.modulation import binomial_coefficients, fourier_integrals, modulation_grid
+from morbench.mft.weights import SpectralFactor, measurement_noise_spectrum, whiteners
+
+__all__ = ["ConstrainedResult", "constrained_awls", "ser_db"]
+
+
+@dataclass(frozen=True)
+class ConstrainedResult:
+    """Result of :func:`constrained_awls`.
+
+    Attributes
+    ----------
+    den : (n + 1,) descending coefficients of the common denominator, ``den[0] == 1``.
+    num : (p, m, nb + 1) descending numerator coefficients, ``num[k, j]`` of ``y_k / u_j``.
+    nu : (p,) channel weights of the joint cost (``nu[0] == 1``; eq. 5.6 / 5.18).
+    M, w0, mod_order : modulation settings used.
+    iterations : number of re-weightings (steps 2-5).
+    converged : the stopping rule of step 5 was met.
+    history : per iteration, ``(den[1:], cost)``; the first entry is the step-1 start.
+    start_den : the step-1 denominator (summed-output model).
+    cost : final joint cost ``J`` (scaled coordinates).
+    ser_db : (p,) S/E per output (eq. 5.1) of the model's zero-state response against the data
+        (filled by :func:`ser_db` when called by the identifier; empty otherwise).
+    """
+
+    den: np.ndarray
+    num: np.ndarray
+    nu: np.ndarray
+    M: int
+    w0: float
+    mod_order: int
+    iterations: int
+    converged: bool
+    history: list = field(repr=False)
+    start_den: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
+    cost: float = float("nan")
+
+    @property
+    def theta(self) -> np.ndarray:
+        """``theta = [a_0..a_{n-1}, b0_y1u1, b1_y1u1, ..., (output-major)]`` (ascending powers,
+        the :mod:`morbench.identifiers` convention)."""
+        a = self.den[1:][::-1]
+        b = [self.num[k, j][::-1] for k in range(self.num.shape[0]) for j in
+             range(self.num.shape[1])]
+        return np.concatenate([a, *b])
+
+    def to_tf(self) -> Any:
+        """A ``p x m`` :class:`control.TransferFunction` with the common denominator."""
+        import control
+
+        p, m = self.num.shape[:2]
+        return control.tf([[list(self.num[k, j]) for j in range(m)] for k in range(p)],
+                          [[list(self.den) for _ in range(m)] for _ in range(p)])
+
+
+def _as_matrix(name: str, x: Any, n_rows: int | None) -> np.ndarray:
+    try:
+        a = np.asarray(x, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise MorbenchError(f"{name} must be an array of numbers; convert it with numpy.asarray.") \
+            from exc
+    if a.ndim == 1:
+        a = a[:, None]
+    if a.ndim != 2:
+        raise MorbenchError(f"{name} must have shape (N,) or (N, channels), got {a.shape}; "
+                            "put one channel per column.")
+    if n_rows is not None and a.shape[0] != n_rows:
+        raise MorbenchError(f"{name} has {a.shape[0]} samples but t has {n_rows}; "
+                            "give every channel the same length as t.")
+    if not np.all(np.isfinite(a)):
+        raise MorbenchError(f"{name} contains NaN or inf; remove or interpolate the bad samples.")
+    return a
+
+
+def _check_nu(nu: Any, p: int) -> np.ndarray:
+    v = np.atleast_1d(np.asarray(nu, dtype=float))
+    if v.ndim != 1 or v.size not in (1, p - 1, p) or (p == 1 and v.size != 1):
+        raise MorbenchError(f"nu must be one number or {p - 1} numbers (one per output after the "
+                            f"first), got {np.asarray(nu).tolist()}.")
+    if not np.all(np.isfinite(v)) or np.any(v < 0):
+        raise MorbenchError(f"nu must be >= 0 (Algorithm 6 step 1), got {v.tolist()}; "
+                            "use e.g. nu=1 for equal channel weights.")
+    if v.size == p and p > 1:
+        if v[0] <= 0:
+            raise MorbenchError("nu[0] (the first output's weight) must be > 0.")
+        return v / v[0]
+    if v.size == 1:
+        return np.concatenate([[1.0], np.full(p - 1, v[0])])
+    return np.concatenate([[1.0], v])
+
+
+@dataclass
+class _Regression:
+    """Fourier-domain regressors of one output (eq. 5.7, before the binomial combination)."""
+
+    Fa: np.ndarray  # (K, n) complex, columns of theta_a (scaled)
+    Fb: np.ndarray  # (K, m (nb + 1)) complex, columns of theta_bk (scaled)
+    Fy: np.ndarray  # (K,) complex regressand
+
+
+def _whiten(W: tuple[Any, Any], C: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """Stacked real/imaginary whitened ``C X`` (eq. 2.95-2.98) for Fourier-domain ``X``."""
+    WR, WI = W
+    if isinstance(WR, SpectralFactor):
+        return np.concatenate([WR.whiten_spectral(X.real), WI.whiten_spectral(X.imag)])
+    Z = C @ X
+    return np.concatenate([WR.whiten(Z.real), WI.whiten(Z.imag)])
+
+
+def _lstsq(A: np.ndarray, b: np.ndarray, what: str) -> np.ndarray:
+    s = np.linalg.norm(A, axis=0)
+    if np.any(s == 0):
+        raise MorbenchError(f"a regressor column of {what} is identically zero (e.g. a zero "
+                            "input); use exciting inputs or lower orders.")
+    x, _, rank, sv = np.linalg.lstsq(A / s, b, rcond=None)
+    if rank < A.shape[1] or sv[-1] < 1e-13 * sv[0]:
+        raise MorbenchError(f"the modulated regression for {what} is rank deficient; the inputs "
+                            "do not excite this order or M is too small -- raise M or lower the "
+                            "order.")
+    return x / s
+
+
+def constrained_awls(
+    t: Any,
+    U: Any,
+    Y: Any,
+    order: int,
+    *,
+    nu: Any = 1.0,
+    M: int | None = None,
+    wb: float | None = None,
+    num_degree: int | None = None,
+    mod_order: int | None = None,
+    exact_weights: bool = False,
+    max_iter: int = 50,
+    tol: float = 1e-8,
+    inner_sweeps: int = 1,
+    start: str = "awls",
+    quadrature: str = "gregory",
+    whitening: str = "auto",
+) -> ConstrainedResult:
+    """Algorithm 6 (one input) / Algorithm 7 (several inputs): a common denominator for all outputs.
+
+    Parameters
+    ----------
+    t : (N,) uniformly sampled time.
+    U : (N,) or (N, m) inputs.  Y : (N,) or (N, p) outputs.
+    order : degree ``n`` of the common denominator ``A``.
+    nu : the channel weights of the joint cost (5.6)/(5.18): one number for every output after
+        the first, ``p - 1`` numbers (``nu_1..nu_{p-1}`` of the thesis) or ``p`` numbers
+        (normalized so the first is 1).  ``>= 0``.
+    M, wb : highest modulating index, or the modulating bandwidth in rad/s (``M = floor(wb/w0)``);
+        give one.
+    num_degree : degree of every numerator (default ``n - 1``).
+    mod_order : modulating order (default ``n``).
+    exact_weights : Lemma 4's separate real/imaginary weights (2.104-2.105).
+    max_iter, tol : step 5's stopping rule, ``||dtheta_a|| <= tol * max(1, ||theta_a||)`` in the
+        column-scaled coordinates.
+    inner_sweeps : steps 3-4 repeated this many times per re-weighting (thesis: 1).
+    start : ``"awls"`` (step 1 by AWLS, default) or ``"wls"`` (by WLS, Algorithm 1).
+    quadrature, whitening : as in :func:`morbench.mft.estimate.mft_estimate`.
+
+    Returns
+    -------
+    ConstrainedResult
+    """
+    if not isinstance(order, numbers.Integral) or isinstance(order, bool) or order < 1:
+        raise MorbenchError(f"order must be a positive integer, got {order!r}.")
+    n = int(order)
+    nb = n - 1 if num_degree is None else num_degree
+    if not isinstance(nb, numbers.Integral) or not 0 <= nb <= n:
+        raise MorbenchError(f"num_degree must be an integer in 0..{n}, got {num_degree!r}.")
+    pm = n if mod_order is None else mod_order
+    if not isinstance(pm, numbers.Integral) or pm < n:
+        raise MorbenchError(f"mod_order must be an integer >= order {n}, got {mod_order!r}.")
+    if start not in ("awls", "wls"):
+        raise MorbenchError(f"start must be 'awls' or 'wls', got {start!r}.")
+    for name, v in (("max_iter", max_iter), ("inner_sweeps", inner_sweeps)):
+        if not isinstance(v, numbers.Integral) or v < 1:
+            raise MorbenchError(f"{name} must be a positive integer, got {v!r}.")
+    if not (isinstance(tol, numbers.Real) and math.isfinite(tol) and tol > 0):
+        raise MorbenchError(f"tol must be a positive number, got {tol!r}.")
+    t = np.asarray(t, dtype=float)
+    if t.ndim != 1 or t.size < 8:
+        raise MorbenchError("t must be a 1-D array of at least 8 samples.")
+    d = np.diff(t)
+    h = float((t[-1] - t[0]) / (t.size - 1))
+    if np.any(d <= 0) or np.max(np.abs(d - h)) > 1e-6 * h:
+        raise MorbenchError("t must be strictly increasing and uniformly sampled; resample the "
+                            "data onto a uniform grid.")
+    U = _as_matrix("U", U, t.size)
+    Y = _as_matrix("Y", Y, t.size)
+    m, p = U.shape[1], Y.shape[1]
+    nus = _check_nu(nu, p)
+    grid = modulation_grid(t.size, h, quadrature=quadrature)
+    if (M is None) == (wb is None):
+        raise MorbenchError("give exactly one of M (index) and wb (rad/s) for the modulating "
+                            "bandwidth.")
+    if M is None:
+        if not (isinstance(wb, numbers.Real) and math.isfinite(wb) and wb > 0):
+            raise MorbenchError(f"wb must be a positive frequency in rad/s, got {wb!r}.")
+        M = int(math.floor(wb / grid.w0 + 1e-9))
+    if not isinstance(M, numbers.Integral) or M < 0:
+        raise MorbenchError(f"M must be a non-negative integer, got {M!r}.")
+    M = int(M)
+    nbk = m * (nb + 1)
+    if 2 * (M + 1) < nbk or 2 * (M + 1) * p < n + p * nbk:
+        raise MorbenchError(f"M = {M} gives too few modulated equations for {n} + {p} x {nbk} "
+                            "parameters; raise M (or wb).")
+    kmax = (grid.L - 1) // 2
+    if M + pm > kmax:
+        raise MorbenchError(f"modulating index M + mod_order = {M + pm} exceeds the Nyquist index "
+                            f"{kmax}; reduce M or supply more samples.")
+
+    K = M + pm + 1
+    ws = grid.w0 * max(1.0, (M + pm) / 2.0)
+    jw = 1j * grid.w0 * np.arange(K) / ws
+    FY = fourier_integrals(Y.T, grid, K - 1) / grid.T  # (p, K)
+    FU = fourier_integrals(U.T, grid, K - 1) / grid.T  # (m, K)
+    Fb_cols = np.stack([jw ** (nb - i) * FU[j] for j in range(m) for i in range(nb + 1)], axis=1)
+
+    def regression(Fy: np.ndarray) -> _Regression:
+        Fa = np.stack([-(jw ** (n - i)) * Fy for i in range(1, n + 1)], axis=1)
+        return _Regression(Fa, Fb_cols, jw**n * Fy)
+
+    regs = [regression(FY[k]) for k in range(p)]
+    c = binomial_coefficients(pm)
+    C = np.zeros((M + 1, K))
+    for mm in range(M + 1):
+        C[mm, mm : mm + pm + 1] = c
+    scale_a = ws ** np.arange(1, n + 1)
+    scale_b = np.tile(ws ** (n + np.arange(nb + 1) - nb), m)
+
+    def weights(xa: np.ndarray | None) -> tuple[Any, Any]:
+        if xa is None:  # Lemma 2 (WLS start)
+            D = np.ones(K)
+        else:
+            D = measurement_noise_spectrum(np.concatenate([[1.0], xa]), np.zeros(1),
+                                           grid.w0 / ws * np.arange(K), noise="output")
+        return whiteners(D, pm, M, 1.0 / grid.T, exact=exact_weights, method=whitening)
+
+    def whitened(W: tuple[Any, Any]) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        return [(_whiten(W, C, r.Fa), _whiten(W, C, r.Fb), _whiten(W, C, r.Fy)) for r in regs]
+
+    # step 1: the summed-output (MISO) model, joint WLS then AWLS on the stacked regression
+    rs = regression(FY.sum(axis=0))
+    xa = None
+    for _ in range(1 + (max_iter if start == "awls" else 0)):
+        W = weights(xa)
+        A = np.hstack([_whiten(W, C, rs.Fa), _whiten(W, C, rs.Fb)])
+        x = _lstsq(A, _whiten(W, C, rs.Fy), "the summed outputs (step 1)")
+        new = x[:n]
+        done = xa is not None and np.linalg.norm(new - xa) <= tol * max(1.0, np.linalg.norm(new))
+        xa = new
+        if done:
+            break
+    start_den = np.concatenate([[1.0], xa * scale_a])
+    history: list[tuple[np.ndarray, float]] = [(start_den[1:].copy(), float("nan"))]
+
+    sq = np.sqrt(nus)
+    converged = False
+    iterations = 0
+    xb = [np.zeros(nbk) for _ in range(p)]
+    J = float("nan")
+    for _ in range(max_iter):
+        W = weights(xa)  # step 2
+        blocks = whitened(W)
+        xa_old = xa
+        for _ in range(inner_sweeps):
+            # step 3 (5.10-5.11 / 5.21-5.24): theta_bk given theta_a
+            xb = [_lstsq(Ab, b - Aa @ xa, f"output {k + 1}'s numerators")
+                  for k, (Aa, Ab, b) in enumerate(blocks)]
+            # step 4 (5.9 / 5.20): theta_a given theta_bk, the nu-weighted stack
+            Aa_all = np.vstack([s * Aa for s, (Aa, _, _) in zip(sq, blocks, strict=True)])
+            r_all = np.concatenate([s * (b - Ab @ xbk) for s, (_, Ab, b), xbk in
+                                    zip(sq, blocks, xb, strict=True)])
+            xa = _lstsq(Aa_all, r_all, "the common denominator")
+        J = float(sum(nu_k * np.sum((b - Aa @ xa - Ab @ xbk) ** 2) for nu_k, (Aa, Ab, b), xbk in
+                      zip(nus, blocks, xb, strict=True)))
+        iterations += 1
+        history.append(((xa * scale_a).copy(), J))
+        if np.linalg.norm(xa - xa_old) <= tol * max(1.0, float(np.linalg.norm(xa))):  # step 5
+            converged = True
+            break
+    # numerators consistent with the final denominator (step 3 once more)
+    W = weights(xa)
+    xb = [_lstsq(Ab, b - Aa @ xa, f"output {k + 1}'s numerators")
+          for k, (Aa, Ab, b) in enumerate(whitened(W))]
+    den = np.concatenate([[1.0], xa * scale_a])
+    num = np.stack([(xbk * scale_b).reshape(m, nb + 1) for xbk in xb])
+    return ConstrainedResult(den=den, num=num, nu=nus, M=M, w0=grid.w0, mod_order=int(pm),
+                             iterations=iterations, converged=converged, history=history,
+                             start_den=start_den, cost=J)
+
+
+def ser_db(model: Any, t: np.ndarray, U: np.ndarray, Y: np.ndarray,
+           x0: np.ndarray | None = None) -> np.ndarray:
+    """Per-output S/E (eq. 5.1), ``20 log10(||y_k|| / ||y_k - yhat_k||)``, of ``model``'s response.
+
+    ``yhat`` is the response of ``model`` (any python-control LTI object with ``p`` outputs and
+    ``m`` inputs) to ``U`` from the state ``x0`` of its minimal state-space realization
+    (zero by default), simulated with linear interpolation between samples (first-order hold).
+    """
+    import control
+
+    U = np.asarray(U, dtype=float).reshape(len(t), -1)
+    Y = np.asarray(Y, dtype=float).reshape(len(t), -1)
+    sys = control.ss(model) if not isinstance(model, control.StateSpace) else model
+    X0 = 0 if x0 is None else x0
+    yhat = control.forced_response(sys, T=t, U=U.T, X0=X0).outputs
+    yhat = np.asarray(yhat).reshape(Y.shape[1], -1).T
+    num = np.linalg.norm(Y, axis=0)
+    err = np.linalg.norm(Y - yhat, axis=0)
+    with np.errstate(divide="ignore"):
+        return 20 * np.log10(num / err)
