@@ -308,6 +308,10 @@ def _cmd_fit(args: argparse.Namespace) -> int:
 
     _check_fit_options(args)
     data = load_csv(args.data, dt=args.dt)
+    if data.ninputs > 1 or data.noutputs > 1:  # several channels: Shen's Algorithms 6-7 (h14)
+        from .mimo_fit import run_fit_cli
+
+        return run_fit_cli(args, data)
     u, y = data.siso("fit")
     model = fit(
         data.t,
@@ -552,6 +556,9 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--num-degree", type=int, default=None, help="numerator degree (default n-1)")
     f.add_argument("--stable", action="store_true", help="Algorithm 3: mirror unstable poles")
     f.add_argument("--dt", type=float, default=None, help="sample interval (data without t)")
+    from .mimo_fit import add_fit_arguments  # --nu (several outputs, h14)
+
+    add_fit_arguments(f)
     _json_option(f)
     f.set_defaults(func=_cmd_fit)
 

@@ -70,6 +70,11 @@ def fit(
         With ``.info``, the :class:`~morbench.mft.estimate.MFTResult` (iterations, history,
         cost, M, w0, chi-square p-value).
     """
+    from .mimo_fit import fit_mimo, is_multichannel  # (N, m) / (N, p) data: Algorithms 6-7
+
+    if is_multichannel(u, y):
+        return fit_mimo(t, u, y, order, method, fb=fb, wb=wb, M=M, num_degree=num_degree,
+                        stable=stable, **options)
     given = [k for k, v in (("fb", fb), ("wb", wb), ("M", M)) if v is not None]
     if len(given) > 1:
         raise MorbenchError(f"give at most one of fb, wb and M, got {', '.join(given)}")

@@ -1,0 +1,149 @@
+"""Initial-state estimates for a given model and I/O record: Pearson's reversed-time observer
+(Shen 1993, Appendix C) beside ordinary least squares.
+
+For ``x' = A x + B u``, ``y = C x`` on ``[0, T]`` (any observable realization of the model):
+
+1. subtract the zero-state response, ``y(t) - y_u(t) = C e^{At} x0`` (the I.C. response);
+2. reverse it, ``z(t) = y(T - t) - y_u(T - t) = C x_R(t)`` with ``x_R' = -A x_R`` and
+   ``x_R(T) = x0`` (eq. C.1), and run the Luenberger observer
+   ``xhat_R' = -(A + L C) xhat_R + L z``, ``xhat_R(0) = 0``;
+3. with ``-(A + L C)`` Hurwitz and ``e^{-(A + L C) T} ~ 0``, ``xhat_R(T) ~ x0``.
+
+Step 3's gain is chosen by pole placement: the observer poles are ``-decay / T * (1, 1.1, 1.2,
+...)``, so the initial observer error has decayed by ``e^{-decay}`` at ``t = T`` (``decay = 10``:
+4.5e-5).  The least-squares estimate minimizes ``||y - y_u - O x0||`` over the samples,
+``O[k] = C e^{A t_k}``; it is the minimum-variance linear estimate under white output noise, the
+observer is not (it weights the end of the record, and a fast observer passes noise).
+
+Both simulate with linear interpolation between samples (first-order hold,
+:func:`scipy.signal.lsim`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import control as ct
+import numpy as np
+from scipy import signal
+
+from .errors import MorbenchError
+
+__all__ = ["InitialStateEstimate", "observer_initial_state", "lstsq_initial_state"]
+
+
+@dataclass(frozen=True)
+class InitialStateEstimate:
+    """An initial state ``x0`` of ``realization`` and how it was obtained.
+
+    Attributes
+    ----------
+    x0 : (n,) the estimate.
+    realization : the ``control.StateSpace`` the state belongs to.
+    method : ``"observer"`` (Appendix C) or ``"lstsq"``.
+    observer_poles : the poles of ``-(A + L C)`` (observer only).
+    residual_decay : ``||e^{-(A + L C) T}||_2``, the factor left on the observer's initial error.
+    """
+
+    x0: np.ndarray
+    realization: ct.StateSpace
+    method: str
+    observer_poles: np.ndarray | None = None
+    residual_decay: float = 0.0
+
+
+def _prepare(model: Any, t: Any, u: Any, y: Any) -> tuple[ct.StateSpace, np.ndarray, np.ndarray,
+                                                          np.ndarray]:
+    if isinstance(model, ct.StateSpace):
+        sys = model
+    elif isinstance(model, ct.TransferFunction):
+        sys = ct.ss(model)  # minimal (slycot td04ad), hence observable
+    else:
+        raise MorbenchError("model must be a control.StateSpace or control.TransferFunction.")
+    if not sys.isctime():
+        raise MorbenchError("model must be continuous-time.")
+    t = np.asarray(t, dtype=float)
+    if t.ndim != 1 or t.size < 3 or np.any(np.diff(t) <= 0):
+        raise MorbenchError("t must be a strictly increasing 1-D array of at least 3 samples.")
+    U = np.asarray(u, dtype=float).reshape(t.size, -1)
+    Y = np.asarray(y, dtype=float).reshape(t.size, -1)
+    if U.shape[1] != sys.ninputs or Y.shape[1] != sys.noutputs:
+        raise MorbenchError(f"the model has {sys.ninputs} input(s) and {sys.noutputs} output(s); "
+                            f"the data have {U.shape[1]} and {Y.shape[1]}.")
+    if not (np.all(np.isfinite(U)) and np.all(np.isfinite(Y))):
+        raise MorbenchError("u and y must be finite; remove or interpolate the bad samples.")
+    return sys, t, U, Y
+
+
+def _zero_state(sys: ct.StateSpace, t: np.ndarray, U: np.ndarray) -> np.ndarray:
+    A, B, C, D = (np.asarray(x, dtype=float) for x in (sys.A, sys.B, sys.C, sys.D))
+    if A.shape[0] == 0:
+        return U @ D.T
+    tt = t - t[0]
+    return np.asarray(signal.lsim((A, B, C, D), U, tt)[1]).reshape(t.size, -1)
+
+
+def observer_initial_state(model: Any, t: Any, u: Any, y: Any, *, decay: float = 10.0,
+                           poles: Any = None) -> InitialStateEstimate:
+    """Appendix C: the reversed-time Luenberger-observer estimate of ``x(t[0])``.
+
+    Parameters
+    ----------
+    model : control.StateSpace or control.TransferFunction (realized minimally by ``control.ss``).
+    t, u, y : the record; ``u`` (N,) or (N, m), ``y`` (N,) or (N, p).
+    decay : the observer poles are ``-decay / T * (1, 1.1, ...)`` (step 3: ``e^{-(A+LC)T} ~ 0``).
+    poles : explicit poles for ``-(A + L C)`` instead (all with negative real part).
+
+    Returns
+    -------
+    InitialStateEstimate
+    """
+    sys, t, U, Y = _prepare(model, t, u, y)
+    A, C = np.asarray(sys.A, dtype=float), np.asarray(sys.C, dtype=float)
+    n = A.shape[0]
+    if n == 0:
+        return InitialStateEstimate(np.zeros(0), sys, "observer", np.zeros(0), 0.0)
+    T = float(t[-1] - t[0])
+    if poles is None:
+        if not (np.isfinite(decay) and decay > 0):
+            raise MorbenchError(f"decay must be > 0, got {decay!r}.")
+        P = -decay / T * (1.0 + 0.1 * np.arange(n))
+    else:
+        P = np.asarray(poles, dtype=complex).reshape(-1)
+        if P.size != n or np.any(P.real >= 0):
+            raise MorbenchError(f"poles must be {n} values with negative real parts.")
+    if np.linalg.matrix_rank(ct.obsv(A, C)) < n:
+        raise MorbenchError("the realization is not observable; pass a minimal model.")
+    K = ct.place(-A.T, C.T, P)  # eig(-A^T - C^T K) = P  =>  L = K^T
+    L = np.asarray(K, dtype=float).T
+    F = -(A + L @ C)
+    z = (Y - _zero_state(sys, t, U))[::-1]  # z(t) = y(T - t) - y_u(T - t)   (C.1)
+    tt = t - t[0]
+    _, _, xs = signal.lsim((F, L, np.eye(n), np.zeros((n, Y.shape[1]))), z, tt,
+                           X0=np.zeros(n))
+    from scipy.linalg import expm
+
+    return InitialStateEstimate(np.asarray(xs).reshape(t.size, n)[-1], sys, "observer",
+                                np.linalg.eigvals(F), float(np.linalg.norm(expm(F * T), 2)))
+
+
+def lstsq_initial_state(model: Any, t: Any, u: Any, y: Any) -> InitialStateEstimate:
+    """Least squares: ``x0 = argmin ||y - y_u - O x0||_2``, ``O[k] = C e^{A (t_k - t_0)}``."""
+    sys, t, U, Y = _prepare(model, t, u, y)
+    A, C = np.asarray(sys.A, dtype=float), np.asarray(sys.C, dtype=float)
+    n = A.shape[0]
+    if n == 0:
+        return InitialStateEstimate(np.zeros(0), sys, "lstsq")
+    tt = t - t[0]
+    cols = []
+    for i in range(n):
+        e = np.zeros(n)
+        e[i] = 1.0
+        _, yi, _ = signal.lsim((A, np.zeros((n, 1)), C, np.zeros((C.shape[0], 1))),
+                               np.zeros(t.size), tt, X0=e)
+        cols.append(np.asarray(yi).reshape(t.size, -1).reshape(-1, order="F"))
+    obs = np.stack(cols, axis=1)
+    r = (Y - _zero_state(sys, t, U)).reshape(-1, order="F")
+    x0, *_ = np.linalg.lstsq(obs, r, rcond=None)
+    return InitialStateEstimate(x0, sys, "lstsq")
