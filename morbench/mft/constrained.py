@@ -164,6 +164,24 @@ def _lstsq(A: np.ndarray, b: np.ndarray, what: str) -> np.ndarray:
     return x / s
 
 
+def _joint_solve(blocks: list[tuple[np.ndarray, np.ndarray, np.ndarray]], sq: np.ndarray,
+                 n: int, nbk: int) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Minimize (5.8) / (5.19) over ``(theta_a, theta_b1..p)`` at fixed ``W``: one block
+    least-squares problem, the shared ``theta_a`` columns beside block-diagonal numerators."""
+    p = len(blocks)
+    rows = []
+    for k, (Aa, Ab, _) in enumerate(blocks):
+        Z = np.zeros((Aa.shape[0], n + p * nbk))
+        Z[:, :n] = sq[k] * Aa
+        Z[:, n + k * nbk : n + (k + 1) * nbk] = sq[k] * Ab
+        rows.append(Z)
+    # residual of output k: b_k - Aa theta_a - Ab theta_bk (Aa carries the minus of 5.8)
+    x = _lstsq(np.vstack(rows), np.concatenate([s * b for s, (_, _, b) in
+                                                zip(sq, blocks, strict=True)]),
+               "the joint constrained regression")
+    return x[:n], [x[n + k * nbk : n + (k + 1) * nbk] for k in range(p)]
+
+
 def constrained_awls(
     t: Any,
     U: Any,
@@ -179,6 +197,7 @@ def constrained_awls(
     max_iter: int = 50,
     tol: float = 1e-8,
     inner_sweeps: int = 1,
+    inner: str = "joint",
     start: str = "awls",
     quadrature: str = "gregory",
     whitening: str = "auto",
@@ -200,7 +219,14 @@ def constrained_awls(
     exact_weights : Lemma 4's separate real/imaginary weights (2.104-2.105).
     max_iter, tol : step 5's stopping rule, ``||dtheta_a|| <= tol * max(1, ||theta_a||)`` in the
         column-scaled coordinates.
-    inner_sweeps : steps 3-4 repeated this many times per re-weighting (thesis: 1).
+    inner : ``"alternate"``: steps 3-4 as written, ``inner_sweeps`` block-coordinate sweeps
+        per re-weighting; ``"joint"`` (default): the exact minimizer of (5.8) / (5.19) at fixed
+        ``W``, i.e. (5.9)-(5.11) / (5.20)-(5.24) solved simultaneously -- the limit of infinitely
+        many sweeps.  Both have the same fixed point (where step 5 stops, steps 3 and 4 hold at
+        ``W(theta_a)``); one sweep per re-weighting converges linearly and, on the lateral
+        case under noise, often not within 50 iterations (docs/f18.md).
+    inner_sweeps : steps 3-4 repeated this many times per re-weighting (thesis: 1); only for
+        ``inner="alternate"``.
     start : ``"awls"`` (step 1 by AWLS, default) or ``"wls"`` (by WLS, Algorithm 1).
     quadrature, whitening : as in :func:`morbench.mft.estimate.mft_estimate`.
 
@@ -217,6 +243,8 @@ def constrained_awls(
     pm = n if mod_order is None else mod_order
     if not isinstance(pm, numbers.Integral) or pm < n:
         raise MorbenchError(f"mod_order must be an integer >= order {n}, got {mod_order!r}.")
+    if inner not in ("joint", "alternate"):
+        raise MorbenchError(f"inner must be 'joint' or 'alternate', got {inner!r}.")
     if start not in ("awls", "wls"):
         raise MorbenchError(f"start must be 'awls' or 'wls', got {start!r}.")
     for name, v in (("max_iter", max_iter), ("inner_sweeps", inner_sweeps)):
@@ -310,7 +338,9 @@ def constrained_awls(
         W = weights(xa)  # step 2
         blocks = whitened(W)
         xa_old = xa
-        for _ in range(inner_sweeps):
+        if inner == "joint":
+            xa, xb = _joint_solve(blocks, sq, n, nbk)
+        for _ in range(inner_sweeps if inner == "alternate" else 0):
             # step 3 (5.10-5.11 / 5.21-5.24): theta_bk given theta_a
             xb = [_lstsq(Ab, b - Aa @ xa, f"output {k + 1}'s numerators")
                   for k, (Aa, Ab, b) in enumerate(blocks)]

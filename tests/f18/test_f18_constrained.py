@@ -93,8 +93,8 @@ def test_inner_sweeps_reach_the_same_fixed_point(longitudinal):
     c, df = longitudinal
     rng = np.random.default_rng(1)
     Y = df[["alpha", "q"]].to_numpy() + rng.standard_normal((len(df), 2)) * c.unit_sigma()
-    a = constrained_awls(df.t, df["delta_h"], Y, 2, M=9, tol=1e-12, max_iter=500)
-    b = constrained_awls(df.t, df["delta_h"], Y, 2, M=9, tol=1e-12, max_iter=500, inner_sweeps=5)
+    a = constrained_awls(df.t, df["delta_h"], Y, 2, M=9, tol=1e-12, max_iter=50)
+    b = constrained_awls(df.t, df["delta_h"], Y, 2, M=9, tol=1e-12, max_iter=500, inner="alternate")
     assert a.converged and b.converged
     assert np.allclose(a.den, b.den, rtol=1e-7)
 
