@@ -354,6 +354,9 @@ def write_results(
     written.append(p)
     if set(reducer_names) >= {"awls", "bt-matchdc"} and len(chosen) == len(cases_mod.names()):
         written += _write_mft_tables(out)
+        from .f18.report import write_f18_results  # F-18 identification, Shen ch. 5 (h14)
+
+        written += write_f18_results(out, figures=figures, workers=workers, quiet=quiet)
     head = _headline(df, chosen)
     head_md = markdown_table(
         head,
