@@ -162,7 +162,8 @@ def _simulate_tf_rows(num: np.ndarray, den: np.ndarray, t: np.ndarray, U: np.nda
     return np.stack(out, axis=1)
 
 
-def _fine_signals(case: F18Case, scale: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _fine_signals(case: F18Case, scale: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     spec, ex = case.spec["input"], case.experiment
     N, fs, q = int(ex["samples"]), float(ex["fs"]), int(spec["oversample"])
     tf_ = np.arange((N - 1) * q + 1) / (fs * q)
@@ -170,10 +171,12 @@ def _fine_signals(case: F18Case, scale: np.ndarray) -> tuple[np.ndarray, np.ndar
     if not isinstance(pulses, dict):
         pulses = {case.inputs[0]: pulses}
     an, ad = np.array(spec["actuator_num"]), np.array(spec["actuator_den"])
-    D = np.stack([signal.lsim((an, ad), pilot_stick(tf_, pulses[name], spec["ramp"]), tf_)[1]
-                  for name in case.inputs], axis=1) * scale
+    E = np.stack([pilot_stick(tf_, pulses[name], spec["ramp"]) for name in case.inputs],
+                 axis=1) * scale
+    D = np.stack([signal.lsim((an, ad), E[:, j], tf_)[1] for j in range(len(case.inputs))],
+                 axis=1)
     Y = _simulate_tf_rows(case.published_num(), case.published_den(), tf_, D)
-    return tf_[::q], D[::q], Y[::q]
+    return tf_[::q], D[::q], Y[::q], E[::q]
 
 
 def _amplitudes(case: F18Case) -> np.ndarray:
@@ -214,12 +217,14 @@ def write_case_data(name: str, out_dir: Path | None = None) -> Path:
     """Synthesize the case's inputs, simulate the printed model, write the CSV; returns its path."""
     case = load_case(name)
     a = _amplitudes(case)
-    t, D, Y = _fine_signals(case, a)
+    t, D, Y, E = _fine_signals(case, a)
     df = pd.DataFrame({"t": t})
     for j, n in enumerate(case.inputs):
         df[n] = D[:, j]
     for k, n in enumerate(case.outputs):
         df[n] = Y[:, k]
+    for j, n in enumerate(case.inputs):  # the (scaled) pilot stick before the actuator
+        df[f"eta_{n}"] = E[:, j]
     f = (out_dir or case.path.parent) / case.experiment["data"]
     df.to_csv(f, index=False, float_format="%.12e")
     return f

@@ -34,7 +34,8 @@ def test_fit_mimo_csv(capsys, csv_lateral):
 def test_fit_simo_csv_text(capsys, tmp_path, longitudinal):
     c, df = longitudinal
     f = tmp_path / "lon.csv"
-    df.rename(columns={"delta_h": "u", "alpha": "y1", "q": "y2"}).to_csv(f, index=False)
+    cols = {"delta_h": "u", "alpha": "y1", "q": "y2"}
+    df[["t", *cols]].rename(columns=cols).to_csv(f, index=False)
     code, out, err = run(capsys, "fit", f, "--order", 2, "--M", 9, "--nu", "0.1")
     assert code == 0, err
     assert "den [1 0.5095 0.3579]" in out and "SER y2" in out
