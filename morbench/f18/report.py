@@ -184,6 +184,25 @@ def _summary(df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _write_table54(out: Path, workers: int | None) -> list[Path]:
+    from morbench.f18 import bandwidth
+
+    tab = bandwidth.bandwidth_table(workers=workers)
+    p_csv = out / "f18_table54.csv"
+    tab.to_csv(p_csv, index=False, float_format="%.6g")
+    summ = tab.groupby("method", sort=False).agg(
+        **{"stable share (all Fb)": ("stable share", "mean"),
+           "median S/E min [dB]": ("median S/E [dB]", "min"),
+           "median S/E max [dB]": ("median S/E [dB]", "max")}).reset_index()
+    doc = (bandwidth.__doc__ or "").strip().split("\n\n", 1)[1]
+    p_md = out / "f18_table54.md"
+    p_md.write_text(
+        "# Table 5.4 in kind: sensitivity to the modulating bandwidth Fb, live\n\n"
+        + " ".join(doc.split()) + "\n\n## Per method, over Fb = 0.3 ... 1.0 Hz\n\n" + _md(summ)
+        + "\n## Every cell\n\n" + _md(tab), encoding="utf-8")
+    return [p_csv, p_md]
+
+
 def write_f18_results(out: str | Path = "results", *, figures: bool = True,
                       workers: int | None = 1, quiet: bool = True) -> list[Path]:
     """Run the three Monte Carlo studies (50 runs x 5 levels each) and write ``f18_*``."""
@@ -230,6 +249,7 @@ def write_f18_results(out: str | Path = "results", *, figures: bool = True,
     p = out / "f18_montecarlo.md"
     p.write_text("".join(text), encoding="utf-8")
     written.append(p)
+    written += _write_table54(out, workers)
     if figures:
         written += _figures(df, out / "figures")
     return written
