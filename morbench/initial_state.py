@@ -13,7 +13,8 @@ Step 3's gain is chosen by pole placement: the observer poles are ``-decay / T *
 ...)``, so the initial observer error has decayed by ``e^{-decay}`` at ``t = T`` (``decay = 10``:
 4.5e-5).  The least-squares estimate minimizes ``||y - y_u - O x0||`` over the samples,
 ``O[k] = C e^{A t_k}``; it is the minimum-variance linear estimate under white output noise, the
-observer is not (it weights the end of the record, and a fast observer passes noise).
+observer is not (its memory is about ``T / decay`` of reversed time, so it uses mostly the
+record's start, and a fast observer passes noise).
 
 Both simulate with linear interpolation between samples (first-order hold,
 :func:`scipy.signal.lsim`).
