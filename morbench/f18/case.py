@@ -103,6 +103,29 @@ class F18Case:
                                 "write it.")
         return pd.read_csv(f)
 
+    def arrays(self, inputs: list[str] | None = None, outputs: list[str] | None = None
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(t, U, Y)`` of the stored noise-free data for the chosen channels (default all).
+
+        A channel the case does not have, or one named twice, is refused.
+        """
+        df = self.data()
+        chosen = []
+        for what, names, have in (("input", inputs, self.inputs),
+                                  ("output", outputs, self.outputs)):
+            names = list(have if names is None else names)
+            bad = [n for n in names if n not in have]
+            if bad:
+                raise MorbenchError(f"case {self.name} has no {what} {', '.join(bad)}; its "
+                                    f"{what}s are {', '.join(have)} ({len(have)} at most).")
+            dup = sorted({n for n in names if names.count(n) > 1})
+            if dup:
+                raise MorbenchError(f"{what} {', '.join(dup)} named twice; name each once.")
+            if not names:
+                raise MorbenchError(f"choose at least one {what} of case {self.name}.")
+            chosen.append(names)
+        return (df["t"].to_numpy(), df[chosen[0]].to_numpy(), df[chosen[1]].to_numpy())
+
     def unit_sigma(self, outputs: list[str] | None = None) -> np.ndarray:
         """Noise standard deviations at NNSR = 100 % in model units (rad, rad/s)."""
         s = self.noise["unit_sigma_deg"]

@@ -89,3 +89,13 @@ def test_pilot_stick_shape():
 def test_unknown_case_refused():
     with pytest.raises(MorbenchError, match="unknown F-18 case"):
         load_case("f18-vertical")
+
+
+def test_channel_selection_refusals(longitudinal):
+    c, _ = longitudinal
+    t, U, Y = c.arrays(outputs=["q"])
+    assert U.shape == (900, 1) and Y.shape == (900, 1)
+    with pytest.raises(MorbenchError, match="has no input delta_a"):
+        c.arrays(inputs=["delta_h", "delta_a"])  # more inputs than the case allows
+    with pytest.raises(MorbenchError, match="named twice"):
+        c.arrays(outputs=["q", "q"])
