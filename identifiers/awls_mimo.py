@@ -46,7 +46,8 @@ class ConstrainedAWLS(IdentifierBase):
         names = [f"a{i}" for i in range(order)] + [
             f"b{i}_y{k + 1}u{j + 1}" for k in range(p) for j in range(m) for i in range(nb1)]
         return IdentificationResult(
-            model=model, params=info.theta, param_names=names, converged=info.converged,
+            model=model, params=info.theta, param_names=names,
+            covariance=info.theta_covariance(), converged=info.converged,
             iterations=info.iterations,
             info={"M": info.M, "w0": info.w0, "nu": info.nu.tolist(),
                   "ser_db": [float(v) for v in model.ser_db],

@@ -123,16 +123,18 @@ def _one_level(task: tuple[str, int, int, int, int]) -> dict[str, Any]:
     Y0 = df[list(study.outputs)].to_numpy()
     sig = case.unit_sigma(list(study.outputs)) * nnsr / 100.0
     ex = case.experiment
-    thetas, sers, conv = [], [], []
+    thetas, stds, sers, conv = [], [], [], []
     for r in range(runs):
         rng = np.random.default_rng([seed, level_index, r])
         Y = Y0 + rng.standard_normal(Y0.shape) * sig
         res = constrained_awls(t, U, Y, int(ex["order"]), M=int(ex["M"]), nu=study.nu,
                                num_degree=int(ex["num_degree"]), max_iter=50, tol=1e-7)
         thetas.append(np.concatenate([res.num.reshape(-1), res.den[1:]]))
+        stds.append(np.concatenate([res.num_std.reshape(-1), res.den_std]))
         sers.append(ser_db(res.to_tf(), t, U, Y0))
         conv.append(res.converged)
-    return {"theta": np.array(thetas), "ser": np.array(sers), "converged": np.array(conv)}
+    return {"theta": np.array(thetas), "std": np.array(stds), "ser": np.array(sers),
+            "converged": np.array(conv)}
 
 
 def crlb(study: Study, nnsr: float) -> np.ndarray:
@@ -170,8 +172,9 @@ def crlb(study: Study, nnsr: float) -> np.ndarray:
 def run_study(name: str, *, runs: int | None = None, levels: Any = None, workers: int | None = 1,
               quiet: bool = True) -> pd.DataFrame:
     """One row per (level, parameter or S/E channel): mean, std, MC standard errors, printed
-    mean/std, CRLB, MSE/CRLB and whether the mean agrees with the printed one within 2 MC
-    standard errors (``|d| <= 2 sqrt(s^2/R + s_printed^2/50)``)."""
+    mean/std, CRLB, MSE/CRLB, the coverage of the estimates' own 95 % intervals, and whether
+    the mean agrees with the printed one within 2 MC standard errors
+    (``|d| <= 2 sqrt(s^2/R + s_printed^2/50)``)."""
     study = STUDIES[name]
     case = load_case(study.case)
     nz = case.noise
@@ -191,8 +194,11 @@ def run_study(name: str, *, runs: int | None = None, levels: Any = None, workers
         X = res["theta"]
         for i, lab in enumerate(labels):
             x = X[:, i]
-            rows.append(_row(name, lv, lab, true[i], x, printed.get(lab), bound[i],
-                             int(res["converged"].sum())))
+            row = _row(name, lv, lab, true[i], x, printed.get(lab), bound[i],
+                       int(res["converged"].sum()))
+            # the estimate's own +/- 1.96 se (constrained_awls' covariance) covering the truth
+            row["coverage_95"] = float(np.mean(np.abs(x - true[i]) <= 1.96 * res["std"][:, i]))
+            rows.append(row)
         for k, o in enumerate(study.outputs):
             lab = f"S/E {o}"
             rows.append(_row(name, lv, lab, _NAN, res["ser"][:, k], printed.get(lab), _NAN,

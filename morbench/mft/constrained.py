@@ -63,6 +63,8 @@ class ConstrainedResult:
     history : per iteration, ``(den[1:], cost)``; the first entry is the step-1 start.
     start_den : the step-1 denominator (summed-output model).
     cost : final joint cost ``J`` (scaled coordinates).
+    covariance : estimated covariance of ``[den[1:], num (output-major, descending)]``
+        (:func:`_covariance`; its coverage is checked by Monte Carlo in the tests).
     ser_db : (p,) S/E per output (eq. 5.1) of the model's zero-state response against the data
         (filled by :func:`ser_db` when called by the identifier; empty otherwise).
     """
@@ -78,6 +80,19 @@ class ConstrainedResult:
     history: list = field(repr=False)
     start_den: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
     cost: float = float("nan")
+    covariance: np.ndarray | None = field(repr=False, default=None)
+
+    @property
+    def den_std(self) -> np.ndarray:
+        """Standard errors of ``den[1:]`` (from ``covariance``)."""
+        n = self.den.size - 1
+        return np.sqrt(np.clip(np.diag(self.covariance)[:n], 0, None))
+
+    @property
+    def num_std(self) -> np.ndarray:
+        """Standard errors of ``num``, same shape."""
+        n = self.den.size - 1
+        return np.sqrt(np.clip(np.diag(self.covariance)[n:], 0, None)).reshape(self.num.shape)
 
     @property
     def theta(self) -> np.ndarray:
@@ -87,6 +102,17 @@ class ConstrainedResult:
         b = [self.num[k, j][::-1] for k in range(self.num.shape[0]) for j in
              range(self.num.shape[1])]
         return np.concatenate([a, *b])
+
+    def theta_covariance(self) -> np.ndarray | None:
+        """``covariance`` permuted to the order of :attr:`theta`."""
+        if self.covariance is None:
+            return None
+        n = self.den.size - 1
+        p, m, nb1 = self.num.shape
+        idx = [n - q - 1 for q in range(n)] + [
+            n + (k * m + j) * nb1 + (nb1 - 1 - i) for k in range(p) for j in range(m)
+            for i in range(nb1)]
+        return self.covariance[np.ix_(idx, idx)]
 
     def to_tf(self) -> Any:
         """A ``p x m`` :class:`control.TransferFunction` with the common denominator."""
@@ -358,13 +384,44 @@ def constrained_awls(
             break
     # numerators consistent with the final denominator (step 3 once more)
     W = weights(xa)
+    blocks = whitened(W)
     xb = [_lstsq(Ab, b - Aa @ xa, f"output {k + 1}'s numerators")
-          for k, (Aa, Ab, b) in enumerate(whitened(W))]
+          for k, (Aa, Ab, b) in enumerate(blocks)]
     den = np.concatenate([[1.0], xa * scale_a])
     num = np.stack([(xbk * scale_b).reshape(m, nb + 1) for xbk in xb])
+    cov = _covariance(blocks, xa, xb, nus, n, nbk)
+    D = np.concatenate([scale_a, np.tile(scale_b, p)])
     return ConstrainedResult(den=den, num=num, nu=nus, M=M, w0=grid.w0, mod_order=int(pm),
                              iterations=iterations, converged=converged, history=history,
-                             start_den=start_den, cost=J)
+                             start_den=start_den, cost=J, covariance=cov * np.outer(D, D))
+
+
+def _covariance(blocks: list[tuple[np.ndarray, np.ndarray, np.ndarray]], xa: np.ndarray,
+                xb: list[np.ndarray], nus: np.ndarray, n: int, nbk: int) -> np.ndarray:
+    """Sandwich covariance of ``[theta_a, theta_b1, ...]`` (scaled coordinates) at the final W.
+
+    Whitened by the common ``W(theta_a)``, output k's equation error is white with a variance
+    ``s_k^2`` estimated from its residual (``rows - nbk - n/p`` degrees of freedom); the
+    nu-weighted joint cost gives ``H^{-1} (sum nu_k^2 s_k^2 G_k^T G_k) H^{-1}``,
+    ``H = sum nu_k G_k^T G_k``, ``G_k`` output k's rows of the joint regressor.  It treats the
+    regressors as exact (the noise in the ``y_k`` columns is neglected, as in Lemma 1).
+    """
+    p = len(blocks)
+    npar = n + p * nbk
+    H = np.zeros((npar, npar))
+    meat = np.zeros((npar, npar))
+    for k, (Aa, Ab, b) in enumerate(blocks):
+        G = np.zeros((Aa.shape[0], npar))
+        G[:, :n] = Aa
+        G[:, n + k * nbk : n + (k + 1) * nbk] = Ab
+        r = b - Aa @ xa - Ab @ xb[k]
+        dof = max(1.0, Aa.shape[0] - nbk - n / p)
+        s2 = float(r @ r) / dof
+        GtG = G.T @ G
+        H += nus[k] * GtG
+        meat += nus[k] ** 2 * s2 * GtG
+    Hi = np.linalg.pinv(H)
+    return Hi @ meat @ Hi
 
 
 def ser_db(model: Any, t: np.ndarray, U: np.ndarray, Y: np.ndarray,

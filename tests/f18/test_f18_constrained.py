@@ -128,3 +128,19 @@ def test_inputs_not_modified(longitudinal):
     U0, Y0 = U.copy(), Y.copy()
     constrained_awls(df.t, U, Y, 2, M=9)
     assert np.array_equal(U, U0) and np.array_equal(Y, Y0)
+
+
+def test_covariance_in_theta_order(longitudinal):
+    from morbench.identifiers import get_identifier
+
+    c, df = longitudinal
+    rng = np.random.default_rng(2)
+    Y = df[["alpha", "q"]].to_numpy() + rng.standard_normal((len(df), 2)) * c.unit_sigma()
+    res = get_identifier("awls-mimo").identify(df.t.to_numpy(), df["delta_h"].to_numpy(), Y, 2,
+                                               M=9)
+    r = constrained_awls(df.t, df["delta_h"], Y, 2, M=9)
+    std = res.std()
+    # a0 is den[2], a1 den[1]; b0_y1u1 is num[0, 0, 1]
+    assert np.isclose(std[0], r.den_std[1]) and np.isclose(std[1], r.den_std[0])
+    assert np.isclose(std[2], r.num_std[0, 0, 1]) and np.isclose(std[3], r.num_std[0, 0, 0])
+    assert res.param_names[:4] == ["a0", "a1", "b0_y1u1", "b1_y1u1"]

@@ -63,3 +63,12 @@ def test_printed_tables_have_the_labelled_shape(name):
         assert len(m) == len(s), (name, lv)
         want = (n_lab if name == "longitudinal" else 4) + len(STUDIES[name].outputs)
         assert len(m) == want
+
+
+def test_reported_standard_errors_cover_the_truth():
+    # the fit's own +/- 1.96 se should cover the true parameter about 95 % of the time;
+    # 40 runs at NNSR 100 %: measured 0.85-0.98 per parameter (binomial sd ~0.035)
+    df = run_study("longitudinal", runs=40, levels=[100])
+    par = df[~df.param.str.startswith("S/E")]
+    assert 0.85 <= par["coverage_95"].mean() <= 1.0
+    assert par["coverage_95"].min() >= 0.75
