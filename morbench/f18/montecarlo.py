@@ -29,7 +29,7 @@ from scipy import signal
 
 from morbench.executors import map_ordered
 from morbench.f18.case import load_case
-from morbench.mft.constrained import constrained_awls, ser_db
+from morbench.mft.constrained import constrained_awls
 
 __all__ = ["Study", "STUDIES", "PRINTED", "run_study", "crlb", "param_labels"]
 
@@ -131,7 +131,7 @@ def _one_level(task: tuple[str, int, int, int, int]) -> dict[str, Any]:
                                num_degree=int(ex["num_degree"]), max_iter=50, tol=1e-7)
         thetas.append(np.concatenate([res.num.reshape(-1), res.den[1:]]))
         stds.append(np.concatenate([res.num_std.reshape(-1), res.den_std]))
-        sers.append(ser_db(res.to_tf(), t, U, Y0))
+        sers.append(res.ser_db(t, U, Y0))
         conv.append(res.converged)
     return {"theta": np.array(thetas), "std": np.array(stds), "ser": np.array(sers),
             "converged": np.array(conv)}
@@ -170,11 +170,12 @@ def crlb(study: Study, nnsr: float) -> np.ndarray:
 
 
 def run_study(name: str, *, runs: int | None = None, levels: Any = None, workers: int | None = 1,
-              quiet: bool = True) -> pd.DataFrame:
+              quiet: bool = True, keep: dict | None = None) -> pd.DataFrame:
     """One row per (level, parameter or S/E channel): mean, std, MC standard errors, printed
     mean/std, CRLB, MSE/CRLB, the coverage of the estimates' own 95 % intervals, and whether
     the mean agrees with the printed one within 2 MC standard errors
-    (``|d| <= 2 sqrt(s^2/R + s_printed^2/50)``)."""
+    (``|d| <= 2 sqrt(s^2/R + s_printed^2/50)``).  ``keep``, a dict, receives every run's
+    estimates per level (``keep[nnsr] = {"theta", "std", "ser", "converged"}``)."""
     study = STUDIES[name]
     case = load_case(study.case)
     nz = case.noise
@@ -188,6 +189,8 @@ def run_study(name: str, *, runs: int | None = None, levels: Any = None, workers
     plabels = _printed_labels(study)
     rows = []
     for lv, res in zip(levels, out, strict=True):
+        if keep is not None:
+            keep[lv] = res
         bound = crlb(study, lv)
         pm, ps = PRINTED[name].get(lv, ((), ()))
         printed = dict(zip(plabels, zip(pm, ps, strict=True), strict=True)) if pm else {}

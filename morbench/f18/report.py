@@ -32,17 +32,14 @@ def _md(df: pd.DataFrame) -> str:
                           for row in df.itertuples(index=False))
 
 
-def gilbert_table(df: pd.DataFrame, *, nnsr: int = 100, runs: int = 50) -> pd.DataFrame:
-    """§5.3.5 at NNSR = ``nnsr``: re-run the 2I4O Monte Carlo's fits and count the runs whose
-    residues are all rank one, with ``sigma_max`` = the largest (and, stricter, the smallest)
-    Monte Carlo std of the numerator coefficients at that level."""
-    from morbench.f18.montecarlo import _one_level
+def gilbert_table(df: pd.DataFrame, res: dict, *, nnsr: int = 100) -> pd.DataFrame:
+    """§5.3.5 at NNSR = ``nnsr``: the 2I4O Monte Carlo's estimates ``res`` (from
+    ``run_study(..., keep=...)``) whose residues are all rank one, with ``sigma_max`` = the
+    largest (and, stricter, the smallest) Monte Carlo std of the numerator coefficients."""
     from morbench.realization import gilbert_realization
 
     study = STUDIES["lateral-2I4O"]
     case = load_case(study.case)
-    levels = list(case.noise["nnsr_percent"])
-    res = _one_level(("lateral-2I4O", levels.index(nnsr), nnsr, runs, int(case.noise["seed"])))
     sub = df[(df["study"] == "lateral-2I4O") & (df["nnsr"] == nnsr)
              & df["param"].str.startswith("B[")]
     rows = []
@@ -209,13 +206,14 @@ def write_f18_results(out: str | Path = "results", *, figures: bool = True,
                       workers: int | None = 1, quiet: bool = True) -> list[Path]:
     """Run the three Monte Carlo studies (50 runs x 5 levels each) and write ``f18_*``."""
     out = Path(out)
-    frames = [run_study(name, workers=workers, quiet=quiet) for name in STUDIES]
+    kept: dict[str, dict] = {name: {} for name in STUDIES}
+    frames = [run_study(name, workers=workers, quiet=quiet, keep=kept[name]) for name in STUDIES]
     df = pd.concat(frames, ignore_index=True)
     written = []
     p = out / "f18_montecarlo.csv"
     df.to_csv(p, index=False, float_format="%.6g")
     written.append(p)
-    gil = gilbert_table(df)
+    gil = gilbert_table(df, kept["lateral-2I4O"][100])
     ic = initial_state_table()
     cols = ["nnsr", "param", "true", "mean", "std", "bias/std", "thesis_mean", "thesis_std",
             "agrees_2se", "std_ratio", "crlb_std", "mse/crlb", "coverage_95"]

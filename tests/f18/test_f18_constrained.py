@@ -144,3 +144,14 @@ def test_covariance_in_theta_order(longitudinal):
     assert np.isclose(std[0], r.den_std[1]) and np.isclose(std[1], r.den_std[0])
     assert np.isclose(std[2], r.num_std[0, 0, 1]) and np.isclose(std[3], r.num_std[0, 0, 0])
     assert res.param_names[:4] == ["a0", "a1", "b0_y1u1", "b1_y1u1"]
+
+
+def test_fast_response_equals_python_control_route(lateral):
+    from morbench.mft.constrained import ser_db
+
+    c, df = lateral
+    rng = np.random.default_rng(5)
+    Y = df[c.outputs].to_numpy() + rng.standard_normal((len(df), 4)) * c.unit_sigma() * 3
+    r = constrained_awls(df.t, df[c.inputs], Y, 4, M=10)
+    t, U = df.t.to_numpy(), df[c.inputs].to_numpy()
+    assert np.allclose(r.ser_db(t, U, Y), ser_db(r.to_tf(), t, U, Y), atol=1e-6)
