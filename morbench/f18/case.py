@@ -1,6 +1,6 @@
 """The F-18 identification cases (Shen 1993, ch. 5, App. A-B): load, synthesize, simulate.
 
-A case is a TOML file in ``cases/ident/`` (format in ``docs/f18.md``) plus a CSV of the
+A case is a TOML file in ``cases/f18/`` (format in ``docs/f18.md``) plus a CSV of the
 synthesized inputs and the noise-free outputs, written once by :func:`write_case_data`
 (``python -m morbench.f18.case``) so every run reads the same samples.
 
@@ -36,8 +36,8 @@ DEG = math.pi / 180.0
 _FILES = {"f18-longitudinal": "f18_longitudinal.toml", "f18-lateral": "f18_lateral.toml"}
 
 
-def _ident_dir() -> Path:
-    return Path(str(resources.files("morbench_cases"))) / "ident"
+def _case_dir() -> Path:
+    return Path(str(resources.files("morbench_cases"))) / "f18"
 
 
 def case_names() -> list[str]:
@@ -136,7 +136,7 @@ def load_case(name: str) -> F18Case:
     """Load an F-18 case by name (``f18-longitudinal``, ``f18-lateral``)."""
     if name not in _FILES:
         raise MorbenchError(f"unknown F-18 case {name!r}; the cases are {', '.join(_FILES)}.")
-    path = _ident_dir() / _FILES[name]
+    path = _case_dir() / _FILES[name]
     spec = tomllib.loads(path.read_text(encoding="utf-8"))
     return F18Case(name=name, path=path, spec=spec)
 
