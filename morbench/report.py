@@ -357,6 +357,9 @@ def write_results(
         from .ident_results import write_denery_passeri  # Denery C-8, Passeri F-105B tables
 
         written += write_denery_passeri(out)
+        from .f18.report import write_f18_results  # F-18 identification, Shen ch. 5 (h14)
+
+        written += write_f18_results(out, figures=figures, workers=workers, quiet=quiet)
     head = _headline(df, chosen)
     head_md = markdown_table(
         head,
