@@ -64,6 +64,14 @@ class Effect:
     def input_map(self, u: np.ndarray) -> np.ndarray:
         return u
 
+    def breakpoints(self) -> tuple[float, ...]:
+        """Inputs at which :meth:`input_map` bends (a static map is piecewise linear)."""
+        return ()
+
+    def preimage(self, v: float) -> float:
+        """An input that :meth:`input_map` sends to ``v`` (to carry breakpoints upstream)."""
+        return v
+
     def to_spec(self) -> dict[str, Any]:
         return {"kind": self.kind, "params": dict(self.params)}
 
@@ -128,6 +136,9 @@ class Offset(Effect):
     def input_map(self, u: np.ndarray) -> np.ndarray:
         return u + self.params["input"] if self.params["input"] else u
 
+    def preimage(self, v: float) -> float:
+        return v - self.params["input"]
+
 
 class Saturation(Effect):
     kind = "saturation"
@@ -142,6 +153,9 @@ class Saturation(Effect):
     def input_map(self, u: np.ndarray) -> np.ndarray:
         lv = self.params["level"]
         return np.clip(u, -lv, lv)
+
+    def breakpoints(self) -> tuple[float, ...]:
+        return (-self.params["level"], self.params["level"])
 
 
 class Deadzone(Effect):
@@ -158,6 +172,14 @@ class Deadzone(Effect):
     def input_map(self, u: np.ndarray) -> np.ndarray:
         w = self.params["width"]
         return np.sign(u) * np.maximum(np.abs(u) - w, 0.0)
+
+    def breakpoints(self) -> tuple[float, ...]:
+        w = self.params["width"]
+        return (-w, w) if w > 0 else ()
+
+    def preimage(self, v: float) -> float:
+        w = self.params["width"]
+        return v + w if v > 0 else v - w if v < 0 else 0.0
 
 
 class CubicStiffness(Effect):

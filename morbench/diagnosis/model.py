@@ -19,7 +19,7 @@ from ..errors import MorbenchError
 from ..modelspec import resolve_model
 from ..systems import check_spec_keys, coefficients, poles, system_from_spec
 from .effects import PATH_ORDER, Effect, effect_from_spec
-from .simulate import discretize, duffing, forced_states, realize
+from .simulate import check_hold, duffing, linear_response, realize
 
 __all__ = ["Model", "load_model", "model_from_spec"]
 
@@ -130,8 +130,21 @@ class Model:
             v = e.input_map(v)
         return v
 
+    def input_breakpoints(self) -> list[float]:
+        """Inputs u at which the static input path bends (each effect's breakpoints carried
+        back through the effects before it)."""
+        out: list[float] = []
+        for i, e in enumerate(self.effects):
+            for b in e.breakpoints():
+                for prev in reversed(self.effects[:i]):
+                    b = prev.preimage(b)
+                out.append(float(b))
+        return out
+
     def output_row(self) -> tuple[np.ndarray, float, Any]:
-        """Output coefficients on the realization's states, feedthrough, and the realization."""
+        """Output coefficients on the realization's states, direct feedthrough of the (delayed,
+        mapped) input, and the realization.  With a lag the base's feedthrough acts on the lag
+        state and is part of the row."""
         lag = self.effect("lag")
         res = self.effect("resonance")
         R = realize(self.den, lag.params["pole"] if lag else None,
@@ -144,16 +157,23 @@ class Model:
         c = np.zeros(R.A.shape[0])
         c[R.base] = b_asc[:n] - bn * R.a_asc
         dfeed = bn
+        if R.lag is not None:
+            c[R.lag] += bn
+            dfeed = 0.0
         if res is not None:
             c[R.res] = [res.params["r0"], res.params["r1"]]
         return c, dfeed, R
 
-    def simulate(self, u: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    def simulate(self, u: np.ndarray, dt: float,
+                 hold: str = "zoh") -> tuple[np.ndarray, np.ndarray]:
         """Zero-state response (N x p) and the free-response matrix Ob (N*p x nstates).
 
         ``y = y_forced + Ob @ x0`` for an initial state ``x0`` of the model's realization (for SISO
         models: [lag state], the companion states z, z', ... of 1/den, [resonance states]).
+        ``hold`` is the input's inter-sample behaviour, ``"zoh"`` or ``"foh"``
+        (:mod:`morbench.diagnosis.simulate`).
         """
+        hold = check_hold(hold)
         u = np.asarray(u, dtype=float)
         if u.ndim == 1:
             u = u[:, None]
@@ -162,15 +182,18 @@ class Model:
             A, B, C, D = self.ss
             if B.shape[1] != u.shape[1]:
                 raise MorbenchError(f"the model has {B.shape[1]} inputs, the data {u.shape[1]}")
-            Phi, Ga, _, _ = discretize(A, B, dt)
-            X = sum(forced_states(Phi, Ga[:, [j]], np.zeros((A.shape[0], 1)), 0, u[:, j])
-                    for j in range(B.shape[1])) if A.shape[0] else np.zeros((N, 0))
-            y = X @ C.T + u @ D.T
+            n = A.shape[0]
+            X = np.zeros((N, n))
+            W = np.zeros_like(u)
+            Phi = np.eye(n)
+            for j in range(B.shape[1]):
+                Xj, W[:, j], Phi = linear_response(A, B[:, [j]], u[:, j], dt, hold=hold)
+                X = X + Xj
+            y = X @ C.T + W @ D.T
             Ob = _free_matrix(Phi, C, N)
             return y, Ob
         if u.shape[1] != 1:
             raise MorbenchError(f"the model has 1 input, the data {u.shape[1]}")
-        v = self.input_path(u[:, 0])
         off = self.effect("offset")
         yoff = off.params["output"] if off else 0.0
         cub = self.effect("cubic_stiffness")
@@ -179,36 +202,25 @@ class Model:
         delay = self.effect("delay")
         tau = delay.params["tau"] if delay else 0.0
         c, dfeed, R = self.output_row()
-        Phi, Ga, Gb, d = discretize(R.A, R.B, dt, tau)
-        X = forced_states(Phi, Ga, Gb, d, v)
+        X, w, Phi = linear_response(R.A, R.B, u[:, 0], dt, tau=tau, hold=hold,
+                                    input_map=self.input_path,
+                                    breakpoints=self.input_breakpoints())
         y = X @ c + yoff
         if dfeed:
-            vd = _delayed_input(v, R, X, dt, tau)
-            y = y + dfeed * vd
+            y = y + dfeed * w
         Ob = _free_matrix(Phi, c[None, :], N)
         return y[:, None], Ob
 
-    def simulate_duffing(self, u: np.ndarray, dt: float, x0=(0.0, 0.0)) -> np.ndarray:
+    def simulate_duffing(self, u: np.ndarray, dt: float, x0=(0.0, 0.0),
+                         hold: str = "zoh") -> np.ndarray:
+        """The cubic-stiffness model's output from the initial (position, velocity) ``x0``."""
         a1, a0 = float(self.den[1]), float(self.den[2])
         b0 = float(self.num[-1])
         k3 = self.effect("cubic_stiffness").params["k3"]
-        v = self.input_path(np.asarray(u, dtype=float).reshape(-1))
         off = self.effect("offset")
-        return duffing(a1, a0, b0, k3, v, dt, x0) + (off.params["output"] if off else 0.0)
-
-
-def _delayed_input(v: np.ndarray, R, X: np.ndarray, dt: float, tau: float) -> np.ndarray:
-    """The signal entering the base feedthrough: lag state, or the delayed held input."""
-    if R.lag is not None:
-        return X[:, R.lag]
-    d = int(np.floor(tau / dt + 1e-12))
-    eps = tau - d * dt
-    out = np.zeros_like(v)
-    # sample of a delayed ZOH signal at t_k: u[k-d] if eps == 0 else u[k-d-1]
-    s = d if eps < 1e-12 * dt else d + 1
-    if s < v.size:
-        out[s:] = v[: v.size - s]
-    return out
+        y = duffing(a1, a0, b0, k3, np.asarray(u, dtype=float).reshape(-1), dt, x0, hold=hold,
+                    input_map=self.input_path, breakpoints=self.input_breakpoints())
+        return y + (off.params["output"] if off else 0.0)
 
 
 def _free_matrix(Phi: np.ndarray, C: np.ndarray, N: int) -> np.ndarray:

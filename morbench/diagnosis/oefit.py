@@ -22,7 +22,7 @@ from scipy.optimize import least_squares
 from ..errors import MorbenchError
 from .effects import CATALOGUE, Effect
 from .model import Model
-from .simulate import discretize, duffing, forced_states, mode_basis, realize
+from .simulate import check_hold, duffing, linear_response, mode_basis, realize
 
 __all__ = ["FitResult", "fit"]
 
@@ -41,6 +41,7 @@ class FitResult:
     nfev: int = 0
     note: str = ""
     converged: bool = True
+    hold: str = "zoh"
 
     @property
     def sigma(self) -> float:
@@ -155,8 +156,10 @@ class _Problem:
     """One output-error problem: data, a structure (base orders + effect kinds) and its layout."""
 
     def __init__(self, u: np.ndarray, y: np.ndarray, dt: float, base: Model,
-                 kinds: list[str], n_num: int, extra_poles: list[float] | None = None):
+                 kinds: list[str], n_num: int, extra_poles: list[float] | None = None,
+                 hold: str = "zoh"):
         self.u, self.y, self.dt = u, y, dt
+        self.hold = check_hold(hold)
         self.N = y.size
         den = np.asarray(base.den, dtype=float)
         for p in extra_poles or []:
@@ -207,19 +210,26 @@ class _Problem:
 
     def design(self, theta: np.ndarray):
         den, eff = self.unpack(theta)
-        v = self.u
-        if "deadzone" in eff:
-            w = eff["deadzone"]["width"]
-            v = np.sign(v) * np.maximum(np.abs(v) - w, 0.0)
-        if "saturation" in eff:
-            lv = eff["saturation"]["level"]
-            v = np.clip(v, -lv, lv)
+        # the static input path in signal-path order (deadzone before saturation)
+        fx = [CATALOGUE[k](**eff[k]) for k in ("deadzone", "saturation") if k in eff]
+        bps: list[float] = []
+        for i, e in enumerate(fx):
+            for b in e.breakpoints():
+                for prev in reversed(fx[:i]):
+                    b = prev.preimage(b)
+                bps.append(b)
+
+        def fmap(z: np.ndarray) -> np.ndarray:
+            for e in fx:
+                z = e.input_map(z)
+            return z
+
         tau = eff.get("delay", {}).get("tau", 0.0)
         lag = eff["lag"]["pole"] if "lag" in eff else None
         res = (eff["resonance"]["omega"], eff["resonance"]["zeta"]) if "resonance" in eff else None
         R = realize(den, lag, res)
-        Phi, Ga, Gb, d = discretize(R.A, R.B, self.dt, tau)
-        X = forced_states(Phi, Ga, Gb, d, v)
+        X, w, Phi = linear_response(R.A, R.B, self.u, self.dt, tau=tau, hold=self.hold,
+                                    input_map=fmap if fx else None, breakpoints=bps)
         Xb = X[:, R.base]
         cols = []
         n = self.n
@@ -227,12 +237,7 @@ class _Problem:
             if j < n:
                 cols.append(Xb[:, j])
             else:
-                if R.lag is not None:
-                    vd = X[:, R.lag]
-                else:
-                    dd = int(np.floor(tau / self.dt + 1e-12))
-                    s = dd if tau - dd * self.dt < 1e-12 * self.dt else dd + 1
-                    vd = np.r_[np.zeros(min(s, v.size)), v[: max(0, v.size - s)]]
+                vd = X[:, R.lag] if R.lag is not None else w
                 cols.append(vd - Xb @ R.a_asc)
         if R.res is not None:
             cols += [X[:, R.res][:, 0], X[:, R.res][:, 1]]
@@ -305,7 +310,8 @@ class _Problem:
             num = np.array([0.0])
         model = Model(num=num, den=den, effects=effects, label=label)
         model._check()
-        return FitResult(model, self.y - r, r, rss, k, _bic(rss, self.N, k), unc, nfev)
+        return FitResult(model, self.y - r, r, rss, k, _bic(rss, self.N, k), unc, nfev,
+                         hold=self.hold)
 
 
 def _inside(t: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -332,6 +338,7 @@ def fit(
     max_nfev: int = 120,
     label: str = "fit",
     alt_bases: list[Model] | None = None,
+    hold: str = "zoh",
 ) -> FitResult:
     """Output-error fit of ``base`` (denominator and numerator free) with effects ``kinds``.
 
@@ -350,16 +357,19 @@ def fit(
     extra_poles : real poles (rad/s, > 0) appended to the denominator (order-raising refit).
     alt_bases : other starting linear models of the same structure; the start with the lowest
         cost over all bases and effect starts is iterated.
+    hold : the input's inter-sample behaviour, ``"zoh"`` (default) or ``"foh"``; every
+        simulation of the fit is exact under it (:mod:`morbench.diagnosis.simulate`).
     """
     kinds = list(kinds)
+    hold = check_hold(hold)
     if "cubic_stiffness" in kinds:
-        return _fit_duffing(u, y, dt, base, kinds, starts or [{}], max_nfev, label)
+        return _fit_duffing(u, y, dt, base, kinds, starts or [{}], max_nfev, label, hold)
     if n_num is None:
         n_num = base.num.size + len(extra_poles or [])
     starts = starts or [{}]
     best = None
     for b in [base] + list(alt_bases or []):
-        prob = _Problem(u, y, dt, b, kinds, n_num, extra_poles)
+        prob = _Problem(u, y, dt, b, kinds, n_num, extra_poles, hold)
         lo, hi = prob.bounds()
         for st in starts:
             full = {k: dict(st.get(k, {})) for k in prob.kinds}
@@ -381,7 +391,8 @@ def fit(
     return out
 
 
-def _fit_duffing(u, y, dt, base: Model, kinds, starts, max_nfev, label) -> FitResult:
+def _fit_duffing(u, y, dt, base: Model, kinds, starts, max_nfev, label,
+                 hold: str = "zoh") -> FitResult:
     if base.order != 2 or np.trim_zeros(base.num, "f").size != 1:
         raise MorbenchError(
             "cubic_stiffness needs a second-order mechanical model b0/(s^2 + a1 s + a0); "
@@ -401,14 +412,14 @@ def _fit_duffing(u, y, dt, base: Model, kinds, starts, max_nfev, label) -> FitRe
         k3 = float(st.get("cubic_stiffness", {}).get("k3", 0.0))
         x0 = st.get("x0", (float(y[0]), float((y[1] - y[0]) / dt)))
         th = np.r_[math.log(a1), math.log(a0), b0, k3, x0[0], x0[1], [0.0] if with_off else []]
-        r = _duffing_res(th, u, y, dt, with_off)
+        r = _duffing_res(th, u, y, dt, with_off, hold)
         c = float(r @ r)
         if best is None or c < best[0]:
             best = (c, th)
-    sol = least_squares(_duffing_res, best[1], args=(u, y, dt, with_off), x_scale="jac",
+    sol = least_squares(_duffing_res, best[1], args=(u, y, dt, with_off, hold), x_scale="jac",
                         max_nfev=max_nfev, method="trf")
     th = sol.x
-    r = _duffing_res(th, u, y, dt, with_off)
+    r = _duffing_res(th, u, y, dt, with_off, hold)
     rss = float(r @ r)
     k = th.size
     s2 = rss / max(1, N - k)
@@ -428,11 +439,12 @@ def _fit_duffing(u, y, dt, base: Model, kinds, starts, max_nfev, label) -> FitRe
                   label=label)
     model._check()
     return FitResult(model, y - r, r, rss, k, _bic(rss, N, k), unc, int(sol.nfev),
-                     note=f"x0 = [{th[4]:.4g}, {th[5]:.4g}] (position, velocity)")
+                     note=f"x0 = [{th[4]:.4g}, {th[5]:.4g}] (position, velocity)", hold=hold)
 
 
-def _duffing_res(th, u, y, dt, with_off):
-    yh = duffing(math.exp(th[0]), math.exp(th[1]), th[2], th[3], u, dt, (th[4], th[5]))
+def _duffing_res(th, u, y, dt, with_off, hold="zoh"):
+    yh = duffing(math.exp(th[0]), math.exp(th[1]), th[2], th[3], u, dt, (th[4], th[5]),
+                 hold=hold)
     if with_off:
         yh = yh + th[6]
     r = y - yh
