@@ -10,12 +10,15 @@ from typing import Any
 
 from ..errors import MorbenchError
 from ..paths import check_output_path
-from .compare import compare
+from .compare import check_intersample, compare
 from .data import load_csv
 from .diagnose import add_warning, diagnose
 from .effects import CATALOGUE
 
 __all__ = ["register"]
+
+_HOLD_HELP = ("the input between samples: zoh (held, a digital command), foh (linear, a sampled "
+              "smooth signal) or auto (default: the better of the two, reported)")
 
 
 def _emit(obj: Any, as_json: bool, text: str) -> None:
@@ -47,9 +50,16 @@ def _ceiling_text(s: dict[str, Any]) -> str:
     return f"noise ceiling {bound}{_f(s['noise_ceiling_db'])} dB"
 
 
+def _hold_text(b: dict[str, Any] | None) -> str:
+    if not b:
+        return ""
+    sers = ", ".join(f"{h} {_f(v)} dB" for h, v in b["ser_db"].items())
+    return f"intersample {b['chosen']} ({b['requested']}; {sers})"
+
+
 def _compare_text(s: dict[str, Any]) -> str:
     lines = [f"SER {_f(s['ser_db'])} dB   fit {_f(s['fit_percent'])} %   {_ceiling_text(s)}   "
-             f"x0 {[f'{v:.4g}' for v in s['x0']]}"]
+             f"x0 {[f'{v:.4g}' for v in s['x0']]}   {_hold_text(s.get('intersample'))}"]
     for b in s["bands"]:
         lines.append(f"  band [{b['band'][0]:.4g}, {b['band'][1]:.4g}] rad/s  SER "
                      f"{_f(b['ser_db'])} dB{'  FAILING' if b['failing'] else ''}")
@@ -62,13 +72,15 @@ def _compare_text(s: dict[str, Any]) -> str:
 def _cmd_compare(args: argparse.Namespace) -> int:
     data = load_csv(args.data, dt=_dt(args.dt))
     bands = "octaves" if args.octaves else args.bands
-    res = compare(data, args.model, bands=bands, windows=args.windows, plot=args.plot)
+    res = compare(data, args.model, bands=bands, windows=args.windows, plot=args.plot,
+                  intersample=check_intersample(args.intersample))
     _emit(res.summary, args.json, _compare_text(res.summary))
     return 0
 
 
 def _cmd_diagnose(args: argparse.Namespace) -> int:
     data = None if args.data is None else load_csv(args.data, dt=_dt(args.dt))
+    intersample = check_intersample(args.intersample)
     if data is not None and args.model is None:
         raise MorbenchError("give --model with the data (JSON spec, file or CASE:published:NAME)")
     if data is None and args.dt is not None:
@@ -79,7 +91,8 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
     if args.plot is not None and Path(args.plot).exists() and not Path(args.plot).is_dir():
         raise MorbenchError(f"--plot {args.plot} is a file; give a folder for the figures")
     res = diagnose(data, args.model, add=args.add, bands=args.bands, windows=args.windows,
-                   save=args.save, plot=args.plot)
+                   save=args.save, plot=args.plot, intersample=intersample)
+    b = res.get("intersample")
     lines = ["baseline: " + _compare_text(res["baseline"]).splitlines()[0],
              f"linear refit: SER {_f(res['linear_refit']['same_order']['ser_db'])} dB"]
     for c in res["candidates"]:
@@ -87,6 +100,8 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
             lines.append(f"  {c['kind']:<16} BIC {c['bic']:.0f}  SER {_f(c['ser_db'])} dB  gain "
                          f"{_f(c['gain_db'])} dB  {'SIGNIFICANT' if c['significant'] else ''}")
     lines.append(res["verdict"])
+    if b and "best_model" in b:
+        lines.append(f"intersample: {b['chosen']} ({b['basis']})")
     if "after" in res:
         lines.append("after: " + _compare_text(res["after"]).splitlines()[0])
         if "saved" in res:
@@ -113,6 +128,7 @@ def register(sub: Any) -> None:
                    help="split the record into N equal time windows and report the SER of each "
                         "(default 4; at most N_samples/8)")
     c.add_argument("--plot", default=None, metavar="DIR", help="write the figures into DIR")
+    c.add_argument("--intersample", default="auto", metavar="zoh|foh|auto", help=_HOLD_HELP)
     c.add_argument("--json", action="store_true",
                    help="print the full result as JSON (bands, windows, whiteness, noise ceiling)")
     c.set_defaults(func=_cmd_compare)
@@ -133,6 +149,7 @@ def register(sub: Any) -> None:
     d.add_argument("--save", default=None, metavar="OUT.json", help="write the model after --add")
     d.add_argument("--force", action="store_true", help="let --save replace an existing file")
     d.add_argument("--plot", default=None, metavar="DIR", help="write compare figures into DIR")
+    d.add_argument("--intersample", default="auto", metavar="zoh|foh|auto", help=_HOLD_HELP)
     d.add_argument("--json", action="store_true",
                    help="print the full result as JSON (candidates, refits, before/after table)")
     d.set_defaults(func=_cmd_diagnose)

@@ -37,6 +37,44 @@ CEILING_DEFINITION = (
     "correction leaves unexplained; the SER any model can reach without fitting noise"
 )
 X0_METHOD = "least squares on the free response (all initial states free)"
+INTERSAMPLE = ("auto", "zoh", "foh")
+INTERSAMPLE_RULE = (
+    "auto: the model is simulated exactly under both holds (zoh: input held between samples; "
+    "foh: linear between samples), each with its least-squares initial state, and the hold with "
+    "the higher output-error likelihood (lower residual sum of squares; both have the same "
+    "number of parameters) is used"
+)
+
+
+def check_intersample(value: str | None) -> str:
+    """``auto`` (also for None), ``zoh`` or ``foh``; anything else: one clear error."""
+    v = "auto" if value is None else str(value).strip().lower()
+    if v not in INTERSAMPLE:
+        raise MorbenchError(
+            f"--intersample '{value}': choose zoh (input held between samples), foh (linear "
+            "between samples) or auto (the better of the two on the model)")
+    return v
+
+
+def choose_hold(model: Model, u: np.ndarray, y: np.ndarray, dt: float,
+                intersample: str = "auto") -> tuple[str, dict[str, Any], dict[str, Any]]:
+    """The hold to use, the simulations by hold {hold: (yhat, x0)} and the JSON block.
+
+    ``intersample`` ``zoh``/``foh`` is taken as given (the other hold is still simulated and its
+    SER reported); ``auto`` picks by :data:`INTERSAMPLE_RULE`.
+    """
+    req = check_intersample(intersample)
+    sims: dict[str, Any] = {}
+    ser: dict[str, float] = {}
+    for h in (("zoh", "foh") if req == "auto" else (req,)):
+        yhat, x0 = _estimate_x0(model, u, y, dt, h)
+        sims[h] = (yhat, x0)
+        ser[h] = safe_ser_db(y, y - yhat) if np.all(np.isfinite(yhat)) else -math.inf
+    chosen = req if req != "auto" else max(ser, key=lambda h: ser[h])
+    block = {"requested": req, "chosen": chosen, "ser_db": ser,
+             "basis": "given" if req != "auto" else "model as given",
+             "rule": INTERSAMPLE_RULE if req == "auto" else "as given (--intersample)"}
+    return chosen, sims, block
 
 
 @dataclass
@@ -49,6 +87,7 @@ class CompareResult:
     residual: np.ndarray
     summary: dict[str, Any]
     spectra: dict[str, np.ndarray] = field(default_factory=dict)
+    hold: str = "zoh"
 
     def to_dict(self) -> dict[str, Any]:
         return self.summary
@@ -137,19 +176,19 @@ def parse_bands(text: str | None, u: np.ndarray, dt: float) -> list[tuple[float,
     return out
 
 
-def _estimate_x0(model: Model, u: np.ndarray, y: np.ndarray, dt: float):
+def _estimate_x0(model: Model, u: np.ndarray, y: np.ndarray, dt: float, hold: str = "zoh"):
     """Forced + free response with x0 by least squares; returns yhat (N x p) and x0."""
     if model.siso and model.effect("cubic_stiffness") is not None:
         y1 = y[:, 0]
         x0g = np.array([y1[0], (y1[1] - y1[0]) / dt])
 
         def res(x):
-            r = y1 - model.simulate_duffing(u[:, 0], dt, (x[0], x[1]))
+            r = y1 - model.simulate_duffing(u[:, 0], dt, (x[0], x[1]), hold=hold)
             return np.where(np.isfinite(r), r, 1e6)
 
         sol = least_squares(res, x0g, x_scale="jac", max_nfev=60)
-        return model.simulate_duffing(u[:, 0], dt, tuple(sol.x))[:, None], sol.x
-    yf, Ob = model.simulate(u, dt)
+        return model.simulate_duffing(u[:, 0], dt, tuple(sol.x), hold=hold)[:, None], sol.x
+    yf, Ob = model.simulate(u, dt, hold)
     if Ob.shape[1] == 0:
         return yf, np.zeros(0)
     x0 = lsq(Ob, (y - yf).reshape(-1, order="C") if y.shape[1] > 1 else y[:, 0] - yf[:, 0])
@@ -428,6 +467,7 @@ def compare(
     windows: int = 4,
     plot: str | Path | None = None,
     lags: int = 25,
+    intersample: str = "auto",
 ) -> CompareResult:
     """Simulate ``model`` with the measured input and say where it fails.
 
@@ -440,6 +480,10 @@ def compare(
         range of the input.
     windows : number of equal time windows for the per-window SER.
     plot : folder to write the figures into (created); nothing is written when None.
+    intersample : the input's inter-sample behaviour (as MATLAB iddata's ``InterSample``):
+        ``"zoh"`` (held between samples), ``"foh"`` (linear between samples) or ``"auto"``
+        (default: the better of the two on this model, :data:`INTERSAMPLE_RULE`).  The summary's
+        ``intersample`` block gives the choice and the SER under both holds.
 
     Returns
     -------
@@ -462,7 +506,8 @@ def compare(
     else:
         blist = [(float(a), float(b)) for a, b in bands]
     with single_threaded_blas():
-        yhat, x0 = _estimate_x0(model, u, y, dt)
+        hold, sims, hold_block = choose_hold(model, u, y, dt, intersample)
+    yhat, x0 = sims[hold]
     e = y - yhat
     if not np.all(np.isfinite(yhat)):
         raise MorbenchError("the model's simulated output is not finite (unstable model?); "
@@ -498,12 +543,13 @@ def compare(
         "independence": independence(e[:, 0], u[:, 0], lags),
         "x0": [float(v) for v in np.atleast_1d(x0)],
         "x0_method": X0_METHOD,
+        "intersample": hold_block,
     }
     if y.shape[1] > 1:
         summary["outputs"] = [
             {"name": data.output_names[j], "ser_db": safe_ser_db(y[:, j], e[:, j]),
              "fit_percent": fit_percent(y[:, j], yhat[:, j])} for j in range(y.shape[1])]
-    res = CompareResult(data, model, yhat, e, summary, spectra)
+    res = CompareResult(data, model, yhat, e, summary, spectra, hold)
     if plot is not None:
         from .plots import compare_figures
 

@@ -29,6 +29,7 @@ from ._threads import single_threaded_blas
 from .compare import (
     CompareResult,
     _welch_n,
+    check_intersample,
     check_output_varies,
     compare,
     excited_range,
@@ -102,8 +103,10 @@ def _fmt(v: float) -> str:
 class _Evidence:
     """What the linear refit's residual says about each effect (sentences and starting values)."""
 
-    def __init__(self, u, y, dt, given: Model, refit: FitResult, compare_given: CompareResult):
+    def __init__(self, u, y, dt, given: Model, refit: FitResult, compare_given: CompareResult,
+                 hold: str = "zoh"):
         self.u, self.y, self.dt = u, y, dt
+        self.hold = hold
         self.N = y.size
         self.refit = refit
         self.e = refit.residual
@@ -128,7 +131,7 @@ class _Evidence:
         self.lin = lin
 
     def filt(self, s: np.ndarray) -> np.ndarray:
-        return self.lin.simulate(s, self.dt)[0][:, 0]
+        return self.lin.simulate(s, self.dt, self.hold)[0][:, 0]
 
     def corr(self, z: np.ndarray) -> tuple[float, float]:
         z = z - z.mean()
@@ -310,6 +313,7 @@ def diagnose(
     save: str | Path | None = None,
     plot: str | Path | None = None,
     max_nfev: int = 120,
+    intersample: str = "auto",
 ) -> Diagnosis:
     """Compare, refit, try every catalogue effect, rank them; with ``add``, refit with them.
 
@@ -322,6 +326,12 @@ def diagnose(
     bands : bands for every per-band table (default: octaves over the excited range).
     save : write the spec of the model after ``add`` to this JSON file.
     plot : folder for the compare figures of the baseline (and the model after ``add``).
+    intersample : ``"zoh"``, ``"foh"`` or ``"auto"`` (default).  With ``auto`` the hold is first
+        chosen on the model as given (:func:`compare`); then the best model found (lowest BIC)
+        is refitted under the other hold, and when that fits better (lower residual, the same
+        parameters) the whole diagnosis is run again under it: a model missing a delay cannot
+        tell the holds apart (ZOH looks like FOH delayed by half a sample), its best repair can.
+        ``out["intersample"]`` says what was chosen and why, with the SERs under both holds.
     """
     if data is None:
         if model is not None:
@@ -349,95 +359,148 @@ def diagnose(
             raise MorbenchError(f"the model already has effect '{k}'; add another kind")
     if save is not None and not adds:
         raise MorbenchError("--save writes the model after --add; give at least one --add")
+    req = check_intersample(intersample)
+    args = (data, given, u, y, dt, blist, kinds, adds, windows, save, plot, max_nfev)
+    with single_threaded_blas():
+        out = _diagnose_under(req if req != "auto" else None, *args)
+        block = dict(out["baseline"]["intersample"])
+        if req == "auto":
+            hold = block["chosen"]
+            other = "foh" if hold == "zoh" else "zoh"
+            best = _best_fit(out)
+            alt = _refit_under(best, u, y, dt, other, max_nfev)
+            block["best_model"] = {"kind": best.label, hold: ser_db(y, best.residual),
+                                   other: ser_db(y, alt.residual)}
+            if alt.rss < best.rss:
+                out = _diagnose_under(other, *args)
+                block["chosen"] = other
+                block["basis"] = (f"best model ({best.label}): it fits better under {other} "
+                                  f"than under {hold}, which the model as given preferred")
+            else:
+                block["basis"] = f"model as given, confirmed by the best model ({best.label})"
+        out["intersample"] = block
+        out["baseline"]["intersample"] = block
+    return out
+
+
+def _best_fit(out: Diagnosis) -> FitResult:
+    """The fit with the lowest BIC among the linear refits and the candidates."""
+    fits = [f for k, f in out.fits.items() if k != "after"]
+    return min(fits, key=lambda f: f.bic)
+
+
+def _refit_under(best: FitResult, u, y, dt, hold: str, max_nfev: int) -> FitResult:
+    """``best`` refitted under another hold (delay started from tau and tau -/+ dt/2)."""
+    m = best.model
+    if m.effect("cubic_stiffness") is not None:
+        st = [{"cubic_stiffness": dict(m.effect("cubic_stiffness").params),
+               "x0": (float(y[0]), float((y[1] - y[0]) / dt))}]
+        return fit(u, y, dt, m.with_effects([]), m.kinds, starts=st, max_nfev=max_nfev,
+                   label=best.label, hold=hold)
+    st = _existing_starts(m)
+    starts = [st]
+    if "delay" in st:
+        tau = st["delay"]["tau"]
+        shift = dt / 2 if hold == "foh" else -dt / 2
+        starts.append(_merge(st, {"delay": {"tau": max(0.0, tau + shift)}}))
+    return fit(u, y, dt, m.with_effects(m.effects), m.kinds, starts=starts, max_nfev=max_nfev,
+               label=best.label, hold=hold)
+
+
+def _diagnose_under(hold: str | None, data, given, u, y, dt, blist, kinds, adds, windows, save,
+                    plot, max_nfev) -> Diagnosis:
+    """One diagnosis with the hold fixed (None: chosen on the model as given)."""
     out = Diagnosis()
     out.fits, out.compares = {}, {}
-    with single_threaded_blas():
-        base_cmp = compare(data, given, bands=blist, windows=windows,
-                           plot=None if plot is None else Path(plot) / "baseline")
-        out.compares["baseline"] = base_cmp
-        out["data"] = {"source": data.source, "n_samples": data.n, "dt": dt}
-        out["baseline"] = base_cmp.summary
-        ex_kinds = given.kinds
-        ex_starts = _existing_starts(given)
-        refit = fit(u, y, dt, given, ex_kinds, starts=[ex_starts], max_nfev=max_nfev,
-                    label="linear refit")
-        w_lo, w_hi = excited_range(u, dt)
-        up = None
-        if "cubic_stiffness" not in ex_kinds:
-            for p in (w_hi, math.sqrt(w_lo * w_hi), 3 * w_hi):
-                r = fit(u, y, dt, given, ex_kinds, starts=[ex_starts], extra_poles=[p],
-                        max_nfev=max_nfev, label="linear refit, one order higher")
-                if up is None or r.bic < up.bic:
-                    up = r
-        out.fits["linear_refit"] = refit
-        ref_ser = ser_db(y, refit.residual)
-        out["linear_refit"] = {
-            "same_order": _fit_summary(refit, y, dt, blist, None),
-            "order_plus_one": None if up is None else _fit_summary(up, y, dt, blist, ref_ser),
-            "x0_method": "free initial state (least squares on the free response) in every fit",
-        }
-        if up is not None:
-            out.fits["order_plus_one"] = up
-        ev = _Evidence(u, y, dt, given, refit, base_cmp)
-        best_lin_bic = min(refit.bic, up.bic if up is not None else math.inf)
-        cands = []
-        for kind in kinds:
-            if kind in ex_kinds:
-                continue
-            why = _applicable(kind, given)
-            if why is not None:
-                cands.append({"kind": kind, "applicable": False, "reason": why})
-                continue
-            text, starts = getattr(ev, kind)()
-            starts = [_merge(ex_starts, s) for s in starts]
-            if kind == "cubic_stiffness":
-                starts = [{**s, "x0": (float(y[0]), float((y[1] - y[0]) / dt))} for s in starts]
-            res = fit(u, y, dt, refit.model.with_effects(given.effects), ex_kinds + [kind],
-                      starts=starts, max_nfev=max_nfev, label=f"+{kind}", alt_bases=[given])
-            eff = res.model.effect(kind)
-            params = {k: v for k, v in eff.params.items()
-                      if not (kind == "offset" and k == "input")}
-            if kind == "offset":
-                g0 = complex(res.model.with_effects([]).linear_system()(0j))
-                if abs(g0) > 1e-12 and math.isfinite(abs(g0)):
-                    params["input_equivalent"] = float(params["output"] / g0.real) \
-                        if abs(g0.imag) < 1e-9 else None
-            if kind == "lag":
-                params["time_constant"] = 1.0 / params["pole"]
-            if kind == "offset":  # the residual of the given model hides a bias its free
-                # initial state absorbed; the fitted bias and its standard error do not
-                sd = res.uncertainty.get("offset.output")
-                if (text.startswith("no constant offset") and sd and math.isfinite(sd)
-                        and sd > 0 and abs(params["output"]) > 3 * sd):
-                    text = (f"constant output offset of {_fmt(params['output'])} "
-                            f"+/- {_fmt(sd)} once fitted with a free initial state "
-                            f"(t = {params['output'] / sd:.0f}); the given model's residual "
-                            f"hides it ({text})")
-            summ = _fit_summary(res, y, dt, blist, ref_ser)
-            cands.append({
-                "kind": kind,
-                "applicable": True,
-                "params": params,
-                "uncertainty": {k.split(".", 1)[1]: v for k, v in res.uncertainty.items()
-                                if k.startswith(kind + ".")},
-                "ser_db": summ["ser_db"],
-                "gain_db": summ["gain_db"],
-                "bands": summ["bands"],
-                "bic": res.bic,
-                "delta_bic": refit.bic - res.bic,
-                "significant": bool(refit.bic - res.bic >= SIGNIFICANT_DBIC
-                                    and res.bic < best_lin_bic),
-                "evidence": text,
-                "spec": summ["spec"],
-            })
-            out.fits[kind] = res
-        ok = sorted((c for c in cands if c["applicable"]), key=lambda c: c["bic"])
-        out["criterion"] = "BIC = N ln(RSS/N) + k ln N (output error, k = all estimated numbers)"
-        out["significance_rule"] = SIGNIFICANCE_RULE
-        out["candidates"] = ok + [c for c in cands if not c["applicable"]]
-        out["verdict"] = _verdict(ok, refit, up, ref_ser, base_cmp, y)
-        if adds:
-            _do_add(out, data, given, refit, ev, adds, blist, windows, save, plot, max_nfev)
+    base_cmp = compare(data, given, bands=blist, windows=windows,
+                       plot=None if plot is None else Path(plot) / "baseline",
+                       intersample=hold or "auto")
+    hold = base_cmp.hold
+    out.compares["baseline"] = base_cmp
+    out["data"] = {"source": data.source, "n_samples": data.n, "dt": dt}
+    out["baseline"] = base_cmp.summary
+    ex_kinds = given.kinds
+    ex_starts = _existing_starts(given)
+    refit = fit(u, y, dt, given, ex_kinds, starts=[ex_starts], max_nfev=max_nfev,
+                label="linear refit", hold=hold)
+    w_lo, w_hi = excited_range(u, dt)
+    up = None
+    if "cubic_stiffness" not in ex_kinds:
+        for p in (w_hi, math.sqrt(w_lo * w_hi), 3 * w_hi):
+            r = fit(u, y, dt, given, ex_kinds, starts=[ex_starts], extra_poles=[p],
+                    max_nfev=max_nfev, label="linear refit, one order higher", hold=hold)
+            if up is None or r.bic < up.bic:
+                up = r
+    out.fits["linear_refit"] = refit
+    ref_ser = ser_db(y, refit.residual)
+    out["linear_refit"] = {
+        "same_order": _fit_summary(refit, y, dt, blist, None),
+        "order_plus_one": None if up is None else _fit_summary(up, y, dt, blist, ref_ser),
+        "x0_method": "free initial state (least squares on the free response) in every fit",
+    }
+    if up is not None:
+        out.fits["order_plus_one"] = up
+    ev = _Evidence(u, y, dt, given, refit, base_cmp, hold)
+    best_lin_bic = min(refit.bic, up.bic if up is not None else math.inf)
+    cands = []
+    for kind in kinds:
+        if kind in ex_kinds:
+            continue
+        why = _applicable(kind, given)
+        if why is not None:
+            cands.append({"kind": kind, "applicable": False, "reason": why})
+            continue
+        text, starts = getattr(ev, kind)()
+        starts = [_merge(ex_starts, s) for s in starts]
+        if kind == "cubic_stiffness":
+            starts = [{**s, "x0": (float(y[0]), float((y[1] - y[0]) / dt))} for s in starts]
+        res = fit(u, y, dt, refit.model.with_effects(given.effects), ex_kinds + [kind],
+                  starts=starts, max_nfev=max_nfev, label=f"+{kind}", alt_bases=[given],
+                  hold=hold)
+        eff = res.model.effect(kind)
+        params = {k: v for k, v in eff.params.items()
+                  if not (kind == "offset" and k == "input")}
+        if kind == "offset":
+            g0 = complex(res.model.with_effects([]).linear_system()(0j))
+            if abs(g0) > 1e-12 and math.isfinite(abs(g0)):
+                params["input_equivalent"] = float(params["output"] / g0.real) \
+                    if abs(g0.imag) < 1e-9 else None
+        if kind == "lag":
+            params["time_constant"] = 1.0 / params["pole"]
+        if kind == "offset":  # the residual of the given model hides a bias its free
+            # initial state absorbed; the fitted bias and its standard error do not
+            sd = res.uncertainty.get("offset.output")
+            if (text.startswith("no constant offset") and sd and math.isfinite(sd)
+                    and sd > 0 and abs(params["output"]) > 3 * sd):
+                text = (f"constant output offset of {_fmt(params['output'])} "
+                        f"+/- {_fmt(sd)} once fitted with a free initial state "
+                        f"(t = {params['output'] / sd:.0f}); the given model's residual "
+                        f"hides it ({text})")
+        summ = _fit_summary(res, y, dt, blist, ref_ser)
+        cands.append({
+            "kind": kind,
+            "applicable": True,
+            "params": params,
+            "uncertainty": {k.split(".", 1)[1]: v for k, v in res.uncertainty.items()
+                            if k.startswith(kind + ".")},
+            "ser_db": summ["ser_db"],
+            "gain_db": summ["gain_db"],
+            "bands": summ["bands"],
+            "bic": res.bic,
+            "delta_bic": refit.bic - res.bic,
+            "significant": bool(refit.bic - res.bic >= SIGNIFICANT_DBIC
+                                and res.bic < best_lin_bic),
+            "evidence": text,
+            "spec": summ["spec"],
+        })
+        out.fits[kind] = res
+    ok = sorted((c for c in cands if c["applicable"]), key=lambda c: c["bic"])
+    out["criterion"] = "BIC = N ln(RSS/N) + k ln N (output error, k = all estimated numbers)"
+    out["significance_rule"] = SIGNIFICANCE_RULE
+    out["candidates"] = ok + [c for c in cands if not c["applicable"]]
+    out["verdict"] = _verdict(ok, refit, up, ref_ser, base_cmp, y)
+    if adds:
+        _do_add(out, data, given, refit, ev, adds, blist, windows, save, plot, max_nfev, hold)
     return out
 
 
@@ -517,7 +580,8 @@ def _verdict(ok, refit, up, ref_ser, base_cmp, y=None) -> str:
     return txt + "."
 
 
-def _do_add(out, data, given, refit, ev, adds, blist, windows, save, plot, max_nfev) -> None:
+def _do_add(out, data, given, refit, ev, adds, blist, windows, save, plot, max_nfev,
+            hold: str = "zoh") -> None:
     u, y = data.siso()
     dt = data.dt
     kinds = given.kinds + [k for k, _ in adds]
@@ -546,9 +610,9 @@ def _do_add(out, data, given, refit, ev, adds, blist, windows, save, plot, max_n
         if k in out.fits:
             bases.insert(0, out.fits[k].model.with_effects(given.effects))
     res = fit(u, y, dt, bases[0], kinds, starts=st_list, max_nfev=max_nfev * 2, label="after",
-              alt_bases=bases[1:])
+              alt_bases=bases[1:], hold=hold)
     after = compare(data, res.model, bands=blist, windows=windows,
-                    plot=None if plot is None else Path(plot) / "after")
+                    plot=None if plot is None else Path(plot) / "after", intersample=hold)
     out.fits["after"] = res
     out.compares["after"] = after
     out["added"] = [k for k, _ in adds]
