@@ -38,12 +38,47 @@ CEILING_DEFINITION = (
 )
 X0_METHOD = "least squares on the free response (all initial states free)"
 INTERSAMPLE = ("auto", "zoh", "foh")
+HOLD_TIE = 10.0  # |N ln(RSS_zoh / RSS_foh)| below this: the data cannot tell the holds apart
 INTERSAMPLE_RULE = (
     "auto: the model is simulated exactly under both holds (zoh: input held between samples; "
-    "foh: linear between samples), each with its least-squares initial state, and the hold with "
-    "the higher output-error likelihood (lower residual sum of squares; both have the same "
-    "number of parameters) is used"
+    "foh: linear between samples), each with its least-squares initial state; the hold with "
+    "the higher output-error likelihood is used when N |ln(RSS_zoh/RSS_foh)| >= 10 (both have "
+    "the same parameters). Closer than that the data cannot tell them apart (an input with "
+    "little power near Nyquist: the holds then differ by a half-sample delay only) and the "
+    "input decides: held (zoh) when more than 20 % of its samples repeat the previous one, "
+    "smooth (foh) when less than 1 % of its power lies above half the Nyquist frequency, "
+    "otherwise the likelihood"
 )
+
+
+def input_character(u: np.ndarray) -> str | None:
+    """``"zoh"`` for a staircase input, ``"foh"`` for a sampled smooth one, else None."""
+    u = np.asarray(u, dtype=float).reshape(u.shape[0], -1)
+    if float(np.mean(np.all(u[1:] == u[:-1], axis=1))) > 0.2:
+        return "zoh"
+    P = np.sum(np.abs(np.fft.rfft(u - u.mean(axis=0), axis=0)) ** 2, axis=1)
+    tot = float(P[1:].sum())
+    if tot > 0 and float(P[P.size // 2:].sum()) < 0.01 * tot:
+        return "foh"
+    return None
+
+
+def pick_hold(rss: dict[str, float], N: int, u: np.ndarray) -> tuple[str, str]:
+    """(hold, reason) by :data:`INTERSAMPLE_RULE` from the residual sums of squares."""
+    rz, rf = rss["zoh"], rss["foh"]
+    if not (math.isfinite(rz) and math.isfinite(rf)) or min(rz, rf) <= 0:
+        h = "zoh" if rz <= rf else "foh"
+        return h, "likelihood"
+    lr = N * math.log(rz / rf)  # > 0: foh fits better
+    if abs(lr) >= HOLD_TIE:
+        return ("foh" if lr > 0 else "zoh"), f"likelihood (N ln(RSS_zoh/RSS_foh) = {lr:.1f})"
+    ch = input_character(u)
+    if ch is not None:
+        what = "a staircase (held samples)" if ch == "zoh" else "smooth (little power near " \
+            "Nyquist)"
+        return ch, (f"the holds fit alike (N ln(RSS_zoh/RSS_foh) = {lr:.1f}); the input is "
+                    f"{what}")
+    return ("foh" if lr > 0 else "zoh"), f"likelihood, weak (N ln(RSS_zoh/RSS_foh) = {lr:.1f})"
 
 
 def check_intersample(value: str | None) -> str:
@@ -66,14 +101,20 @@ def choose_hold(model: Model, u: np.ndarray, y: np.ndarray, dt: float,
     req = check_intersample(intersample)
     sims: dict[str, Any] = {}
     ser: dict[str, float] = {}
+    rss: dict[str, float] = {}
     for h in (("zoh", "foh") if req == "auto" else (req,)):
         yhat, x0 = _estimate_x0(model, u, y, dt, h)
         sims[h] = (yhat, x0)
-        ser[h] = safe_ser_db(y, y - yhat) if np.all(np.isfinite(yhat)) else -math.inf
-    chosen = req if req != "auto" else max(ser, key=lambda h: ser[h])
+        ok = bool(np.all(np.isfinite(yhat)))
+        ser[h] = safe_ser_db(y, y - yhat) if ok else -math.inf
+        rss[h] = float(np.sum((y - yhat) ** 2)) if ok else math.inf
+    if req == "auto":
+        chosen, why = pick_hold(rss, y.shape[0], u)
+    else:
+        chosen, why = req, "as given (--intersample)"
     block = {"requested": req, "chosen": chosen, "ser_db": ser,
-             "basis": "given" if req != "auto" else "model as given",
-             "rule": INTERSAMPLE_RULE if req == "auto" else "as given (--intersample)"}
+             "basis": "model as given" if req == "auto" else "given",
+             "reason": why, "rule": INTERSAMPLE_RULE if req == "auto" else None}
     return chosen, sims, block
 
 

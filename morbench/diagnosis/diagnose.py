@@ -34,6 +34,7 @@ from .compare import (
     compare,
     excited_range,
     parse_bands,
+    pick_hold,
 )
 from .data import Data, load_csv
 from .effects import CATALOGUE, parse_add
@@ -369,15 +370,17 @@ def diagnose(
             other = "foh" if hold == "zoh" else "zoh"
             best = _best_fit(out)
             alt = _refit_under(best, u, y, dt, other, max_nfev)
-            block["best_model"] = {"kind": best.label, hold: ser_db(y, best.residual),
+            label = best.model.label
+            block["best_model"] = {"kind": label, hold: ser_db(y, best.residual),
                                    other: ser_db(y, alt.residual)}
-            if alt.rss < best.rss:
+            pick, why = pick_hold({hold: best.rss, other: alt.rss}, y.size, data.u)
+            block["reason"] = f"best model ({label}): {why}"
+            if pick != hold:
                 out = _diagnose_under(other, *args)
                 block["chosen"] = other
-                block["basis"] = (f"best model ({best.label}): it fits better under {other} "
-                                  f"than under {hold}, which the model as given preferred")
+                block["basis"] = f"best model ({label}), not the model as given ({hold})"
             else:
-                block["basis"] = f"model as given, confirmed by the best model ({best.label})"
+                block["basis"] = f"model as given, confirmed by the best model ({label})"
         out["intersample"] = block
         out["baseline"]["intersample"] = block
     return out
@@ -396,7 +399,7 @@ def _refit_under(best: FitResult, u, y, dt, hold: str, max_nfev: int) -> FitResu
         st = [{"cubic_stiffness": dict(m.effect("cubic_stiffness").params),
                "x0": (float(y[0]), float((y[1] - y[0]) / dt))}]
         return fit(u, y, dt, m.with_effects([]), m.kinds, starts=st, max_nfev=max_nfev,
-                   label=best.label, hold=hold)
+                   label=best.model.label, hold=hold)
     st = _existing_starts(m)
     starts = [st]
     if "delay" in st:
@@ -404,7 +407,7 @@ def _refit_under(best: FitResult, u, y, dt, hold: str, max_nfev: int) -> FitResu
         shift = dt / 2 if hold == "foh" else -dt / 2
         starts.append(_merge(st, {"delay": {"tau": max(0.0, tau + shift)}}))
     return fit(u, y, dt, m.with_effects(m.effects), m.kinds, starts=starts, max_nfev=max_nfev,
-               label=best.label, hold=hold)
+               label=best.model.label, hold=hold)
 
 
 def _diagnose_under(hold: str | None, data, given, u, y, dt, blist, kinds, adds, windows, save,
