@@ -1,0 +1,163 @@
+"""Exact simulation of every effect under both holds, against scipy.integrate.solve_ivp.
+
+The reference is built independently of morbench's realization: python-control's state space of
+the model's transfer function (lag in series, resonance in parallel), the input reconstructed
+between samples by the hold (ZOH: held; FOH: ``numpy.interp``), the static input map and the
+delay applied to that continuous signal, and ``solve_ivp`` (DOP853, rtol 1e-10) run sample
+interval by sample interval (split at the delay's fraction).  Tolerance: 1e-6 of the output's
+peak, at 50, 8 and 5 samples per period of the model's fastest mode.
+"""
+
+import math
+
+import control as ct
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from morbench.diagnosis import model_from_spec
+
+BASE = {"num": [1.0, 4.0], "den": [1.0, 0.8, 4.0]}
+MECH = {"num": [4.0], "den": [1.0, 0.8, 4.0]}
+EFFECTS = {
+    "none": [],
+    "delay": [{"kind": "delay", "params": {"tau": 0.37}}],
+    "lag": [{"kind": "lag", "params": {"pole": 3.0}}],
+    "resonance": [{"kind": "resonance", "params": {"omega": 6.0, "zeta": 0.05, "r1": 0.8,
+                                                   "r0": 2.0}}],
+    "offset": [{"kind": "offset", "params": {"output": 0.3, "input": -0.2}}],
+    "saturation": [{"kind": "saturation", "params": {"level": 0.9}}],
+    "deadzone": [{"kind": "deadzone", "params": {"width": 0.4}}],
+    "cubic_stiffness": [{"kind": "cubic_stiffness", "params": {"k3": 2.0}}],
+    "lag+delay+saturation": [{"kind": "saturation", "params": {"level": 0.9}},
+                             {"kind": "delay", "params": {"tau": 0.21}},
+                             {"kind": "lag", "params": {"pole": 3.0}}],
+    "cubic+deadzone+offset": [{"kind": "cubic_stiffness", "params": {"k3": 2.0}},
+                              {"kind": "deadzone", "params": {"width": 0.3}},
+                              {"kind": "offset", "params": {"output": 0.1, "input": 0.1}}],
+}
+
+
+def _linear_reference_system(spec):
+    p = {e["kind"]: e["params"] for e in spec.get("effects", [])}
+    G = ct.tf(spec["num"], spec["den"])
+    if "resonance" in p:
+        r = p["resonance"]
+        G = G + ct.tf([r["r1"], r["r0"]], [1.0, 2 * r["zeta"] * r["omega"], r["omega"] ** 2])
+    if "lag" in p:
+        G = G * ct.tf([p["lag"]["pole"]], [1.0, p["lag"]["pole"]])
+    return ct.ss(G), p
+
+
+def _input_map(p):
+    def f(v):
+        if "offset" in p:
+            v = v + p["offset"]["input"]
+        if "deadzone" in p:
+            w = p["deadzone"]["width"]
+            v = math.copysign(max(abs(v) - w, 0.0), v)
+        if "saturation" in p:
+            lv = p["saturation"]["level"]
+            v = min(max(v, -lv), lv)
+        return v
+    return f
+
+
+def _reference(spec, u, dt, hold):
+    kinds = [e["kind"] for e in spec.get("effects", [])]
+    if "cubic_stiffness" in kinds:
+        p = {e["kind"]: e["params"] for e in spec["effects"]}
+        a1, a0 = spec["den"][1], spec["den"][2]
+        b0, k3 = spec["num"][-1], p["cubic_stiffness"]["k3"]
+        A = np.array([[0.0, 1.0], [-a0, -a1]])
+
+        def rhs_state(x, v):
+            return np.array([x[1], -a1 * x[1] - a0 * x[0] - k3 * x[0] ** 3 + b0 * v])
+        C, D = np.array([1.0, 0.0]), 0.0
+        n = 2
+    else:
+        S, p = _linear_reference_system(spec)
+        A, B = np.asarray(S.A), np.asarray(S.B)[:, 0]
+        C, D = np.asarray(S.C)[0], float(np.asarray(S.D)[0, 0])
+        n = A.shape[0]
+
+        def rhs_state(x, v):
+            return A @ x + B * v
+    f = _input_map(p)
+    tau = p.get("delay", {}).get("tau", 0.0)
+    N = u.size
+
+    def u_at(t):
+        s = t - tau
+        if hold == "foh":
+            return float(np.interp(s / dt, np.arange(-1, N), np.r_[0.0, u], left=0.0))
+        k = math.floor(s / dt + 1e-9)
+        return float(u[k]) if k >= 0 else 0.0
+
+    frac = (tau / dt) % 1.0
+    x = np.zeros(n)
+    ys = [C @ x + D * f(u_at(0.0))]
+    for k in range(N - 1):
+        cuts = [k * dt] + ([(k + frac) * dt] if frac > 1e-9 else []) + [(k + 1) * dt]
+        for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+            if hold == "zoh":
+                vm = f(u_at(0.5 * (a + b)))
+                fun = (lambda vm: lambda t, x: rhs_state(x, vm))(vm)
+            else:
+                def fun(t, x):
+                    return rhs_state(x, f(u_at(t)))
+            x = solve_ivp(fun, (a, b), x, method="DOP853", rtol=1e-10, atol=1e-13).y[:, -1]
+        ys.append(C @ x + D * f(u_at((k + 1) * dt)))
+    y = np.array(ys)
+    return y + p.get("offset", {}).get("output", 0.0)
+
+
+def _fastest(spec):
+    kinds = [e["kind"] for e in spec.get("effects", [])]
+    if "cubic_stiffness" in kinds:
+        return math.sqrt(spec["den"][2] + 3 * 2.0 * 1.0)  # linearized at |y| ~ 1
+    S, _ = _linear_reference_system(spec)
+    return float(np.max(np.abs(np.linalg.eigvals(np.asarray(S.A)))))
+
+
+def _simulate(spec, u, dt, hold):
+    m = model_from_spec(spec)
+    if m.effect("cubic_stiffness") is not None:
+        return m.simulate_duffing(u, dt, (0.0, 0.0), hold=hold)
+    return m.simulate(u, dt, hold)[0][:, 0]
+
+
+@pytest.mark.parametrize("spp", [50, 8, 5])
+@pytest.mark.parametrize("hold", ["zoh", "foh"])
+@pytest.mark.parametrize("name", list(EFFECTS))
+def test_exact_simulation_matches_solve_ivp(name, hold, spp):
+    base = MECH if "cubic" in name else BASE
+    spec = {**base, "effects": EFFECTS[name]}
+    dt = 2 * math.pi / _fastest(spec) / spp
+    rng = np.random.default_rng(7)
+    N = 70
+    u = 1.3 * rng.standard_normal(N)
+    y_ref = _reference(spec, u, dt, hold)
+    y = _simulate(spec, u, dt, hold)
+    err = float(np.max(np.abs(y - y_ref))) / float(np.max(np.abs(y_ref)))
+    assert err < 1e-6, (name, hold, spp, err)
+
+
+@pytest.mark.filterwarnings("ignore::scipy.signal.BadCoefficients")
+def test_the_two_holds_differ_and_each_matches_scipy():
+    """Cross-check with scipy.signal: lsim (linear interpolation) and cont2discrete ZOH."""
+    from scipy import signal
+
+    rng = np.random.default_rng(3)
+    dt, N = 0.05, 400
+    u = rng.standard_normal(N)
+    m = model_from_spec(BASE)
+    y_foh = m.simulate(u, dt, "foh")[0][:, 0]
+    y_zoh = m.simulate(u, dt, "zoh")[0][:, 0]
+    _, y_ls, _ = signal.lsim(signal.lti(BASE["num"], BASE["den"]), u, np.arange(N) * dt)
+    sysd = signal.cont2discrete((BASE["num"], BASE["den"]), dt, "zoh")
+    _, y_dl = signal.dlsim(sysd, u)
+    peak = float(np.max(np.abs(y_ls)))
+    assert np.max(np.abs(y_foh - y_ls)) < 1e-9 * peak
+    assert np.max(np.abs(y_zoh - y_dl[:, 0])) < 1e-9 * peak
+    assert np.max(np.abs(y_foh - y_zoh)) > 0.05 * peak
