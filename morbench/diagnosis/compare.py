@@ -222,13 +222,15 @@ def _estimate_x0(model: Model, u: np.ndarray, y: np.ndarray, dt: float, hold: st
     if model.siso and model.effect("cubic_stiffness") is not None:
         y1 = y[:, 0]
         x0g = np.array([y1[0], (y1[1] - y1[0]) / dt])
+        ym = float(np.max(np.abs(y1)))
 
         def res(x):
-            r = y1 - model.simulate_duffing(u[:, 0], dt, (x[0], x[1]), hold=hold)
+            r = y1 - model.simulate_duffing(u[:, 0], dt, (x[0], x[1]), hold=hold, ymax=ym)
             return np.where(np.isfinite(r), r, 1e6)
 
         sol = least_squares(res, x0g, x_scale="jac", max_nfev=60)
-        return model.simulate_duffing(u[:, 0], dt, tuple(sol.x), hold=hold)[:, None], sol.x
+        return model.simulate_duffing(u[:, 0], dt, tuple(sol.x), hold=hold,
+                                      ymax=ym)[:, None], sol.x
     yf, Ob = model.simulate(u, dt, hold)
     if Ob.shape[1] == 0:
         return yf, np.zeros(0)

@@ -612,8 +612,13 @@ def _do_add(out, data, given, refit, ev, adds, blist, windows, save, plot, max_n
     for k, _ in adds:
         if k in out.fits:
             bases.insert(0, out.fits[k].model.with_effects(given.effects))
-    res = fit(u, y, dt, bases[0], kinds, starts=st_list, max_nfev=max_nfev * 2, label="after",
-              alt_bases=bases[1:], hold=hold)
+    (k1, p1), = adds if len(adds) == 1 else ((None, None),)
+    cand = out.fits.get(k1) if k1 is not None and not p1 and not given.kinds else None
+    if cand is not None and cand.converged:  # the same fit as the candidate's: reuse it
+        res = cand
+    else:
+        res = fit(u, y, dt, bases[0], kinds, starts=st_list, max_nfev=max_nfev * 2,
+                  label="after", alt_bases=bases[1:], hold=hold)
     after = compare(data, res.model, bands=blist, windows=windows,
                     plot=None if plot is None else Path(plot) / "after", intersample=hold)
     out.fits["after"] = res

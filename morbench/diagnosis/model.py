@@ -212,14 +212,15 @@ class Model:
         return y[:, None], Ob
 
     def simulate_duffing(self, u: np.ndarray, dt: float, x0=(0.0, 0.0),
-                         hold: str = "zoh") -> np.ndarray:
+                         hold: str = "zoh", ymax: float = 0.0) -> np.ndarray:
         """The cubic-stiffness model's output from the initial (position, velocity) ``x0``."""
         a1, a0 = float(self.den[1]), float(self.den[2])
         b0 = float(self.num[-1])
         k3 = self.effect("cubic_stiffness").params["k3"]
         off = self.effect("offset")
         y = duffing(a1, a0, b0, k3, np.asarray(u, dtype=float).reshape(-1), dt, x0, hold=hold,
-                    input_map=self.input_path, breakpoints=self.input_breakpoints())
+                    input_map=self.input_path, breakpoints=self.input_breakpoints(),
+                    ymax=ymax)
         return y + (off.params["output"] if off else 0.0)
 
 

@@ -444,7 +444,7 @@ def _fit_duffing(u, y, dt, base: Model, kinds, starts, max_nfev, label,
 
 def _duffing_res(th, u, y, dt, with_off, hold="zoh"):
     yh = duffing(math.exp(th[0]), math.exp(th[1]), th[2], th[3], u, dt, (th[4], th[5]),
-                 hold=hold)
+                 hold=hold, ymax=float(np.max(np.abs(y))))
     if with_off:
         yh = yh + th[6]
     r = y - yh

@@ -5,10 +5,10 @@ A model with effects is one general structure (each part optional)::
     u(t) -> input path f (static: input bias, deadzone, saturation) -> delay tau
          -> linear state space  x' = A x + B (v(t - tau) - rho(c x))   -> y = c x + d v + offset
 
-where ``rho`` is a restoring-force term (the cubic stiffness) and ``u(t)`` is the measured input
-reconstructed between samples by the data's hold: ``"zoh"`` (held constant, a digital command)
-or ``"foh"`` (linear between samples, a sampled smooth signal; ``scipy.signal.lsim``'s
-interpolation).
+where ``rho(y) = r2 y^2 + r3 y^3`` is a restoring-force term (quadratic and cubic stiffness)
+and ``u(t)`` is the measured input reconstructed between samples by the data's hold: ``"zoh"``
+(held constant, a digital command) or ``"foh"`` (linear between samples, a sampled smooth
+signal; ``scipy.signal.lsim``'s interpolation).
 
 Linear part (``rho = 0``).  Over one sample interval the delayed input is piecewise linear (FOH)
 or piecewise constant (ZOH) with a breakpoint at the fractional delay, so the state update is
@@ -23,7 +23,7 @@ the mapped held samples are exact as they are.
 
 Restoring force (``rho != 0``).  Classical fixed-step Runge-Kutta 4 on knot intervals (samples,
 the delay's breakpoints and the kinks above), inside which the input is exactly linear or
-constant; the substep is chosen from the dynamics (``|lambda| h <= 0.03`` for the fastest
+constant; the substep is chosen from the dynamics (``|lambda| h <= 0.05`` for the fastest
 linearized mode at the largest output reached, re-run when the output turns out larger), which
 keeps the sampled output within 1e-6 of its peak of ``scipy.integrate.solve_ivp`` at rtol 1e-10
 (tested at 50, 8 and 5 samples per period).
@@ -52,7 +52,7 @@ __all__ = ["HOLDS", "Realization", "check_hold", "companion", "discretize", "duf
            "realize", "restoring_response"]
 
 HOLDS = ("zoh", "foh")
-RK4_STEP = 0.03  # |lambda| h of the fastest linearized mode per Runge-Kutta substep
+RK4_STEP = 0.05  # |lambda| h of the fastest linearized mode per Runge-Kutta substep
 
 
 def check_hold(hold: str) -> str:
@@ -523,16 +523,17 @@ def _input_at(u: np.ndarray, f, tau_s: float, t: np.ndarray, hold: str) -> np.nd
 
 
 def restoring_response(A: np.ndarray, B: np.ndarray, c: np.ndarray,
-                       rho: Callable[[float], float], drho: Callable[[float], float],
-                       u: np.ndarray, dt: float, x0: Sequence[float] | None = None, *,
+                       rho: tuple[float, float], u: np.ndarray, dt: float,
+                       x0: Sequence[float] | None = None, *,
                        tau: float = 0.0, hold: str = "zoh",
                        input_map: Callable[[np.ndarray], np.ndarray] | None = None,
-                       breakpoints: Sequence[float] = (),
+                       breakpoints: Sequence[float] = (), ymax: float = 0.0,
                        max_substeps: int = 2000) -> tuple[np.ndarray, np.ndarray]:
     """``x' = A x + B (v(t) - rho(c x))`` by RK4 on knot intervals; returns (X, w).
 
-    ``drho`` (the derivative of rho) sets the substep: the fastest eigenvalue of
-    ``A - drho(y) B c`` at the largest |y| reached, times h, stays below :data:`RK4_STEP`.
+    ``rho = (r2, r3)``: ``rho(y) = r2 y^2 + r3 y^3``.  The substep: the fastest eigenvalue of
+    ``A - rho'(y) B c`` at the largest |y| reached, times h, stays below :data:`RK4_STEP`.
+    ``ymax`` is a guess of the largest |y| (e.g. the measured output's), which saves the re-run.
     A diverging trajectory gives NaN from the sample where it leaves 1e150.
     """
     hold = check_hold(hold)
@@ -553,12 +554,16 @@ def restoring_response(A: np.ndarray, B: np.ndarray, c: np.ndarray,
         mid = 0.5 * (knots[:-1] + knots[1:])
         va = vb = _input_at(u, input_map, tau_s, mid, hold)
     w = _input_at(u, input_map, tau_s, np.arange(N, dtype=float), hold)
-    ymax = 0.0
     x_start = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float)
-    ymax = abs(float(c @ x_start))
+    ymax = max(abs(float(ymax)), abs(float(c @ x_start)))
+    r2, r3 = (float(v) for v in rho)
+
+    def drho(y: float) -> float:
+        return abs(2.0 * r2 * y) + abs(3.0 * r3 * y * y)
+
     for _ in range(4):
         m = _substeps(A, bvec, c, drho, ymax, dt, max_substeps)
-        X = _rk4(A, bvec, c, rho, knots, va, vb, dt, m, x_start, N)
+        X = _rk4(A, bvec, c, (r2, r3), knots, va, vb, dt, m, x_start, N)
         yk = X @ c
         reached = float(np.nanmax(np.abs(yk))) if np.any(np.isfinite(yk)) else math.inf
         if not math.isfinite(reached) or _substeps(A, bvec, c, drho, reached, dt,
@@ -591,11 +596,15 @@ def _rk4(A, b, c, rho, knots, va, vb, dt, m, x0, N) -> np.ndarray:
     kn = knots.tolist()
     val, vbl, ln = va.tolist(), vb.tolist(), lengths.tolist()
 
+    if n == 2:  # the mechanical case, unrolled (about 4x faster than the general loop)
+        return _rk4_2(Al, bl, cl, rho, kn, val, vbl, ln, steps, dt, x, X)
+    r2, r3 = rho
+
     def f(x, v):
         y = 0.0
         for i in rng:
             y += cl[i] * x[i]
-        g = v - rho(y)
+        g = v - (r2 + r3 * y) * y * y
         return [sum(Al[i][j] * x[j] for j in rng) + bl[i] * g for i in rng]
 
     for q in range(len(ln)):
@@ -617,15 +626,62 @@ def _rk4(A, b, c, rho, knots, va, vb, dt, m, x0, N) -> np.ndarray:
     return X
 
 
+def _rk4_2(Al, bl, cl, rho, kn, val, vbl, ln, steps, dt, x, X) -> np.ndarray:
+    """:func:`_rk4` for two states in scalar arithmetic."""
+    a11, a12 = Al[0]
+    a21, a22 = Al[1]
+    b1, b2 = bl
+    c1, c2 = cl
+    x1, x2 = x
+    r2, r3 = rho
+    for q in range(len(ln)):
+        ns = steps[q]
+        h = ln[q] * dt / ns
+        h2, h6 = 0.5 * h, h / 6.0
+        v0, dv = val[q], (vbl[q] - val[q]) / ns
+        for s in range(ns):
+            a0 = v0 + dv * s
+            am = a0 + 0.5 * dv
+            y = c1 * x1 + c2 * x2
+            g = a0 - (r2 + r3 * y) * y * y
+            k11, k12 = a11 * x1 + a12 * x2 + b1 * g, a21 * x1 + a22 * x2 + b2 * g
+            y1, y2 = x1 + h2 * k11, x2 + h2 * k12
+            y = c1 * y1 + c2 * y2
+            g = am - (r2 + r3 * y) * y * y
+            k21, k22 = a11 * y1 + a12 * y2 + b1 * g, a21 * y1 + a22 * y2 + b2 * g
+            y1, y2 = x1 + h2 * k21, x2 + h2 * k22
+            y = c1 * y1 + c2 * y2
+            g = am - (r2 + r3 * y) * y * y
+            k31, k32 = a11 * y1 + a12 * y2 + b1 * g, a21 * y1 + a22 * y2 + b2 * g
+            y1, y2 = x1 + h * k31, x2 + h * k32
+            y = c1 * y1 + c2 * y2
+            g = a0 + dv - (r2 + r3 * y) * y * y
+            k41, k42 = a11 * y1 + a12 * y2 + b1 * g, a21 * y1 + a22 * y2 + b2 * g
+            x1 += h6 * (k11 + 2 * k21 + 2 * k31 + k41)
+            x2 += h6 * (k12 + 2 * k22 + 2 * k32 + k42)
+        if not (-1e150 < x1 < 1e150 and -1e150 < x2 < 1e150):
+            return X
+        t_end = kn[q + 1]
+        r = round(t_end)
+        if abs(t_end - r) < 1e-9:
+            X[int(r), 0] = x1
+            X[int(r), 1] = x2
+    return X
+
+
 def duffing(a1: float, a0: float, b0: float, k3: float, u: np.ndarray, dt: float,
             x0: tuple[float, float] = (0.0, 0.0), hold: str = "zoh", tau: float = 0.0,
             input_map: Callable[[np.ndarray], np.ndarray] | None = None,
-            breakpoints: Sequence[float] = ()) -> np.ndarray:
-    """y'' + a1 y' + a0 y + k3 y^3 = b0 v(t), v = f(u(t - tau)); x0 = (y, y') at t_0; y[k]."""
-    return _duffing_states(a1, a0, b0, k3, u, dt, x0, hold, tau, input_map, breakpoints)[:, 0]
+            breakpoints: Sequence[float] = (), ymax: float = 0.0) -> np.ndarray:
+    """y'' + a1 y' + a0 y + k3 y^3 = b0 v(t), v = f(u(t - tau)); x0 = (y, y') at t_0; y[k].
+
+    ``ymax``: a guess of the largest |y| (sets the substep at once, see
+    :func:`restoring_response`)."""
+    return _duffing_states(a1, a0, b0, k3, u, dt, x0, hold, tau, input_map, breakpoints,
+                           ymax)[:, 0]
 
 
-def _duffing_states(a1, a0, b0, k3, u, dt, x0, hold, tau, input_map, breakpoints):
+def _duffing_states(a1, a0, b0, k3, u, dt, x0, hold, tau, input_map, breakpoints, ymax=0.0):
     """States (y, y') with x' = A x + e2 (b0 v - k3 y^3) (state = position and velocity)."""
     A = np.array([[0.0, 1.0], [-a0, -a1]])
     B = np.array([[0.0], [1.0]])
@@ -634,7 +690,6 @@ def _duffing_states(a1, a0, b0, k3, u, dt, x0, hold, tau, input_map, breakpoints
     def fmap(z: np.ndarray) -> np.ndarray:
         return b0 * (z if input_map is None else input_map(z))
 
-    X, _ = restoring_response(A, B, c, lambda y: k3 * y * y * y, lambda y: 3.0 * abs(k3) * y * y,
-                              u, dt, x0, tau=tau, hold=hold, input_map=fmap,
-                              breakpoints=breakpoints)
+    X, _ = restoring_response(A, B, c, (0.0, k3), u, dt, x0, tau=tau, hold=hold, input_map=fmap,
+                              breakpoints=breakpoints, ymax=ymax)
     return X
