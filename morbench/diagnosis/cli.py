@@ -18,7 +18,8 @@ from .effects import CATALOGUE
 __all__ = ["register"]
 
 _HOLD_HELP = ("the input between samples: zoh (held, a digital command), foh (linear, a sampled "
-              "smooth signal) or auto (default: the better of the two, reported)")
+              "smooth signal) or auto (the better of the two, reported); default: the CSV's "
+              "'# intersample: ...' line, else auto")
 
 
 def _emit(obj: Any, as_json: bool, text: str) -> None:
@@ -73,14 +74,15 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     data = load_csv(args.data, dt=_dt(args.dt))
     bands = "octaves" if args.octaves else args.bands
     res = compare(data, args.model, bands=bands, windows=args.windows, plot=args.plot,
-                  intersample=check_intersample(args.intersample))
+                  intersample=None if args.intersample is None
+                  else check_intersample(args.intersample))
     _emit(res.summary, args.json, _compare_text(res.summary))
     return 0
 
 
 def _cmd_diagnose(args: argparse.Namespace) -> int:
     data = None if args.data is None else load_csv(args.data, dt=_dt(args.dt))
-    intersample = check_intersample(args.intersample)
+    intersample = None if args.intersample is None else check_intersample(args.intersample)
     if data is not None and args.model is None:
         raise MorbenchError("give --model with the data (JSON spec, file or CASE:published:NAME)")
     if data is None and args.dt is not None:
@@ -128,7 +130,7 @@ def register(sub: Any) -> None:
                    help="split the record into N equal time windows and report the SER of each "
                         "(default 4; at most N_samples/8)")
     c.add_argument("--plot", default=None, metavar="DIR", help="write the figures into DIR")
-    c.add_argument("--intersample", default="auto", metavar="zoh|foh|auto", help=_HOLD_HELP)
+    c.add_argument("--intersample", default=None, metavar="zoh|foh|auto", help=_HOLD_HELP)
     c.add_argument("--json", action="store_true",
                    help="print the full result as JSON (bands, windows, whiteness, noise ceiling)")
     c.set_defaults(func=_cmd_compare)
@@ -149,7 +151,7 @@ def register(sub: Any) -> None:
     d.add_argument("--save", default=None, metavar="OUT.json", help="write the model after --add")
     d.add_argument("--force", action="store_true", help="let --save replace an existing file")
     d.add_argument("--plot", default=None, metavar="DIR", help="write compare figures into DIR")
-    d.add_argument("--intersample", default="auto", metavar="zoh|foh|auto", help=_HOLD_HELP)
+    d.add_argument("--intersample", default=None, metavar="zoh|foh|auto", help=_HOLD_HELP)
     d.add_argument("--json", action="store_true",
                    help="print the full result as JSON (candidates, refits, before/after table)")
     d.set_defaults(func=_cmd_diagnose)

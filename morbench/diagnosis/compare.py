@@ -84,6 +84,8 @@ def pick_hold(rss: dict[str, float], N: int, u: np.ndarray) -> tuple[str, str]:
 def check_intersample(value: str | None) -> str:
     """``auto`` (also for None), ``zoh`` or ``foh``; anything else: one clear error."""
     v = "auto" if value is None else str(value).strip().lower()
+    if v == "data":
+        v = "auto"
     if v not in INTERSAMPLE:
         raise MorbenchError(
             f"--intersample '{value}': choose zoh (input held between samples), foh (linear "
@@ -111,7 +113,7 @@ def choose_hold(model: Model, u: np.ndarray, y: np.ndarray, dt: float,
     if req == "auto":
         chosen, why = pick_hold(rss, y.shape[0], u)
     else:
-        chosen, why = req, "as given (--intersample)"
+        chosen, why = req, "as given (the data's intersample or --intersample)"
     block = {"requested": req, "chosen": chosen, "ser_db": ser,
              "basis": "model as given" if req == "auto" else "given",
              "reason": why, "rule": INTERSAMPLE_RULE if req == "auto" else None}
@@ -510,7 +512,7 @@ def compare(
     windows: int = 4,
     plot: str | Path | None = None,
     lags: int = 25,
-    intersample: str = "auto",
+    intersample: str | None = None,
 ) -> CompareResult:
     """Simulate ``model`` with the measured input and say where it fails.
 
@@ -525,7 +527,8 @@ def compare(
     plot : folder to write the figures into (created); nothing is written when None.
     intersample : the input's inter-sample behaviour (as MATLAB iddata's ``InterSample``):
         ``"zoh"`` (held between samples), ``"foh"`` (linear between samples) or ``"auto"``
-        (default: the better of the two on this model, :data:`INTERSAMPLE_RULE`).  The summary's
+        (the better of the two on this model, :data:`INTERSAMPLE_RULE`); None (default): the
+        data's own (:attr:`Data.intersample`, ``auto`` unless declared).  The summary's
         ``intersample`` block gives the choice and the SER under both holds.
 
     Returns
@@ -549,7 +552,8 @@ def compare(
     else:
         blist = [(float(a), float(b)) for a, b in bands]
     with single_threaded_blas():
-        hold, sims, hold_block = choose_hold(model, u, y, dt, intersample)
+        hold, sims, hold_block = choose_hold(
+            model, u, y, dt, data.intersample if intersample is None else intersample)
     yhat, x0 = sims[hold]
     e = y - yhat
     if not np.all(np.isfinite(yhat)):

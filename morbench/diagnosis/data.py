@@ -33,6 +33,7 @@ class Data:
     output_names: tuple[str, ...] = ("y",)
     source: str = ""
     notes: tuple[str, ...] = field(default_factory=tuple)
+    intersample: str = "auto"
 
     @property
     def n(self) -> int:
@@ -62,7 +63,7 @@ class Data:
     def head(self, n: int) -> Data:
         """The first ``n`` samples (for quick looks and tests)."""
         return Data(self.t[:n], self.u[:n], self.y[:n], self.input_names, self.output_names,
-                    self.source, self.notes)
+                    self.source, self.notes, self.intersample)
 
 
 def _as_2d(a: object, what: str) -> np.ndarray:
@@ -86,8 +87,14 @@ def from_arrays(
     input_names: tuple[str, ...] | None = None,
     output_names: tuple[str, ...] | None = None,
     source: str = "arrays",
+    intersample: str = "auto",
 ) -> Data:
-    """Validate arrays and return a :class:`Data` (copies; the arguments are not modified)."""
+    """Validate arrays and return a :class:`Data` (copies; the arguments are not modified).
+
+    ``intersample`` is the input's behaviour between samples, a property of the data (as
+    MATLAB iddata's ``InterSample``): ``"zoh"``, ``"foh"`` or ``"auto"`` (decided on the model).
+    """
+    intersample = _check_intersample(intersample)
     uu = _as_2d(u, "the input u")
     yy = _as_2d(y, "the output y")
     if uu.shape[0] != yy.shape[0]:
@@ -146,7 +153,19 @@ def from_arrays(
     m, p = uu.shape[1], yy.shape[1]
     inames = input_names or (("u",) if m == 1 else tuple(f"u{i + 1}" for i in range(m)))
     onames = output_names or (("y",) if p == 1 else tuple(f"y{i + 1}" for i in range(p)))
-    return Data(tt, uu, yy, tuple(inames), tuple(onames), source)
+    return Data(tt, uu, yy, tuple(inames), tuple(onames), source, (), intersample)
+
+
+_HOLD_LINE = re.compile(r"^#\s*intersample\s*[:=]\s*(\S+)\s*$", re.IGNORECASE)
+
+
+def _check_intersample(value: str) -> str:
+    v = str(value).strip().lower()
+    if v not in ("auto", "zoh", "foh"):
+        raise MorbenchError(
+            f"intersample '{value}': choose zoh (input held between samples), foh (linear "
+            "between samples) or auto (the better of the two on the model)")
+    return v
 
 
 _U = re.compile(r"^u(\d*)$")
@@ -156,7 +175,8 @@ _Y = re.compile(r"^y(\d*)$")
 def load_csv(path: str | Path, *, dt: float | None = None) -> Data:
     """Read ``t,u,y`` / ``u,y`` / ``t,u1,u2,y1,...`` CSV data (header row required).
 
-    UTF-8 text, with or without a byte-order mark; ``#`` lines and blank lines are skipped.
+    UTF-8 text, with or without a byte-order mark; ``#`` lines and blank lines are skipped,
+    except ``# intersample: zoh|foh|auto``, which sets :attr:`Data.intersample`.
     """
     p = Path(path)
     if p.is_dir():
@@ -167,6 +187,14 @@ def load_csv(path: str | Path, *, dt: float | None = None) -> Data:
         text = p.read_text(encoding="utf-8-sig")  # -sig: a byte-order mark (Excel) is dropped
     except UnicodeDecodeError:
         raise MorbenchError(f"data file '{path}' is not a text CSV file") from None
+    hold = "auto"
+    for ln in text.splitlines():
+        m = _HOLD_LINE.match(ln.strip())
+        if m:
+            try:
+                hold = _check_intersample(m.group(1))
+            except MorbenchError as e:
+                raise MorbenchError(f"data file '{path}': {e}") from None
     lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
     if not lines:
         raise MorbenchError(f"data file '{path}' is empty; give a header row t,u,y and data")
@@ -203,7 +231,7 @@ def load_csv(path: str | Path, *, dt: float | None = None) -> Data:
         return from_arrays(
             arr[:, ucols], arr[:, ycols], t=t, dt=dt,
             input_names=tuple(header[i] for i in ucols),
-            output_names=tuple(header[i] for i in ycols), source=str(p),
+            output_names=tuple(header[i] for i in ycols), source=str(p), intersample=hold,
         )
     except MorbenchError as e:
         raise MorbenchError(f"{p.name}: {e}") from None

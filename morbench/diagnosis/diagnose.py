@@ -314,7 +314,7 @@ def diagnose(
     save: str | Path | None = None,
     plot: str | Path | None = None,
     max_nfev: int = 120,
-    intersample: str = "auto",
+    intersample: str | None = None,
 ) -> Diagnosis:
     """Compare, refit, try every catalogue effect, rank them; with ``add``, refit with them.
 
@@ -327,11 +327,14 @@ def diagnose(
     bands : bands for every per-band table (default: octaves over the excited range).
     save : write the spec of the model after ``add`` to this JSON file.
     plot : folder for the compare figures of the baseline (and the model after ``add``).
-    intersample : ``"zoh"``, ``"foh"`` or ``"auto"`` (default).  With ``auto`` the hold is first
-        chosen on the model as given (:func:`compare`); then the best model found (lowest BIC)
-        is refitted under the other hold, and when that fits better (lower residual, the same
-        parameters) the whole diagnosis is run again under it: a model missing a delay cannot
-        tell the holds apart (ZOH looks like FOH delayed by half a sample), its best repair can.
+    intersample : ``"zoh"``, ``"foh"`` or ``"auto"``; None (default): the data's own
+        (:attr:`Data.intersample`, ``auto`` unless the CSV declares it).  With ``auto`` the
+        hold is first chosen on the model as given (:func:`compare`); then the best model found
+        (lowest BIC) is refitted under the other hold and the two are weighed by
+        :data:`~morbench.diagnosis.compare.INTERSAMPLE_RULE`; when the other wins, the whole
+        diagnosis is run again under it.  A model missing a delay cannot tell the holds apart
+        (ZOH looks like FOH delayed by half a sample); its best repair can, or else the input's
+        character decides.
         ``out["intersample"]`` says what was chosen and why, with the SERs under both holds.
     """
     if data is None:
@@ -360,7 +363,7 @@ def diagnose(
             raise MorbenchError(f"the model already has effect '{k}'; add another kind")
     if save is not None and not adds:
         raise MorbenchError("--save writes the model after --add; give at least one --add")
-    req = check_intersample(intersample)
+    req = check_intersample(data.intersample if intersample is None else intersample)
     args = (data, given, u, y, dt, blist, kinds, adds, windows, save, plot, max_nfev)
     with single_threaded_blas():
         out = _diagnose_under(req if req != "auto" else None, *args)
