@@ -1,32 +1,59 @@
-"""diagnose on 10,000 samples with the full catalogue: must take under 60 s on 2 cores."""
+"""diagnose with the full catalogue on 1e4 and 1e5 samples (target: under 30 s at 1e5 on two
+cores), and the exact FOH simulator against its peer, ``scipy.signal.lsim``, on the same input.
 
-import time
+``make bench`` times them; under ``make test`` (``--benchmark-disable``) each runs once on a
+record 50 times shorter so that it cannot rot without costing minutes.
+"""
 
 import numpy as np
+import pytest
+from scipy import signal
 
 from morbench.diagnosis import diagnose, from_arrays, model_from_spec
 
+NUM, DEN = [-1.5358, -0.2435], [1, 0.5095, 0.3579]
 
-def _data(n=10_000):
+
+def _data(n: int):
     rng = np.random.default_rng(10_000)
     dt = 0.02
-    t = np.arange(n) * dt
-    w = np.geomspace(0.05, 15.0, 50)
-    u = np.sin(np.outer(t, w) + rng.uniform(0, 2 * np.pi, w.size)).sum(axis=1)
+    b, a = signal.butter(4, 12.0 * dt / np.pi)
+    u = signal.lfilter(b, a, rng.standard_normal(n + 200))[200:]
     u /= np.std(u)
-    true = model_from_spec({"num": [-1.5358, -0.2435], "den": [1, 0.5095, 0.3579],
+    true = model_from_spec({"num": NUM, "den": DEN,
                             "effects": [{"kind": "delay", "params": {"tau": 0.1}}]})
-    y = true.simulate(u, dt)[0][:, 0]
+    y = true.simulate(u, dt, "foh")[0][:, 0]
     y = y + 0.03 * np.std(y) * rng.standard_normal(n)
-    return from_arrays(u, y, dt=dt)
+    return from_arrays(u, y, dt=dt), u, y, dt
 
 
-def test_bench_diagnose_10k(benchmark):
-    data = _data()
-    model = {"num": [-1.5358, -0.2435], "den": [1, 0.5095, 0.3579]}
-    t0 = time.perf_counter()
-    res = benchmark.pedantic(diagnose, args=(data, model), kwargs={"add": ["delay"]},
+@pytest.mark.parametrize("n", [10_000, 100_000])
+def test_bench_diagnose(benchmark, n):
+    if benchmark.disabled:
+        n //= 50
+    data, _, _, _ = _data(n)
+    res = benchmark.pedantic(diagnose, args=(data, {"num": NUM, "den": DEN}),
                              rounds=1, iterations=1)
-    elapsed = time.perf_counter() - t0
-    assert res["candidates"][0]["kind"] == "delay"
-    assert elapsed < 60.0
+    top = res["candidates"][0]
+    assert top["kind"] == "delay" and top["significant"]
+    assert res["intersample"]["chosen"] == "foh"
+    assert abs(top["params"]["tau"] - 0.1) < 0.01
+
+
+def _ours(u, dt):
+    return model_from_spec({"num": NUM, "den": DEN}).simulate(u, dt, "foh")[0][:, 0]
+
+
+def _lsim(u, dt):
+    return signal.lsim(signal.lti(NUM, DEN), u, np.arange(u.size) * dt)[1]
+
+
+@pytest.mark.filterwarnings("ignore::scipy.signal.BadCoefficients")
+@pytest.mark.parametrize("impl", ["morbench", "scipy.lsim"])
+def test_bench_foh_simulation_100k(benchmark, impl):
+    n = 2_000 if benchmark.disabled else 100_000
+    _, u, _, dt = _data(n)
+    f = _ours if impl == "morbench" else _lsim
+    y = benchmark(f, u, dt)
+    ref = _lsim(u, dt) if impl == "morbench" else _ours(u, dt)
+    assert np.max(np.abs(y - ref)) < 1e-8 * np.max(np.abs(ref))

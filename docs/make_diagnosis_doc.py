@@ -91,16 +91,30 @@ def main() -> None:
               json.dumps(spec, indent=2), "```", "",
               "![after](figures/diagnosis_after_bands.png)",
               "![after spectrum](figures/diagnosis_after_spectrum.png)", "",
-              "## Every shipped demo", "",
-              "| demo | hidden | top 3 (BIC) | SER as given -> after dB |", "|---|---|---|---|"]
+              "## Every shipped demo, simulated under ZOH and under FOH", "",
+              "Each demo exists twice (`cases/demos/NAME.csv`: input held between samples; "
+              "`cases/demos/foh/NAME.csv`: linear between samples; same input and noise), and "
+              "each file declares its hold (`# intersample: ...`). The main parameter is the "
+              "hidden effect's (+/- its standard error from the joint fit).", "",
+              "| demo | hidden (truth) | hold | top 3 (BIC) | main parameter | "
+              "SER as given -> after dB |", "|---|---|---|---|---|---|"]
     for name in demo_names():
-        d, m, mt = load_demo(name)
-        r = diagnose(d, m, add=[mt["hidden"]] if mt["hidden"] else None)
-        top = ", ".join(f"{c['kind']} ({c['bic']:.0f})"
-                        for c in [c for c in r["candidates"] if c["applicable"]][:3])
-        after = _f(r["after"]["ser_db"]) if "after" in r else "(nothing added)"
-        lines.append(f"| {name} | {mt['hidden']} | {top} | {_f(r['baseline']['ser_db'])} -> "
-                     f"{after} |")
+        for hold in ("zoh", "foh"):
+            d, m, mt = load_demo(name, hold)
+            r = diagnose(d, m, add=[mt["hidden"]] if mt["hidden"] else None)
+            ok = [c for c in r["candidates"] if c["applicable"]]
+            top = ", ".join(f"{c['kind']} ({c['bic']:.0f})" for c in ok[:3])
+            after = _f(r["after"]["ser_db"]) if "after" in r else "(nothing added)"
+            par = ""
+            truth = ", ".join(f"{k} {v:g}" for k, v in mt["truth"].items())
+            c0 = ok[0]
+            if mt["hidden"] and c0["kind"] == mt["hidden"]:
+                k = next(iter(mt["truth"]))
+                k = "output" if k == "input" else k
+                sd = c0["uncertainty"].get(k)
+                par = f"{k} = {c0['params'][k]:.4g}" + (f" +/- {sd:.2g}" if sd else "")
+            lines.append(f"| {name} | {mt['hidden']} ({truth}) | {hold} | {top} | {par} | "
+                         f"{_f(r['baseline']['ser_db'])} -> {after} |")
     lines += ["", "## Real data: DaISy flexible robot arm", ""]
     if ARM.is_file():
         d = load_csv(ARM, dt=1.0)
@@ -132,7 +146,9 @@ def main() -> None:
               "state (stable model); `offset` is fitted as an output bias and reports the "
               "equivalent input bias.",
               "- `cubic_stiffness` needs a model b0/(s^2 + a1 s + a0) and cannot be combined "
-              "with delay, lag or resonance.", ""]
+              "with delay, lag or resonance.",
+              "- Intersample behaviour, exact simulation and what issue 10 left open: "
+              "[intersample.md](intersample.md).", ""]
     (DOCS / "diagnosis.md").write_text("\n".join(lines), encoding="utf-8")
 
 

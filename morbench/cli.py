@@ -322,7 +322,14 @@ def _cmd_fit(args: argparse.Namespace) -> int:
         num_degree=args.num_degree,
     )
     info = model.info
-    y_hat = simulate(model, data.t - data.t[0], u)
+    from .diagnosis.compare import check_intersample, pick_hold  # issue 10: the data's hold
+
+    req = check_intersample(args.intersample if args.intersample else data.intersample)
+    sims = {h: simulate(model, data.t - data.t[0], u, method=h)
+            for h in (("zoh", "foh") if req == "auto" else (req,))}
+    hold = req if req != "auto" else pick_hold(
+        {h: float(np.sum((y - v) ** 2)) for h, v in sims.items()}, y.size, data.u)[0]
+    y_hat = sims[hold]
     stable = bool(np.all(np.real(np.roots(info.den)) < 0))
     out = {
         "data": args.data,
@@ -339,7 +346,9 @@ def _cmd_fit(args: argparse.Namespace) -> int:
         "bandwidth_rule": info.bandwidth_rule,
         "cost": info.cost,
         "ser_db": ser_db(y, y - y_hat),
-        "note": "SER of the model simulated from rest with the measured input (FOH)",
+        "note": f"SER of the model simulated from rest with the measured input ({hold.upper()})",
+        "intersample": {"requested": req, "chosen": hold,
+                        "ser_db": {h: ser_db(y, y - v) for h, v in sims.items()}},
     }
     num = " ".join(f"{v:.6g}" for v in out["num"])
     den = " ".join(f"{v:.6g}" for v in out["den"])
@@ -552,6 +561,9 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--num-degree", type=int, default=None, help="numerator degree (default n-1)")
     f.add_argument("--stable", action="store_true", help="Algorithm 3: mirror unstable poles")
     f.add_argument("--dt", type=float, default=None, help="sample interval (data without t)")
+    f.add_argument("--intersample", default=None, metavar="zoh|foh|auto",
+                   help="the input between samples for the reported SER (default: the CSV's "
+                        "'# intersample:' line, else auto: the better of the two)")
     _json_option(f)
     f.set_defaults(func=_cmd_fit)
 

@@ -354,6 +354,9 @@ def write_results(
     written.append(p)
     if set(reducer_names) >= {"awls", "bt-matchdc"} and len(chosen) == len(cases_mod.names()):
         written += _write_mft_tables(out)
+        from .diagnosis.coverage import write_coverage  # issue 10: calibrated uncertainty
+
+        written.append(write_coverage(out / "diagnosis_coverage.md"))
     head = _headline(df, chosen)
     head_md = markdown_table(
         head,

@@ -45,35 +45,63 @@ __all__ = ["Diagnosis", "add_warning", "demo_dir", "demo_names", "diagnose", "lo
 
 SIGNIFICANT_DBIC = 10.0
 SIGNIFICANCE_RULE = (
-    "BIC at least 10 below the same-order linear output-error refit and below the "
-    "one-order-higher refit"
+    "BIC at least 10 below the same-order linear output-error refit, and either below the "
+    "one-order-higher refit or, with fewer parameters than it, fitting as well as it "
+    "(N ln(RSS_effect/RSS_higher) < 10: a physical extra pole is preferred to an anonymous one)"
 )
 
 
-def demo_dir() -> Path:
+def beats_linear(res_bic: float, res_rss: float, res_k: int, refit_bic: float,
+                 up: FitResult | dict | None, N: int) -> bool:
+    """:data:`SIGNIFICANCE_RULE` for one fit against the two linear refits."""
+    if refit_bic - res_bic < SIGNIFICANT_DBIC:
+        return False
+    if up is None:
+        return True
+    up_bic, up_rss, up_k = ((up.bic, up.rss, up.n_params) if isinstance(up, FitResult) else
+                            (up["bic"], up["rss"], up["n_params"]))
+    if res_bic < up_bic:
+        return True
+    return res_k < up_k and N * math.log(max(res_rss, 1e-300) / max(up_rss, 1e-300)) \
+        < SIGNIFICANT_DBIC
+
+
+def demo_dir(intersample: str = "zoh") -> Path:
+    """The shipped demos: ``cases/demos`` (simulated under ZOH) or ``cases/demos/foh``."""
     import morbench_cases
 
-    return Path(morbench_cases.__file__).parent / "demos"
+    d = Path(morbench_cases.__file__).parent / "demos"
+    if check_intersample(intersample) == "foh":
+        return d / "foh"
+    if intersample != "zoh":
+        raise MorbenchError("the demos exist under intersample zoh and foh; choose one")
+    return d
 
 
-def demo_names() -> list[str]:
-    d = demo_dir()
+def demo_names(intersample: str = "zoh") -> list[str]:
+    d = demo_dir(intersample)
     return sorted(p.stem for p in d.glob("*.csv")) if d.is_dir() else []
 
 
-def load_demo(name: str | None = None) -> tuple[Data, Model, dict[str, Any]]:
-    """A shipped demo: (data, the model to start from, its metadata incl. the hidden effect)."""
-    names = demo_names()
+def load_demo(name: str | None = None,
+              intersample: str = "zoh") -> tuple[Data, Model, dict[str, Any]]:
+    """A shipped demo: (data, the model to start from, its metadata incl. the hidden effect).
+
+    ``intersample``: the set simulated with the input held (``"zoh"``) or linear (``"foh"``)
+    between samples; the data carry it (:attr:`Data.intersample`).
+    """
+    names = demo_names(intersample)
     if not names:
         raise MorbenchError("no demo datasets found; run cases/demos/make_demos.py")
-    meta_all = json.loads((demo_dir() / "index.json").read_text(encoding="utf-8"))
+    d = demo_dir(intersample)
+    meta_all = json.loads((d / "index.json").read_text(encoding="utf-8"))
     if name is None:
         name = meta_all["default"]
     if name not in names:
         raise MorbenchError(f"unknown demo '{name}'; choose one of {names}")
     meta = meta_all["demos"][name]
-    data = load_csv(demo_dir() / f"{name}.csv")
-    model = load_model(str(demo_dir() / f"{name}.model.json"))
+    data = load_csv(d / f"{name}.csv")
+    model = load_model(str(d / f"{name}.model.json"))
     return data, model, meta
 
 
@@ -447,7 +475,6 @@ def _diagnose_under(hold: str | None, data, given, u, y, dt, blist, kinds, adds,
     if up is not None:
         out.fits["order_plus_one"] = up
     ev = _Evidence(u, y, dt, given, refit, base_cmp, hold)
-    best_lin_bic = min(refit.bic, up.bic if up is not None else math.inf)
     cands = []
     for kind in kinds:
         if kind in ex_kinds:
@@ -494,8 +521,7 @@ def _diagnose_under(hold: str | None, data, given, u, y, dt, blist, kinds, adds,
             "bands": summ["bands"],
             "bic": res.bic,
             "delta_bic": refit.bic - res.bic,
-            "significant": bool(refit.bic - res.bic >= SIGNIFICANT_DBIC
-                                and res.bic < best_lin_bic),
+            "significant": beats_linear(res.bic, res.rss, res.n_params, refit.bic, up, y.size),
             "evidence": text,
             "spec": summ["spec"],
         })
@@ -580,6 +606,10 @@ def _verdict(ok, refit, up, ref_ser, base_cmp, y=None) -> str:
            f"Adding it raises the SER from {ref_ser:.1f} dB (linear refit; {base_ser:.1f} dB as "
            f"given) to {b['ser_db']:.1f} dB, BIC {b['delta_bic']:.0f} lower than the linear "
            "refit")
+    if up is not None and b["bic"] >= up.bic:
+        txt += (f"; a linear model one order higher fits about as well (BIC "
+                f"{b['bic'] - up.bic:.0f} lower, N ln(RSS ratio) below {SIGNIFICANT_DBIC:g}) with "
+                "more parameters, so the physical effect is preferred")
     if len(sig) > 1:
         txt += "; also significant but weaker: " + ", ".join(
             f"{c['kind']} ({c['ser_db']:.1f} dB)" for c in sig[1:3])
@@ -629,10 +659,8 @@ def _do_add(out, data, given, refit, ev, adds, blist, windows, save, plot, max_n
     out["added"] = [k for k, _ in adds]
     out["after"] = after.summary
     out["after"]["bic"] = res.bic
-    up = out["linear_refit"]["order_plus_one"]
-    out["after"]["significant"] = bool(
-        refit.bic - res.bic >= SIGNIFICANT_DBIC and res.bic < (math.inf if up is None
-                                                                else up["bic"]))
+    out["after"]["significant"] = beats_linear(res.bic, res.rss, res.n_params, refit.bic,
+                                               out.fits.get("order_plus_one"), y.size)
     before = out["baseline"]["bands"]
     ref = out["linear_refit"]["same_order"]["bands"]
     table = []

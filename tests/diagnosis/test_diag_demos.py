@@ -23,16 +23,20 @@ def test_at_least_five_demos_small():
 @pytest.fixture(scope="module")
 def results():
     out = {}
-    for n in NAMES:
-        d, m, meta = load_demo(n)
-        add = [meta["hidden"]] if meta["hidden"] else None
-        out[n] = (meta, diagnose(d, m, add=add))
+    for hold in ("zoh", "foh"):
+        for n in NAMES:
+            d, m, meta = load_demo(n, hold)
+            assert d.intersample == hold
+            add = [meta["hidden"]] if meta["hidden"] else None
+            out[n, hold] = (meta, diagnose(d, m, add=add))
     return out
 
 
+@pytest.mark.parametrize("hold", ["zoh", "foh"])
 @pytest.mark.parametrize("name", [n for n in NAMES if n != "clean"])
-def test_hidden_effect_ranked_first_and_pays(results, name):
-    meta, r = results[name]
+def test_hidden_effect_ranked_first_and_pays(results, name, hold):
+    meta, r = results[name, hold]
+    assert r["intersample"]["chosen"] == hold
     top = r["candidates"][0]
     assert top["kind"] == meta["hidden"]
     assert top["significant"]
@@ -46,17 +50,20 @@ def test_hidden_effect_ranked_first_and_pays(results, name):
         if k == "input":
             continue  # the offset is estimated as an output bias (equivalent with free x0)
         assert got == pytest.approx(v, rel=0.1)
+        if k == "tau":  # no half-sample bias under the declared hold
+            assert abs(got - v) < r["data"]["dt"] / 4
 
 
-def test_clean_flags_nothing(results):
-    _, r = results["clean"]
+@pytest.mark.parametrize("hold", ["zoh", "foh"])
+def test_clean_flags_nothing(results, hold):
+    _, r = results["clean", hold]
     assert not any(c.get("significant") for c in r["candidates"])
     assert r["verdict"].startswith("no missing effect detected")
     assert r["baseline"]["whiteness"]["white"]
 
 
 def test_candidate_fields(results):
-    _, r = results[NAMES[0]]
+    _, r = results[NAMES[0], "zoh"]
     c = r["candidates"][0]
     for k in ("kind", "params", "uncertainty", "ser_db", "gain_db", "bands", "bic",
               "significant", "evidence"):

@@ -4,6 +4,8 @@ at 50 Hz with 30 dB SNR.  Under ``intersample="auto"``: the true model's SER is 
 its exact-simulation SER, the right hold is picked, delays and lags come out within 2 % with no
 half-sample bias, and the clean data flag nothing."""
 
+import json
+
 import numpy as np
 import pytest
 from scipy import signal
@@ -110,3 +112,37 @@ def test_bad_intersample_is_one_line_exit_2(cli, tmp_path):
                               "--intersample", "bl"])
         assert code == 2, err
         assert err.count("\n") == 1 and "--intersample 'bl'" in err and "zoh" in err
+
+
+def test_named_effect_preferred_to_an_anonymous_extra_pole():
+    """Significance rule (issue 10 item 5): fewer parameters and as good a fit as the
+    one-order-higher refit is significant; clearly worse than it, or too close to the
+    same-order refit, is not."""
+    from morbench.diagnosis.diagnose import beats_linear
+
+    N = 2000
+    up = {"bic": 1000.0, "rss": 1.0, "n_params": 9}
+    assert beats_linear(990.0, 1.0, 8, 2000.0, up, N)  # lower BIC than the higher order
+    assert beats_linear(1004.0, 1.002, 8, 2000.0, up, N)  # N ln = 4.0 < 10, fewer params
+    assert not beats_linear(1004.0, 1.006, 8, 2000.0, up, N)  # N ln = 12 >= 10
+    assert not beats_linear(1004.0, 1.002, 9, 2000.0, up, N)  # not fewer parameters
+    assert not beats_linear(1995.0, 0.5, 8, 2000.0, None, N)  # 5 below the refit only
+    assert beats_linear(1985.0, 0.5, 8, 2000.0, None, N)
+
+
+def test_declared_intersample_in_csv(cli, tmp_path):
+    data, _, _ = _data("foh")
+    for line, want in (("# intersample: foh\n", "foh"), ("# InterSample = zoh\n", "zoh"),
+                       ("", "foh")):
+        p = tmp_path / "d.csv"
+        rows = "".join(f"{float(t)!r},{float(a)!r},{float(b)!r}\n" for t, a, b in
+                       zip(data.t, data.u[:, 0], data.y[:, 0], strict=True))
+        p.write_text(line + "t,u,y\n" + rows)
+        code, out, err = cli(["compare", str(p), "--model", json.dumps(MODEL), "--json"])
+        assert code == 0, err
+        b = json.loads(out)["intersample"]
+        assert b["chosen"] == want
+        assert b["requested"] == ("auto" if not line else want)
+    p.write_text("# intersample: linear\nt,u,y\n" + rows)
+    code, out, err = cli(["compare", str(p), "--model", json.dumps(MODEL)])
+    assert code == 2 and err.count("\n") == 1 and "intersample 'linear'" in err

@@ -94,7 +94,8 @@ def test_ceiling_withheld_below_minimum_samples(cli, tmp_path):
     assert s["noise_ceiling_note"] == f"not estimable from {n} samples (need >= 128)"
     assert all(b["noise_ceiling_db"] is None and not b["failing"] for b in s["bands"])
     p = tmp_path / "short.csv"
-    lines = open(CLEAN, encoding="utf-8").read().splitlines()[: n + 1]
+    lines = [ln for ln in open(CLEAN, encoding="utf-8").read().splitlines()
+             if not ln.startswith("#")][: n + 1]
     p.write_text("\n".join(lines) + "\n")
     code, out, err = cli(["compare", str(p), "--model", CLEAN_MODEL])
     assert code == 0, err

@@ -102,7 +102,8 @@ def _reference(spec, u, dt, hold):
         for a, b in zip(cuts[:-1], cuts[1:], strict=True):
             if hold == "zoh":
                 vm = f(u_at(0.5 * (a + b)))
-                fun = (lambda vm: lambda t, x: rhs_state(x, vm))(vm)
+                def fun(t, x, vm=vm):
+                    return rhs_state(x, vm)
             else:
                 def fun(t, x):
                     return rhs_state(x, f(u_at(t)))
