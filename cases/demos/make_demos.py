@@ -77,7 +77,7 @@ def build(hold="zoh"):
 
     def save(name, t, u, y, model, meta):
         np.savetxt(here / f"{name}.csv", np.column_stack([t, u, y]), delimiter=",",
-                   header=f"# intersample: {hold}\nt,u,y", comments="", fmt="%.6g")
+                   header=f"t,u,y\n# intersample: {hold}", comments="", fmt="%.6g")
         (here / f"{name}.model.json").write_text(json.dumps(model, indent=2) + "\n")
         demos[name] = {**meta, "intersample": hold}
 
