@@ -102,8 +102,8 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
             lines.append(f"  {c['kind']:<16} BIC {c['bic']:.0f}  SER {_f(c['ser_db'])} dB  gain "
                          f"{_f(c['gain_db'])} dB  {'SIGNIFICANT' if c['significant'] else ''}")
     lines.append(res["verdict"])
-    if b and "best_model" in b:
-        lines.append(f"intersample: {b['chosen']} ({b['basis']})")
+    if b and "delay_refit" in b:
+        lines.append(f"intersample: {b['chosen']} ({b['reason']}; {b['basis']})")
     if "after" in res:
         lines.append("after: " + _compare_text(res["after"]).splitlines()[0])
         if "saved" in res:

@@ -31,6 +31,7 @@ from .compare import (
     _welch_n,
     check_intersample,
     check_output_varies,
+    choose_hold,
     compare,
     excited_range,
     parse_bands,
@@ -356,13 +357,10 @@ def diagnose(
     save : write the spec of the model after ``add`` to this JSON file.
     plot : folder for the compare figures of the baseline (and the model after ``add``).
     intersample : ``"zoh"``, ``"foh"`` or ``"auto"``; None (default): the data's own
-        (:attr:`Data.intersample`, ``auto`` unless the CSV declares it).  With ``auto`` the
-        hold is first chosen on the model as given (:func:`compare`); then the best model found
-        (lowest BIC) is refitted under the other hold and the two are weighed by
-        :data:`~morbench.diagnosis.compare.INTERSAMPLE_RULE`; when the other wins, the whole
-        diagnosis is run again under it.  A model missing a delay cannot tell the holds apart
-        (ZOH looks like FOH delayed by half a sample); its best repair can, or else the input's
-        character decides.
+        (:attr:`Data.intersample`, ``auto`` unless the CSV declares it).  ``auto``:
+        :func:`decide_hold` gives a first choice and the whole diagnosis runs under it; its
+        best model (lowest BIC) is then refitted under the other hold, weighed by the same rule,
+        and if the other hold wins the diagnosis runs again under it.
         ``out["intersample"]`` says what was chosen and why, with the SERs under both holds.
     """
     if data is None:
@@ -394,10 +392,14 @@ def diagnose(
     req = check_intersample(data.intersample if intersample is None else intersample)
     args = (data, given, u, y, dt, blist, kinds, adds, windows, save, plot, max_nfev)
     with single_threaded_blas():
-        out = _diagnose_under(req if req != "auto" else None, *args)
-        block = dict(out["baseline"]["intersample"])
+        block = None
+        hold = req
         if req == "auto":
-            hold = block["chosen"]
+            hold, block = decide_hold(data, given, max_nfev)
+        out = _diagnose_under(hold, *args)
+        if block is None:
+            block = dict(out["baseline"]["intersample"])
+        else:  # confirm on the best model found; run again under the other hold if it wins
             other = "foh" if hold == "zoh" else "zoh"
             best = _best_fit(out)
             alt = _refit_under(best, u, y, dt, other, max_nfev)
@@ -405,16 +407,49 @@ def diagnose(
             block["best_model"] = {"kind": label, hold: ser_db(y, best.residual),
                                    other: ser_db(y, alt.residual)}
             pick, why = pick_hold({hold: best.rss, other: alt.rss}, y.size, data.u)
-            block["reason"] = f"best model ({label}): {why}"
             if pick != hold:
                 out = _diagnose_under(other, *args)
                 block["chosen"] = other
-                block["basis"] = f"best model ({label}), not the model as given ({hold})"
+                block["reason"] = f"best model ({label}): {why}"
+                block["basis"] = (f"the best model found ({label}) under both holds; the "
+                                  f"first choice ({hold}, {block['basis']}) was overturned")
             else:
-                block["basis"] = f"model as given, confirmed by the best model ({label})"
+                block["basis"] += f"; confirmed by the best model ({label}): {why}"
         out["intersample"] = block
         out["baseline"]["intersample"] = block
     return out
+
+
+def decide_hold(data: Data, given: Model, max_nfev: int = 120) -> tuple[str, dict[str, Any]]:
+    """``auto`` for diagnose: the hold and its JSON block.
+
+    The model as given is simulated under both holds (reported), then refitted under both with
+    its delay free: a delay absorbs the half sample by which the holds differ at low frequency,
+    so a model that lacks one does not prefer ZOH on FOH data for the wrong reason.  The two
+    refits are weighed by :data:`~morbench.diagnosis.compare.INTERSAMPLE_RULE`.  Models that
+    take no delay (cubic stiffness) are judged as given.
+    """
+    u, y = data.siso()
+    dt = data.dt
+    _, _, block = choose_hold(given, data.u, data.y, dt, "auto")
+    if _applicable("delay", given) is not None:
+        return block["chosen"], block
+    w_lo, w_hi = excited_range(u, dt)
+    st0 = _existing_starts(given)
+    taus = ([st0["delay"]["tau"]] if "delay" in st0 else []) + \
+        [0.5 * dt, 2 * dt, 0.3 / w_hi, 1.0 / w_hi, 3.0 / w_hi]
+    kinds = given.kinds + ([] if "delay" in given.kinds else ["delay"])
+    fits = {h: fit(u, y, dt, given, kinds, starts=[_merge(st0, {"delay": {"tau": t}})
+                                                   for t in taus],
+                   max_nfev=max_nfev, label="hold test", hold=h) for h in ("zoh", "foh")}
+    pick, why = pick_hold({h: f.rss for h, f in fits.items()}, y.size, data.u)
+    block.update(
+        chosen=pick, reason=why,
+        basis="the model as given refitted with its delay free under both holds (a delay "
+              "absorbs the half sample by which the holds differ)",
+        delay_refit={h: {"ser_db": ser_db(y, f.residual),
+                         "tau": f.model.effect("delay").params["tau"]} for h, f in fits.items()})
+    return pick, block
 
 
 def _best_fit(out: Diagnosis) -> FitResult:
