@@ -98,7 +98,7 @@ def coverage(name: str, runs: int = 50, hold: str = "zoh", n: int | None = None,
                     float(np.mean(sds)), float(np.sqrt(np.mean(np.square(errs)))))
 
 
-COVERAGE_RUNS = {"duffing": 20}  # the Duffing fit costs ~10x a linear one
+COVERAGE_RUNS: dict[str, int] = {}  # per-demo run counts other than the default
 
 
 def write_coverage(path, runs: int = 50, hold: str = "zoh") -> Any:
