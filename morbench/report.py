@@ -360,6 +360,9 @@ def write_results(
         from .f18.report import write_f18_results  # F-18 identification, Shen ch. 5 (h14)
 
         written += write_f18_results(out, figures=figures, workers=workers, quiet=quiet)
+        from .diagnosis.coverage import write_coverage  # issue 10: calibrated uncertainty
+
+        written.append(write_coverage(out / "diagnosis_coverage.md"))
     head = _headline(df, chosen)
     head_md = markdown_table(
         head,

@@ -29,10 +29,13 @@ from ._threads import single_threaded_blas
 from .compare import (
     CompareResult,
     _welch_n,
+    check_intersample,
     check_output_varies,
+    choose_hold,
     compare,
     excited_range,
     parse_bands,
+    pick_hold,
 )
 from .data import Data, load_csv
 from .effects import CATALOGUE, parse_add
@@ -43,35 +46,63 @@ __all__ = ["Diagnosis", "add_warning", "demo_dir", "demo_names", "diagnose", "lo
 
 SIGNIFICANT_DBIC = 10.0
 SIGNIFICANCE_RULE = (
-    "BIC at least 10 below the same-order linear output-error refit and below the "
-    "one-order-higher refit"
+    "BIC at least 10 below the same-order linear output-error refit, and either below the "
+    "one-order-higher refit or, with fewer parameters than it, fitting as well as it "
+    "(N ln(RSS_effect/RSS_higher) < 10: a physical extra pole is preferred to an anonymous one)"
 )
 
 
-def demo_dir() -> Path:
+def beats_linear(res_bic: float, res_rss: float, res_k: int, refit_bic: float,
+                 up: FitResult | dict | None, N: int) -> bool:
+    """:data:`SIGNIFICANCE_RULE` for one fit against the two linear refits."""
+    if refit_bic - res_bic < SIGNIFICANT_DBIC:
+        return False
+    if up is None:
+        return True
+    up_bic, up_rss, up_k = ((up.bic, up.rss, up.n_params) if isinstance(up, FitResult) else
+                            (up["bic"], up["rss"], up["n_params"]))
+    if res_bic < up_bic:
+        return True
+    return res_k < up_k and N * math.log(max(res_rss, 1e-300) / max(up_rss, 1e-300)) \
+        < SIGNIFICANT_DBIC
+
+
+def demo_dir(intersample: str = "zoh") -> Path:
+    """The shipped demos: ``cases/demos`` (simulated under ZOH) or ``cases/demos/foh``."""
     import morbench_cases
 
-    return Path(morbench_cases.__file__).parent / "demos"
+    d = Path(morbench_cases.__file__).parent / "demos"
+    if check_intersample(intersample) == "foh":
+        return d / "foh"
+    if intersample != "zoh":
+        raise MorbenchError("the demos exist under intersample zoh and foh; choose one")
+    return d
 
 
-def demo_names() -> list[str]:
-    d = demo_dir()
+def demo_names(intersample: str = "zoh") -> list[str]:
+    d = demo_dir(intersample)
     return sorted(p.stem for p in d.glob("*.csv")) if d.is_dir() else []
 
 
-def load_demo(name: str | None = None) -> tuple[Data, Model, dict[str, Any]]:
-    """A shipped demo: (data, the model to start from, its metadata incl. the hidden effect)."""
-    names = demo_names()
+def load_demo(name: str | None = None,
+              intersample: str = "zoh") -> tuple[Data, Model, dict[str, Any]]:
+    """A shipped demo: (data, the model to start from, its metadata incl. the hidden effect).
+
+    ``intersample``: the set simulated with the input held (``"zoh"``) or linear (``"foh"``)
+    between samples; the data carry it (:attr:`Data.intersample`).
+    """
+    names = demo_names(intersample)
     if not names:
         raise MorbenchError("no demo datasets found; run cases/demos/make_demos.py")
-    meta_all = json.loads((demo_dir() / "index.json").read_text(encoding="utf-8"))
+    d = demo_dir(intersample)
+    meta_all = json.loads((d / "index.json").read_text(encoding="utf-8"))
     if name is None:
         name = meta_all["default"]
     if name not in names:
         raise MorbenchError(f"unknown demo '{name}'; choose one of {names}")
     meta = meta_all["demos"][name]
-    data = load_csv(demo_dir() / f"{name}.csv")
-    model = load_model(str(demo_dir() / f"{name}.model.json"))
+    data = load_csv(d / f"{name}.csv")
+    model = load_model(str(d / f"{name}.model.json"))
     return data, model, meta
 
 
@@ -102,8 +133,10 @@ def _fmt(v: float) -> str:
 class _Evidence:
     """What the linear refit's residual says about each effect (sentences and starting values)."""
 
-    def __init__(self, u, y, dt, given: Model, refit: FitResult, compare_given: CompareResult):
+    def __init__(self, u, y, dt, given: Model, refit: FitResult, compare_given: CompareResult,
+                 hold: str = "zoh"):
         self.u, self.y, self.dt = u, y, dt
+        self.hold = hold
         self.N = y.size
         self.refit = refit
         self.e = refit.residual
@@ -128,7 +161,7 @@ class _Evidence:
         self.lin = lin
 
     def filt(self, s: np.ndarray) -> np.ndarray:
-        return self.lin.simulate(s, self.dt)[0][:, 0]
+        return self.lin.simulate(s, self.dt, self.hold)[0][:, 0]
 
     def corr(self, z: np.ndarray) -> tuple[float, float]:
         z = z - z.mean()
@@ -310,6 +343,7 @@ def diagnose(
     save: str | Path | None = None,
     plot: str | Path | None = None,
     max_nfev: int = 120,
+    intersample: str | None = None,
 ) -> Diagnosis:
     """Compare, refit, try every catalogue effect, rank them; with ``add``, refit with them.
 
@@ -322,6 +356,12 @@ def diagnose(
     bands : bands for every per-band table (default: octaves over the excited range).
     save : write the spec of the model after ``add`` to this JSON file.
     plot : folder for the compare figures of the baseline (and the model after ``add``).
+    intersample : ``"zoh"``, ``"foh"`` or ``"auto"``; None (default): the data's own
+        (:attr:`Data.intersample`, ``auto`` unless the CSV declares it).  ``auto``:
+        :func:`decide_hold` gives a first choice and the whole diagnosis runs under it; its
+        best model (lowest BIC) is then refitted under the other hold, weighed by the same rule,
+        and if the other hold wins the diagnosis runs again under it.
+        ``out["intersample"]`` says what was chosen and why, with the SERs under both holds.
     """
     if data is None:
         if model is not None:
@@ -349,95 +389,185 @@ def diagnose(
             raise MorbenchError(f"the model already has effect '{k}'; add another kind")
     if save is not None and not adds:
         raise MorbenchError("--save writes the model after --add; give at least one --add")
+    req = check_intersample(data.intersample if intersample is None else intersample)
+    args = (data, given, u, y, dt, blist, kinds, adds, windows, save, plot, max_nfev)
+    with single_threaded_blas():
+        block = None
+        hold = req
+        if req == "auto":
+            hold, block = decide_hold(data, given, max_nfev)
+        out = _diagnose_under(hold, *args)
+        if block is None:
+            block = dict(out["baseline"]["intersample"])
+        else:  # confirm on the best model found; run again under the other hold if it wins
+            other = "foh" if hold == "zoh" else "zoh"
+            best = _best_fit(out)
+            alt = _refit_under(best, u, y, dt, other, max_nfev)
+            label = best.model.label
+            block["best_model"] = {"kind": label, hold: ser_db(y, best.residual),
+                                   other: ser_db(y, alt.residual)}
+            pick, why = pick_hold({hold: best.rss, other: alt.rss}, y.size, data.u)
+            if pick != hold:
+                out = _diagnose_under(other, *args)
+                block["chosen"] = other
+                block["reason"] = f"best model ({label}): {why}"
+                block["basis"] = (f"the best model found ({label}) under both holds; the "
+                                  f"first choice ({hold}, {block['basis']}) was overturned")
+            else:
+                block["basis"] += f"; confirmed by the best model ({label}): {why}"
+        out["intersample"] = block
+        out["baseline"]["intersample"] = block
+    return out
+
+
+def decide_hold(data: Data, given: Model, max_nfev: int = 120) -> tuple[str, dict[str, Any]]:
+    """``auto`` for diagnose: the hold and its JSON block.
+
+    The model as given is simulated under both holds (reported), then refitted under both with
+    its delay free: a delay absorbs the half sample by which the holds differ at low frequency,
+    so a model that lacks one does not prefer ZOH on FOH data for the wrong reason.  The two
+    refits are weighed by :data:`~morbench.diagnosis.compare.INTERSAMPLE_RULE`.  Models that
+    take no delay (cubic stiffness) are judged as given.
+    """
+    u, y = data.siso()
+    dt = data.dt
+    _, _, block = choose_hold(given, data.u, data.y, dt, "auto")
+    if _applicable("delay", given) is not None:
+        return block["chosen"], block
+    w_lo, w_hi = excited_range(u, dt)
+    st0 = _existing_starts(given)
+    taus = ([st0["delay"]["tau"]] if "delay" in st0 else []) + \
+        [0.5 * dt, 2 * dt, 0.3 / w_hi, 1.0 / w_hi, 3.0 / w_hi]
+    kinds = given.kinds + ([] if "delay" in given.kinds else ["delay"])
+    fits = {h: fit(u, y, dt, given, kinds, starts=[_merge(st0, {"delay": {"tau": t}})
+                                                   for t in taus],
+                   max_nfev=max_nfev, label="hold test", hold=h) for h in ("zoh", "foh")}
+    pick, why = pick_hold({h: f.rss for h, f in fits.items()}, y.size, data.u)
+    block.update(
+        chosen=pick, reason=why,
+        basis="the model as given refitted with its delay free under both holds (a delay "
+              "absorbs the half sample by which the holds differ)",
+        delay_refit={h: {"ser_db": ser_db(y, f.residual),
+                         "tau": f.model.effect("delay").params["tau"]} for h, f in fits.items()})
+    return pick, block
+
+
+def _best_fit(out: Diagnosis) -> FitResult:
+    """The fit with the lowest BIC among the linear refits and the candidates."""
+    fits = [f for k, f in out.fits.items() if k != "after"]
+    return min(fits, key=lambda f: f.bic)
+
+
+def _refit_under(best: FitResult, u, y, dt, hold: str, max_nfev: int) -> FitResult:
+    """``best`` refitted under another hold (delay started from tau and tau -/+ dt/2)."""
+    m = best.model
+    if m.effect("cubic_stiffness") is not None:
+        st = [{"cubic_stiffness": dict(m.effect("cubic_stiffness").params),
+               "x0": (float(y[0]), float((y[1] - y[0]) / dt))}]
+        return fit(u, y, dt, m.with_effects([]), m.kinds, starts=st, max_nfev=max_nfev,
+                   label=best.model.label, hold=hold)
+    st = _existing_starts(m)
+    starts = [st]
+    if "delay" in st:
+        tau = st["delay"]["tau"]
+        shift = dt / 2 if hold == "foh" else -dt / 2
+        starts.append(_merge(st, {"delay": {"tau": max(0.0, tau + shift)}}))
+    return fit(u, y, dt, m.with_effects(m.effects), m.kinds, starts=starts, max_nfev=max_nfev,
+               label=best.model.label, hold=hold)
+
+
+def _diagnose_under(hold: str | None, data, given, u, y, dt, blist, kinds, adds, windows, save,
+                    plot, max_nfev) -> Diagnosis:
+    """One diagnosis with the hold fixed (None: chosen on the model as given)."""
     out = Diagnosis()
     out.fits, out.compares = {}, {}
-    with single_threaded_blas():
-        base_cmp = compare(data, given, bands=blist, windows=windows,
-                           plot=None if plot is None else Path(plot) / "baseline")
-        out.compares["baseline"] = base_cmp
-        out["data"] = {"source": data.source, "n_samples": data.n, "dt": dt}
-        out["baseline"] = base_cmp.summary
-        ex_kinds = given.kinds
-        ex_starts = _existing_starts(given)
-        refit = fit(u, y, dt, given, ex_kinds, starts=[ex_starts], max_nfev=max_nfev,
-                    label="linear refit")
-        w_lo, w_hi = excited_range(u, dt)
-        up = None
-        if "cubic_stiffness" not in ex_kinds:
-            for p in (w_hi, math.sqrt(w_lo * w_hi), 3 * w_hi):
-                r = fit(u, y, dt, given, ex_kinds, starts=[ex_starts], extra_poles=[p],
-                        max_nfev=max_nfev, label="linear refit, one order higher")
-                if up is None or r.bic < up.bic:
-                    up = r
-        out.fits["linear_refit"] = refit
-        ref_ser = ser_db(y, refit.residual)
-        out["linear_refit"] = {
-            "same_order": _fit_summary(refit, y, dt, blist, None),
-            "order_plus_one": None if up is None else _fit_summary(up, y, dt, blist, ref_ser),
-            "x0_method": "free initial state (least squares on the free response) in every fit",
-        }
-        if up is not None:
-            out.fits["order_plus_one"] = up
-        ev = _Evidence(u, y, dt, given, refit, base_cmp)
-        best_lin_bic = min(refit.bic, up.bic if up is not None else math.inf)
-        cands = []
-        for kind in kinds:
-            if kind in ex_kinds:
-                continue
-            why = _applicable(kind, given)
-            if why is not None:
-                cands.append({"kind": kind, "applicable": False, "reason": why})
-                continue
-            text, starts = getattr(ev, kind)()
-            starts = [_merge(ex_starts, s) for s in starts]
-            if kind == "cubic_stiffness":
-                starts = [{**s, "x0": (float(y[0]), float((y[1] - y[0]) / dt))} for s in starts]
-            res = fit(u, y, dt, refit.model.with_effects(given.effects), ex_kinds + [kind],
-                      starts=starts, max_nfev=max_nfev, label=f"+{kind}", alt_bases=[given])
-            eff = res.model.effect(kind)
-            params = {k: v for k, v in eff.params.items()
-                      if not (kind == "offset" and k == "input")}
-            if kind == "offset":
-                g0 = complex(res.model.with_effects([]).linear_system()(0j))
-                if abs(g0) > 1e-12 and math.isfinite(abs(g0)):
-                    params["input_equivalent"] = float(params["output"] / g0.real) \
-                        if abs(g0.imag) < 1e-9 else None
-            if kind == "lag":
-                params["time_constant"] = 1.0 / params["pole"]
-            if kind == "offset":  # the residual of the given model hides a bias its free
-                # initial state absorbed; the fitted bias and its standard error do not
-                sd = res.uncertainty.get("offset.output")
-                if (text.startswith("no constant offset") and sd and math.isfinite(sd)
-                        and sd > 0 and abs(params["output"]) > 3 * sd):
-                    text = (f"constant output offset of {_fmt(params['output'])} "
-                            f"+/- {_fmt(sd)} once fitted with a free initial state "
-                            f"(t = {params['output'] / sd:.0f}); the given model's residual "
-                            f"hides it ({text})")
-            summ = _fit_summary(res, y, dt, blist, ref_ser)
-            cands.append({
-                "kind": kind,
-                "applicable": True,
-                "params": params,
-                "uncertainty": {k.split(".", 1)[1]: v for k, v in res.uncertainty.items()
-                                if k.startswith(kind + ".")},
-                "ser_db": summ["ser_db"],
-                "gain_db": summ["gain_db"],
-                "bands": summ["bands"],
-                "bic": res.bic,
-                "delta_bic": refit.bic - res.bic,
-                "significant": bool(refit.bic - res.bic >= SIGNIFICANT_DBIC
-                                    and res.bic < best_lin_bic),
-                "evidence": text,
-                "spec": summ["spec"],
-            })
-            out.fits[kind] = res
-        ok = sorted((c for c in cands if c["applicable"]), key=lambda c: c["bic"])
-        out["criterion"] = "BIC = N ln(RSS/N) + k ln N (output error, k = all estimated numbers)"
-        out["significance_rule"] = SIGNIFICANCE_RULE
-        out["candidates"] = ok + [c for c in cands if not c["applicable"]]
-        out["verdict"] = _verdict(ok, refit, up, ref_ser, base_cmp, y)
-        if adds:
-            _do_add(out, data, given, refit, ev, adds, blist, windows, save, plot, max_nfev)
+    base_cmp = compare(data, given, bands=blist, windows=windows,
+                       plot=None if plot is None else Path(plot) / "baseline",
+                       intersample=hold or "auto")
+    hold = base_cmp.hold
+    out.compares["baseline"] = base_cmp
+    out["data"] = {"source": data.source, "n_samples": data.n, "dt": dt}
+    out["baseline"] = base_cmp.summary
+    ex_kinds = given.kinds
+    ex_starts = _existing_starts(given)
+    refit = fit(u, y, dt, given, ex_kinds, starts=[ex_starts], max_nfev=max_nfev,
+                label="linear refit", hold=hold)
+    w_lo, w_hi = excited_range(u, dt)
+    up = None
+    if "cubic_stiffness" not in ex_kinds:
+        for p in (w_hi, math.sqrt(w_lo * w_hi), 3 * w_hi):
+            r = fit(u, y, dt, given, ex_kinds, starts=[ex_starts], extra_poles=[p],
+                    max_nfev=max_nfev, label="linear refit, one order higher", hold=hold)
+            if up is None or r.bic < up.bic:
+                up = r
+    out.fits["linear_refit"] = refit
+    ref_ser = ser_db(y, refit.residual)
+    out["linear_refit"] = {
+        "same_order": _fit_summary(refit, y, dt, blist, None),
+        "order_plus_one": None if up is None else _fit_summary(up, y, dt, blist, ref_ser),
+        "x0_method": "free initial state (least squares on the free response) in every fit",
+    }
+    if up is not None:
+        out.fits["order_plus_one"] = up
+    ev = _Evidence(u, y, dt, given, refit, base_cmp, hold)
+    cands = []
+    for kind in kinds:
+        if kind in ex_kinds:
+            continue
+        why = _applicable(kind, given)
+        if why is not None:
+            cands.append({"kind": kind, "applicable": False, "reason": why})
+            continue
+        text, starts = getattr(ev, kind)()
+        starts = [_merge(ex_starts, s) for s in starts]
+        if kind == "cubic_stiffness":
+            starts = [{**s, "x0": (float(y[0]), float((y[1] - y[0]) / dt))} for s in starts]
+        res = fit(u, y, dt, refit.model.with_effects(given.effects), ex_kinds + [kind],
+                  starts=starts, max_nfev=max_nfev, label=f"+{kind}", alt_bases=[given],
+                  hold=hold)
+        eff = res.model.effect(kind)
+        params = {k: v for k, v in eff.params.items()
+                  if not (kind == "offset" and k == "input")}
+        if kind == "offset":
+            g0 = complex(res.model.with_effects([]).linear_system()(0j))
+            if abs(g0) > 1e-12 and math.isfinite(abs(g0)):
+                params["input_equivalent"] = float(params["output"] / g0.real) \
+                    if abs(g0.imag) < 1e-9 else None
+        if kind == "lag":
+            params["time_constant"] = 1.0 / params["pole"]
+        if kind == "offset":  # the residual of the given model hides a bias its free
+            # initial state absorbed; the fitted bias and its standard error do not
+            sd = res.uncertainty.get("offset.output")
+            if (text.startswith("no constant offset") and sd and math.isfinite(sd)
+                    and sd > 0 and abs(params["output"]) > 3 * sd):
+                text = (f"constant output offset of {_fmt(params['output'])} "
+                        f"+/- {_fmt(sd)} once fitted with a free initial state "
+                        f"(t = {params['output'] / sd:.0f}); the given model's residual "
+                        f"hides it ({text})")
+        summ = _fit_summary(res, y, dt, blist, ref_ser)
+        cands.append({
+            "kind": kind,
+            "applicable": True,
+            "params": params,
+            "uncertainty": {k.split(".", 1)[1]: v for k, v in res.uncertainty.items()
+                            if k.startswith(kind + ".")},
+            "ser_db": summ["ser_db"],
+            "gain_db": summ["gain_db"],
+            "bands": summ["bands"],
+            "bic": res.bic,
+            "delta_bic": refit.bic - res.bic,
+            "significant": beats_linear(res.bic, res.rss, res.n_params, refit.bic, up, y.size),
+            "evidence": text,
+            "spec": summ["spec"],
+        })
+        out.fits[kind] = res
+    ok = sorted((c for c in cands if c["applicable"]), key=lambda c: c["bic"])
+    out["criterion"] = "BIC = N ln(RSS/N) + k ln N (output error, k = all estimated numbers)"
+    out["significance_rule"] = SIGNIFICANCE_RULE
+    out["candidates"] = ok + [c for c in cands if not c["applicable"]]
+    out["verdict"] = _verdict(ok, refit, up, ref_ser, base_cmp, y)
+    if adds:
+        _do_add(out, data, given, refit, ev, adds, blist, windows, save, plot, max_nfev, hold)
     return out
 
 
@@ -511,13 +641,18 @@ def _verdict(ok, refit, up, ref_ser, base_cmp, y=None) -> str:
            f"Adding it raises the SER from {ref_ser:.1f} dB (linear refit; {base_ser:.1f} dB as "
            f"given) to {b['ser_db']:.1f} dB, BIC {b['delta_bic']:.0f} lower than the linear "
            "refit")
+    if up is not None and b["bic"] >= up.bic:
+        txt += (f"; a linear model one order higher fits about as well (BIC "
+                f"{b['bic'] - up.bic:.0f} lower, N ln(RSS ratio) below {SIGNIFICANT_DBIC:g}) with "
+                "more parameters, so the physical effect is preferred")
     if len(sig) > 1:
         txt += "; also significant but weaker: " + ", ".join(
             f"{c['kind']} ({c['ser_db']:.1f} dB)" for c in sig[1:3])
     return txt + "."
 
 
-def _do_add(out, data, given, refit, ev, adds, blist, windows, save, plot, max_nfev) -> None:
+def _do_add(out, data, given, refit, ev, adds, blist, windows, save, plot, max_nfev,
+            hold: str = "zoh") -> None:
     u, y = data.siso()
     dt = data.dt
     kinds = given.kinds + [k for k, _ in adds]
@@ -545,19 +680,22 @@ def _do_add(out, data, given, refit, ev, adds, blist, windows, save, plot, max_n
     for k, _ in adds:
         if k in out.fits:
             bases.insert(0, out.fits[k].model.with_effects(given.effects))
-    res = fit(u, y, dt, bases[0], kinds, starts=st_list, max_nfev=max_nfev * 2, label="after",
-              alt_bases=bases[1:])
+    (k1, p1), = adds if len(adds) == 1 else ((None, None),)
+    cand = out.fits.get(k1) if k1 is not None and not p1 and not given.kinds else None
+    if cand is not None and cand.converged:  # the same fit as the candidate's: reuse it
+        res = cand
+    else:
+        res = fit(u, y, dt, bases[0], kinds, starts=st_list, max_nfev=max_nfev * 2,
+                  label="after", alt_bases=bases[1:], hold=hold)
     after = compare(data, res.model, bands=blist, windows=windows,
-                    plot=None if plot is None else Path(plot) / "after")
+                    plot=None if plot is None else Path(plot) / "after", intersample=hold)
     out.fits["after"] = res
     out.compares["after"] = after
     out["added"] = [k for k, _ in adds]
     out["after"] = after.summary
     out["after"]["bic"] = res.bic
-    up = out["linear_refit"]["order_plus_one"]
-    out["after"]["significant"] = bool(
-        refit.bic - res.bic >= SIGNIFICANT_DBIC and res.bic < (math.inf if up is None
-                                                                else up["bic"]))
+    out["after"]["significant"] = beats_linear(res.bic, res.rss, res.n_params, refit.bic,
+                                               out.fits.get("order_plus_one"), y.size)
     before = out["baseline"]["bands"]
     ref = out["linear_refit"]["same_order"]["bands"]
     table = []
