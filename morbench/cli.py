@@ -212,12 +212,8 @@ def _cmd_score(args: argparse.Namespace) -> int:
 def _cmd_run(args: argparse.Namespace) -> int:
     names = [args.case] if args.case else cases_mod.names()
     reducers = [args.reducer] if args.reducer else sorted(available())
-    for r in reducers:
-        # unknown reducer, or one named with --reducer that cannot run: fail before any work
-        if args.reducer:
-            _usable_reducer(r)
-        else:
-            get_reducer(r)
+    if args.reducer:  # unknown, or named but cannot run: fail before any work
+        _usable_reducer(args.reducer)  # (a broken plugin in the whole grid is a failed row)
     options = _parse_options(args.option)
     chosen, bands_by_case = [], {}
     for name in names:

@@ -19,7 +19,7 @@ import numpy as np
 
 from .bands import Band
 from .cases import Case
-from .errors import MorbenchError
+from .errors import MorbenchError, UnknownNameError
 from .executors import map_ordered
 from .plugins import check_options, get_reducer
 from .score import score_model
@@ -173,8 +173,16 @@ def computed_rows(
     When ``models`` is given, the reduced systems are stored in it under
     ``(case, reducer, band_name)``.
     """
-    reducer = get_reducer(reducer_name)
     order = case.order if order is None else order
+    try:
+        reducer = get_reducer(reducer_name)
+    except UnknownNameError:
+        raise
+    except MorbenchError as e:  # a plugin that does not load is a failed row, not a stop
+        if not isinstance(reducer_name, str):
+            raise
+        return [_failed_row(case, reducer_name, order, b, str(e), options or {}, None, 0.0)
+                for b in bands]
     options = check_options(reducer, options or {})
     runs: list[tuple[Band | None, list[Band]]] = (
         [(b, [b]) for b in bands] if getattr(reducer, "uses_band", False) else [(None, bands)]
@@ -189,39 +197,56 @@ def computed_rows(
             error = ""
         except MorbenchError as e:
             model, error = None, str(e)
-        except (ValueError, ArithmeticError, np.linalg.LinAlgError) as e:  # numerical failure
+        except Exception as e:  # any plugin failure is a failed row: the grid always finishes
             model, error = None, f"{type(e).__name__}: {e}"
         elapsed = time.perf_counter() - t0
         for band in score_bands:
-            if model is None:
-                row = {
-                    "case": case.name,
-                    "plant": case.default_plant,
-                    "kind": "computed",
-                    "model": reducer.name,
-                    "eq": "",
-                    "order": order,
-                    "band_name": band.name,
-                    "w1": band.w1,
-                    "w2": band.w2,
-                    **_NAN_SCORES,
-                    "num": [],
-                    "den": [],
-                    "note": f"failed: {error}",
-                }
-            else:
-                row = score_row(case, model, band, kind="computed", name=reducer.name,
-                                note=instability_note(model, reducer))
-                if models is not None:
-                    models[(case.name, reducer.name, band.name)] = model
-            row["reducer"] = reducer.name
-            row["options"] = json.dumps(options, sort_keys=True, default=str)
-            row["seed"] = options.get("seed", 0)
-            row["settings"] = _settings(model)
-            row["versions"] = versions()
-            row["time_s"] = elapsed
-            rows.append(row)
+            row = None
+            if model is not None:
+                try:
+                    row = score_row(case, model, band, kind="computed", name=reducer.name,
+                                    note=instability_note(model, reducer))
+                except Exception as e:  # what the plugin returned cannot be scored
+                    error = f"its model could not be scored: {type(e).__name__}: {e}"
+            if row is None:
+                rows.append(_failed_row(case, reducer.name, order, band, error, options, None,
+                                        elapsed))
+                continue
+            if models is not None:
+                models[(case.name, reducer.name, band.name)] = model
+            rows.append(_row_extras(row, reducer.name, options, model, elapsed))
     return rows
+
+
+def _row_extras(row: dict[str, Any], name: str, options: dict[str, Any], model: Any,
+                elapsed: float) -> dict[str, Any]:
+    row["reducer"] = name
+    row["options"] = json.dumps(options, sort_keys=True, default=str)
+    row["seed"] = options.get("seed", 0)
+    row["settings"] = _settings(model)
+    row["versions"] = versions()
+    row["time_s"] = elapsed
+    return row
+
+
+def _failed_row(case: Case, name: str, order: int, band: Band, error: str,
+                options: dict[str, Any], model: Any, elapsed: float) -> dict[str, Any]:
+    row = {
+        "case": case.name,
+        "plant": case.default_plant,
+        "kind": "computed",
+        "model": name,
+        "eq": "",
+        "order": order,
+        "band_name": band.name,
+        "w1": band.w1,
+        "w2": band.w2,
+        **_NAN_SCORES,
+        "num": [],
+        "den": [],
+        "note": f"failed: {error}",
+    }
+    return _row_extras(row, name, options, model, elapsed)
 
 
 @dataclass(frozen=True)

@@ -34,7 +34,7 @@ from .errors import MorbenchError, UnknownNameError
 
 __all__ = [
     "ENTRY_POINT_GROUP", "Option", "Reducer", "ReducerBase", "available", "check_options",
-    "get_reducer", "is_available",
+    "get_reducer", "grid_reducers", "is_available",
 ]
 
 ENTRY_POINT_GROUP = "morbench.reducers"
@@ -227,9 +227,31 @@ def get_reducer(name: str | Reducer) -> Reducer:
         )
     try:
         obj = eps[name].load()
+        obj = obj() if isinstance(obj, type) else obj
     except ImportError as e:
         raise MorbenchError(f"reducer '{name}' is unavailable: {e}") from None
-    obj = obj() if isinstance(obj, type) else obj
+    except Exception as e:  # a broken plugin is named, never a traceback
+        raise MorbenchError(
+            f"reducer '{name}' failed to load ({type(e).__name__}: {e}); reinstall or fix "
+            "its package"
+        ) from None
     if not isinstance(obj, Reducer):
         raise MorbenchError(f"entry point '{name}' does not provide a reducer object")
     return obj
+
+
+def grid_reducers() -> list[str]:
+    """The reducers a results grid runs, sorted: every registered one that is available.
+
+    A plugin that fails to load stays in (the grid writes its failed rows with the reason);
+    one that loads and says ``available = False`` (a missing optional dependency) is left out.
+    """
+    out = []
+    for n in available():
+        try:
+            if not is_available(get_reducer(n)):
+                continue
+        except MorbenchError:
+            pass
+        out.append(n)
+    return sorted(out)

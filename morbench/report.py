@@ -20,7 +20,7 @@ from . import cases as cases_mod
 from .evidence import br_reproduction
 from .figures import plot_models
 from .harness import ROW_FIELDS, run_grid
-from .plugins import available, get_reducer, is_available
+from .plugins import grid_reducers
 
 __all__ = ["markdown_table", "write_results", "update_readme"]
 
@@ -309,7 +309,7 @@ def write_results(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     chosen = [cases_mod.get(n) for n in (case_names or cases_mod.names())]
-    reducer_names = sorted(reducers or [n for n in available() if is_available(get_reducer(n))])
+    reducer_names = sorted(reducers or grid_reducers())
     models: dict[tuple[str, str, str], Any] = {}
     rows = run_grid(chosen, reducer_names, models=models, workers=workers, dask=dask,
                     quiet=quiet)

@@ -26,7 +26,7 @@ from typing import Any, ClassVar
 import control as ct
 import numpy as np
 
-from morbench.bands import Band
+from morbench.bands import Band, resolve_band
 from morbench.errors import MorbenchError
 from morbench.plugins import Option, ReducerBase
 from morbench.score import frequency_grid, frequency_response
@@ -103,9 +103,7 @@ def _to_ct(rom: Any) -> ct.StateSpace:
 def _band_samples(
     plant: ct.LTI, band: Band | None, case: Any, name: str, n_points: int, spacing: str
 ) -> tuple[np.ndarray, np.ndarray]:
-    from morbench_reducers.flbt import _resolve_band
-
-    b = _resolve_band(band, case, name)
+    b = resolve_band(band, case, name)
     w = frequency_grid(b, n_points, spacing)
     return 1j * w, frequency_response(plant, w)
 

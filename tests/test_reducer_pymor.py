@@ -82,3 +82,18 @@ def test_band_aware_peers_need_a_band():
     for cls in (VectorFittingReducer, LoewnerReducer):
         with pytest.raises(MorbenchError, match="needs a band"):
             cls().reduce(h3.plant, 3)
+
+
+def test_with_pymor_every_peer_gives_a_row_on_every_case_and_band():
+    pytest.importorskip("pymor", reason="pyMOR not installed: pip install 'morbench[peers]'")
+    from morbench.harness import run_grid
+
+    all_cases = [cases.get(n) for n in NAMES]
+    peers = [cls.name for cls in CLASSES]
+    rows = run_grid(all_cases, peers, with_published=False, workers=1)
+    got = {(r["case"], r["model"], r["band_name"]) for r in rows}
+    want = {(c.name, p, b) for c in all_cases for p in peers for b in c.band_names}
+    assert got == want
+    failed = [r for r in rows if str(r["note"]).startswith("failed")]
+    assert all(len(r["note"]) > len("failed: ") for r in failed)  # a failed row says why
+    assert not [r for r in failed if "ImportError" in r["note"]]
