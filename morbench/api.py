@@ -5,10 +5,13 @@ from __future__ import annotations
 from typing import Any
 
 import control as ct
+import numpy as np
 
-from .bands import Band, parse_band
+from .bands import Band
 from .errors import MorbenchError
-from .plugins import Reducer, check_options, get_reducer
+from .plants import as_plant
+from .plugins import Reducer, band_for, call_reducer, get_reducer, resolve_settings
+from .reduction import ReductionResult, run_and_collect
 from .systems import check_plant, system_order
 
 __all__ = ["reduce"]
@@ -21,14 +24,18 @@ def reduce(
     band: Band | str | tuple[float, float] | None = None,
     *,
     case: Any = None,
+    return_result: bool = False,
     **options: Any,
-) -> ct.LTI:
+) -> ct.LTI | ReductionResult:
     """Reduce ``plant`` to ``order`` states with a registered reducer.
 
     Parameters
     ----------
-    plant : control.TransferFunction or control.StateSpace
-        Stable, proper, SISO, continuous-time plant.
+    plant : control system, SparsePlant, pyMOR LTIModel, (A, B, C[, D[, E]]) or callable
+        Stable, proper, SISO, continuous-time plant: dense (python-control), sparse
+        (:class:`morbench.plants.SparsePlant`, a pyMOR ``LTIModel`` or a tuple of
+        ``scipy.sparse`` matrices; reducers that sample the frequency response never
+        densify it) or a frequency-response callable ``H(w)``.
     order : int
         Reduced order r, ``1 <= r < n``.
     method : str or reducer
@@ -36,9 +43,14 @@ def reduce(
     band : Band, "W1:W2", (w1, w2), band name or None
         The frequency band of interest; named bands need ``case``.  Band-blind methods ignore it.
     case : morbench.cases.Case, optional
-        Supplies named bands and per-case settings (e.g. the thesis' AWLS settings).
+        Supplies named bands and the per-case values the reducer declares (e.g. the thesis'
+        AWLS settings); resolved here exactly as the results grid does, the reducer never sees
+        the case.
+    return_result : bool
+        Return the :class:`morbench.reduction.ReductionResult` (model, converged, iterations,
+        bounds, warnings) instead of the model alone.
     **options
-        Passed to the reducer.
+        The reducer's options, checked once against its ``option_spec``.
 
     Examples
     --------
@@ -48,13 +60,16 @@ def reduce(
     >>> round(float(r.dcgain()), 6)
     1.0
     """
+    plant = as_plant(plant)
     check_plant(plant, need_stable=False)
     n = system_order(plant)
-    if not isinstance(order, int) or not 1 <= order < n:
+    if isinstance(order, bool) or not isinstance(order, int | np.integer) or not 1 <= order < n:
         raise MorbenchError(
             f"order must be an integer between 1 and {n - 1} for this plant, got {order!r}"
         )
+    order = int(order)
     reducer = get_reducer(method)
-    options = check_options(reducer, options)
-    b = parse_band(band, case) if (band is not None or case is not None) else None
-    return reducer.reduce(plant, order, band=b, case=case, **options)
+    b = band_for(reducer, band, case)
+    settings = resolve_settings(reducer, options, case=case, band=b)
+    result = run_and_collect(lambda: call_reducer(reducer, plant, order, b, settings))
+    return result if return_result else result.model

@@ -17,8 +17,9 @@ import pandas as pd
 from .report import markdown_table
 
 REFERENCE = "bt-matchdc"
-#: the reference of a group: bt-matchdc where measured, else bt (the 2000-state scale group)
-FALLBACKS = (REFERENCE, "bt")
+#: the reference of a group: bt-matchdc where measured, else pyMOR's IRKA (the scale groups,
+#: the peer a user with a large sparse plant would pick), else bt
+FALLBACKS = (REFERENCE, "pymor-irka", "bt")
 
 
 def table(bench_json: str | Path) -> pd.DataFrame:
@@ -61,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
         f"Machine: {machine.get('cpu', {}).get('brand_raw', '?')}, "
         f"Python {machine.get('python_version', '?')}. Medians of repeated rounds; `ratio` is "
         f"the median over that of `reference` in the same group (same case) and the same run: "
-        f"`{REFERENCE}`, or `bt` in the 2000-state scale group.\n\n"
+        f"`{REFERENCE}`, or pyMOR's IRKA (`scale_pymor_irka`) in the heat-rod scale groups.\n\n"
     )
     dst.write_text(
         head

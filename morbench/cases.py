@@ -46,18 +46,35 @@ import control as ct
 
 from .bands import Band, parse_band
 from .errors import MorbenchError, UnknownNameError
-from .mft.reduction import MFTSettings
 from .systems import check_plant, tf_from_spec
 
-__all__ = ["AwlsSettings", "Case", "PublishedModel", "get", "names", "all_cases"]
+__all__ = ["Case", "PublishedModel", "RecordSettings", "get", "names", "all_cases"]
 
 
 @dataclass(frozen=True)
-class AwlsSettings(MFTSettings):
-    """The thesis' AWLS/MFT settings for one band (Shen §3.2): Fs, N, wB; w0 and M derived."""
+class RecordSettings:
+    """The record a case prescribes for one band (the thesis' ``[awls.<band>]`` tables, Shen
+    §3.2): sampling frequency Fs (Hz), length N, modulating bandwidth wB (rad/s), numerator
+    degree; w0 = 2 pi Fs / N and M = floor(wB / w0) derived.  Plain data: the methods that
+    use it (awls, wls, ls, mffm) turn it into their own settings."""
 
+    fs: float
+    n_samples: int
+    wb: float
+    num_degree: int | None = None
+    origin: str = "explicit"
     name: str = ""
     eq: str = ""
+
+    @property
+    def w0(self) -> float:
+        """Resolving frequency w0 = 2*pi*Fs/N (rad/s)."""
+        return 2.0 * math.pi * self.fs / self.n_samples
+
+    @property
+    def M(self) -> int:
+        """Maximum modulating index M = floor(wB / w0)."""
+        return int(math.floor(self.wb / self.w0 + 1e-9))
 
 
 @dataclass(frozen=True)
@@ -96,7 +113,7 @@ class Case:
     default_plant: str
     plants: dict[str, ct.TransferFunction]
     plant_notes: dict[str, str]
-    awls: dict[str, AwlsSettings]
+    awls: dict[str, RecordSettings]
     bands: dict[str, tuple[float, float]]
     published: dict[str, PublishedModel]
     path: Path | None = field(default=None, compare=False)
@@ -129,7 +146,16 @@ class Case:
                 f"its models are {', '.join(self.published)}"
             ) from None
 
-    def awls_settings(self, band: str | None = None) -> AwlsSettings | None:
+    def settings_table(self, key: str, band: str | None = None) -> Any:
+        """The case file's settings for one method, or None: ``"awls"`` gives the
+        :class:`RecordSettings` of ``band`` (when it is one of the ``[awls.*]`` bands), any
+        other ``key`` a copy of the table ``[key]`` (e.g. ``[mffm]``)."""
+        if key == "awls":
+            return self.awls.get(band) if band is not None else None
+        table = self.method_settings.get(key)
+        return dict(table) if table is not None else None
+
+    def awls_settings(self, band: str | None = None) -> RecordSettings | None:
         """The AWLS settings of a named band (default band when None), or None."""
         key = self.default_band if band in (None, "default") else band
         return self.awls.get(key)
@@ -160,7 +186,7 @@ def load_case(path: str | Path) -> Case:
     if default_plant not in plants:
         raise MorbenchError(f"case {name}: default_plant '{default_plant}' is not in [plants]")
     awls = {
-        k: AwlsSettings(
+        k: RecordSettings(
             name=k,
             fs=float(v["fs"]),
             n_samples=int(v["n_samples"]),

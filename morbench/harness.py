@@ -21,7 +21,8 @@ from .bands import Band
 from .cases import Case
 from .errors import MorbenchError, UnknownNameError
 from .executors import map_ordered
-from .plugins import check_options, get_reducer
+from .plugins import call_reducer, case_values, check_options, get_reducer
+from .reduction import run_and_collect
 from .score import score_model
 from .systems import coefficients, poles, system_order
 from .threads import single_threaded_blas
@@ -183,29 +184,36 @@ def computed_rows(
             raise
         return [_failed_row(case, reducer_name, order, b, str(e), options or {}, None, 0.0)
                 for b in bands]
-    options = check_options(reducer, options or {})
+    options = check_options(reducer, options or {})  # the one check of the user's options
     runs: list[tuple[Band | None, list[Band]]] = (
         [(b, [b]) for b in bands] if getattr(reducer, "uses_band", False) else [(None, bands)]
     )
     rows = []
     for run_band, score_bands in runs:
+        band_in = run_band or score_bands[0]
         t0 = time.perf_counter()
         try:
-            model = reducer.reduce(
-                case.plant, order, band=run_band or score_bands[0], case=case, **options
+            # the harness resolves what the reducer needs; the reducer never sees the case
+            settings = {**case_values(reducer, case, band_in), **options}
+            result = run_and_collect(
+                lambda: call_reducer(reducer, case.plant, order, band_in, settings)  # noqa: B023
             )
-            error = ""
+            model, error = result.model, ""
+            said = "; ".join(dict.fromkeys(result.warnings))  # the method's warnings, once
         except MorbenchError as e:
-            model, error = None, str(e)
+            model, error, said = None, str(e), ""
         except Exception as e:  # any plugin failure is a failed row: the grid always finishes
-            model, error = None, f"{type(e).__name__}: {e}"
+            model, error, said = None, f"{type(e).__name__}: {e}", ""
         elapsed = time.perf_counter() - t0
         for band in score_bands:
             row = None
             if model is not None:
                 try:
+                    note = instability_note(model, reducer)
+                    if said:
+                        note = f"{note}; warning: {said}" if note else f"warning: {said}"
                     row = score_row(case, model, band, kind="computed", name=reducer.name,
-                                    note=instability_note(model, reducer))
+                                    note=note)
                 except Exception as e:  # what the plugin returned cannot be scored
                     error = f"its model could not be scored: {type(e).__name__}: {e}"
             if row is None:

@@ -6,7 +6,15 @@ A reducer is a small object with
 * ``description`` (str) — one line;
 * ``needs`` (str) — what it consumes: ``"plant"`` (a model), ``"data"`` (sampled I/O data) or
   ``"freq"`` (frequency-response samples);
-* ``reduce(plant, order, *, band=None, case=None, **options)`` returning a python-control system.
+* ``reduce(plant, order, band=None, settings=None)`` returning a python-control system (or a
+  :class:`morbench.reduction.ReductionResult`).  ``band`` is a :class:`morbench.bands.Band` (or
+  None), ``settings`` a plain dict: the reducer's checked ``-o`` options over the values of the
+  case it declared in ``case_settings``.  A reducer never sees the case itself.
+
+The harness and :func:`morbench.reduce` resolve both with :func:`resolve_settings` (the one
+place options are checked) and call the reducer with :func:`call_reducer`.  Calling a
+:class:`ReducerBase` subclass directly with keyword options (``reduce(plant, r, band=b,
+tol=1e-3)``, optionally ``case=...``) resolves them the same way first.
 
 Reducers are found through the entry-point group ``morbench.reducers``: the built-ins are
 registered in morbench's own ``pyproject.toml``, and a third-party package registers the same way::
@@ -19,8 +27,11 @@ The entry point may name a class (instantiated without arguments) or an instance
 
 from __future__ import annotations
 
+import functools
+import inspect
 import math
 import numbers
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cache
 from importlib.metadata import entry_points
@@ -33,8 +44,9 @@ from .bands import Band
 from .errors import MorbenchError, UnknownNameError
 
 __all__ = [
-    "ENTRY_POINT_GROUP", "Option", "Reducer", "ReducerBase", "available", "check_options",
-    "get_reducer", "grid_reducers", "is_available",
+    "CASE_FACTS", "ENTRY_POINT_GROUP", "Option", "Reducer", "ReducerBase", "available",
+    "call_reducer", "case_values", "check_options", "get_reducer", "grid_reducers",
+    "is_available", "reduce_with", "resolve_settings",
 ]
 
 ENTRY_POINT_GROUP = "morbench.reducers"
@@ -49,14 +61,9 @@ class Reducer(Protocol):
     needs: str
 
     def reduce(
-        self,
-        plant: ct.LTI,
-        order: int,
-        *,
-        band: Band | None = None,
-        case: Any = None,
-        **options: Any,
-    ) -> ct.LTI: ...
+        self, plant: ct.LTI, order: int, band: Band | None = None,
+        settings: Mapping[str, Any] | None = None,
+    ) -> Any: ...
 
 
 @dataclass(frozen=True)
@@ -153,8 +160,11 @@ class ReducerBase:
     """Convenience base class: class attributes for the metadata, a readable repr.
 
     ``option_spec`` declares the ``-o`` options (:class:`Option` per name); the harness and
-    :func:`morbench.reduce` check them with :func:`check_options` before calling ``reduce``,
-    and ``option_names`` lists them (``morbench reducers``).
+    :func:`morbench.reduce` check them once with :func:`resolve_settings` before calling
+    ``reduce(plant, order, band, settings)``, and ``option_names`` lists them (``morbench
+    reducers``).  ``case_settings`` names what the reducer takes from a case (see
+    :data:`CASE_FACTS`); those values arrive in ``settings`` under the same names, below the
+    user's options.
     """
 
     name: ClassVar[str] = ""
@@ -170,10 +180,15 @@ class ReducerBase:
     option_spec: ClassVar[dict[str, Option]] = {}
     #: Their names, sorted (set for each subclass from ``option_spec``).
     option_names: ClassVar[tuple[str, ...]] = ()
+    #: What this reducer takes from a case: names of :data:`CASE_FACTS` or of case-file tables.
+    case_settings: ClassVar[tuple[str, ...]] = ()
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
         cls.option_names = tuple(sorted(cls.option_spec))
+        impl = cls.__dict__.get("reduce")
+        if impl is not None and _takes_settings(impl) and not hasattr(impl, "__wrapped__"):
+            cls.reduce = _accepting_options(impl)  # type: ignore[method-assign]
 
     def reject_options(self, options: dict[str, Any]) -> None:
         """Refuse options this reducer does not know, instead of silently ignoring a typo."""
@@ -181,18 +196,120 @@ class ReducerBase:
             raise MorbenchError(_unknown_message(self, sorted(options), self.option_spec))
 
     def reduce(
-        self,
-        plant: ct.LTI,
-        order: int,
-        *,
-        band: Band | None = None,
-        case: Any = None,
-        **options: Any,
-    ) -> ct.LTI:  # pragma: no cover - interface
+        self, plant: ct.LTI, order: int, band: Band | None = None,
+        settings: Mapping[str, Any] | None = None,
+    ) -> Any:  # pragma: no cover - interface
         raise NotImplementedError
 
     def __repr__(self) -> str:
         return f"<reducer {self.name}: {self.description}>"
+
+
+def _takes_settings(fn: Any) -> bool:
+    try:
+        return "settings" in inspect.signature(fn).parameters
+    except (TypeError, ValueError):  # pragma: no cover - builtins
+        return False
+
+
+def _accepting_options(impl: Any) -> Any:
+    """Let ``reduce`` also be called the old way, with keyword options (and a case): they are
+    resolved by :func:`resolve_settings` exactly as the harness does, then ``impl`` runs and
+    its model is returned (``morbench.reduce(..., return_result=True)`` gives the full
+    :class:`morbench.reduction.ReductionResult`)."""
+
+    @functools.wraps(impl)
+    def reduce(self: Any, plant: ct.LTI, order: int, band: Any = None,
+               settings: Mapping[str, Any] | None = None, *, case: Any = None,
+               **options: Any) -> Any:
+        if settings is not None and (options or case is not None):
+            raise MorbenchError("pass either settings or keyword options (and case), not both")
+        if settings is None:  # the old way: the model, as before (result objects unwrapped)
+            from .reduction import as_result
+
+            b = band_for(self, band, case)
+            out = impl(self, plant, order, b, resolve_settings(self, options, case=case, band=b))
+            return as_result(out).model
+        return impl(self, plant, order, band, dict(settings))
+
+    return reduce
+
+
+#: What a case can give a reducer that names it in ``case_settings`` (besides any table of the
+#: case file, e.g. ``"mffm"`` for ``[mffm]``; ``"awls"`` gives the band's ``[awls.<band>]``
+#: settings, a :class:`morbench.cases.RecordSettings`, when the band is one of them):
+#: ``response`` and ``horizon`` (the case's time response and T_s), ``published_models``
+#: (``(name, system)`` pairs) and ``start_settings`` (reducer name -> the case values of that
+#: reducer, for methods that start from other reducers).
+CASE_FACTS = ("response", "horizon", "published_models", "start_settings")
+
+
+def case_values(reducer: Any, case: Any, band: Band | None, *, _nested: bool = False
+                ) -> dict[str, Any]:
+    """The values of ``case`` that ``reducer`` declares in ``case_settings``, for ``band``."""
+    out: dict[str, Any] = {}
+    if case is None:
+        return out
+    for key in getattr(reducer, "case_settings", ()) or ():
+        if key in ("response", "horizon"):
+            out[key] = getattr(case, key)
+        elif key == "published_models":
+            out[key] = tuple((m.name, m.system) for m in case.published.values())
+        elif key == "start_settings":
+            if not _nested:  # one level: a start's own starts get no case values
+                out[key] = {n: case_values(r, case, band, _nested=True)
+                            for n, r in _loadable().items() if r is not reducer}
+        else:
+            value = case.settings_table(key, band.name if band is not None else None)
+            if value is not None:
+                out[key] = value
+    return out
+
+
+def _loadable() -> dict[str, Any]:
+    out = {}
+    for n in available():
+        try:
+            out[n] = get_reducer(n)
+        except MorbenchError:
+            continue
+    return out
+
+
+def band_for(reducer: Any, band: Any, case: Any) -> Band | None:
+    """The band a call means: a name or ``W1:W2`` parsed (names need the case), ``None`` with
+    a case the case's default band, else ``None`` (a band-aware reducer then asks for one)."""
+    from .bands import parse_band
+
+    if band is None and case is None:
+        return None
+    return parse_band(band, case)
+
+
+def resolve_settings(reducer: Any, options: Mapping[str, Any], *, case: Any = None,
+                     band: Band | None = None) -> dict[str, Any]:
+    """What ``reducer`` gets as ``settings``: the case's values it declared (for ``band``),
+    overridden by ``options`` checked against its ``option_spec`` (the one check).
+
+    The caller's ``options`` are never modified.
+    """
+    checked = check_options(reducer, dict(options))
+    return {**case_values(reducer, case, band), **checked}
+
+
+def call_reducer(reducer: Any, plant: ct.LTI, order: int, band: Band | None,
+                 settings: Mapping[str, Any]) -> Any:
+    """Run ``reducer`` with resolved ``settings``; what it returned (model or result object).
+
+    A third-party reducer written for the old keyword protocol (``reduce(plant, order, *,
+    band=None, **options)``, no ``settings`` parameter) gets the user's options as keywords
+    and no case values.
+    """
+    if _takes_settings(reducer.reduce):
+        return reducer.reduce(plant, order, band, dict(settings))
+    case_keys = set(getattr(reducer, "case_settings", ()) or ())
+    return reducer.reduce(plant, order, band=band,
+                          **{k: v for k, v in settings.items() if k not in case_keys})
 
 
 @cache
@@ -255,3 +372,17 @@ def grid_reducers() -> list[str]:
             pass
         out.append(n)
     return sorted(out)
+
+
+def reduce_with(name: str, plant: ct.LTI, order: int, band: Band | None,
+                settings: Mapping[str, Any] | None = None) -> ct.LTI:
+    """The model of registered reducer ``name`` (for methods that start from another one,
+    e.g. ``oracle`` and ``timefit``), called with ``settings`` as given (the case values the
+    harness resolved for it, see ``start_settings`` in :data:`CASE_FACTS`)."""
+    from .reduction import as_result
+
+    reducer = get_reducer(name)
+    if not is_available(reducer):
+        raise MorbenchError(f"reducer '{name}' is unavailable: "
+                            f"{getattr(reducer, 'unavailable_reason', '')}")
+    return as_result(call_reducer(reducer, plant, order, band, dict(settings or {}))).model

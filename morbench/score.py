@@ -22,6 +22,7 @@ from typing import Literal
 import control as ct
 import numpy as np
 
+from .balanced import hankel_singular_values
 from .bands import Band, parse_band
 from .errors import MorbenchError
 from .systems import as_ss, check_plant, is_stable
@@ -190,7 +191,7 @@ def hankel_bound(plant: ct.LTI, order: int) -> float:
     ``hinf_error / hankel_bound >= 1`` measures how far a model is from the best possible.
     """
     check_plant(plant)
-    hsv = np.asarray(ct.hsvd(as_ss(plant)), dtype=float)
+    hsv = hankel_singular_values(plant)  # square-root method: never NaN (not control.hsvd)
     if not 0 <= order < hsv.size:
         raise MorbenchError(f"order must be in 0..{hsv.size - 1} for this plant, got {order}")
     return float(hsv[order])
@@ -217,8 +218,12 @@ def score_model(
     n_points: int = 100,
     spacing: Spacing = "log",
 ) -> dict[str, float | bool]:
-    """Every score of one model in one band, as a flat dict (one table row's numbers)."""
-    return {
+    """Every score of one model in one band, as a flat dict (one table row's numbers).
+
+    A score that comes out NaN is an error (:class:`MorbenchError` naming it), not a number in
+    a table; ``inf`` (an unstable model's H-inf error) is a value.
+    """
+    out = {
         "ser_f_db": ser_f(plant, model, band, n_points=n_points, spacing=spacing),
         "ser_t_db": ser_t(plant, model, horizon, response=response),
         "hinf_error": hinf_error(plant, model),
@@ -226,3 +231,10 @@ def score_model(
         "dc_gain_error": dc_gain_error(plant, model),
         "stable": is_stable(model),
     }
+    nan = [k for k, v in out.items() if isinstance(v, float) and math.isnan(v)]
+    if nan:
+        raise MorbenchError(
+            f"the score(s) {', '.join(nan)} came out NaN for this model (non-finite "
+            "coefficients or a response that over- or underflows); check the model's numbers"
+        )
+    return out

@@ -19,6 +19,7 @@ import control as ct
 import numpy as np
 
 from .errors import MorbenchError
+from .plants import is_large
 
 __all__ = [
     "as_ss",
@@ -152,7 +153,13 @@ def system_from_spec(spec: Mapping[str, Any]) -> ct.LTI:
 
 
 def as_ss(sys: ct.LTI) -> ct.StateSpace:
-    """Return a minimal-enough state-space form of ``sys`` (python-control's realization)."""
+    """Return a minimal-enough state-space form of ``sys`` (python-control's realization).
+
+    A sparse plant (:class:`morbench.plants.SparsePlant`) is densified only below the memory
+    limit (else a :class:`MorbenchError` names the sparse alternatives).
+    """
+    if is_large(sys):
+        return sys.to_statespace()
     if isinstance(sys, ct.StateSpace):
         return sys
     return ct.ss(sys)
@@ -191,6 +198,10 @@ def is_stable(sys: ct.LTI) -> bool:
 
 def system_order(sys: ct.LTI) -> int:
     """McMillan degree as realized: number of states, or denominator degree."""
+    if is_large(sys):
+        if sys.nstates is None:
+            raise MorbenchError("this frequency-response plant has no order; give nstates=N")
+        return int(sys.nstates)
     if isinstance(sys, ct.StateSpace):
         return int(sys.nstates)
     return int(coefficients(sys)[1].size - 1)
@@ -212,7 +223,12 @@ def check_plant(sys: ct.LTI, *, need_stable: bool = True) -> None:
     """Refuse plants the reducers and scores cannot handle, with a message naming the fix.
 
     Checks: SISO, continuous time, finite coefficients, proper, and (by default) stable.
+    Sparse and frequency-response plants (:mod:`morbench.plants`) were checked when built;
+    their stability is the user's statement (an eigenvalue solve of a large sparse A is not
+    a cheap check).
     """
+    if is_large(sys):
+        return
     if not isinstance(sys, ct.LTI):
         raise MorbenchError(
             f"expected a python-control system (TransferFunction or StateSpace), got {type(sys)}"

@@ -38,6 +38,7 @@ from __future__ import annotations
 import itertools
 import math
 import warnings
+from collections.abc import Mapping
 from typing import Any
 
 import control as ct
@@ -285,16 +286,8 @@ class AAAReducer(ReducerBase):
         self,
         plant: ct.LTI,
         order: int,
-        *,
         band: Band | None = None,
-        case: Any = None,
-        **options: Any,
+        settings: Mapping[str, Any] | None = None,
     ) -> ct.StateSpace:
-        known = {
-            "n_points", "spacing", "max_terms", "rtol", "unstable", "feedthrough",
-            "max_candidates",
-        }
-        self.reject_options({k: v for k, v in options.items() if k not in known})
-
-        b = resolve_band(band, case, self.name)
-        return aaa_reduce(plant, order, b, **options)
+        b = resolve_band(band, None, self.name)
+        return aaa_reduce(plant, order, b, **(settings or {}))

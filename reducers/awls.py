@@ -11,17 +11,23 @@ option: ``fs``, ``n_samples``, ``wb`` (rad/s), ``num_degree``, ``excitation``
 
 from __future__ import annotations
 
-import math
-from dataclasses import replace
+from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import control as ct
+import numpy as np
 
 from morbench.bands import Band
 from morbench.errors import MorbenchError
-from morbench.mft.reduction import MFTSettings, info_dict, reduce_plant, settings_for_band
-from morbench.plugins import Option, ReducerBase
+from morbench.mft.lines import fit_lines
+from morbench.mft.options import DATA_OPTIONS, MAX_SAMPLES, MFT_OPTIONS, mft_settings
+from morbench.mft.reduction import info_dict, reduce_plant
+from morbench.plants import is_large
+from morbench.plugins import ReducerBase
 from morbench.systems import check_order, check_plant
+
+__all__ = ["AWLSReducer", "DATA_OPTIONS", "LSReducer", "MAX_SAMPLES", "MFT_OPTIONS",
+           "WLSReducer"]
 
 _REDUCTION_KEYS = {
     "source",
@@ -33,83 +39,26 @@ _REDUCTION_KEYS = {
     "stable",
     "output_nsr",
 }
-_ESTIMATOR_KEYS = {
-    "mod_order",
-    "exact_weights",
-    "noise",
-    "variance_ratio",
-    "max_iter",
-    "tol",
-    "quadrature",
-    "whitening",
-}
 
 
-#: Largest record a reducer synthesizes (samples): a typo such as n_samples=1e9 must not try to
-#: allocate terabytes.
-MAX_SAMPLES = 10_000_000
-
-#: The data options every data-synthesizing reducer (awls, wls, ls, mffm) takes.
-DATA_OPTIONS: dict[str, Option] = {
-    "fs": Option("float", lo=0, lo_strict=True, help="sampling frequency, Hz"),
-    "n_samples": Option("int", lo=3, lo_strict=True, hi=MAX_SAMPLES, help="record length N"),
-    "wb": Option("float", lo=0, lo_strict=True, help="modulating bandwidth, rad/s"),
-    "num_degree": Option("int", lo=0, nullable=True, help="numerator degree (default r-1)"),
-    "seed": Option("int", lo=0, help="excitation seed"),
-    "output_nsr": Option("float", lo=0, help="output noise-to-signal ratio, %"),
-    "mod_order": Option("int", lo=1, hi=50, help="modulating-function order p (default r)"),
-    "excitation": Option("str", choices=("gaussian", "multisine", "lowcrest")),
-}
-
-#: AWLS/WLS/LS reducer options (reduction path and estimator).
-MFT_OPTIONS: dict[str, Option] = {
-    **DATA_OPTIONS,
-    "source": Option("str", choices=("io", "freq"), help="simulated I/O data or H(j k w0)"),
-    "discretization": Option("str", choices=("foh", "zoh")),
-    "settle": Option("int", lo=0, nullable=True, hi=10_000, help="multisine settling periods"),
-    "oversample": Option("int", lo=1, hi=64, help="multisine simulation grid factor"),
-    "stable": Option("bool", help="Algorithm 3 (mirror unstable poles), default true"),
-    "exact_weights": Option("bool", help="Lemma 4's exact real/imaginary weights"),
-    "noise": Option("str", choices=("output", "input", "both")),
-    "variance_ratio": Option("float", lo=0, help="input/output noise variance ratio"),
-    "max_iter": Option("int", lo=1, hi=10_000),
-    "tol": Option("float", lo=0, lo_strict=True),
-    "quadrature": Option("str", choices=("gregory", "trapezoid", "periodic")),
-    "whitening": Option("str", choices=("auto", "banded", "spectral")),
-}
-
-
-def check_data_options(options: dict[str, Any]) -> None:
-    """Validate (in place) the options of :data:`MFT_OPTIONS` present in ``options``."""
-    for key, opt in MFT_OPTIONS.items():
-        if key in options:
-            options[key] = opt.check(key, options[key])
-
-
-def resolve_settings(band: Band | None, case: Any, options: dict[str, Any]) -> MFTSettings:
-    """The settings for this band: explicit options > the case's thesis settings > derived."""
-    check_data_options(options)
-    s: MFTSettings | None = None
-    if case is not None and band is not None and band.name in getattr(case, "awls", {}):
-        s = case.awls[band.name]
-    elif band is not None:
-        s = settings_for_band(band.w1, band.w2)
-    explicit = {k: options.pop(k) for k in ("fs", "n_samples", "wb", "num_degree") if k in options}
-    if s is None:
-        missing = {"fs", "n_samples", "wb"} - set(explicit)
-        if missing:
-            raise MorbenchError(
-                f"no band given: pass a band or the options {', '.join(sorted(missing))}"
-            )
-        s = MFTSettings(float(explicit["fs"]), int(explicit["n_samples"]), float(explicit["wb"]))
-    if explicit:
-        s = replace(s, **explicit, origin=s.origin + " with options")
-    if s.wb > math.pi * s.fs:
+def _from_lines(plant: Any, order: int, s: Any, method: str, options: dict[str, Any]) -> Any:
+    """AWLS/WLS/LS of a sparse or frequency-response plant from its exact response at the
+    modulating lines (the Bode-data path, Shen §3.4): one sparse solve per line, no
+    simulation, no dense matrix.  Simulated-I/O options cannot apply and are refused."""
+    source = options.pop("source", "freq")
+    io_only = sorted(k for k in ("discretization", "settle", "oversample", "output_nsr")
+                     if k in options)
+    if source != "freq" or io_only:
         raise MorbenchError(
-            f"wb = {s.wb:g} rad/s is above the record's Nyquist frequency pi*fs = "
-            f"{math.pi * s.fs:g} rad/s; lower wb or raise fs"
+            "a sparse or frequency-response plant is reduced from its frequency response at the "
+            f"modulating lines (source='freq'); drop {', '.join(io_only) or 'source=io'} or "
+            "pass a dense python-control plant"
         )
-    return s
+    excitation = options.pop("excitation", "multisine")
+    if excitation == "gaussian":
+        raise MorbenchError("the line path needs excitation 'multisine' or 'lowcrest'")
+    return fit_lines(lambda w: plant(1j * np.asarray(w)), order, s, method=method,
+                     excitation=excitation, **options)
 
 
 class _MFTReducer(ReducerBase):
@@ -119,24 +68,27 @@ class _MFTReducer(ReducerBase):
     seeded = True
     option_spec = MFT_OPTIONS
 
+    case_settings = ("awls",)  # the thesis' Fs, N, wB of the band, when the case has them
+
     def reduce(
         self,
         plant: ct.LTI,
         order: int,
-        *,
         band: Band | None = None,
-        case: Any = None,
-        **options: Any,
+        settings: Mapping[str, Any] | None = None,
     ) -> ct.TransferFunction:
         check_plant(plant)
         order = check_order(plant, order)
-        options = dict(options)  # never modify the caller's dict
-        settings = resolve_settings(band, case, options)
-        self.reject_options({k: v for k, v in options.items()
-                             if k not in _REDUCTION_KEYS | _ESTIMATOR_KEYS})
-        model, res = reduce_plant(plant, order, settings, method=self.method, **options)
+        options = dict(settings or {})  # never modify the caller's dict
+        record = options.pop("awls", None)
+        s = mft_settings(band, record, options)
+        if is_large(plant):  # sparse or response-only: the exact lines, never densified
+            model, res = _from_lines(plant, order, s, self.method, options)
+        else:
+            model, res = reduce_plant(plant, order, s, method=self.method, **options)
+        thesis = {"name": record.name, "eq": record.eq} if record is not None else {}
         model.info = info_dict(
-            settings, res, **{k: options[k] for k in _REDUCTION_KEYS if k in options}
+            s, res, **thesis, **{k: options[k] for k in _REDUCTION_KEYS if k in options}
         )
         return model
 

@@ -8,13 +8,19 @@ i.e. balanced residualization, MATLAB's ``modred(..., 'MatchDC')``, which is wha
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import control as ct
+import numpy as np
 
+from morbench.balanced import hankel_singular_values
 from morbench.bands import Band
 from morbench.errors import MorbenchError
+from morbench.plants import is_large
 from morbench.plugins import Option, ReducerBase
+from morbench.pymor_bridge import PYMOR_AVAILABLE, pymor_attr, pymor_model, to_statespace
+from morbench.reduction import ReductionResult
 from morbench.systems import as_ss, check_order, check_plant, is_stable, poles
 
 
@@ -41,6 +47,19 @@ def _balred(plant: ct.LTI, order: int, method: str, allow_unstable: bool) -> ct.
     return red
 
 
+def _low_rank_bt(plant: Any, order: int) -> ReductionResult:
+    """Balanced truncation of a sparse plant by pyMOR (low-rank ADI factors of the Gramians,
+    never a dense n x n matrix), with pyMOR's error bounds."""
+    bt = pymor_attr("reductors.bt", "BTReductor", "bt")(pymor_model(plant, "bt"))
+    rom = bt.reduce(int(order))
+    upper = np.asarray(bt.error_bounds(), dtype=float).reshape(-1)
+    red = to_statespace(rom)
+    red = ct.ss(red.A, red.B, red.C, np.array([[plant.D]]))
+    bounds = {"hinf_upper": float(upper[order - 1])} if upper.size >= order else {}
+    return ReductionResult(red, bounds=bounds,
+                           info={"method": "pyMOR BTReductor (low-rank ADI Gramian factors)"})
+
+
 class _Balanced(ReducerBase):
     """Shared by truncation and residualization: one option, one call into SLICOT."""
 
@@ -52,14 +71,23 @@ class _Balanced(ReducerBase):
         self,
         plant: ct.LTI,
         order: int,
-        *,
         band: Band | None = None,
-        case: Any = None,
-        allow_unstable: bool = False,
-        **options: Any,
+        settings: Mapping[str, Any] | None = None,
     ) -> ct.StateSpace:
-        self.reject_options(options)
-        return _balred(plant, order, self._method, allow_unstable)
+        allow_unstable = bool((settings or {}).get("allow_unstable", False))
+        if is_large(plant):
+            if self._method == "truncate" and PYMOR_AVAILABLE:
+                return _low_rank_bt(plant, order)
+            why = (f"{self.name} (dense SLICOT; "
+                   + ("pyMOR's low-rank BT truncates only)" if PYMOR_AVAILABLE else
+                      "install morbench[peers] for pyMOR's low-rank BT)"))
+            plant = plant.to_statespace(why=why)
+        red = _balred(plant, order, self._method, allow_unstable)
+        if not is_stable(plant):
+            return ReductionResult(red)
+        hsv = hankel_singular_values(plant)  # sigma_{r+1} <= ||G - Gr||_inf <= 2 sum_{k>r}
+        return ReductionResult(red, bounds={"hinf_lower": float(hsv[order]),
+                                            "hinf_upper": float(2 * np.sum(hsv[order:]))})
 
 
 class BalancedTruncation(_Balanced):

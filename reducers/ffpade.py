@@ -35,6 +35,7 @@ run, whether the SK iteration converged, the final relative change, stability, p
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Any
 
 import control as ct
@@ -42,6 +43,7 @@ import numpy as np
 
 from morbench.bands import Band, resolve_band
 from morbench.errors import MorbenchError
+from morbench.plants import as_dense
 from morbench.plugins import Option, ReducerBase
 from morbench.rational import lsq_eq, sk_fit
 from morbench.score import frequency_grid, frequency_response
@@ -162,19 +164,18 @@ class FFPade(ReducerBase):
         self,
         plant: ct.LTI,
         order: int,
-        *,
         band: Band | None = None,
-        case: Any = None,
-        moments: int = 2,
-        num_degree: int | None = None,
-        iterations: int = 50,
-        n_points: int = 100,
-        **options: Any,
+        settings: Mapping[str, Any] | None = None,
     ) -> ct.TransferFunction:
-        self.reject_options(options)
+        plant = as_dense(plant, self.name)  # a sparse plant is densified within the limit
+        s = settings or {}
+        moments = s.get("moments", 2)
+        num_degree = s.get("num_degree")
+        iterations = s.get("iterations", 50)
+        n_points = s.get("n_points", 100)
         check_plant(plant, need_stable=False)
         order = check_order(plant, order)
-        b = resolve_band(band, case, "ffpade")
+        b = resolve_band(band, None, "ffpade")
         model, info = ffpade_fit(
             plant,
             order,

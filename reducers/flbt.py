@@ -78,15 +78,22 @@ Limits tested: band ``(0, inf)`` reproduces ``control.balred(..., method="trunca
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Any
 
 import control as ct
 import numpy as np
 import scipy.linalg as sla
-import slycot
 
+from morbench.balanced import (
+    balanced_realization,
+    gramian_factors,
+    project,
+    square_root_projection,
+)
 from morbench.bands import Band, resolve_band
 from morbench.errors import MorbenchError
+from morbench.plants import as_dense
 from morbench.plugins import Option, ReducerBase
 from morbench.systems import as_ss, check_plant, system_order
 
@@ -101,101 +108,6 @@ __all__ = [
 ]
 
 _GRAMIANS = ("gj", "modified")
-
-
-def gramian_factors(
-    a: np.ndarray, b: np.ndarray, c: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Cholesky factors ``Lc``, ``Lo`` with ``P = Lc Lc^T``, ``Q = Lo Lo^T`` (SLICOT SB03OD).
-
-    Hammarling's method computes the factors without forming ``P`` and ``Q``, which keeps the
-    small Hankel singular values accurate.  ``A`` must be stable.
-    """
-    n = a.shape[0]
-    m, p = b.shape[1], c.shape[0]
-    # A P + P A^T = -B B^T: trans='T' solves op(A)'X + X op(A) = -op(B)'op(B) with op = ^T;
-    # SB03OD returns U in the same array, so it must be at least n x n (zero padding).
-    bpad = np.zeros((n, max(m, n)))
-    bpad[:, :m] = b
-    # A^T Q + Q A = -C^T C: trans='N', B argument is C (p x n); Q = U^T U.
-    cpad = np.zeros((max(p, n), n))
-    cpad[:p] = c
-    try:
-        uc, sc, _ = slycot.sb03od(n, m, a.copy(), np.zeros((n, n)), bpad, "C", trans="T")
-        uo, so, _ = slycot.sb03od(n, p, a.copy(), np.zeros((n, n)), cpad, "C", trans="N")
-    except (ValueError, ArithmeticError) as e:
-        raise MorbenchError(
-            f"the Gramians could not be computed (SLICOT SB03OD: {e}); the plant must be "
-            "stable with poles not too close to the imaginary axis"
-        ) from None
-    return np.triu(uc[:n, :n]) / sc, np.triu(uo[:n, :n]).T / so
-
-
-def _project(
-    a: np.ndarray,
-    b: np.ndarray,
-    c: np.ndarray,
-    d: np.ndarray,
-    t: np.ndarray,
-    w: np.ndarray,
-    residualize: bool,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Oblique projection ``(W^T A T, W^T B, C T, D)``, or singular perturbation of the rest.
-
-    ``W^T T = I`` is assumed.  For residualization the discarded coordinates are
-    ``x = T2 z`` with ``span T2 = null(W^T)`` and dual ``W2`` spanning ``null(T^T)``, which are
-    fixed by the projection itself.
-    """
-    ar, br, cr, dr = w.T @ a @ t, w.T @ b, c @ t, d.copy()
-    if not residualize or t.shape[1] == a.shape[0]:
-        return ar, br, cr, dr
-    t2 = sla.null_space(w.T)
-    w2 = sla.null_space(t.T)
-    m = w2.T @ t2
-    w2 = w2 @ np.linalg.inv(m).T  # now W2^T T2 = I
-    a12, a21, a22 = w.T @ a @ t2, w2.T @ a @ t, w2.T @ a @ t2
-    b2, c2 = w2.T @ b, c @ t2
-    if np.linalg.cond(a22) > 1e12:
-        raise MorbenchError(
-            "residualization needs the discarded part's A22 to be invertible, and it is singular "
-            "here; use truncation (flbt) instead of flbt-matchdc"
-        )
-    x_a = np.linalg.solve(a22, a21)
-    x_b = np.linalg.solve(a22, b2)
-    return ar - a12 @ x_a, br - a12 @ x_b, cr - c2 @ x_a, dr - c2 @ x_b
-
-
-def _square_root(
-    lc: np.ndarray, lo: np.ndarray, order: int, what: str
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Square-root balancing projection from Gramian factors: ``(T, W, singular values)``."""
-    u, s, vt = np.linalg.svd(lo.T @ lc)
-    if s.size < order or s[order - 1] <= max(s.size, lc.shape[0]) * np.finfo(float).eps * s[0]:
-        raise MorbenchError(
-            f"the {what} have numerical rank below the requested order {order}; "
-            "lower the order or widen the band"
-        )
-    sr = 1.0 / np.sqrt(s[:order])
-    t = lc @ vt[:order].T * sr
-    w = lo @ u[:, :order] * sr
-    return t, w, s
-
-
-def balanced_realization(sys: ct.StateSpace) -> tuple[ct.StateSpace, np.ndarray]:
-    """A minimal balanced realization of a stable system and its Hankel singular values.
-
-    States with Hankel singular value below ``n * eps * sigma_1`` are removed.
-    """
-    a, b, c, d = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
-    n = a.shape[0]
-    lc, lo = gramian_factors(a, b, c)
-    s = np.linalg.svd(lo.T @ lc, compute_uv=False)
-    keep = int(np.sum(s > n * np.finfo(float).eps * s[0])) if s[0] > 0 else 0
-    if keep == 0:
-        raise MorbenchError("the plant has zero Hankel singular values (a constant gain)")
-    t, w, s = _square_root(lc, lo, keep, "Gramians")
-    ar, br, cr, dr = _project(a, b, c, d, t, w, residualize=False)
-    return ct.ss(ar, br, cr, dr), s[:keep]
 
 
 def band_s_matrix(a: np.ndarray, w: float) -> np.ndarray:
@@ -303,8 +215,8 @@ def flbt_reduce(
     if order == a.shape[0]:
         return ct.ss(a, b, c, d)
     fc, fo = _fl_factors(a, b, c, float(w1), float(w2), gramians)
-    t, w, _ = _square_root(fc, fo, order, "band-limited Gramians")
-    return ct.ss(*_project(a, b, c, d, t, w, residualize=matchdc))
+    t, w, _ = square_root_projection(fc, fo, order, "band-limited Gramians")
+    return ct.ss(*project(a, b, c, d, t, w, residualize=matchdc))
 
 
 class FrequencyLimitedBT(ReducerBase):
@@ -329,14 +241,12 @@ class FrequencyLimitedBT(ReducerBase):
         self,
         plant: ct.LTI,
         order: int,
-        *,
         band: Band | None = None,
-        case: Any = None,
-        gramians: str = "gj",
-        **options: Any,
+        settings: Mapping[str, Any] | None = None,
     ) -> ct.StateSpace:
-        self.reject_options(options)
-        b = resolve_band(band, case, self.name)
+        plant = as_dense(plant, self.name)  # a sparse plant is densified within the limit
+        gramians = (settings or {}).get("gramians", "gj")
+        b = resolve_band(band, None, self.name)
         return flbt_reduce(plant, order, b.w1, b.w2, matchdc=self._matchdc, gramians=gramians)
 
 

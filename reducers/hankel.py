@@ -42,16 +42,22 @@ the Hankel-norm error ``= sigma_{r+1}``, both H-inf bounds, and a plant with a r
 
 from __future__ import annotations
 
+import math
+import warnings
+from collections.abc import Mapping
 from typing import Any
 
 import control as ct
 import numpy as np
 import scipy.linalg as sla
-from morbench_reducers.flbt import balanced_realization
 
+from morbench.balanced import balanced_realization
 from morbench.bands import Band
-from morbench.errors import MorbenchError
+from morbench.errors import MorbenchError, MorbenchWarning
+from morbench.plants import as_dense
 from morbench.plugins import Option, ReducerBase
+from morbench.reduction import ReductionResult
+from morbench.score import hinf_error
 from morbench.systems import as_ss, check_plant, system_order
 
 __all__ = ["HankelNormApproximation", "allpass_dilation", "hankel_reduce"]
@@ -231,12 +237,52 @@ class HankelNormApproximation(ReducerBase):
         self,
         plant: ct.LTI,
         order: int,
-        *,
         band: Band | None = None,
-        case: Any = None,
-        feedthrough: str = "glover",
-        repeat_rtol: float = 1e-8,
-        **options: Any,
+        settings: Mapping[str, Any] | None = None,
     ) -> ct.StateSpace:
-        self.reject_options(options)
-        return hankel_reduce(plant, order, feedthrough=feedthrough, repeat_rtol=repeat_rtol)
+        plant = as_dense(plant, self.name)  # a sparse plant is densified within the limit
+        s = settings or {}
+        feedthrough = s.get("feedthrough", "glover")
+        repeat_rtol = float(s.get("repeat_rtol", 1e-8))
+        model, info = hankel_reduce(plant, order, feedthrough=feedthrough,
+                                    repeat_rtol=repeat_rtol, full_output=True)
+        return checked_against_bound(plant, order, model, info["hsv"], info["multiplicity"],
+                                     feedthrough)
+
+
+def checked_against_bound(plant: ct.LTI, order: int, model: ct.StateSpace, hsv: np.ndarray,
+                          multiplicity: int, feedthrough: str) -> ReductionResult:
+    """The model with its guaranteed H-inf bounds, checked; balanced truncation if it fails.
+
+    Lower bound ``sigma_{r+1}`` (no order-r model does better), upper bound
+    ``sigma_{r+1} + sum_{k > r+m} sigma_k`` with Glover's D-term (module docstring, step 5).
+    A computed error above the upper bound (by more than 1e-6 relative) or below the lower one
+    means the all-pass dilation lost accuracy (issue 16: n = 40, r = 8 gave 61.8 against a
+    bound of 14.7): then the balanced truncation of the plant is returned (its own bound
+    ``2 sum_{k>r} sigma_k``) with a :class:`MorbenchWarning` saying so.
+    """
+    lower = float(hsv[order])
+    upper = float(hsv[order] + np.sum(hsv[order + multiplicity:])) \
+        if feedthrough == "glover" else math.inf
+    err = hinf_error(plant, model)
+    bounds = {"hinf_lower": lower, "hinf_upper": upper}
+    if lower * (1 - 1e-6) <= err <= upper * (1 + 1e-6):
+        return ReductionResult(model, bounds=bounds, info=_info(model, err, bounds, False))
+    warnings.warn(
+        f"hankel: the H-inf error {err:.6g} of the order-{order} Hankel-norm approximation is "
+        f"outside its guaranteed bounds [{lower:.6g}, {upper:.6g}] (the all-pass dilation lost "
+        "accuracy on this plant); returned balanced truncation instead",
+        MorbenchWarning, stacklevel=2,
+    )
+    bt = ct.balred(as_ss(plant), order, method="truncate")
+    bounds = {"hinf_lower": lower, "hinf_upper": float(2 * np.sum(hsv[order:]))}
+    return ReductionResult(bt, bounds=bounds,
+                           info=_info(bt, hinf_error(plant, bt), bounds, True))
+
+
+def _info(model: ct.LTI, err: float, bounds: dict[str, float], fell_back: bool
+          ) -> dict[str, Any]:
+    info = {"hinf_error": err, **bounds}
+    if fell_back:
+        info["fallback"] = "balanced truncation (bound check failed)"
+    return info

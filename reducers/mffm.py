@@ -39,17 +39,19 @@ Options: ``fs``, ``n_samples``, ``wb``, ``num_degree``, ``mod_order`` (p, defaul
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Any
 
 import control as ct
 import numpy as np
-from morbench_reducers.awls import DATA_OPTIONS, resolve_settings
 
 from morbench.bands import Band
 from morbench.errors import MorbenchError
 from morbench.mft.modulation import modulated_derivatives, modulation_grid
+from morbench.mft.options import DATA_OPTIONS, mft_settings
 from morbench.mft.reduction import MAX_SIMULATED, synthesize_io
-from morbench.plugins import Option, ReducerBase, check_options
+from morbench.plants import as_dense
+from morbench.plugins import Option, ReducerBase
 from morbench.rational import sk_fit
 from morbench.signals import add_output_noise
 from morbench.systems import check_order, check_plant, is_stable
@@ -102,26 +104,28 @@ class MFFM(ReducerBase):
         "weighting": Option("str", choices=_WEIGHTINGS),
     }
 
+    #: the band's thesis record ([awls.<band>]) and the case's own MFFM data ([mffm])
+    case_settings = ("awls", "mffm")
+
     def reduce(
         self,
         plant: ct.LTI,
         order: int,
-        *,
         band: Band | None = None,
-        case: Any = None,
-        **options: Any,
+        settings: Mapping[str, Any] | None = None,
     ) -> ct.TransferFunction:
+        plant = as_dense(plant, self.name)  # a sparse plant is densified within the limit
         check_plant(plant)
         order = check_order(plant, order)
-        options = dict(options)
-        band = band if band is not None else (case.band() if case is not None else None)
-        budget = (getattr(case, "method_settings", {}) or {}).get("mffm", {})
+        options = dict(settings or {})
+        record = options.pop("awls", None)
+        budget = options.pop("mffm", None) or {}
         nyquist_half = 0.5 * math.pi * float(budget.get("fs", 0.0))
         if budget and band is not None and band.w2 <= nyquist_half * (1 + 1e-9):
             for k, v in budget.items():  # the case's MFFM data (Pan's, for H1 and H2), when
-                options.setdefault(k, v)  # its Nyquist rate covers the band with margin
-        options = check_options(self, options)  # the one option check (plugins.Option)
-        s = resolve_settings(band, case, options)
+                if k not in options:  # its Nyquist rate covers the band with margin
+                    options[k] = self._case_value(k, v)
+        s = mft_settings(band, record, options)
         p = int(options.pop("mod_order", None) or order)
         excitation = options.pop("excitation", "multisine")
         seed = int(options.pop("seed", 0))
@@ -129,7 +133,6 @@ class MFFM(ReducerBase):
         iterations = int(options.pop("iterations", 50))
         weighting = options.pop("weighting", "input-log")
         output_nsr = float(options.pop("output_nsr", 0.0))
-        self.reject_options(options)
         if records * s.n_samples > MAX_SIMULATED:
             raise MorbenchError(
                 f"{records} records of {s.n_samples} samples exceed the {MAX_SIMULATED} samples "
@@ -174,3 +177,12 @@ class MFFM(ReducerBase):
             **info,
         }
         return model
+
+    def _case_value(self, key: str, value: Any) -> Any:
+        """A value of the case's ``[mffm]`` table, checked like the option of that name."""
+        if key not in self.option_spec:
+            raise MorbenchError(
+                f"the case's [mffm] table has '{key}', which is not an mffm option; its options: "
+                f"{', '.join(sorted(self.option_spec))}"
+            )
+        return self.option_spec[key].check(key, value)

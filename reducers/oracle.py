@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Mapping
 from typing import Any
 
 import control as ct
@@ -35,25 +36,16 @@ import numpy as np
 
 from morbench.bands import Band, resolve_band
 from morbench.errors import MorbenchError
-from morbench.plugins import Option, ReducerBase, available, get_reducer
+from morbench.plants import as_dense
+from morbench.plugins import Option, ReducerBase, available, reduce_with
 from morbench.score import frequency_grid, frequency_response, ser_db, ser_f
 from morbench.systems import check_order, check_plant, coefficients, poles
-
-from .ffpade import FFPade
-from .timefit import TimeFit, _solve, _VarPro, params_from_poles, random_params
+from morbench.varpro import VarPro, params_from_poles, random_params, solve_varpro
 
 __all__ = ["Oracle"]
 
-#: Reducers always used as starts (imported directly, whether or not they are registered).
+#: Reducers always used as starts (through the registry, as every other start).
 DEFAULT_STARTS = ("bt", "bt-matchdc", "ffpade", "timefit")
-
-
-def _start_reducer(name: str):
-    if name == "ffpade":
-        return FFPade()
-    if name == "timefit":
-        return TimeFit()
-    return get_reducer(name)
 
 
 class Oracle(ReducerBase):
@@ -83,27 +75,30 @@ class Oracle(ReducerBase):
     needs = "plant"
     uses_band = True
 
+    #: the case's published models are starts; every start gets its own case values
+    case_settings = ("published_models", "start_settings")
+
     def reduce(
         self,
         plant: ct.LTI,
         order: int,
-        *,
         band: Band | None = None,
-        case: Any = None,
-        num_degree: int | None = None,
-        n_random: int = 12,
-        seed: int = 0,
-        starts: Any = None,
-        init_models: Any = (),
-        published: bool = True,
-        n_points: int = 100,
-        max_nfev: int = 300,
-        **options: Any,
+        settings: Mapping[str, Any] | None = None,
     ) -> ct.TransferFunction:
-        self.reject_options(options)
+        plant = as_dense(plant, self.name)  # a sparse plant is densified within the limit
+        s = settings or {}
+        num_degree = s.get("num_degree")
+        n_random = s.get("n_random", 12)
+        seed = s.get("seed", 0)
+        starts = s.get("starts")
+        init_models = s.get("init_models", ())
+        published = s.get("published", True)
+        n_points = s.get("n_points", 100)
+        max_nfev = s.get("max_nfev", 300)
+        start_settings = dict(s.get("start_settings") or {})
         check_plant(plant, need_stable=True)
         order = check_order(plant, order)
-        b = resolve_band(band, case, "oracle")
+        b = resolve_band(band, None, "oracle")
         m = order if num_degree is None else num_degree
         if isinstance(m, bool) or not isinstance(m, (int, np.integer)) or not 0 <= m <= order:
             raise MorbenchError(f"num_degree must be an integer between 0 and {order}, got {m!r}")
@@ -139,7 +134,7 @@ class Oracle(ReducerBase):
             return np.vstack([cols.real, cols.imag]) / np.linalg.norm(h0)
 
         d_col = np.concatenate([np.ones_like(w), np.zeros_like(w)]) / np.linalg.norm(h0)
-        vp = _VarPro(target, basis_fn, order, int(m), ws, d_col, None)
+        vp = VarPro(target, basis_fn, order, int(m), ws, d_col, None)
 
         # pole-frequency bounds: roughly [1e-3 w1, 1e3 w2] (a pole far outside the band acts as
         # a constant or an integrator there; without bounds the optimum can drift to infinity)
@@ -155,14 +150,13 @@ class Oracle(ReducerBase):
         start_models: list[tuple[str, ct.LTI | None, str]] = []
         for nm in names:
             try:
-                red = _start_reducer(nm)
-                mod = red.reduce(plant, order, band=b, case=case)
+                mod = reduce_with(nm, plant, order, b, start_settings.get(nm))
                 start_models.append((nm, mod, ""))
             except Exception as e:  # a failing start is recorded, not fatal
                 start_models.append((nm, None, f"{type(e).__name__}: {e}"))
-        if published and case is not None:
-            for pm in case.published.values():
-                start_models.append((f"published:{pm.name}", pm.system, ""))
+        if published:
+            for pm_name, pm_system in s.get("published_models", ()):
+                start_models.append((f"published:{pm_name}", pm_system, ""))
         for k, mod in enumerate(init_models):
             if not isinstance(mod, ct.LTI):
                 raise MorbenchError(
@@ -196,7 +190,7 @@ class Oracle(ReducerBase):
                 continue
             t0 = time.perf_counter()
             r0 = vp.residual(np.clip(th, lo + 1.0, hi - 1.0))
-            sol = _solve(vp, np.clip(th, lo + 1.0, hi - 1.0), int(max_nfev), lo, hi)
+            sol = solve_varpro(vp, np.clip(th, lo + 1.0, hi - 1.0), int(max_nfev), lo, hi)
             rec.update(
                 ok=True,
                 note=note,

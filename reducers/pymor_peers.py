@@ -19,55 +19,30 @@ pyMOR is imported only inside ``reduce``, so this module always imports.  ``avai
 
 from __future__ import annotations
 
-import importlib
-import importlib.util
+import math
+import warnings
+from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import control as ct
 import numpy as np
 
 from morbench.bands import Band, resolve_band
-from morbench.errors import MorbenchError
+from morbench.errors import MorbenchError, MorbenchWarning
+from morbench.plants import is_large
 from morbench.plugins import Option, ReducerBase
+from morbench.pymor_bridge import (
+    PYMOR_AVAILABLE,
+    PYMOR_REASON,
+    pymor_attr,
+    pymor_model,
+    to_statespace,
+)
+from morbench.reduction import ReductionResult
 from morbench.score import frequency_grid, frequency_response
 from morbench.systems import as_ss, check_plant, system_order
 
 __all__ = ["IRKAReducer", "LoewnerReducer", "VectorFittingReducer", "PYMOR_AVAILABLE"]
-
-INSTALL_HINT = "pip install 'morbench[peers]'"
-
-
-def _find_pymor() -> tuple[bool, str]:
-    try:
-        found = importlib.util.find_spec("pymor") is not None
-    except (ImportError, ValueError):  # pragma: no cover - broken installs
-        found = False
-    return (True, "") if found else (False, f"pyMOR is not installed: {INSTALL_HINT}")
-
-
-PYMOR_AVAILABLE, _REASON = _find_pymor()
-
-
-def _pymor(module: str, attr: str, reducer: str) -> Any:
-    """Import ``pymor.<module>.<attr>`` or raise the plugin's 'unavailable' error."""
-    try:
-        mod = importlib.import_module(f"pymor.{module}")
-    except ImportError as e:
-        raise MorbenchError(
-            f"reducer '{reducer}' is unavailable (pyMOR could not be imported: {e}): {INSTALL_HINT}"
-        ) from None
-    if not hasattr(mod, attr):
-        raise MorbenchError(
-            f"reducer '{reducer}' is unavailable: the installed pyMOR has no {module}.{attr}; "
-            "upgrade with pip install -U pymor"
-        )
-    try:  # keep pyMOR's INFO logging out of the benchmark's output
-        from pymor.core.logger import set_log_levels
-
-        set_log_levels({"pymor": "WARNING"})
-    except ImportError:  # pragma: no cover
-        pass
-    return getattr(mod, attr)
 
 
 def _check(plant: ct.LTI, order: int) -> int:
@@ -80,30 +55,10 @@ def _check(plant: ct.LTI, order: int) -> int:
     return n
 
 
-def _to_ct(rom: Any) -> ct.StateSpace:
-    """A pyMOR LTIModel as a python-control StateSpace (descriptor E folded into A, B)."""
-    a, b, c, d, e = rom.to_abcde_matrices(format="dense")
-    a, b, c = (np.real_if_close(np.asarray(m)) for m in (a, b, c))
-    d = np.zeros((c.shape[0], b.shape[1])) if d is None else np.real_if_close(np.asarray(d))
-    if e is not None:
-        e = np.real_if_close(np.asarray(e))
-        try:
-            a, b = np.linalg.solve(e, a), np.linalg.solve(e, b)
-        except np.linalg.LinAlgError:
-            raise MorbenchError(
-                "the reduced descriptor model has a singular E (an improper part); try a lower "
-                "order"
-            ) from None
-    if any(np.iscomplexobj(m) for m in (a, b, c, d)):
-        raise MorbenchError("pyMOR returned a complex model; this plugin needs a real one")
-    return ct.ss(np.asarray(a, float), np.asarray(b, float), np.asarray(c, float),
-                 np.asarray(d, float))
-
-
 def _band_samples(
-    plant: ct.LTI, band: Band | None, case: Any, name: str, n_points: int, spacing: str
+    plant: ct.LTI, band: Band | None, name: str, n_points: int, spacing: str
 ) -> tuple[np.ndarray, np.ndarray]:
-    b = resolve_band(band, case, name)
+    b = resolve_band(band, None, name)
     w = frequency_grid(b, n_points, spacing)
     return 1j * w, frequency_response(plant, w)
 
@@ -112,7 +67,7 @@ class _PyMORPeer(ReducerBase):
     needs = "plant"
     #: False when pyMOR cannot be found; ``reduce`` then raises MorbenchError.
     available: ClassVar[bool] = PYMOR_AVAILABLE
-    unavailable_reason: ClassVar[str] = _REASON
+    unavailable_reason: ClassVar[str] = PYMOR_REASON
 
 
 class IRKAReducer(_PyMORPeer):
@@ -135,35 +90,47 @@ class IRKAReducer(_PyMORPeer):
         self,
         plant: ct.LTI,
         order: int,
-        *,
         band: Band | None = None,
-        case: Any = None,
-        tol: float = 1e-6,
-        maxit: int = 100,
-        init: str = "bt",
-        **options: Any,
+        settings: Mapping[str, Any] | None = None,
     ) -> ct.StateSpace:
-        self.reject_options(options)
+        s = settings or {}
+        tol, maxit, init = float(s.get("tol", 1e-6)), int(s.get("maxit", 100)), s.get("init", "bt")
         _check(plant, order)
         if init not in ("bt", "random"):
             raise MorbenchError(f"init must be 'bt' or 'random', got {init!r}")
-        irka = _pymor("reductors.h2", "IRKAReductor", self.name)
-        lti = _pymor("models.iosys", "LTIModel", self.name)
-        s = as_ss(plant)
-        fom = lti.from_matrices(np.asarray(s.A), np.asarray(s.B), np.asarray(s.C),
-                                np.asarray(s.D))
-        if init == "bt":
-            r0 = ct.balred(s, order, method="truncate")
-            rom0: Any = lti.from_matrices(np.asarray(r0.A), np.asarray(r0.B), np.asarray(r0.C))
+        irka = pymor_attr("reductors.h2", "IRKAReductor", self.name)
+        lti = pymor_attr("models.iosys", "LTIModel", self.name)
+        fom = pymor_model(plant, self.name)  # a sparse plant stays sparse
+        if init == "bt" and is_large(plant):  # low-rank BT start (pyMOR's ADI Gramian factors)
+            bt = pymor_attr("reductors.bt", "BTReductor", self.name)
+            rom0: Any = bt(fom).reduce(int(order))
+        elif init == "bt":
+            r0 = ct.balred(as_ss(plant), order, method="truncate")
+            rom0 = lti.from_matrices(np.asarray(r0.A), np.asarray(r0.B), np.asarray(r0.C))
         else:
             rom0 = int(order)
         try:
-            rom = irka(fom).reduce(rom0, tol=tol, maxit=int(maxit))
+            reductor = irka(fom)
+            rom = reductor.reduce(rom0, tol=tol, maxit=int(maxit))
         except Exception as e:  # pyMOR's own failures must not end a benchmark run
             raise MorbenchError(f"pyMOR's IRKA failed: {e}; try init='random'") from None
-        out = _to_ct(rom)
+        out = to_statespace(rom)
         # IRKA interpolates the strictly proper part; keep the plant's feedthrough
-        return ct.ss(out.A, out.B, out.C, np.asarray(s.D))
+        d = np.array([[plant.D]]) if is_large(plant) else np.asarray(as_ss(plant).D)
+        conv = list(getattr(reductor, "conv_crit", None) or [])
+        its = len(conv) or None
+        converged = bool(conv) and float(conv[-1]) < tol
+        if not converged:
+            warnings.warn(
+                f"irka: pyMOR's IRKA did not converge in {its} iteration(s) (last criterion "
+                f"{float(conv[-1]) if conv else math.nan:.3g} >= tol {tol:g}); the model is "
+                "the last iterate (raise maxit or try init='random')",
+                MorbenchWarning, stacklevel=2,
+            )
+        return ReductionResult(
+            ct.ss(out.A, out.B, out.C, d), converged=converged, iterations=its,
+            info={"conv_crit": [float(x) for x in conv]},
+        )
 
 
 class VectorFittingReducer(_PyMORPeer):
@@ -193,27 +160,24 @@ class VectorFittingReducer(_PyMORPeer):
         self,
         plant: ct.LTI,
         order: int,
-        *,
         band: Band | None = None,
-        case: Any = None,
-        n_points: int = 100,
-        spacing: str = "log",
-        maxit: int = 50,
-        **options: Any,
+        settings: Mapping[str, Any] | None = None,
     ) -> ct.StateSpace:
-        self.reject_options(options)
+        opts = settings or {}
+        n_points, spacing = int(opts.get("n_points", 100)), opts.get("spacing", "log")
+        maxit = opts.get("maxit", 50)
         _check(plant, order)
         if not isinstance(maxit, int) or maxit < 1:
             raise MorbenchError(f"maxit must be a positive integer, got {maxit!r}")
-        vf = _pymor("reductors.h2", "VectorFittingReductor", self.name)
-        s, h = _band_samples(plant, band, case, self.name, n_points, spacing)
+        vf = pymor_attr("reductors.h2", "VectorFittingReductor", self.name)
+        s, h = _band_samples(plant, band, self.name, n_points, spacing)
         w = s.imag
         beta = np.geomspace(w[0], w[-1], max(order // 2, 1))
         lam = _conjugate_closed(-beta / 100.0 + 1j * beta, order, w[-1])
         best: tuple[float, ct.StateSpace] | None = None
         for _ in range(maxit):
             try:
-                rom = _to_ct(vf(s, h, conjugate=True).reduce(lambdas=lam, maxit=1, tol=0.0))
+                rom = to_statespace(vf(s, h, conjugate=True).reduce(lambdas=lam, maxit=1, tol=0.0))
             except Exception:  # pyMOR's VF fails on poles that reach the imaginary axis
                 break
             fit = np.asarray(rom(s), dtype=complex).reshape(-1)
@@ -263,29 +227,26 @@ class LoewnerReducer(_PyMORPeer):
         self,
         plant: ct.LTI,
         order: int,
-        *,
         band: Band | None = None,
-        case: Any = None,
-        n_points: int = 100,
-        spacing: str = "log",
-        partitioning: str = "even-odd",
-        **options: Any,
+        settings: Mapping[str, Any] | None = None,
     ) -> ct.StateSpace:
-        self.reject_options(options)
+        opts = settings or {}
+        n_points, spacing = int(opts.get("n_points", 100)), opts.get("spacing", "log")
+        partitioning = opts.get("partitioning", "even-odd")
         _check(plant, order)
         if partitioning not in ("even-odd", "half-half"):
             raise MorbenchError(
                 f"partitioning must be 'even-odd' or 'half-half', got {partitioning!r}"
             )
-        lw = _pymor("reductors.loewner", "LoewnerReductor", self.name)
-        s, h = _band_samples(plant, band, case, self.name, n_points, spacing)
+        lw = pymor_attr("reductors.loewner", "LoewnerReductor", self.name)
+        s, h = _band_samples(plant, band, self.name, n_points, spacing)
         try:
             rom = lw(s, h, partitioning=partitioning, conjugate=True).reduce(r=int(order))
         except Exception as e:  # pyMOR's own failures must not end a benchmark run
             raise MorbenchError(
                 f"pyMOR's Loewner reduction failed: {e}; try partitioning='half-half'"
             ) from None
-        out = _to_ct(rom)
+        out = to_statespace(rom)
         if out.nstates != order:
             raise MorbenchError(
                 f"the Loewner matrices have numerical rank {out.nstates} < {order} in this band; "

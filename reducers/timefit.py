@@ -44,19 +44,20 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Mapping
 from typing import Any
 
 import control as ct
 import numpy as np
 from scipy.linalg import expm
-from scipy.optimize import least_squares
 
 from morbench.bands import Band
 from morbench.errors import MorbenchError
-from morbench.plugins import Option, ReducerBase, get_reducer
-from morbench.rational import lsq_eq
+from morbench.plants import as_dense
+from morbench.plugins import Option, ReducerBase, reduce_with
 from morbench.score import ser_db, time_grid, time_response
 from morbench.systems import check_order, check_plant, poles
+from morbench.varpro import VarPro, den_from_params, params_from_poles, solve_varpro
 
 __all__ = [
     "TimeFit",
@@ -66,66 +67,6 @@ __all__ = [
     "impulse_ise",
     "params_from_poles",
 ]
-
-
-# ---------------------------------------------------------------- stable parametrization
-
-
-def den_from_params(theta: np.ndarray, order: int, ws: float) -> np.ndarray:
-    """Monic Hurwitz denominator (descending) from the log-parameters ``theta``."""
-    theta = np.asarray(theta, dtype=float)
-    den = np.array([1.0])
-    for i in range(order // 2):
-        a1, a0 = ws * math.exp(theta[2 * i]), ws**2 * math.exp(theta[2 * i + 1])
-        den = np.polymul(den, [1.0, a1, a0])
-    if order % 2:
-        den = np.polymul(den, [1.0, ws * math.exp(theta[-1])])
-    return den
-
-
-def params_from_poles(p: np.ndarray, order: int, ws: float) -> np.ndarray:
-    """Log-parameters of the stable denominator with poles ``p`` (unstable ones reflected).
-
-    Complex pairs form the quadratic factors first; the real poles are paired in order of
-    magnitude and, for odd orders, the smallest-magnitude real pole is the first-order factor.
-    """
-    p = np.asarray(p, dtype=complex)
-    if p.size != order:
-        raise MorbenchError(f"a start model must have {order} poles, got {p.size}")
-    p = np.where(p.real > 0, -p.real + 1j * p.imag, p)
-    # nudge poles on the imaginary axis (or at 0) into the open left half plane
-    mag = np.maximum(np.abs(p), 1e-6 * ws)
-    p = np.where(p.real >= -1e-9 * mag, -1e-6 * mag + 1j * p.imag, p)
-    cplx = p[p.imag > 1e-12 * np.abs(p)]
-    real = np.sort(p[np.abs(p.imag) <= 1e-12 * np.abs(p)].real)[::-1]  # nearest 0 first
-    quads = [(-2 * z.real, abs(z) ** 2) for z in cplx]
-    theta: list[float] = []
-    lin = None
-    if order % 2:
-        if real.size:
-            lin, real = real[0], real[1:]
-        else:  # cannot happen for a real polynomial of odd degree
-            lin = -ws
-    for i in range(0, real.size - 1, 2):
-        quads.append((-(real[i] + real[i + 1]), real[i] * real[i + 1]))
-    for a1, a0 in quads:
-        theta += [math.log(a1 / ws), math.log(a0 / ws**2)]
-    if lin is not None:
-        theta.append(math.log(-lin / ws))
-    return np.asarray(theta, dtype=float)
-
-
-def random_params(rng: np.random.Generator, order: int, w1: float, w2: float, ws: float):
-    """Random stable start: natural frequencies log-uniform in [w1/3, 3 w2], damping 0.05..1.2."""
-    theta = []
-    lo, hi = math.log(w1 / 3.0), math.log(3.0 * w2)
-    for _ in range(order // 2):
-        wn = math.exp(rng.uniform(lo, hi))
-        zeta = rng.uniform(0.05, 1.2)
-        theta += [math.log(2 * zeta * wn / ws), math.log(wn**2 / ws**2)]
-    if order % 2:
-        theta.append(math.log(math.exp(rng.uniform(lo, hi)) / ws))
-    return np.asarray(theta)
 
 
 # ---------------------------------------------------------------- responses
@@ -203,82 +144,16 @@ def h2_error(plant: ct.LTI, model: ct.LTI) -> float:
 # ---------------------------------------------------------------- the fit
 
 
-def _initial_model(init: Any, plant: ct.LTI, order: int, case: Any) -> tuple[ct.LTI, str]:
+def _initial_model(init: Any, plant: ct.LTI, order: int, band: Band | None,
+                   start_settings: dict[str, Any]) -> tuple[ct.LTI, str]:
     if init is None:
         init = "bt-matchdc"
     if isinstance(init, str):
-        red = get_reducer(init)
-        return red.reduce(plant, order, case=case), init
+        return reduce_with(init, plant, order, band, start_settings.get(init)), init
     if isinstance(init, ct.LTI):
         return init, "given model"
     raise MorbenchError(
         f"init must be a reducer name or a python-control system, got {type(init).__name__}"
-    )
-
-
-class _VarPro:
-    """Residuals of the separable problem: poles nonlinear, numerator (+ d) linear."""
-
-    def __init__(self, target, basis_fn, order, num_degree, ws, d_column, dc_gain, weight=1.0):
-        self.target = target
-        self.basis_fn = basis_fn
-        self.order = order
-        self.m = num_degree
-        self.ws = ws
-        self.d_column = d_column  # regressor of the feedthrough d (None: no d)
-        self.dc_gain = dc_gain  # None: no steady-state constraint
-        self.weight = weight
-
-    def design(self, theta):
-        den = den_from_params(theta, self.order, self.ws)
-        basis = self.basis_fn(den)  # columns for s^0..s^{r-1}
-        cols = [basis[:, : min(self.m, self.order - 1) + 1]]
-        has_d = self.m >= self.order
-        if has_d:
-            cols.append(self.d_column[:, None])
-        return den, np.hstack(cols), has_d
-
-    def solve(self, theta):
-        den, mat, has_d = self.design(theta)
-        c = g = None
-        if self.dc_gain is not None:
-            c = np.zeros((1, mat.shape[1]))
-            c[0, 0] = 1.0 / den[-1]
-            if has_d:
-                c[0, -1] = 1.0
-            g = np.array([self.dc_gain])
-        x = lsq_eq(mat * self.weight, self.target * self.weight, c, g)
-        return den, mat, x, has_d
-
-    def residual(self, theta):
-        _, mat, x, _ = self.solve(theta)
-        return (self.target - mat @ x) * self.weight
-
-    def model(self, theta) -> ct.TransferFunction:
-        den, _, x, has_d = self.solve(theta)
-        r = self.order
-        n_strict = x[:r] if not has_d else x[:-1]
-        num = np.zeros(r + 1)
-        num[r - np.arange(n_strict.size)] = n_strict  # descending: s^j at index r - j
-        if has_d:
-            num = num + x[-1] * den
-        return ct.tf(np.trim_zeros(num, "f") if np.any(num) else [0.0], den)
-
-
-def _solve(vp: _VarPro, theta0: np.ndarray, max_nfev: int, lo: Any = -25.0, hi: Any = 25.0):
-    """least_squares on the pole parameters; the bounds are widened to contain the start."""
-    lb = np.minimum(lo, theta0 - 1.0)
-    ub = np.maximum(hi, theta0 + 1.0)
-    return least_squares(
-        vp.residual,
-        theta0,
-        bounds=(lb, ub),
-        method="trf",
-        x_scale=1.0,
-        max_nfev=max_nfev,
-        xtol=1e-12,
-        ftol=1e-12,
-        gtol=1e-10,
     )
 
 
@@ -307,33 +182,33 @@ class TimeFit(ReducerBase):
     needs = "plant"
     uses_band = False
 
+    #: the case's response and horizon are the defaults; starts get their own case values
+    case_settings = ("response", "horizon", "start_settings")
+
     def reduce(
         self,
         plant: ct.LTI,
         order: int,
-        *,
         band: Band | None = None,
-        case: Any = None,
-        response: str | None = None,
-        horizon: float | None = None,
-        steady_state: bool = True,
-        num_degree: int | None = None,
-        init: Any = None,
-        n_points: int = 2001,
-        max_nfev: int = 400,
-        **options: Any,
+        settings: Mapping[str, Any] | None = None,
     ) -> ct.TransferFunction:
-        self.reject_options(options)
+        plant = as_dense(plant, self.name)  # a sparse plant is densified within the limit
+        s = settings or {}
+        response = s.get("response")
+        horizon = s.get("horizon")
+        steady_state = bool(s.get("steady_state", True))
+        num_degree = s.get("num_degree")
+        init = s.get("init")
+        n_points = s.get("n_points", 2001)
+        max_nfev = s.get("max_nfev", 400)
         check_plant(plant, need_stable=True)
         order = check_order(plant, order)
         if response is None:
-            response = case.response if case is not None else "step"
+            response = "step"
         if response not in ("step", "impulse"):
             raise MorbenchError(f"response must be 'step' or 'impulse', got '{response}'")
         if horizon is None:
-            if case is None:
-                raise MorbenchError("timefit needs a horizon Ts: pass horizon=<seconds> or a case")
-            horizon = case.horizon
+            raise MorbenchError("timefit needs a horizon Ts: pass horizon=<seconds> or a case")
         num_degree = order if num_degree is None else num_degree
         if isinstance(num_degree, bool) or not isinstance(num_degree, (int, np.integer)):
             raise MorbenchError(f"num_degree must be an integer, got {num_degree!r}")
@@ -343,17 +218,18 @@ class TimeFit(ReducerBase):
         t = time_grid(float(horizon), int(n_points))
         h0 = time_response(plant, response, t)
         t0 = time.perf_counter()
-        start, start_name = _initial_model(init, plant, order, case)
+        start, start_name = _initial_model(init, plant, order, band,
+                                           dict(s.get("start_settings") or {}))
         p0 = poles(start)
         ws = float(np.exp(np.mean(np.log(np.maximum(np.abs(p0), 1e-12)))))
         theta0 = params_from_poles(p0, order, ws)
         dc = complex(plant(0j)).real if steady_state else None
         d_col = np.zeros_like(t) if response == "impulse" else np.ones_like(t)
-        vp = _VarPro(
+        vp = VarPro(
             h0, lambda den: basis_responses(den, t, response), order, num_degree, ws, d_col, dc
         )
         res0 = vp.residual(theta0)
-        sol = _solve(vp, theta0, int(max_nfev))
+        sol = solve_varpro(vp, theta0, int(max_nfev))
         model = vp.model(sol.x)
         ser0 = ser_db(h0, res0)
         ser1 = ser_db(h0, sol.fun)

@@ -59,7 +59,7 @@ def test_the_grid_finishes_whatever_a_plugin_raises(fake_plugins):
         assert len(by_model[n]) == len(h3.band_names), n
     assert all(math.isfinite(r["ser_f_db"]) for r in by_model["bt"])
     assert all(r["note"] == "failed: KeyError: 'boom'" for r in by_model["fake-raises"])
-    assert all(r["note"].startswith("failed: its model could not be scored")
+    assert all(r["note"].startswith("failed: a reducer must return a python-control system")
                for r in by_model["fake-garbage"])
     assert all("failed to load (RuntimeError: plugin import exploded)" in r["note"]
                for r in by_model["fake-broken"])

@@ -88,7 +88,7 @@ def test_metadata_and_bad_input():
         r.reduce(h3.plant, 3, case=h3, unstable="keep")
     with pytest.raises(MorbenchError, match="max_terms must be at least"):
         r.reduce(h3.plant, 3, case=h3, max_terms=2)
-    with pytest.raises(MorbenchError, match="at least 2 frequency points"):
-        r.reduce(h3.plant, 3, case=h3, n_points=1)
+    with pytest.raises(MorbenchError, match="option n_points must be an integer >= 2"):
+        r.reduce(h3.plant, 3, case=h3, n_points=1)  # the declared option, checked once
     w = frequency_grid(h3.band("default"))
     assert np.all(np.isfinite(frequency_response(h3.plant, w)))

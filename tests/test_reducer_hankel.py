@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 from morbench_reducers.hankel import HankelNormApproximation, hankel_reduce
 
+import morbench
 from morbench import cases
 from morbench.errors import MorbenchError
 from morbench.score import hankel_bound, hinf_error
@@ -106,3 +107,45 @@ def test_metadata_and_bad_input():
         r.reduce(ct.tf([1, 2], [1, 1, -2, 1]), 2)
     red = r.reduce(h3.plant, 3, band=h3.band("default"), case=h3)  # band-blind: ignored
     assert red.nstates == 3
+
+
+# --- issue 16 item 4: the H-inf error is checked against the method's own bounds -----------
+
+
+def _rss(n, seed):
+    np.random.seed(1000 * n + seed)  # noqa: NPY002 - control.rss draws from the global RNG
+    return ct.rss(n, 1, 1)
+
+
+@pytest.mark.parametrize("n, r", [(10, 3), (20, 5), (40, 8), (60, 10)])
+def test_random_plants_meet_the_bounds_without_fallback(n, r):
+    import warnings
+
+    from morbench.errors import MorbenchWarning
+
+    for seed in range(2):
+        plant = _rss(n, seed)
+        with warnings.catch_warnings():
+            warnings.filterwarnings("error", ".*outside its guaranteed", MorbenchWarning)
+            res = morbench.reduce(plant, r, "hankel", return_result=True)
+        lo, hi = res.bounds["hinf_lower"], res.bounds["hinf_upper"]
+        err = ct.linfnorm(ct.ss(plant) - res.model)[0]
+        assert lo * (1 - 1e-6) <= err <= hi * (1 + 1e-6), (n, seed, err, lo, hi)
+        assert "fallback" not in res.info
+
+
+def test_a_model_outside_its_bound_falls_back_to_bt_with_a_warning():
+    from morbench_reducers.hankel import checked_against_bound
+
+    from morbench.balanced import hankel_singular_values
+    from morbench.errors import MorbenchWarning
+
+    h3 = morbench.cases.get("H3")
+    hsv = hankel_singular_values(h3.plant)
+    wrong = ct.ss(ct.tf([50.0], [1.0, 1.0]))  # H-inf error far above the bound
+    with pytest.warns(MorbenchWarning, match="outside its guaranteed bounds"):
+        res = checked_against_bound(h3.plant, 1, wrong, hsv, 1, "glover")
+    bt = ct.balred(ct.ss(h3.plant), 1, method="truncate")
+    np.testing.assert_allclose(res.model.dcgain(), bt.dcgain(), rtol=1e-10)
+    assert res.info["fallback"].startswith("balanced truncation")
+    assert res.bounds["hinf_upper"] == pytest.approx(2 * hsv[1:].sum())

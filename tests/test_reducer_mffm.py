@@ -49,12 +49,11 @@ def test_h1_low_does_not_hang_on_one_lucky_seed():
 
 
 def test_pooled_records_reduce_to_the_single_record_ratio():
-    from morbench_reducers.awls import resolve_settings
-
+    from morbench.mft.options import mft_settings
     from morbench.mft.reduction import synthesize_io
 
     h4 = cases.get("H4")
-    s = resolve_settings(h4.band(), h4, {})
+    s = mft_settings(h4.band(), h4.settings_table("awls", h4.band().name), {})
     t, u1, y1 = synthesize_io(h4.plant, s, 3, "multisine", 1, "foh", None, 8)
     _, u2, y2 = synthesize_io(h4.plant, s, 3, "multisine", 2, "foh", None, 8)
     w, h_one, mag_one = mft_frequency_response(t, u1, y1, s.w0, s.M, 3)
@@ -80,11 +79,10 @@ def test_bad_options_are_refused(opt, match):
 
 def test_nonparametric_step_recovers_the_frequency_response():
     h4 = cases.get("H4")
-    from morbench_reducers.awls import resolve_settings
-
+    from morbench.mft.options import mft_settings
     from morbench.mft.reduction import synthesize_io
 
-    s = resolve_settings(h4.band(), h4, {})
+    s = mft_settings(h4.band(), h4.settings_table("awls", h4.band().name), {})
     t, u, y = synthesize_io(h4.plant, s, 3, "multisine", 0, "foh", None, 8)
     w, h, mag = mft_frequency_response(t, u, y, s.w0, s.M, 3)
     true = np.asarray(h4.plant(1j * w)).reshape(-1)

@@ -5,7 +5,6 @@ import importlib.util
 import control as ct
 import numpy as np
 import pytest
-from morbench_reducers import pymor_peers
 from morbench_reducers.pymor_peers import IRKAReducer, LoewnerReducer, VectorFittingReducer
 
 from morbench import cases
@@ -31,14 +30,16 @@ def test_metadata_and_availability_flags():
 
 def test_missing_pymor_raises_a_clear_error(monkeypatch):
     # simulate an environment without pyMOR (whether or not it is installed here)
-    real_import = pymor_peers.importlib.import_module
+    from morbench import pymor_bridge
+
+    real_import = pymor_bridge.importlib.import_module
 
     def fake_import(name, *a, **k):
         if name.startswith("pymor"):
             raise ModuleNotFoundError("No module named 'pymor'")
         return real_import(name, *a, **k)
 
-    monkeypatch.setattr(pymor_peers.importlib, "import_module", fake_import)
+    monkeypatch.setattr(pymor_bridge.importlib, "import_module", fake_import)
     h3 = cases.get("H3")
     for cls in CLASSES:
         with pytest.raises(MorbenchError, match=r"unavailable.*pip install 'morbench\[peers\]'"):
