@@ -32,7 +32,8 @@ Everything here is deterministic (no random numbers).  Functions:
 * :func:`heat_rod_eigenvalues` -> the n eigenvalues of A, analytically;
 * :func:`heat_rod_exact_response` -> the PDE's H(jw) (for checking the discretization);
 * :func:`frequency_response_sparse` -> ``C (jwI - A)^-1 B + D`` by one sparse LU per frequency;
-* :func:`dense_plant` -> the same model as a dense ``control.StateSpace`` (for bt / flbt).
+* :func:`dense_plant` -> the same model as a dense ``control.StateSpace`` (for bt / flbt);
+* :func:`mass_spring_chain` -> a second-order sparse plant of another kind, in descriptor form.
 """
 
 from __future__ import annotations
@@ -52,6 +53,7 @@ __all__ = [
     "heat_rod",
     "heat_rod_eigenvalues",
     "heat_rod_exact_response",
+    "mass_spring_chain",
     "output_node",
 ]
 
@@ -185,3 +187,46 @@ def dense_plant(n_states: int = 2000, rod: RodConstants = ALUMINIUM):
 
     a, b, c, d = heat_rod(n_states, rod)
     return ct.ss(a.toarray(), b.toarray(), c.toarray(), d.toarray())
+
+
+def mass_spring_chain(
+    n_masses: int = 1000, mass: float = 1.0, stiffness: float = 1000.0,
+    damping: float = 1.0, ground_damping: float = 0.05,
+) -> tuple[sp.csr_matrix, sp.csr_matrix, sp.csr_matrix, sp.csr_matrix, sp.csr_matrix]:
+    """A damped mass-spring chain, fixed at the left wall, free at the right: ``(E, A, B, C, D)``.
+
+    Second-order physics ``M q'' + Cd q' + K q = b F`` with n equal masses ``mass`` [kg],
+    springs ``stiffness`` [N/m] between neighbours (and mass 1 to the wall), dampers
+    ``damping`` [N s/m] beside every spring and ``ground_damping`` [N s/m] from each mass to
+    ground (so every mode is damped).  Input: a force on the last (free) mass; output: its
+    displacement (collocated).  First-order descriptor form with interleaved states
+    ``(q_1, q_1', q_2, q_2', ...)``: ``E = diag(1, m, 1, m, ...)``, A banded (3 below, 2 above
+    the diagonal), so the sparse solves stay banded.  The slowest mode is near
+    ``(pi / (2 n)) sqrt(k / m)`` rad/s (0.05 rad/s for the defaults).
+    """
+    n = int(n_masses)
+    if n != n_masses or n < 2:
+        raise ValueError(f"n_masses must be an integer >= 2, got {n_masses!r}")
+    rows, cols, vals = [], [], []
+
+    def add(i: int, j: int, v: float) -> None:
+        rows.append(i)
+        cols.append(j)
+        vals.append(v)
+
+    for i in range(n):
+        add(2 * i, 2 * i + 1, 1.0)  # q_i' = v_i
+        ks = stiffness * (2.0 if i < n - 1 else 1.0)  # wall spring for i = 0, none right of n-1
+        cs = damping * (2.0 if i < n - 1 else 1.0) + ground_damping
+        add(2 * i + 1, 2 * i, -ks)
+        add(2 * i + 1, 2 * i + 1, -cs)
+        for j in (i - 1, i + 1):
+            if 0 <= j < n:
+                add(2 * i + 1, 2 * j, stiffness)
+                add(2 * i + 1, 2 * j + 1, damping)
+    a = sp.csr_matrix((vals, (rows, cols)), shape=(2 * n, 2 * n))
+    e = sp.diags(np.tile([1.0, mass], n), format="csr")
+    b = sp.csr_matrix(([1.0], ([2 * n - 1], [0])), shape=(2 * n, 1))
+    c = sp.csr_matrix(([1.0], ([0], [2 * n - 2])), shape=(1, 2 * n))
+    d = sp.csr_matrix((1, 1))
+    return e, a, b, c, d
