@@ -49,8 +49,11 @@ def best_of(fn, repeat: int):
 
 
 def methods(a, b, c, d):
+    from pymor.core.logger import set_log_levels
     from pymor.reductors.bt import BTReductor
     from pymor.reductors.h2 import IRKAReductor
+
+    set_log_levels({"pymor": "WARNING"})
 
     def lines():
         return fit_lines(lambda w: frequency_response_sparse(a, b, c, d, w), ORDER,
@@ -89,6 +92,10 @@ def main(argv: list[str] | None = None) -> None:
             table.setdefault(name, {})[n] = (t, ser, hinf, is_stable(model))
             print(f"n={n:6d} {name[:40]:40s} {t:8.3f} s  SER_f {ser:7.2f} dB  "
                   f"H-inf {hinf:.3e}", flush=True)
+    a, b, c, d = heat_rod(sizes[-1])
+    lines_s = 1j * np.arange(1, 107) * settings_for_band(*BAND).w0
+    par = {k: best_of(lambda k=k: SparsePlant(a, b, c, d, workers=k)(lines_s), args.repeat)[0]
+           for k in (1, 2)}
     names = list(table)
     api, irka, bt = names[0], names[3], names[2]
     head = "| method | " + " | ".join(f"{n:,} states" for n in sizes) + \
@@ -151,8 +158,11 @@ def main(argv: list[str] | None = None) -> None:
         "(issue 12's measurement, O(n^3)); with a sparse plant `bt` hands the plant to pyMOR's "
         "low-rank BT when pyMOR is installed and otherwise densifies only below the memory "
         "limit (`morbench.plants.MAX_DENSE_MB`, raisable), refusing with a message above it.",
-        "* **Parallel solves.** `SparsePlant(..., workers=k)` spreads the line solves over k "
-        "threads; on this shared 2-core machine it gave no reliable gain, so the table uses one.",
+        f"* **Parallel solves.** `SparsePlant(..., workers=k)` spreads the line solves over k "
+        f"threads (LAPACK releases the GIL): the 106 line values at {sizes[-1]:,} states took "
+        f"{par[1]:.3g} s with one thread and {par[2]:.3g} s with two "
+        f"({par[1] / par[2]:.2f}x) in this run; the table uses one thread (the benchmarks' "
+        "rule).",
     ]
     Path(args.out).write_text("\n".join(lines) + "\n", encoding="utf-8")
     print(f"wrote {args.out}")

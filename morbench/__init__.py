@@ -9,7 +9,7 @@ Plain functions on python-control systems::
     morbench.ser_t(h2.plant, red, h2.horizon)         # dB, Shen eq. 3.1
 """
 
-from . import cases, score
+from . import cases, plants, score
 from .api import reduce
 from .bands import Band, parse_band
 from .diagnosis import Model, compare, diagnose, load_csv, model_from_spec
@@ -34,6 +34,7 @@ __all__ = [
     "hankel_bound",
     "hinf_error",
     "parse_band",
+    "plants",
     "reduce",
     "score",
     "score_model",

@@ -25,6 +25,7 @@ from .errors import MorbenchError
 from .executors import map_ordered
 from .harness import grid_tasks, run_task, score_row
 from .modelspec import resolve_model
+from .output import emit as _emit  # (kept under its old name for morbench.diagnosis.cli)
 from .paths import check_output_path
 from .plugins import available, get_reducer, is_available
 from .systems import check_spec_keys, system_from_spec
@@ -76,26 +77,6 @@ def _usable_reducer(name: str) -> Any:
 def _option_names(reducer: Any) -> list[str]:
     """The ``-o`` options a reducer accepts (its ``option_names``; none when it has none)."""
     return [str(o) for o in (getattr(reducer, "option_names", ()) or ())]
-
-
-def _clean(v: Any) -> Any:
-    """JSON-safe values: non-finite floats become null, numpy scalars become Python ones."""
-    if isinstance(v, dict):
-        return {k: _clean(x) for k, x in v.items()}
-    if isinstance(v, list | tuple):
-        return [_clean(x) for x in v]
-    if isinstance(v, np.generic):
-        v = v.item()
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    return v
-
-
-def _emit(obj: Any, as_json: bool, text: str) -> None:
-    if as_json:
-        print(json.dumps(_clean(obj), indent=2, allow_nan=False))
-    else:
-        print(text)
 
 
 def _parse_options(pairs: list[str] | None) -> dict[str, Any]:
