@@ -22,6 +22,7 @@ from typing import Any
 import control as ct
 import numpy as np
 
+from ..cases import ModulationGrid
 from ..errors import MorbenchError
 from ..signals import (
     add_output_noise,
@@ -50,24 +51,15 @@ MAX_DERIVED_M = 400
 
 
 @dataclass(frozen=True)
-class MFTSettings:
-    """Fs (Hz), N, modulating bandwidth wB (rad/s) and numerator degree; w0 = 2 pi Fs / N."""
+class MFTSettings(ModulationGrid):
+    """Fs (Hz), N, modulating bandwidth wB (rad/s) and numerator degree; w0 = 2 pi Fs / N
+    and M = floor(wB / w0) (:class:`morbench.cases.ModulationGrid`)."""
 
     fs: float
     n_samples: int
     wb: float
     num_degree: int | None = None
     origin: str = "explicit"
-
-    @property
-    def w0(self) -> float:
-        """Resolving frequency w0 = 2*pi*Fs/N (rad/s)."""
-        return 2.0 * math.pi * self.fs / self.n_samples
-
-    @property
-    def M(self) -> int:
-        """Maximum modulating index M = floor(wB / w0)."""
-        return int(math.floor(self.wb / self.w0 + 1e-9))
 
 
 def settings_for_band(
