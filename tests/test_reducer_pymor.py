@@ -5,7 +5,6 @@ import importlib.util
 import control as ct
 import numpy as np
 import pytest
-from morbench_reducers import pymor_peers
 from morbench_reducers.pymor_peers import IRKAReducer, LoewnerReducer, VectorFittingReducer
 
 from morbench import cases
@@ -31,14 +30,16 @@ def test_metadata_and_availability_flags():
 
 def test_missing_pymor_raises_a_clear_error(monkeypatch):
     # simulate an environment without pyMOR (whether or not it is installed here)
-    real_import = pymor_peers.importlib.import_module
+    from morbench import pymor_bridge
+
+    real_import = pymor_bridge.importlib.import_module
 
     def fake_import(name, *a, **k):
         if name.startswith("pymor"):
             raise ModuleNotFoundError("No module named 'pymor'")
         return real_import(name, *a, **k)
 
-    monkeypatch.setattr(pymor_peers.importlib, "import_module", fake_import)
+    monkeypatch.setattr(pymor_bridge.importlib, "import_module", fake_import)
     h3 = cases.get("H3")
     for cls in CLASSES:
         with pytest.raises(MorbenchError, match=r"unavailable.*pip install 'morbench\[peers\]'"):
@@ -82,3 +83,18 @@ def test_band_aware_peers_need_a_band():
     for cls in (VectorFittingReducer, LoewnerReducer):
         with pytest.raises(MorbenchError, match="needs a band"):
             cls().reduce(h3.plant, 3)
+
+
+def test_with_pymor_every_peer_gives_a_row_on_every_case_and_band():
+    pytest.importorskip("pymor", reason="pyMOR not installed: pip install 'morbench[peers]'")
+    from morbench.harness import run_grid
+
+    all_cases = [cases.get(n) for n in NAMES]
+    peers = [cls.name for cls in CLASSES]
+    rows = run_grid(all_cases, peers, with_published=False, workers=1)
+    got = {(r["case"], r["model"], r["band_name"]) for r in rows}
+    want = {(c.name, p, b) for c in all_cases for p in peers for b in c.band_names}
+    assert got == want
+    failed = [r for r in rows if str(r["note"]).startswith("failed")]
+    assert all(len(r["note"]) > len("failed: ") for r in failed)  # a failed row says why
+    assert not [r for r in failed if "ImportError" in r["note"]]
