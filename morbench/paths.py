@@ -1,13 +1,22 @@
-"""Checks on the files a command is asked to write, made before any work is done."""
+"""The files a command writes: checks made before any work is done, and atomic writes.
+
+:func:`check_output_path` refuses an output before the work; :func:`atomic_output` and
+:func:`atomic_write_text` write through a temporary file renamed into place, so that a failure
+(``/dev/full``, a folder removed meanwhile, an error of the writer) leaves nothing half-written
+and becomes one :class:`~morbench.errors.MorbenchError` line.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+import os
+import tempfile
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager, suppress
 from pathlib import Path
 
 from .errors import MorbenchError
 
-__all__ = ["check_output_path"]
+__all__ = ["atomic_output", "atomic_write_text", "check_output_path"]
 
 
 def check_output_path(
@@ -35,3 +44,55 @@ def check_output_path(
     if not overwrite and p.exists():
         raise MorbenchError(f"{option} {p} exists; choose another name or pass --force")
     return p
+
+
+@contextmanager
+def atomic_output(path: str | Path, *, option: str = "--out") -> Iterator[Path]:
+    """Yield a temporary file beside ``path``; on success it replaces ``path`` in one rename.
+
+    Nothing half-written is ever left under the asked name: when the writer fails (a full disk,
+    a vanished folder, an exception of its own) the temporary file is removed and ``path`` is
+    as it was.  A path that exists and is not a regular file (``/dev/null``, ``/dev/full``, a
+    pipe) is written directly: renaming over a device would replace it.  A file-system failure
+    becomes a :class:`MorbenchError` naming ``option``, the path and the system's reason; other
+    exceptions pass through unchanged.  The new file gets the mode of the file it replaces, or
+    the usual 0666 less the umask.
+    """
+    p = Path(path)
+    tmp: Path | None = None
+    try:
+        if p.exists() and not p.is_file():
+            yield p
+            return
+        fd, name = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".part", dir=p.parent or ".")
+        os.close(fd)
+        tmp = Path(name)
+        yield tmp
+        os.chmod(tmp, p.stat().st_mode & 0o7777 if p.exists() else 0o666 & ~_umask())
+        os.replace(tmp, p)
+        tmp = None
+    except OSError as e:
+        raise MorbenchError(f"{option} {p}: cannot write it ({_reason(e)}); choose another "
+                            "file or folder") from None
+    finally:
+        if tmp is not None:
+            with suppress(OSError):
+                tmp.unlink()
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _reason(e: OSError) -> str:
+    return e.strerror or str(e) or type(e).__name__
+
+
+def atomic_write_text(path: str | Path, text: str, *, option: str = "--out") -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically (see :func:`atomic_output`)."""
+    with atomic_output(path, option=option) as tmp:
+        with open(tmp, "w", encoding="utf-8") as fh:
+            fh.write(text)
+    return Path(path)

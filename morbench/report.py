@@ -18,7 +18,7 @@ import pandas as pd
 
 from . import cases as cases_mod
 from .evidence import br_reproduction
-from .figures import plot_models
+from .figures import shown_from_rows, write_case_figures
 from .harness import ROW_FIELDS, run_grid
 from .plugins import available, get_reducer, is_available
 
@@ -280,6 +280,12 @@ def _write_mft_tables(out: Path) -> list[Path]:
     return written
 
 
+def _hankel_sigma(rows: pd.DataFrame) -> float | None:
+    """sigma_{r+1} of a case's rows (the ``hankel_bound`` column), None when unknown."""
+    v = pd.to_numeric(rows["hankel_bound"], errors="coerce").dropna()
+    return float(v.iloc[0]) if len(v) else None
+
+
 def update_readme(readme: Path, table_md: str) -> bool:
     """Replace the text between the headline markers of the README; True if it changed."""
     if not readme.exists():
@@ -326,21 +332,11 @@ def write_results(
         p.write_text(_case_markdown(case, sub), encoding="utf-8")
         written.append(p)
         if figures:
+            sigma = _hankel_sigma(sub)
             for band_name in case.band_names:
-                band = case.band(band_name)
-                shown = {
-                    f"{m.name} ({m.eq})": m.system
-                    for m in case.published.values()
-                    if band_name == "full" or m.band in (None, band_name)
-                }
-                shown |= {
-                    r: models[(case.name, r, band_name)]
-                    for r in reducer_names
-                    if (case.name, r, band_name) in models
-                }
-                written.append(
-                    plot_models(case, shown, band, out / "figures" / f"{case.name}-{band_name}.png")
-                )
+                written += write_case_figures(
+                    case, case.band(band_name), shown_from_rows(case, band_name, sub, models),
+                    out / "figures", hankel_sigma=sigma)
     p = out / "all.csv"
     extra = [c for c in ("seed", "options", "settings", "versions") if c in df.columns]
     df[table_cols + extra].to_csv(p, index=False, float_format="%.6g")
@@ -365,4 +361,7 @@ def write_results(
     written.append(p)
     if readme is not None:
         update_readme(Path(readme), head_md)
+    from .html_report import write_site  # last: it links the tables, notes and figures above
+
+    written += write_site(out, head, df, chosen)
     return written
