@@ -1,0 +1,117 @@
+"""The HTML report: self-contained pages, links and images that resolve, the headline rows;
+and the same pages opened in headless Chromium (screenshot, console errors, images loaded)."""
+
+from __future__ import annotations
+
+import re
+import struct
+from html.parser import HTMLParser
+from pathlib import Path
+from urllib.parse import urlparse
+
+import pandas as pd
+import pytest
+from headless import SKIP_REASON, broken_images, chromium, dom, screenshot
+
+from morbench.report import write_results
+
+REDUCERS = ["bt", "bt-matchdc", "hankel"]
+
+
+class _Refs(HTMLParser):
+    def __init__(self) -> None:
+        super().__init__()
+        self.refs: list[tuple[str, str]] = []
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        for key in ("href", "src"):
+            if a.get(key):
+                self.refs.append((tag, a[key]))
+
+
+def refs(page: Path) -> list[tuple[str, str]]:
+    p = _Refs()
+    p.feed(page.read_text(encoding="utf-8"))
+    return p.refs
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory):
+    out = tmp_path_factory.mktemp("results")
+    write_results(out, case_names=["H3"], reducers=REDUCERS, readme=None)
+    return out
+
+
+def _headline_rows(html_text: str) -> int:
+    table = re.search(r'<table[^>]*id="headline".*?</table>', html_text, re.S)
+    assert table is not None, "no headline table"
+    body = re.search(r"<tbody>(.*?)</tbody>", table.group(0), re.S)
+    return len(re.findall(r"<tr", body.group(1)))
+
+
+def test_pages_are_self_contained_and_their_links_resolve(site):
+    pages = sorted(site.glob("*.html"))
+    assert {"index.html", "H3.html", "evidence.html"} <= {p.name for p in pages}
+    for page in pages:
+        for tag, ref in refs(page):
+            u = urlparse(ref)
+            assert u.scheme == "" and u.netloc == "", f"{page.name}: {tag} -> {ref} (network)"
+            if ref.startswith("#"):
+                continue
+            assert (site / u.path).is_file(), f"{page.name}: broken {tag} -> {ref}"
+    case_imgs = [r for t, r in refs(site / "H3.html") if t == "img"]
+    assert case_imgs == ["figures/H3-default.png", "figures/H3-full.png"]
+
+
+def test_headline_table_has_one_row_per_case_band(site):
+    head = pd.read_csv(site / "H3.csv")
+    n_bands = head["band_name"].nunique()
+    assert n_bands == 2
+    assert _headline_rows((site / "index.html").read_text(encoding="utf-8")) == n_bands
+
+
+def test_case_page_lists_every_row_of_the_case_table(site):
+    df = pd.read_csv(site / "H3.csv")
+    text = (site / "H3.html").read_text(encoding="utf-8")
+    tables = re.findall(r"<tbody>(.*?)</tbody>", text, re.S)
+    assert [len(re.findall(r"<tr", t)) for t in tables] == list(
+        df.groupby("band_name", sort=False).size())
+
+
+needs_chromium = pytest.mark.skipif(chromium() is None, reason=SKIP_REASON)
+
+
+def _png_size(path: Path) -> tuple[int, int]:
+    head = path.read_bytes()[:24]
+    assert head[:8] == b"\x89PNG\r\n\x1a\n", "not a PNG"
+    return struct.unpack(">II", head[16:24])
+
+
+@needs_chromium
+def test_report_in_headless_chromium(site, tmp_path):
+    png = tmp_path / "index.png"
+    console = screenshot(site / "index.html", png)
+    assert console == [], console
+    assert _png_size(png) == (1280, 1000)
+    assert png.stat().st_size > 20_000  # a rendered table, not a blank page
+    for page in sorted(site.glob("*.html")):
+        text, console = dom(page)
+        assert console == [], f"{page.name}: {console}"
+        assert broken_images(text) == 0, f"{page.name}: images that did not load"
+    text, _ = dom(site / "index.html")
+    assert _headline_rows(text) == 2
+
+
+@needs_chromium
+def test_the_browser_check_catches_broken_images_and_script_errors(site, tmp_path):
+    # the checks above can fail: a page with a missing image and a failing script
+    bad = tmp_path / "bad.html"
+    good = (site / "H3.html").read_text(encoding="utf-8")
+    bad.write_text(good.replace("figures/H3-full.png", "figures/none.png")
+                   .replace("<script>", "<script>undefinedFunction();</script><script>"),
+                   encoding="utf-8")
+    (tmp_path / "figures").symlink_to(site / "figures")
+    text, console = dom(bad)
+    assert broken_images(text) == 1
+    assert any("undefinedFunction" in line for line in console), console
