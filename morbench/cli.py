@@ -12,8 +12,10 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import warnings
+from collections.abc import Sequence
 from typing import Any, NoReturn
 
 import numpy as np
@@ -25,7 +27,7 @@ from .errors import MorbenchError
 from .executors import map_ordered
 from .harness import grid_tasks, run_task, score_row
 from .modelspec import resolve_model
-from .paths import check_output_path
+from .paths import atomic_output, check_output_path
 from .plugins import available, get_reducer, is_available
 from .systems import check_spec_keys, system_from_spec
 
@@ -355,11 +357,13 @@ def _cmd_fit(args: argparse.Namespace) -> int:
     return 0
 
 
-def _int_list(text: str, what: str) -> list[int]:
+def _int_list(text: str, what: str) -> Sequence[int]:
+    """N (0..N-1), A:B or a comma list; N and A:B stay ranges (a billion seeds cost nothing
+    until the sweep's size check has refused them)."""
     if ":" in text:  # A:B -> range(A, B)
         a, b = text.split(":", 1)
         try:
-            return list(range(int(a), int(b)))
+            return range(int(a), int(b))
         except ValueError:
             raise MorbenchError(f"{what} must be N, A:B or a comma list, got '{text}'") from None
     try:
@@ -367,7 +371,7 @@ def _int_list(text: str, what: str) -> list[int]:
     except ValueError:
         raise MorbenchError(f"{what} must be N, A:B or a comma list, got '{text}'") from None
     _refuse_repeats(vals, what)
-    return list(range(vals[0])) if len(vals) == 1 and "," not in text else vals
+    return range(vals[0]) if len(vals) == 1 and "," not in text else vals
 
 
 def _refuse_repeats(vals: list[Any], what: str) -> None:
@@ -382,7 +386,7 @@ def _refuse_repeats(vals: list[Any], what: str) -> None:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from .sweep import reduction_sweep, summarize
+    from .sweep import check_sweep_size, reduction_sweep, summarize
 
     out_path = (check_output_path(args.out, overwrite=args.force) if args.out else None)
     if args.force and not args.out:
@@ -413,6 +417,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
                                 f"got {args.runs}")
         if args.seed is not None and args.seed < 0:
             raise MorbenchError(f"--seed must be >= 0, got {args.seed}")
+        check_sweep_size({"runs per level": 200 if args.runs is None else args.runs,
+                          "noise levels": 5, "methods": 3}, args.max_runs)
         df = run_study(n_runs=200 if args.runs is None else args.runs,
                        seed=0 if args.seed is None else args.seed,
                        exact_weights=args.exact_weights,
@@ -438,16 +444,19 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         _refuse_repeats(levels, "--nsr")
         seeds_text = "10" if args.seeds is None else args.seeds
         seeds = _int_list(seeds_text, "--seeds")
-        if not seeds or min(seeds) < 0:
+        if not seeds or (seeds.start if isinstance(seeds, range) else min(seeds)) < 0:
             raise MorbenchError(
                 f"--seeds '{seeds_text}' selects no valid seed; give N >= 1, A:B with "
                 "0 <= A < B, or a list of seeds >= 0"
             )
-        df = reduction_sweep(args.case, reducers, levels, seeds, band=args.band,
+        check_sweep_size({"reducers": len(reducers), "noise levels": len(levels),
+                          "seeds": len(seeds)}, args.max_runs)
+        df = reduction_sweep(args.case, reducers, levels, list(seeds), band=args.band,
                              workers=args.workers, dask=args.dask, quiet=args.quiet)
         summary = summarize(df)
     if out_path is not None:
-        df.to_csv(out_path, index=False, float_format="%.6g")
+        with atomic_output(out_path) as tmp:
+            df.to_csv(tmp, index=False, float_format="%.6g")
     _emit(summary.to_dict(orient="records"), args.json,
           summary.to_string(index=False, float_format=lambda v: f"{v:.4g}")
           + (f"\nwrote {out_path}" if out_path else ""))
@@ -481,6 +490,16 @@ def _workers(text: str) -> int | None:
         raise argparse.ArgumentTypeError(f"--workers takes a whole number, got '{text}'") from None
     if n < 1:
         raise argparse.ArgumentTypeError(f"--workers must be at least 1, got {n}")
+    return n
+
+
+def _positive_int(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"takes a whole number, got '{text}'") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {n}")
     return n
 
 
@@ -569,6 +588,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="N (seeds 0..N-1), A:B, or a list 1,2,3 (default 10)")
     w.add_argument("--out", default=None, metavar="FILE.csv", help="write every run's row")
     w.add_argument("--force", action="store_true", help="let --out replace an existing file")
+    w.add_argument("--max-runs", type=_positive_int, default=None, metavar="N",
+                   help="refuse a sweep of more runs than this (default 20000)")
     _json_option(w)
     _executor_options(w, default_workers=None)
     w.set_defaults(func=_cmd_sweep)
@@ -619,6 +640,13 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into `head` and closed: not an error of ours
         sys.stderr.close()
         return 0
+    except (Exception, KeyboardInterrupt) as e:  # the boundary: one line, never a traceback
+        from .boundary import failure_line
+
+        if os.environ.get("MORBENCH_DEBUG"):
+            raise
+        sys.stderr.write(failure_line(e) + "\n")
+        return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

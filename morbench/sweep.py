@@ -16,12 +16,36 @@ import pandas as pd
 
 from . import cases as cases_mod
 from .bands import Band
+from .errors import MorbenchError
 from .executors import map_ordered
 from .harness import computed_rows
 from .plugins import get_reducer
 from .threads import single_threaded_blas
 
-__all__ = ["reduction_sweep", "summarize"]
+__all__ = ["DEFAULT_MAX_RUNS", "check_sweep_size", "reduction_sweep", "summarize"]
+
+#: Runs a sweep may have unless the user raises the limit (``morbench sweep --max-runs``):
+#: about an hour of the slowest reducers on two cores; the default study has 3000.
+DEFAULT_MAX_RUNS = 20_000
+
+
+def check_sweep_size(factors: dict[str, int], max_runs: int | None = None) -> int:
+    """The number of runs of a sweep (the product of ``factors``, e.g. {"reducers": 3, "noise
+    levels": 2, "seeds": 10}); a :class:`MorbenchError` when it exceeds ``max_runs``.
+
+    Computed from the counts alone, before any list of seeds or task is built.  ``max_runs``
+    None is :data:`DEFAULT_MAX_RUNS`.
+    """
+    max_runs = DEFAULT_MAX_RUNS if max_runs is None else max_runs
+    runs = 1
+    for n in factors.values():
+        runs *= max(int(n), 0)
+    if runs > max_runs:
+        sizes = " x ".join(f"{n:,} {k}" for k, n in factors.items())
+        raise MorbenchError(
+            f"this sweep has {runs:,} runs ({sizes}), above the limit of {max_runs:,}; ask for "
+            f"fewer, or raise the limit with --max-runs {runs}")
+    return runs
 
 
 def _reduction_task(task: tuple[str, str, str, tuple[float, float, str], float, int]) -> dict:
