@@ -9,9 +9,14 @@ internal error (a bug: the line says how to get the traceback, ``MORBENCH_DEBUG=
 
 from __future__ import annotations
 
+import os
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager, suppress
+
 import numpy as np
 
-__all__ = ["failure_line"]
+__all__ = ["failure_line", "native_stdout_silenced"]
 
 _DEBUG = "rerun with MORBENCH_DEBUG=1 for the traceback"
 
@@ -57,3 +62,46 @@ def failure_line(e: BaseException) -> str:
                 f"({_DEBUG})")
     return (f"morbench: error: internal error ({type(e).__name__}{at}: {_short(e)}); this is a "
             f"bug, please report it ({_DEBUG})")
+
+
+@contextmanager
+def native_stdout_silenced() -> Iterator[None]:
+    """Send what compiled code writes straight to file descriptor 1 to ``os.devnull``.
+
+    LAPACK's ``xerbla`` prints "On entry to DLASCL parameter number 4 had an illegal value" on
+    the process's standard output before numpy raises ``LinAlgError``; that line would be mixed
+    into a command's JSON or text.  Python's own output keeps going where ``sys.stdout`` goes
+    (a new stream over a copy of the real descriptor when ``sys.stdout`` is the terminal or a
+    pipe), so only the native lines disappear.  Nothing changes when descriptors cannot be
+    duplicated.
+    """
+    try:
+        sys.stdout.flush()
+        real = sys.stdout.fileno() == 1
+    except (AttributeError, OSError, ValueError):
+        real = False
+    try:
+        saved = os.dup(1)
+        devnull = os.open(os.devnull, os.O_WRONLY)
+    except OSError:
+        yield
+        return
+    old = sys.stdout
+    try:
+        if real:
+            sys.stdout = os.fdopen(os.dup(saved), "w", encoding=getattr(old, "encoding", None),
+                                   errors=getattr(old, "errors", None))
+        os.dup2(devnull, 1)
+        yield
+    finally:
+        if real:
+            try:
+                sys.stdout.flush()
+            except BrokenPipeError:  # the reader went away: main() reports nothing either
+                pass
+            with suppress(OSError):
+                sys.stdout.close()
+            sys.stdout = old
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(devnull)

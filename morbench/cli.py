@@ -23,6 +23,7 @@ from scipy.signal import BadCoefficients
 
 from . import cases as cases_mod
 from .bands import parse_band
+from .boundary import failure_line, native_stdout_silenced
 from .errors import MorbenchError
 from .executors import map_ordered
 from .harness import grid_tasks, run_task, score_row
@@ -631,7 +632,8 @@ def main(argv: list[str] | None = None) -> int:
             # the user: the scores already say -inf or nan
             warnings.simplefilter("ignore", RuntimeWarning)
             warnings.simplefilter("ignore", BadCoefficients)  # scipy's tf normalization
-            return int(args.func(args))
+            with native_stdout_silenced():  # LAPACK's "illegal value" lines are not output
+                return int(args.func(args))
     except MorbenchError as e:
         sys.stderr.write(f"morbench: error: {e}\n")
         return 2
@@ -641,8 +643,6 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.close()
         return 0
     except (Exception, KeyboardInterrupt) as e:  # the boundary: one line, never a traceback
-        from .boundary import failure_line
-
         if os.environ.get("MORBENCH_DEBUG"):
             raise
         sys.stderr.write(failure_line(e) + "\n")

@@ -104,3 +104,21 @@ def test_morbench_debug_shows_the_traceback(capsys, monkeypatch):
     monkeypatch.setenv("MORBENCH_DEBUG", "1")
     with pytest.raises(OverflowError):
         cli.main(["cases"])
+
+
+def test_lapack_lines_do_not_reach_stdout(tmp_path, capfd):
+    # t steps of 1e9 s and y near 1e299: LAPACK's DLASCL prints "illegal value" lines on file
+    # descriptor 1 before numpy raises; the refusal must still be one line and no stdout
+    rng = np.random.default_rng(1)
+    n = 300
+    t, u = np.arange(n) * 1e9, rng.standard_normal(n)
+    y = (np.convolve(np.r_[u, 0.0], np.exp(-np.arange(20) / 5.0))[:n]
+         + 0.01 * rng.standard_normal(n)) * 1e299
+    path = tmp_path / "huge.csv"
+    path.write_text("t,u,y\n" + "\n".join(f"{a!r},{b!r},{c!r}" for a, b, c in
+                                         zip(t.tolist(), u.tolist(), y.tolist(), strict=True)))
+    capfd.readouterr()
+    code = cli.main(["fit", str(path), "--order", "1"])
+    out, err = capfd.readouterr()
+    assert code == 2 and out == "", out
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err

@@ -1,0 +1,98 @@
+"""A bounded, seeded hypothesis fuzz of the CSV reader and the CLI: no traceback ever escapes.
+
+Random CSV files (headers right and wrong, 0 to 300 rows, time steps from 1e-9 s to 1e9 s and
+non-uniform or decreasing, amplitudes from 1e-301 to 1e299, NaN, inf and garbage cells) go to
+:func:`morbench.load_csv`, which must return data or raise :class:`MorbenchError`, and to
+``morbench fit`` and ``morbench compare``, which must exit 0 with output or exit 2 with one
+line on stderr and nothing on stdout.  ``derandomize=True``: the same examples every run.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from clirun import run
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from morbench.diagnosis.data import load_csv
+from morbench.errors import MorbenchError
+
+HEADERS = ["t,u,y", "u,y", "t,u,y", "t,u1,u2,y", "t,u,y1,y2", "a,b,c", "", "t;u;y", "t,u,y,y"]
+STEPS = [1e-9, 1e-3, 0.05, 1.0, 1e6, 1e9, 0.0, -0.1, 1e-300]
+SCALES = [0.0, 1e-301, 1e-3, 1.0, 1e6, 1e299]
+ROWS = [0, 1, 5, 63, 64, 80, 300]
+BAD_CELLS = ["nan", "inf", "-inf", "x", "", "1e400", "0x10", "1,5"]
+
+
+@st.composite
+def csv_texts(draw) -> str:
+    seed = draw(st.integers(0, 2**31 - 1))
+    rng = np.random.default_rng(seed)
+    # half the files are well formed (t,u,y, enough rows, one good step): the numerics are
+    # fuzzed too, not only the parser
+    plain = draw(st.booleans())
+    header = "t,u,y" if plain else draw(st.sampled_from(HEADERS))
+    n = draw(st.sampled_from(ROWS[4:] if plain else ROWS))
+    dt = draw(st.sampled_from(STEPS[:6] if plain else STEPS))
+    su, sy = draw(st.sampled_from(SCALES)), draw(st.sampled_from(SCALES))
+    ncols = max(len(header.replace(";", ",").split(",")), 1) if header else 3
+    t = np.arange(n) * dt
+    if not plain and draw(st.booleans()):
+        t = t + rng.normal(0, abs(dt) * 0.3 + 1e-300, n)  # jittered
+    u = rng.standard_normal(n) * su
+    with np.errstate(all="ignore"):  # huge scales overflow to inf: a case the reader must refuse
+        lag = np.convolve(np.r_[u, 0.0], np.exp(-np.arange(20) / 5.0))[:n]
+        y = (lag + 0.01 * rng.standard_normal(n)) * sy
+    cols = [t, u, y] + [rng.standard_normal(n)] * (ncols - 3)
+    if not header.startswith("t") and ncols == 2:
+        cols = [u, y]
+    table = [[repr(float(c[i])) for c in cols[:ncols]] for i in range(n)]
+    for _ in range(0 if plain else draw(st.sampled_from([0, 1, 3]))):
+        if n:
+            table[rng.integers(n)][rng.integers(len(table[0]))] = draw(st.sampled_from(BAD_CELLS))
+    lines = ([header] if header else []) + [",".join(r) for r in table]
+    return "\n".join(lines) + ("\n" if draw(st.booleans()) else "")
+
+
+FUZZ = settings(max_examples=100, deadline=None, derandomize=True, database=None,
+                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
+                                       HealthCheck.function_scoped_fixture])
+
+
+@FUZZ
+@given(text=csv_texts())
+def test_csv_reader_returns_data_or_refuses(tmp_path_factory, text):
+    path = tmp_path_factory.mktemp("fuzz") / "data.csv"
+    path.write_text(text)
+    try:
+        data = load_csv(path)
+    except MorbenchError as e:
+        assert str(e) and "\n" not in str(e)
+        return
+    assert np.all(np.isfinite(data.t)) and np.all(np.diff(data.t) > 0)
+    assert np.all(np.isfinite(data.u)) and np.all(np.isfinite(data.y))
+
+
+def _contract(code: int, out: str, err: str) -> None:
+    assert "Traceback" not in err and "Traceback" not in out, err
+    assert code in (0, 2), (code, err)
+    if code == 2:
+        assert out == "", out
+        assert len(err.strip().splitlines()) == 1, err
+    else:
+        assert out.strip(), "exit 0 with nothing printed"
+
+
+@pytest.mark.parametrize("command", [
+    ["fit", "{path}", "--order", "1"],
+    ["compare", "{path}", "--model", '{"num": [1], "den": [1, 1]}', "--windows", "2"],
+])
+@settings(FUZZ, max_examples=40)
+@given(text=csv_texts())
+def test_cli_never_shows_a_traceback(tmp_path_factory, capfd, command, text):
+    # capfd, not capsys: LAPACK writes its "illegal value" lines to file descriptor 1
+    path = tmp_path_factory.mktemp("fuzz") / "data.csv"
+    path.write_text(text)
+    capfd.readouterr()
+    _contract(*run(capfd, *[str(path) if a == "{path}" else a for a in command]))
