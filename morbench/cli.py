@@ -598,6 +598,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .diagnosis.cli import register
 
     register(sub)
+    from .plot_cli import register as register_plot
+
+    register_plot(sub)
     for command in sub.choices.values():  # every command takes --json: one help for all
         for action in command._actions:
             if action.dest == "json" and action.help is None:

@@ -221,7 +221,7 @@ def case_figure(
     )
     n_rows = math.ceil(len(labels) / 4)
     fig.tight_layout(rect=(0, 0.045 + 0.03 * n_rows, 1, 1))
-    fig.savefig(path, dpi=90, metadata={"Software": None})
+    fig.savefig(path, format="png", dpi=90, metadata={"Software": None})
     plt.close(fig)
     return path
 
@@ -263,7 +263,7 @@ def all_models_figure(
         fontsize=10,
     )
     fig.tight_layout()
-    fig.savefig(path, dpi=80, metadata={"Software": None})
+    fig.savefig(path, format="png", dpi=80, metadata={"Software": None})
     plt.close(fig)
     return path
 
