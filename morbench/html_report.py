@@ -26,9 +26,10 @@ import markdown
 import pandas as pd
 
 from .cases import Case
+from .errors import MorbenchError
 from .paths import atomic_write_text
 
-__all__ = ["page", "table_html", "write_diagnosis_page", "write_site"]
+__all__ = ["page", "report_folder", "table_html", "write_diagnosis_page", "write_site"]
 
 _CSS = """
 body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;margin:1.5em auto;
@@ -38,7 +39,7 @@ table{border-collapse:collapse;margin:.6em 0 1.2em;font-size:.85em}
 th,td{border:1px solid #ccc;padding:.25em .5em;text-align:right;vertical-align:top}
 th{background:#f2f2f2}td:first-child,th:first-child{text-align:left}
 table.sortable th{cursor:pointer}table.sortable th:after{content:" \\2195";color:#999}
-tr:nth-child(even) td{background:#fafafa}
+tr:nth-child(even) td{background:#fafafa}table.text td{text-align:left}
 img{max-width:100%;height:auto;border:1px solid #eee}
 nav{font-size:.9em;margin-bottom:1em}nav a{margin-right:.8em}
 code{background:#f4f4f4;padding:0 .2em}.note{color:#555;font-size:.9em}
@@ -93,10 +94,12 @@ def _cell(v: Any, fmt: str | None = None) -> str:
 
 
 def table_html(df: pd.DataFrame, formats: dict[str, str] | None = None, *,
-               table_id: str | None = None, links: dict[str, dict[str, str]] | None = None) -> str:
+               table_id: str | None = None, links: dict[str, dict[str, str]] | None = None,
+               text: bool = False) -> str:
     """A sortable HTML table of ``df`` (pandas ``to_html``), numbers formatted per column.
 
-    ``links`` maps a column to {cell text: href}: those cells become links.
+    ``links`` maps a column to {cell text: href}: those cells become links; ``text=True``
+    aligns every cell left (tables of sentences).
     """
     formats = formats or {}
     shown = pd.DataFrame({c: [_cell(v, formats.get(c)) for v in df[c]] for c in df.columns},
@@ -109,9 +112,9 @@ def table_html(df: pd.DataFrame, formats: dict[str, str] | None = None, *,
             if col in shown.columns:
                 shown[col] = [f'<a href="{html.escape(targets[html.unescape(v)])}">{v}</a>'
                               if html.unescape(v) in targets else v for v in shown[col]]
-    out = shown.to_html(index=False, escape=escape, classes="sortable", border=0,
-                        table_id=table_id)
-    return out.replace(' class="dataframe sortable"', ' class="sortable"')
+    cls = "sortable text" if text else "sortable"
+    out = shown.to_html(index=False, escape=escape, classes=cls, border=0, table_id=table_id)
+    return out.replace(f' class="dataframe {cls}"', f' class="{cls}"')
 
 
 def _markdown_html(text: str) -> str:
@@ -231,6 +234,20 @@ def _figures_html(paths: Sequence[str], folder: Path) -> str:
     return "\n".join(out)
 
 
+def report_folder(path: str | Path, option: str = "--report") -> Path:
+    """Create (or reuse) the folder of a report; refuse a file or a missing parent folder."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise MorbenchError(f"{option} {p} is a file; give a folder for the report")
+    if not p.exists() and not p.parent.exists():
+        raise MorbenchError(f"{option} {p}: the folder {p.parent} does not exist; create it first")
+    try:
+        p.mkdir(exist_ok=True)
+    except OSError as e:
+        raise MorbenchError(f"{option} {p}: cannot create it ({e.strerror})") from None
+    return p
+
+
 def write_diagnosis_page(res: dict[str, Any], folder: str | Path) -> Path:
     """``folder/index.html`` for one diagnosis: the verdict, the overlay and the other compare
     figures, the per-band SER against the noise ceiling, each candidate's evidence, the
@@ -263,7 +280,7 @@ def write_diagnosis_page(res: dict[str, Any], folder: str | Path) -> Path:
             "gain [dB]": c.get("gain_db"),
             "significant": c.get("significant"),
             "evidence": c.get("evidence") or c.get("reason", ""),
-        } for c in cands]), {"BIC": ".1f", "SER [dB]": ".2f", "gain [dB]": ".2f"}))
+        } for c in cands]), {"BIC": ".1f", "SER [dB]": ".2f", "gain [dB]": ".2f"}, text=True))
     steps = res.get("steps") or res.get("iterations")
     if isinstance(steps, list) and steps:
         body.append("<h2>Iteration steps</h2>")
@@ -280,7 +297,7 @@ def write_diagnosis_page(res: dict[str, Any], folder: str | Path) -> Path:
         if after.get("bands"):
             body.append(table_html(_bands_table(after["bands"]),
                                    {"SER [dB]": ".2f", "noise ceiling [dB]": ".2f"}))
-    p = folder / "index.html"
-    atomic_write_text(p, page("morbench diagnosis", "\n".join(body)))
+    p = report_folder(folder) / "index.html"
+    atomic_write_text(p, page("morbench diagnosis", "\n".join(body)), option="--report")
     return p
 

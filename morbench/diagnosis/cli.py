@@ -48,8 +48,9 @@ def _ceiling_text(s: dict[str, Any]) -> str:
 
 
 def _compare_text(s: dict[str, Any]) -> str:
+    x0 = ", ".join(f"{v:.4g}" for v in s["x0"])
     lines = [f"SER {_f(s['ser_db'])} dB   fit {_f(s['fit_percent'])} %   {_ceiling_text(s)}   "
-             f"x0 {[f'{v:.4g}' for v in s['x0']]}"]
+             f"x0 [{x0}]"]
     for b in s["bands"]:
         lines.append(f"  band [{b['band'][0]:.4g}, {b['band'][1]:.4g}] rad/s  SER "
                      f"{_f(b['ser_db'])} dB{'  FAILING' if b['failing'] else ''}")
@@ -78,8 +79,14 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
                           option="--save")
     if args.plot is not None and Path(args.plot).exists() and not Path(args.plot).is_dir():
         raise MorbenchError(f"--plot {args.plot} is a file; give a folder for the figures")
+    plot = args.plot
+    if args.report is not None:  # the page and its figures (unless --plot puts them elsewhere)
+        from ..html_report import report_folder
+
+        folder = report_folder(args.report)
+        plot = plot or report_folder(folder / "figures")
     res = diagnose(data, args.model, add=args.add, bands=args.bands, windows=args.windows,
-                   save=args.save, plot=args.plot)
+                   save=args.save, plot=plot)
     lines = ["baseline: " + _compare_text(res["baseline"]).splitlines()[0],
              f"linear refit: SER {_f(res['linear_refit']['same_order']['ser_db'])} dB"]
     for c in res["candidates"]:
@@ -91,6 +98,10 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
         lines.append("after: " + _compare_text(res["after"]).splitlines()[0])
         if "saved" in res:
             lines.append(f"saved {res['saved']}")
+    if args.report is not None:
+        from ..html_report import write_diagnosis_page
+
+        lines.append(f"report {write_diagnosis_page(dict(res), args.report)}")
     _emit(dict(res), args.json, "\n".join(lines))
     warn = add_warning(res)
     if warn is not None:  # a warning, not an error: the fit and its output stand
@@ -133,6 +144,8 @@ def register(sub: Any) -> None:
     d.add_argument("--save", default=None, metavar="OUT.json", help="write the model after --add")
     d.add_argument("--force", action="store_true", help="let --save replace an existing file")
     d.add_argument("--plot", default=None, metavar="DIR", help="write compare figures into DIR")
+    d.add_argument("--report", default=None, metavar="DIR",
+                   help="write an HTML page of this diagnosis (DIR/index.html and its figures)")
     d.add_argument("--json", action="store_true",
                    help="print the full result as JSON (candidates, refits, before/after table)")
     d.set_defaults(func=_cmd_diagnose)
