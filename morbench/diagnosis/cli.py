@@ -10,6 +10,7 @@ from typing import Any
 
 from ..errors import MorbenchError
 from ..paths import check_output_path
+from ..progress import elapsed_progress
 from .compare import compare
 from .data import load_csv
 from .diagnose import add_warning, diagnose
@@ -63,7 +64,8 @@ def _compare_text(s: dict[str, Any]) -> str:
 def _cmd_compare(args: argparse.Namespace) -> int:
     data = load_csv(args.data, dt=_dt(args.dt))
     bands = "octaves" if args.octaves else args.bands
-    res = compare(data, args.model, bands=bands, windows=args.windows, plot=args.plot)
+    with elapsed_progress("compare"):
+        res = compare(data, args.model, bands=bands, windows=args.windows, plot=args.plot)
     _emit(res.summary, args.json, _compare_text(res.summary))
     return 0
 
@@ -85,8 +87,9 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
 
         folder = report_folder(args.report)
         plot = plot or report_folder(folder / "figures")
-    res = diagnose(data, args.model, add=args.add, bands=args.bands, windows=args.windows,
-                   save=args.save, plot=plot)
+    with elapsed_progress("diagnose"):
+        res = diagnose(data, args.model, add=args.add, bands=args.bands, windows=args.windows,
+                       save=args.save, plot=plot)
     lines = ["baseline: " + _compare_text(res["baseline"]).splitlines()[0],
              f"linear refit: SER {_f(res['linear_refit']['same_order']['ser_db'])} dB"]
     for c in res["candidates"]:
