@@ -484,24 +484,23 @@ def _cmd_results(args: argparse.Namespace) -> int:
     return 0
 
 
+def _positive_int(option: str) -> Any:
+    """An argparse ``type``: a whole number >= 1, the message naming ``option``."""
+    def parse(text: str) -> int:
+        try:
+            n = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{option} takes a whole number, got '{text}'") from None
+        if n < 1:
+            raise argparse.ArgumentTypeError(f"{option} must be at least 1, got {n}")
+        return n
+
+    return parse
+
+
 def _workers(text: str) -> int | None:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--workers takes a whole number, got '{text}'") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"--workers must be at least 1, got {n}")
-    return n
-
-
-def _positive_int(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"takes a whole number, got '{text}'") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {n}")
-    return n
+    return _positive_int("--workers")(text)
 
 
 def _executor_options(p: argparse.ArgumentParser, default_workers: int | None) -> None:
@@ -589,7 +588,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="N (seeds 0..N-1), A:B, or a list 1,2,3 (default 10)")
     w.add_argument("--out", default=None, metavar="FILE.csv", help="write every run's row")
     w.add_argument("--force", action="store_true", help="let --out replace an existing file")
-    w.add_argument("--max-runs", type=_positive_int, default=None, metavar="N",
+    w.add_argument("--max-runs", type=_positive_int("--max-runs"), default=None, metavar="N",
                    help="refuse a sweep of more runs than this (default 20000)")
     _json_option(w)
     _executor_options(w, default_workers=None)
