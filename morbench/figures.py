@@ -34,6 +34,7 @@ from matplotlib import ticker  # noqa: E402
 
 from .bands import Band  # noqa: E402
 from .cases import Case  # noqa: E402
+from .paths import atomic_output  # noqa: E402
 from .score import frequency_response, time_grid, time_response  # noqa: E402
 
 __all__ = [
@@ -221,7 +222,8 @@ def case_figure(
     )
     n_rows = math.ceil(len(labels) / 4)
     fig.tight_layout(rect=(0, 0.045 + 0.03 * n_rows, 1, 1))
-    fig.savefig(path, format="png", dpi=90, metadata={"Software": None})
+    with atomic_output(path) as tmp:  # a failed write leaves no half-written PNG
+        fig.savefig(tmp, format="png", dpi=90, metadata={"Software": None})
     plt.close(fig)
     return path
 
@@ -263,7 +265,8 @@ def all_models_figure(
         fontsize=10,
     )
     fig.tight_layout()
-    fig.savefig(path, format="png", dpi=80, metadata={"Software": None})
+    with atomic_output(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=80, metadata={"Software": None})
     plt.close(fig)
     return path
 

@@ -18,7 +18,7 @@ from .bands import parse_band
 from .errors import MorbenchError
 from .figures import Shown, all_models_figure, case_figure
 from .harness import computed_rows
-from .paths import atomic_output, check_output_path
+from .paths import check_output_path
 from .plugins import available, get_reducer, is_available
 from .score import hankel_bound, ser_f
 
@@ -91,12 +91,11 @@ def run(args: argparse.Namespace) -> int:
     shown, failed = _models(case, band, names)
     if not shown:
         raise MorbenchError("no model to draw: " + "; ".join(failed))
-    with atomic_output(out) as tmp:
-        if args.all:
-            all_models_figure(case, band, shown, tmp)
-        else:
-            sigma = hankel_bound(case.plant, case.order)
-            case_figure(case, band, shown, tmp, hankel_sigma=sigma, select=names is None)
+    if args.all:  # both write atomically (morbench.paths.atomic_output)
+        all_models_figure(case, band, shown, out)
+    else:
+        sigma = hankel_bound(case.plant, case.order)
+        case_figure(case, band, shown, out, hankel_sigma=sigma, select=names is None)
     drawn = [m.label for m in shown] if (args.all or names is not None) else None
     if drawn is None:
         from .figures import select_shown
