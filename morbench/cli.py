@@ -30,6 +30,7 @@ from .harness import grid_tasks, run_task, score_row
 from .modelspec import resolve_model
 from .paths import atomic_output, check_output_path
 from .plugins import available, get_reducer, is_available
+from .progress import elapsed_progress
 from .systems import check_spec_keys, system_from_spec
 
 __all__ = ["main"]
@@ -634,7 +635,11 @@ def main(argv: list[str] | None = None) -> int:
             # the user: the scores already say -inf or nan
             warnings.simplefilter("ignore", RuntimeWarning)
             warnings.simplefilter("ignore", BadCoefficients)  # scipy's tf normalization
-            with native_stdout_silenced():  # LAPACK's "illegal value" lines are not output
+            # LAPACK's "illegal value" lines are not output; one long computation shows its
+            # elapsed time on a terminal past a second (the grids have their own bars)
+            long = args.command in ("compare", "diagnose", "fit")
+            with native_stdout_silenced(), elapsed_progress(args.command, enabled=None if long
+                                                            else False):
                 return int(args.func(args))
     except MorbenchError as e:
         sys.stderr.write(f"morbench: error: {e}\n")

@@ -115,3 +115,17 @@ def test_the_browser_check_catches_broken_images_and_script_errors(site, tmp_pat
     text, console = dom(bad)
     assert broken_images(text) == 1
     assert any("undefinedFunction" in line for line in console), console
+
+
+RESULTS = Path(__file__).resolve().parents[1] / "results"
+
+
+@pytest.mark.skipif(not (RESULTS / "index.html").exists(), reason="results/ not generated yet")
+def test_committed_report_matches_the_headline():
+    md_rows = [line for line in (RESULTS / "headline.md").read_text().splitlines()
+               if line.startswith("| H")]
+    assert _headline_rows((RESULTS / "index.html").read_text(encoding="utf-8")) == len(md_rows)
+    for page in sorted(RESULTS.glob("*.html")):
+        for tag, ref in refs(page):
+            if not ref.startswith("#"):
+                assert (RESULTS / ref).is_file(), f"{page.name}: broken {tag} -> {ref}"

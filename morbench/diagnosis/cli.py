@@ -10,7 +10,6 @@ from typing import Any
 
 from ..errors import MorbenchError
 from ..paths import check_output_path
-from ..progress import elapsed_progress
 from .compare import compare
 from .data import load_csv
 from .diagnose import add_warning, diagnose
@@ -64,8 +63,7 @@ def _compare_text(s: dict[str, Any]) -> str:
 def _cmd_compare(args: argparse.Namespace) -> int:
     data = load_csv(args.data, dt=_dt(args.dt))
     bands = "octaves" if args.octaves else args.bands
-    with elapsed_progress("compare"):
-        res = compare(data, args.model, bands=bands, windows=args.windows, plot=args.plot)
+    res = compare(data, args.model, bands=bands, windows=args.windows, plot=args.plot)
     _emit(res.summary, args.json, _compare_text(res.summary))
     return 0
 
@@ -79,17 +77,14 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
     if args.save is not None:
         check_output_path(args.save, inputs=(args.data, args.model), overwrite=args.force,
                           option="--save")
-    if args.plot is not None and Path(args.plot).exists() and not Path(args.plot).is_dir():
-        raise MorbenchError(f"--plot {args.plot} is a file; give a folder for the figures")
-    plot = args.plot
-    if args.report is not None:  # the page and its figures (unless --plot puts them elsewhere)
+    if args.report is not None:  # the page's figures go beside it unless --plot says where
         from ..html_report import report_folder
 
-        folder = report_folder(args.report)
-        plot = plot or report_folder(folder / "figures")
-    with elapsed_progress("diagnose"):
-        res = diagnose(data, args.model, add=args.add, bands=args.bands, windows=args.windows,
-                       save=args.save, plot=plot)
+        args.plot = args.plot or str(report_folder(report_folder(args.report) / "figures"))
+    if args.plot is not None and Path(args.plot).exists() and not Path(args.plot).is_dir():
+        raise MorbenchError(f"--plot {args.plot} is a file; give a folder for the figures")
+    res = diagnose(data, args.model, add=args.add, bands=args.bands, windows=args.windows,
+                   save=args.save, plot=args.plot)
     lines = ["baseline: " + _compare_text(res["baseline"]).splitlines()[0],
              f"linear refit: SER {_f(res['linear_refit']['same_order']['ser_db'])} dB"]
     for c in res["candidates"]:
