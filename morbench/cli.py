@@ -481,6 +481,9 @@ def _cmd_results(args: argparse.Namespace) -> int:
         out, figures=not args.no_figures, readme=None if args.no_readme else "README.md",
         workers=args.workers, dask=args.dask, quiet=args.quiet or args.json,
     )
+    from .html_report import write_site  # last: it links every table, note and figure
+
+    files += write_site(out)
     _emit([str(f) for f in files], args.json, f"wrote {len(files)} files under {args.out}/")
     return 0
 
@@ -595,12 +598,12 @@ def build_parser() -> argparse.ArgumentParser:
     _executor_options(w, default_workers=None)
     w.set_defaults(func=_cmd_sweep)
 
-    from .diagnosis.cli import register
-
-    register(sub)
     from .plot_cli import register as register_plot
 
     register_plot(sub)
+    from .diagnosis.cli import register
+
+    register(sub)
     for command in sub.choices.values():  # every command takes --json: one help for all
         for action in command._actions:
             if action.dest == "json" and action.help is None:

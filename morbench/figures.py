@@ -41,6 +41,7 @@ __all__ = [
     "Shown",
     "all_models_figure",
     "case_figure",
+    "figures_from_rows",
     "method_style",
     "plot_models",
     "select_shown",
@@ -309,3 +310,14 @@ def write_case_figures(
         case_figure(case, band, models, folder / f"{stem}.png", hankel_sigma=hankel_sigma),
         all_models_figure(case, band, models, folder / f"{stem}-all.png"),
     ]
+
+
+def figures_from_rows(case: Case, band_name: str, rows, models: dict,
+                      folder: str | Path) -> list[Path]:
+    """:func:`write_case_figures` of one case-band of a results grid (rows and reduced
+    systems as :func:`shown_from_rows` takes them; sigma_{r+1} from the ``hankel_bound``
+    column)."""
+    bound = [float(v) for v in rows["hankel_bound"] if isinstance(v, float) and math.isfinite(v)]
+    return write_case_figures(case, case.band(band_name),
+                              shown_from_rows(case, band_name, rows, models), folder,
+                              hankel_sigma=bound[0] if bound else None)

@@ -18,7 +18,7 @@ from __future__ import annotations
 import html
 import math
 import os
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -168,16 +168,21 @@ def _case_page(case: Case, rows: pd.DataFrame, out: Path, nav: str) -> str:
     return page(f"{case.name}: {case.title}", "\n".join(body), nav=nav)
 
 
-def write_site(
-    out: str | Path,
-    headline: pd.DataFrame,
-    rows: pd.DataFrame,
-    cases: Iterable[Case],
-) -> list[Path]:
+def write_site(out: str | Path) -> list[Path]:
     """Write ``index.html``, ``CASE.html`` per case and ``NOTE.html`` per Markdown note in
-    ``out`` (the results folder, which holds the figures and notes they link to)."""
+    ``out``, the results folder, from what is there: ``all.csv`` (every row; the headline is
+    recomputed from it as :mod:`morbench.report` does), the figures and every ``*.md`` note
+    (whichever bench wrote it).  Run it after everything else (``morbench results`` does).
+    """
+    from . import cases as cases_mod
+    from .report import _headline
+
     out = Path(out)
-    cases = list(cases)
+    if not (out / "all.csv").is_file():
+        raise MorbenchError(f"{out} has no all.csv; run morbench results --out {out} first")
+    rows = pd.read_csv(out / "all.csv")
+    cases = [cases_mod.get(n) for n in dict.fromkeys(rows["case"])]
+    headline = _headline(rows, cases)
     notes = sorted(p for p in out.glob("*.md")
                    if p.name not in _NOT_NOTES and p.stem not in {c.name for c in cases})
     nav = _nav([("headline", "index.html")] + [(c.name, f"{c.name}.html") for c in cases]

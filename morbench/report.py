@@ -18,7 +18,7 @@ import pandas as pd
 
 from . import cases as cases_mod
 from .evidence import br_reproduction
-from .figures import shown_from_rows, write_case_figures
+from .figures import figures_from_rows
 from .harness import ROW_FIELDS, run_grid
 from .plugins import available, get_reducer, is_available
 
@@ -280,12 +280,6 @@ def _write_mft_tables(out: Path) -> list[Path]:
     return written
 
 
-def _hankel_sigma(rows: pd.DataFrame) -> float | None:
-    """sigma_{r+1} of a case's rows (the ``hankel_bound`` column), None when unknown."""
-    v = pd.to_numeric(rows["hankel_bound"], errors="coerce").dropna()
-    return float(v.iloc[0]) if len(v) else None
-
-
 def update_readme(readme: Path, table_md: str) -> bool:
     """Replace the text between the headline markers of the README; True if it changed."""
     if not readme.exists():
@@ -332,11 +326,8 @@ def write_results(
         p.write_text(_case_markdown(case, sub), encoding="utf-8")
         written.append(p)
         if figures:
-            sigma = _hankel_sigma(sub)
             for band_name in case.band_names:
-                written += write_case_figures(
-                    case, case.band(band_name), shown_from_rows(case, band_name, sub, models),
-                    out / "figures", hankel_sigma=sigma)
+                written += figures_from_rows(case, band_name, sub, models, out / "figures")
     p = out / "all.csv"
     extra = [c for c in ("seed", "options", "settings", "versions") if c in df.columns]
     df[table_cols + extra].to_csv(p, index=False, float_format="%.6g")
@@ -361,7 +352,4 @@ def write_results(
     written.append(p)
     if readme is not None:
         update_readme(Path(readme), head_md)
-    from .html_report import write_site  # last: it links the tables, notes and figures above
-
-    written += write_site(out, head, df, chosen)
     return written

@@ -13,6 +13,7 @@ import pandas as pd
 import pytest
 from headless import SKIP_REASON, broken_images, chromium, dom, screenshot
 
+from morbench.html_report import write_site
 from morbench.report import write_results
 
 REDUCERS = ["bt", "bt-matchdc", "hankel"]
@@ -40,6 +41,7 @@ def refs(page: Path) -> list[tuple[str, str]]:
 def site(tmp_path_factory):
     out = tmp_path_factory.mktemp("results")
     write_results(out, case_names=["H3"], reducers=REDUCERS, readme=None)
+    write_site(out)
     return out
 
 

@@ -139,11 +139,11 @@ def register(sub: Any) -> None:
     d.add_argument("--add", action="append", default=None, metavar="KIND[=k:v,...]",
                    help="refit with this effect added, values start the fit, e.g. lag=pole:4 "
                         f"(repeatable; kinds: {', '.join(CATALOGUE)})")
+    d.add_argument("--report", default=None, metavar="DIR",
+                   help="write an HTML page of this diagnosis (DIR/index.html and its figures)")
     d.add_argument("--save", default=None, metavar="OUT.json", help="write the model after --add")
     d.add_argument("--force", action="store_true", help="let --save replace an existing file")
     d.add_argument("--plot", default=None, metavar="DIR", help="write compare figures into DIR")
-    d.add_argument("--report", default=None, metavar="DIR",
-                   help="write an HTML page of this diagnosis (DIR/index.html and its figures)")
     d.add_argument("--json", action="store_true",
                    help="print the full result as JSON (candidates, refits, before/after table)")
     d.set_defaults(func=_cmd_diagnose)
