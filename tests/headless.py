@@ -66,3 +66,26 @@ def broken_images(dom_text: str) -> int | None:
     the script did not run."""
     m = re.search(r'<body[^>]*data-broken-images="(\d+)"', dom_text)
     return None if m is None else int(m.group(1))
+
+
+def column_after_clicks(page: Path, table_id: str, column: int, clicks: int,
+                        workdir: Path) -> list[str]:
+    """The cells of ``column`` of table ``table_id`` after clicking its header ``clicks`` times
+    in the browser (the page is loaded in an iframe of a harness page in ``workdir``;
+    ``--allow-file-access-from-files`` lets the harness read it)."""
+    import json
+
+    harness = workdir / "sort-harness.html"
+    harness.write_text(
+        '<!DOCTYPE html><html><body><pre id="out">pending</pre>'
+        f'<iframe id="f" src="{page.resolve().as_uri()}"></iframe><script>'
+        "document.getElementById('f').addEventListener('load',function(){"
+        "var d=this.contentDocument,t=d.getElementById(" + json.dumps(table_id) + "),"
+        f"th=t.tHead.rows[0].cells[{column}];for(var k=0;k<{clicks};k++){{th.click();}}"
+        "document.getElementById('out').textContent=JSON.stringify(Array.prototype.map.call("
+        f"t.tBodies[0].rows,function(r){{return r.cells[{column}].textContent;}}));}});"
+        "</script></body></html>", encoding="utf-8")
+    proc = _run(harness, "--allow-file-access-from-files", "--dump-dom")
+    m = re.search(r'<pre id="out">([^<]*)</pre>', proc.stdout)
+    assert m is not None and m.group(1) != "pending", proc.stderr[-2000:]
+    return json.loads(m.group(1).replace("&quot;", '"'))

@@ -11,7 +11,7 @@ from urllib.parse import urlparse
 
 import pandas as pd
 import pytest
-from headless import SKIP_REASON, broken_images, chromium, dom, screenshot
+from headless import SKIP_REASON, broken_images, chromium, column_after_clicks, dom, screenshot
 
 from morbench.html_report import write_site
 from morbench.report import write_results
@@ -131,3 +131,19 @@ def test_committed_report_matches_the_headline():
         for tag, ref in refs(page):
             if not ref.startswith("#"):
                 assert (RESULTS / ref).is_file(), f"{page.name}: broken {tag} -> {ref}"
+
+
+@needs_chromium
+def test_headline_sorts_when_a_header_is_clicked(tmp_path):
+    page = RESULTS / "index.html"
+    if not page.exists():
+        pytest.skip("results/ not generated yet")
+    column = 4  # live SER_f
+    up = [float(v) for v in column_after_clicks(page, "headline", column, 1, tmp_path)]
+    down = [float(v) for v in column_after_clicks(page, "headline", column, 2, tmp_path)]
+    n_rows = sum(line.startswith("| H") for line in (RESULTS / "headline.md").read_text()
+                 .splitlines())
+    assert up == sorted(up) and len(up) == n_rows
+    assert up != [float(v) for v in pd.read_csv(RESULTS / "headline.md", sep="|",
+                                                skiprows=[1]).iloc[:, 5]]  # order changed
+    assert down == sorted(up, reverse=True)
