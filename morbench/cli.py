@@ -481,9 +481,10 @@ def _cmd_results(args: argparse.Namespace) -> int:
         out, figures=not args.no_figures, readme=None if args.no_readme else "README.md",
         workers=args.workers, dask=args.dask, quiet=args.quiet or args.json,
     )
-    from .html_report import write_site  # last: it links every table, note and figure
+    if any(Path(f).name == "all.csv" for f in files):  # last: it links every table and note
+        from .html_report import write_site
 
-    files += write_site(out)
+        files += write_site(out)
     _emit([str(f) for f in files], args.json, f"wrote {len(files)} files under {args.out}/")
     return 0
 

@@ -147,3 +147,25 @@ def test_headline_sorts_when_a_header_is_clicked(tmp_path):
     assert up != [float(v) for v in pd.read_csv(RESULTS / "headline.md", sep="|",
                                                 skiprows=[1]).iloc[:, 5]]  # order changed
     assert down == sorted(up, reverse=True)
+
+
+@pytest.mark.skipif(not (RESULTS / "all.csv").exists(), reason="results/ not generated yet")
+def test_morbench_results_writes_the_report_last(tmp_path, capsys, monkeypatch):
+    import shutil
+
+    from clirun import run
+
+    import morbench.report as report
+
+    def fake_write_results(out, **kw):  # the grid itself is tested in test_results.py
+        shutil.copy(RESULTS / "all.csv", out / "all.csv")
+        (out / "ident_table.md").write_text("# another bench\n\n| a | b |\n|---|---|\n| 1 | 2 |\n")
+        return [out / "all.csv", out / "ident_table.md"]
+
+    monkeypatch.setattr(report, "write_results", fake_write_results)
+    code, out, err = run(capsys, "results", "--out", tmp_path, "--no-readme", "--quiet")
+    assert code == 0, err
+    assert (tmp_path / "index.html").is_file()
+    note = (tmp_path / "ident_table.html").read_text(encoding="utf-8")
+    assert '<table class="sortable">' in note and "<td>2</td>" in note
+    assert 'href="ident_table.html"' in (tmp_path / "index.html").read_text(encoding="utf-8")
