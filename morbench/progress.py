@@ -11,10 +11,9 @@ from __future__ import annotations
 
 import sys
 import threading
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
-
-from tqdm import tqdm
 
 __all__ = ["elapsed_progress"]
 
@@ -22,7 +21,7 @@ __all__ = ["elapsed_progress"]
 @contextmanager
 def elapsed_progress(desc: str, *, delay: float = 1.0, enabled: bool | None = None,
                      stream=None) -> Iterator[None]:
-    """Show ``desc: 00:03 elapsed`` on ``stream`` (stderr) while the block runs past ``delay``.
+    """Show ``desc: 3 s elapsed`` on ``stream`` (stderr) while the block runs past ``delay``.
 
     ``enabled`` None means: only when ``stream`` is a terminal.
     """
@@ -35,12 +34,19 @@ def elapsed_progress(desc: str, *, delay: float = 1.0, enabled: bool | None = No
     stop = threading.Event()
 
     def show() -> None:
+        # one line rewritten in place; tqdm is for counted tasks (the grids), and on some
+        # terminals (a pty without a size) its bar for an uncounted one comes out empty
         if stop.wait(delay):
             return
-        with tqdm(desc=desc, total=None, file=stream, leave=False,
-                  bar_format="{desc}: {elapsed} elapsed") as bar:
-            while not stop.wait(0.5):
-                bar.refresh()
+        t0, line = time.monotonic() - delay, ""
+        while True:
+            line = f"{desc}: {time.monotonic() - t0:.0f} s elapsed"
+            stream.write("\r" + line)
+            stream.flush()
+            if stop.wait(0.5):
+                break
+        stream.write("\r" + " " * len(line) + "\r")
+        stream.flush()
 
     thread = threading.Thread(target=show, name="morbench-progress", daemon=True)
     thread.start()

@@ -13,7 +13,9 @@ def test_progress_appears_only_past_the_delay():
     assert quick.getvalue() == ""
     with elapsed_progress("diagnose", delay=0.05, enabled=True, stream=slow):
         time.sleep(0.8)
-    assert "diagnose: 00:0" in slow.getvalue()
+    text = slow.getvalue()
+    assert "\rdiagnose: 0 s elapsed" in text or "\rdiagnose: 1 s elapsed" in text, text
+    assert text.endswith("\r")  # the line is cleared at the end
 
 
 def test_no_progress_on_a_file_by_default():
