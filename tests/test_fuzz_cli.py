@@ -96,3 +96,42 @@ def test_cli_never_shows_a_traceback(tmp_path_factory, capfd, command, text):
     path.write_text(text)
     capfd.readouterr()
     _contract(*run(capfd, *[str(path) if a == "{path}" else a for a in command]))
+
+
+_MODELS = ['{"num": [1], "den": [1, 1]}', '{"num": [1, 2, 3], "den": [1, 1]}',
+           '{"num": [1], "den": [1, -1]}', '{"num": [], "den": [1]}', '{"num": [1]}',
+           '{"num": [1], "den": [0]}', "published:BR", "published:nope", "H2:published:BR",
+           "not json", "{", '{"num": ["a"], "den": [1, 1]}', '{"num": [1], "den": [1, 1e-9]}']
+_BANDS = ["default", "full", "nope", "0.1:10", "10:0.1", "-1:10", "0:0", "1e-3:1e3", "a:b", "1"]
+_SEEDS = ["1", "2", "0", "-1", "1:0", "0:2", "a", "1,1", "1,2", "1000000000", ""]
+_NSR = ["0", "5", "0,5", "-1", "nan", "inf", "a", "5,5", ""]
+_REDUCERS = ["bt", "bt-matchdc", "hankel", "nope", "bt,bt", "", "bt,hankel"]
+
+
+@st.composite
+def argvs(draw, tmp: str) -> list[str]:
+    kind = draw(st.sampled_from(["score", "sweep", "plot", "run"]))
+    case = draw(st.sampled_from(["H3", "H3", "H1", "nope", ""]))
+    band = ["--band", draw(st.sampled_from(_BANDS))] if draw(st.booleans()) else []
+    if kind == "score":
+        return ["score", "--case", case, "--model", draw(st.sampled_from(_MODELS)), *band]
+    if kind == "sweep":
+        return ["sweep", "--case", case, "--reducer", draw(st.sampled_from(_REDUCERS)),
+                "--seeds", draw(st.sampled_from(_SEEDS)), "--nsr", draw(st.sampled_from(_NSR)),
+                "--max-runs", "4", "--workers", "1", "--quiet", *band]
+    if kind == "plot":
+        models = draw(st.sampled_from(["bt,BR", "nope", "", "bt,bt", "BR", "published:AWLS"]))
+        return ["plot", "--case", case, "--models", models, "--out", f"{tmp}/fig.png",
+                "--force", *band]
+    order = draw(st.sampled_from(["3", "0", "-1", "6", "x", "2"]))
+    return ["run", "--case", case, "--reducer", draw(st.sampled_from(_REDUCERS[:4])),
+            "--order", order, "--quiet", *band]
+
+
+@settings(FUZZ, max_examples=40)
+@given(data=st.data())
+def test_cli_options_never_show_a_traceback(tmp_path_factory, capfd, data):
+    tmp = str(tmp_path_factory.mktemp("argv"))
+    argv = data.draw(argvs(tmp))
+    capfd.readouterr()
+    _contract(*run(capfd, *argv))
