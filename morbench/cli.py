@@ -28,7 +28,7 @@ from .errors import MorbenchError
 from .executors import map_ordered
 from .harness import grid_tasks, run_task, score_row
 from .modelspec import resolve_model
-from .paths import atomic_output, check_output_path
+from .paths import check_output_path
 from .plugins import available, get_reducer, is_available
 from .progress import elapsed_progress
 from .systems import check_spec_keys, system_from_spec
@@ -457,6 +457,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
                              workers=args.workers, dask=args.dask, quiet=args.quiet)
         summary = summarize(df)
     if out_path is not None:
+        from .paths import atomic_output
+
         with atomic_output(out_path) as tmp:
             df.to_csv(tmp, index=False, float_format="%.6g")
     _emit(summary.to_dict(orient="records"), args.json,
