@@ -18,7 +18,7 @@ import pandas as pd
 
 from . import cases as cases_mod
 from .evidence import br_reproduction
-from .figures import plot_models
+from .figures import figures_from_rows
 from .harness import ROW_FIELDS, run_grid
 from .plugins import grid_reducers
 
@@ -327,20 +327,7 @@ def write_results(
         written.append(p)
         if figures:
             for band_name in case.band_names:
-                band = case.band(band_name)
-                shown = {
-                    f"{m.name} ({m.eq})": m.system
-                    for m in case.published.values()
-                    if band_name == "full" or m.band in (None, band_name)
-                }
-                shown |= {
-                    r: models[(case.name, r, band_name)]
-                    for r in reducer_names
-                    if (case.name, r, band_name) in models
-                }
-                written.append(
-                    plot_models(case, shown, band, out / "figures" / f"{case.name}-{band_name}.png")
-                )
+                written += figures_from_rows(case, band_name, sub, models, out / "figures")
     p = out / "all.csv"
     extra = [c for c in ("seed", "options", "settings", "versions") if c in df.columns]
     df[table_cols + extra].to_csv(p, index=False, float_format="%.6g")

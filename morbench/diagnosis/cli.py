@@ -59,8 +59,9 @@ def _hold_text(b: dict[str, Any] | None) -> str:
 
 
 def _compare_text(s: dict[str, Any]) -> str:
+    x0 = ", ".join(f"{v:.4g}" for v in s["x0"])
     lines = [f"SER {_f(s['ser_db'])} dB   fit {_f(s['fit_percent'])} %   {_ceiling_text(s)}   "
-             f"x0 {[f'{v:.4g}' for v in s['x0']]}   {_hold_text(s.get('intersample'))}"]
+             f"x0 [{x0}]   {_hold_text(s.get('intersample'))}"]
     for b in s["bands"]:
         lines.append(f"  band [{b['band'][0]:.4g}, {b['band'][1]:.4g}] rad/s  SER "
                      f"{_f(b['ser_db'])} dB{'  FAILING' if b['failing'] else ''}")
@@ -90,6 +91,10 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
     if args.save is not None:
         check_output_path(args.save, inputs=(args.data, args.model), overwrite=args.force,
                           option="--save")
+    if args.report is not None:  # the page's figures go beside it unless --plot says where
+        from ..html_report import report_folder
+
+        args.plot = args.plot or str(report_folder(report_folder(args.report) / "figures"))
     if args.plot is not None and Path(args.plot).exists() and not Path(args.plot).is_dir():
         raise MorbenchError(f"--plot {args.plot} is a file; give a folder for the figures")
     res = diagnose(data, args.model, add=args.add, bands=args.bands, windows=args.windows,
@@ -108,6 +113,10 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
         lines.append("after: " + _compare_text(res["after"]).splitlines()[0])
         if "saved" in res:
             lines.append(f"saved {res['saved']}")
+    if args.report is not None:
+        from ..html_report import write_diagnosis_page
+
+        lines.append(f"report {write_diagnosis_page(dict(res), args.report)}")
     _emit(dict(res), args.json, "\n".join(lines))
     warn = add_warning(res)
     if warn is not None:  # a warning, not an error: the fit and its output stand
@@ -148,6 +157,8 @@ def register(sub: Any) -> None:
     d.add_argument("--add", action="append", default=None, metavar="KIND[=k:v,...]",
                    help="refit with this effect added, values start the fit, e.g. lag=pole:4 "
                         f"(repeatable; kinds: {', '.join(CATALOGUE)})")
+    d.add_argument("--report", default=None, metavar="DIR",
+                   help="write an HTML page of this diagnosis (DIR/index.html and its figures)")
     d.add_argument("--save", default=None, metavar="OUT.json", help="write the model after --add")
     d.add_argument("--force", action="store_true", help="let --save replace an existing file")
     d.add_argument("--plot", default=None, metavar="DIR", help="write compare figures into DIR")
