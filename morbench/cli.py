@@ -283,78 +283,6 @@ def _cmd_reducers(args: argparse.Namespace) -> int:
     return 0
 
 
-def _check_fit_options(args: argparse.Namespace) -> None:
-    """Range checks of ``fit``'s options, so that the message names the option as typed."""
-    if args.order < 1:
-        raise MorbenchError(f"--order must be >= 1 (the denominator degree), got {args.order}")
-    for opt, v, unit in (("--fb", args.fb, "Hz"), ("--wb", args.wb, "rad/s")):
-        if v is not None and not (math.isfinite(v) and v > 0):
-            raise MorbenchError(f"{opt} must be a positive bandwidth in {unit}, got {v:g}")
-    if args.M is not None and args.M < 0:
-        raise MorbenchError(f"--M must be >= 0 (a modulating index), got {args.M}")
-    if args.num_degree is not None and not 0 <= args.num_degree <= args.order:
-        raise MorbenchError(
-            f"--num-degree must be between 0 and --order ({args.order}), got {args.num_degree}"
-        )
-    if args.dt is not None and not (math.isfinite(args.dt) and args.dt > 0):
-        raise MorbenchError(f"--dt must be a positive number of seconds, got {args.dt:g}")
-
-
-def _cmd_fit(args: argparse.Namespace) -> int:
-    from .diagnosis.data import load_csv
-    from .fit import fit
-    from .score import ser_db
-    from .signals import simulate
-
-    _check_fit_options(args)
-    data = load_csv(args.data, dt=args.dt)
-    u, y = data.siso("fit")
-    model = fit(
-        data.t,
-        u,
-        y,
-        args.order,
-        args.method,
-        fb=args.fb,
-        wb=args.wb,
-        M=args.M,
-        stable=args.stable,
-        num_degree=args.num_degree,
-    )
-    info = model.info
-    y_hat = simulate(model, data.t - data.t[0], u)
-    stable = bool(np.all(np.real(np.roots(info.den)) < 0))
-    out = {
-        "data": args.data,
-        "method": args.method,
-        "order": args.order,
-        "stable": stable,
-        "num": info.num.tolist(),
-        "den": info.den.tolist(),
-        "iterations": info.iterations,
-        "converged": info.converged,
-        "M": info.M,
-        "w0": info.w0,
-        "wb": info.M * info.w0,
-        "bandwidth_rule": info.bandwidth_rule,
-        "cost": info.cost,
-        "ser_db": ser_db(y, y - y_hat),
-        "note": "SER of the model simulated from rest with the measured input (FOH)",
-    }
-    num = " ".join(f"{v:.6g}" for v in out["num"])
-    den = " ".join(f"{v:.6g}" for v in out["den"])
-    _emit(
-        out,
-        args.json,
-        f"num [{num}]  den [{den}]  {info.iterations} iterations  "
-        f"M {info.M} (wB {out['wb']:.3g} rad/s, {info.bandwidth_rule})  "
-        f"SER {out['ser_db']:.2f} dB"
-        + ("" if info.converged else "  (did NOT converge)")
-        + ("" if stable else "  (UNSTABLE: try --stable)"),
-    )
-    return 0
-
-
 def _int_list(text: str, what: str) -> list[int]:
     if ":" in text:  # A:B -> range(A, B)
         a, b = text.split(":", 1)
@@ -538,22 +466,9 @@ def build_parser() -> argparse.ArgumentParser:
     _json_option(d)
     d.set_defaults(func=_cmd_reducers)
 
-    f = sub.add_parser("fit", help="identify a transfer function from CSV data by AWLS/MFT")
-    f.add_argument("data", help="CSV with columns t,u,y (or u,y with --dt)")
-    f.add_argument("--order", type=int, required=True, help="denominator degree n")
-    f.add_argument("--method", default="awls", choices=["awls", "wls", "ls"],
-                   help="adaptive weighted, weighted or plain least squares (default awls)")
-    bw = f.add_mutually_exclusive_group()
-    bw.add_argument("--fb", type=float, default=None,
-                    help="modulating bandwidth in Hz (default: below which 99.5 %% of the "
-                         "output's coherent power lies, at least 4 (n + m + 1) lines)")
-    bw.add_argument("--wb", type=float, default=None, help="modulating bandwidth in rad/s")
-    bw.add_argument("--M", type=int, default=None, help="highest modulating index")
-    f.add_argument("--num-degree", type=int, default=None, help="numerator degree (default n-1)")
-    f.add_argument("--stable", action="store_true", help="Algorithm 3: mirror unstable poles")
-    f.add_argument("--dt", type=float, default=None, help="sample interval (data without t)")
-    _json_option(f)
-    f.set_defaults(func=_cmd_fit)
+    from .identification.fitcli import register as register_fit
+
+    register_fit(sub)
 
     w = sub.add_parser("sweep", help="Monte Carlo sweep: noise level x seed x reducer")
     w.add_argument("--study", default=None, help="a built-in study: shen-ch2 (Tables 2.3-2.5)")

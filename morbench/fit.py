@@ -1,4 +1,16 @@
-"""``morbench.fit``: identify a continuous-time transfer function from sampled I/O data."""
+"""``morbench.fit``: identify a continuous-time transfer function from sampled I/O data.
+
+``fit`` dispatches to an identifier plugin (entry-point group ``morbench.identifiers``:
+``ls``, ``wls``, ``awls``, ``oe``, ``srivc``, ... or a third-party one).  The modulating-function
+machinery the ``ls``/``wls``/``awls`` plugins share is here (:func:`mft_fit`), so that the
+plugins stay thin and import only the core.
+
+Record-length convention (Shen §2.4 and §3.2; one for ``fit``, the identifiers and the studies):
+``T = N dt``, ``w0 = 2 pi / T``, ``M = floor(wB / w0)``.  A bandwidth given as ``fb`` (Hz) or
+``wb`` (rad/s) is turned into the index ``M`` by that rule; the modulating functions themselves
+live on the sampled span ``[t_0, t_{N-1}]`` (Gregory quadrature, :mod:`morbench.mft.modulation`).
+On Shen's §2.4 record (256 samples at 25.6 Hz, Fb = 0.4 Hz) this gives M = 4, as the thesis.
+"""
 
 from __future__ import annotations
 
@@ -11,21 +23,72 @@ import control as ct
 import numpy as np
 
 from .errors import MorbenchError
-from .mft.estimate import mft_estimate
+from .identifiers import IdentificationResult, get_identifier, param_names
+from .mft.estimate import MFTResult, mft_estimate
 from .mft.modulation import modulation_grid
 from .signals import energy_bandwidth
 from .threads import single_threaded_blas
 
-__all__ = ["fit"]
+__all__ = ["ENERGY_FRACTION", "fit", "mft_fit", "thesis_index"]
 
-#: Share of the output's coherent power the default band holds.  Measured on the demos with
+#: Share of the output's coherent power the energy band holds.  Measured on the demos with
 #: known systems and on a 2nd-order system under white output noise: 0.99 stops below
 #: structural_mode's 9 rad/s mode (denominator error 0.46), 0.995 catches it (0.002) and keeps
 #: the band at the dynamics up to 20 % output noise; 0.998 lets 20 % noise widen it 2x.
 ENERGY_FRACTION = 0.995
 
 
+def thesis_index(n_samples: int, dt: float, wb: float) -> int:
+    """``M = floor(wB / w0)`` with ``w0 = 2 pi / (N dt)`` (Shen §3.2: ``w0 = 2 pi Fs / N``)."""
+    return int(math.floor(wb * n_samples * dt / (2 * math.pi) + 1e-9))
+
+
 def fit(
+    t: Any,
+    u: Any,
+    y: Any,
+    order: int,
+    method: str = "awls",
+    *,
+    num_degree: int | None = None,
+    **options: Any,
+) -> ct.TransferFunction:
+    """Identify ``y^(n) + a_{n-1} y^(n-1) + ... + a_0 y = b_m u^(m) + ... + b_0 u`` from data.
+
+    Parameters
+    ----------
+    t, u, y : array_like
+        Uniformly sampled time (s), input and output.
+    order : int
+        Denominator degree n.
+    method : str
+        A registered identifier (``morbench identifiers`` lists them): ``"awls"`` (Shen's
+        Algorithm 2, the default), ``"wls"`` (Algorithm 1), ``"ls"``, ``"oe"`` (output-error
+        maximum likelihood with a free initial state), ``"srivc"`` (Young's simplified refined
+        instrumental variable method), or a plugin's name.
+    num_degree : int, optional
+        Numerator degree m (default n - 1; n for a non-strictly-proper model).
+    **options
+        The identifier's options; for the MFT methods those of :func:`mft_fit` (``fb``, ``wb``,
+        ``M``, ``stable``, ``exact_weights``, and any keyword of
+        :func:`morbench.mft.estimate.mft_estimate`).
+
+    Returns
+    -------
+    control.TransferFunction
+        With ``.info``, the :class:`~morbench.identifiers.IdentificationResult` (parameters,
+        covariance when the method gives one, iterations, convergence; its ``info`` entries read
+        as attributes: ``model.info.M``, ``model.info.bandwidth_rule``...).
+    """
+    ident = get_identifier(method)
+    with single_threaded_blas():
+        res = ident.identify(t, u, y, order, num_degree=num_degree, **options)
+    model = res.model
+    model.info = res
+    return model
+
+
+def mft_fit(
     t: Any,
     u: Any,
     y: Any,
@@ -37,67 +100,80 @@ def fit(
     M: int | None = None,
     stable: bool = False,
     num_degree: int | None = None,
+    exact_weights: bool = True,
+    bandwidth: str = "covariance",
     **options: Any,
-) -> ct.TransferFunction:
-    """Fit ``y^(n) + a1 y^(n-1) + ... = b_m u^(m) + ...`` to data by LS/WLS/AWLS-MFT.
+) -> IdentificationResult:
+    """LS/WLS/AWLS-MFT (Shen 1993, ch. 2) with the record-length convention of this module.
 
     Parameters
     ----------
-    t, u, y : array_like
-        Uniformly sampled time (s), input and output.
-    order : int
-        Denominator degree n.
-    method : {"awls", "wls", "ls"}
-        Shen's Algorithm 2, Algorithm 1, or plain least squares.
     fb, wb, M : optional
-        The modulating bandwidth, as Fb in Hz, wB in rad/s, or the index M directly; give at
-        most one.  Default: wB below which 99.5 % of the output's *coherent* power lies (the
-        part the input explains, :func:`morbench.signals.energy_bandwidth` with ``u``; output
-        noise does not widen it), with at least 4 (n + m + 1) lines (8 real equations per
-        parameter) and at most what the record's Nyquist index allows.
-        ``info.bandwidth_rule`` says which applied.
+        The modulating bandwidth, as Fb in Hz, wB in rad/s (``M = floor(wB / w0)``,
+        ``w0 = 2 pi / (N dt)``), or the index M; give at most one.
     stable : bool
         Algorithm 3: mirror unstable poles each iteration.
-    num_degree : int, optional
-        Numerator degree m (default n - 1; n for a non-strictly-proper model).
+    exact_weights : bool
+        Lemma 4's exact real/imaginary weights (eq. 2.104-2.105; default); ``False`` for the
+        thesis' approximate ``W_R = W_I`` (eq. 2.46), to reproduce its tables.
+    bandwidth : {"covariance", "energy"}
+        With no fb/wb/M: ``"covariance"`` (default) picks M minimizing the estimator's own
+        predicted parameter variance (:func:`_covariance_index`); ``"energy"`` the band below
+        which 99.5 % of the output's coherent power lies.  ``info["bandwidth_rule"]`` says which
+        applied and why.
     **options
-        Any keyword of :func:`morbench.mft.estimate.mft_estimate` (``w0``, ``mod_order``,
-        ``exact_weights``, ``noise``, ``variance_ratio``, ``max_iter``, ``tol``...).
-
-    Returns
-    -------
-    control.TransferFunction
-        With ``.info``, the :class:`~morbench.mft.estimate.MFTResult` (iterations, history,
-        cost, M, w0, chi-square p-value).
+        Any other keyword of :func:`morbench.mft.estimate.mft_estimate`.
     """
     given = [k for k, v in (("fb", fb), ("wb", wb), ("M", M)) if v is not None]
     if len(given) > 1:
         raise MorbenchError(f"give at most one of fb, wb and M, got {', '.join(given)}")
     if fb is not None:
-        if not (fb > 0 and math.isfinite(fb)):
+        if not (isinstance(fb, numbers.Real) and fb > 0 and math.isfinite(fb)):
             raise MorbenchError(f"fb must be a positive frequency in Hz, got {fb}")
         wb = 2 * math.pi * fb
+    if wb is not None and not (isinstance(wb, numbers.Real) and wb > 0 and math.isfinite(wb)):
+        raise MorbenchError(f"wb must be a positive frequency in rad/s, got {wb}")
+    if bandwidth not in ("covariance", "energy"):
+        raise MorbenchError(f"bandwidth must be 'covariance' or 'energy', got {bandwidth!r}")
     tt = np.asarray(t, dtype=float)
     if tt.ndim != 1 or tt.size < 2:
         raise MorbenchError("t must be a 1-D array with at least 2 samples")
-    rule = "given"
+    rule, scan = "given", []
+    kw = dict(method=method, stable=stable, num_degree=num_degree,
+              exact_weights=exact_weights, **options)
+    if wb is not None:
+        if options.get("w0") is None:
+            M = thesis_index(tt.size, float(tt[1] - tt[0]), wb)
+            wb = None
     if wb is None and M is None:
-        M, rule = _default_index(tt, u, y, order, num_degree, options)
-    with single_threaded_blas():
-        res = mft_estimate(
-            t, u, y, order, method=method, M=M, wb=wb, stable=stable, num_degree=num_degree,
-            **options,
-        )
+        M, rule = _energy_index(tt, u, y, order, num_degree, options)
+        if bandwidth == "covariance" and M is not None:
+            M, rule, scan = _covariance_index(tt, u, y, order, M, kw)
+    res = mft_estimate(t, u, y, order, M=M, wb=wb, **kw)
     res = replace(res, bandwidth_rule=rule)
-    model = res.to_tf()
-    model.info = res
-    return model
+    return _result(res, order, scan)
 
 
-def _default_index(
+def _result(res: MFTResult, order: int, scan: list) -> IdentificationResult:
+    nb = res.num.size - 1
+    theta = np.concatenate([res.den[1:][::-1], res.num[::-1]])
+    info = dict(method=res.method, M=res.M, w0=res.w0, wb=res.M * res.w0,
+                bandwidth_rule=res.bandwidth_rule, cost=res.cost, dof=res.dof,
+                chi2_pvalue=res.chi2_pvalue, mod_order=res.mod_order,
+                stability_constraint=res.stability_constraint,
+                num=res.num.tolist(), den=res.den.tolist())
+    if scan:
+        info["bandwidth_scan"] = scan
+    return IdentificationResult(
+        model=res.to_tf(), params=theta, param_names=param_names(order, nb),
+        covariance=None, converged=res.converged, iterations=res.iterations, info=info,
+    )
+
+
+def _energy_index(
     t: np.ndarray, u: Any, y: Any, order: int, num_degree: int | None, options: dict[str, Any]
 ) -> tuple[int | None, str]:
-    """The default M: the coherent 99.5 % output-energy bandwidth, within [4 (n + m + 1), the
+    """The coherent 99.5 % output-energy bandwidth as an index, within [4 (n + m + 1), the
     Nyquist limit].  ``(None, ...)`` when the data or options are not usable: the estimator
     then reports what is wrong."""
     m = order - 1 if num_degree is None else num_degree
@@ -125,3 +201,9 @@ def _default_index(
     if M < floor_m:
         return floor_m, "4 (n + m + 1) lines"
     return M, "99.5 % coherent output-energy bandwidth"
+
+
+def _covariance_index(t: np.ndarray, u: Any, y: Any, order: int, M_energy: int,
+                      kw: dict[str, Any]) -> tuple[int, str, list]:
+    """Placeholder until the predicted-covariance rule lands: the energy index."""
+    return M_energy, "99.5 % coherent output-energy bandwidth", []

@@ -82,6 +82,13 @@ class IdentificationResult:
     info: dict[str, Any] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
 
+    def __getattr__(self, name: str) -> Any:
+        # ``result.M`` for ``result.info["M"]``: what a method reports reads like an attribute
+        info = self.__dict__.get("info")
+        if info is not None and name in info:
+            return info[name]
+        raise AttributeError(f"{type(self).__name__!s} has no attribute or info key {name!r}")
+
     def std(self) -> np.ndarray | None:
         """Standard errors from ``covariance`` (None without one)."""
         if self.covariance is None:

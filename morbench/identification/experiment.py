@@ -1,0 +1,235 @@
+"""The records of an identification case: the true model simulated, initial states and noise
+drawn, and the Cramer-Rao bound of the experiment.
+
+Everything here follows the case (:mod:`morbench.identification.cases`): the input law on
+``t_k = k dt``, ``k = 0..N-1``; the noise-free output simulated ``exact`` (the input law
+integrated in continuous time by ``scipy.integrate.solve_ivp``, DOP853, rtol 1e-11) or from the
+samples by ``scipy.signal.lsim`` (``zoh``/``foh``); the noise scaled by eq. 2.124.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+from scipy import linalg, signal
+from scipy.integrate import solve_ivp
+
+from ..errors import MorbenchError
+from .cases import IdentCase, InputLaw
+
+__all__ = ["Experiment", "crlb", "realization"]
+
+
+def _law_value(law: InputLaw, t: np.ndarray | float, dt: float) -> np.ndarray:
+    p = law.params
+    t = np.asarray(t, dtype=float)
+    if law.law == "quadratic_chirp":
+        return p["amplitude"] * np.sin(p["rate"] * t * t + p["phase"])
+    if law.law == "multisine":
+        out = np.zeros_like(t)
+        for f, a, ph in zip(p["freqs"], p["amps"], p["phases"], strict=True):
+            out = out + a * np.sin(2 * np.pi * f * t + ph)
+        return out
+    if law.law == "step":
+        return np.where(t >= p["t0"], float(p["amplitude"]), 0.0)
+    raise MorbenchError(f"input law {law.law} has no continuous-time value")  # pragma: no cover
+
+
+def _input_samples(law: InputLaw, t: np.ndarray, dt: float) -> np.ndarray:
+    if law.samples is not None:
+        return np.asarray(law.samples, dtype=float)
+    if law.law == "prbs":
+        hold = law.params["hold"] or 10 * dt
+        k = max(1, int(round(hold / dt)))
+        rng = np.random.default_rng(int(law.params["seed"]))
+        levels = rng.choice([-1.0, 1.0], size=t.size // k + 1)
+        return float(law.params["amplitude"]) * np.repeat(levels, k)[: t.size]
+    return _law_value(law, t, dt)
+
+
+def realization(case: IdentCase, theta: np.ndarray | None = None
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(A, B, C, D)`` of the case's model (or of ``theta`` in the case's structure).
+
+    ``"controllable"``: MATLAB's ``tf2ss`` form per input channel, ``A = [-a_{n-1} ... -a_0;
+    I 0]``, ``B = e_1`` (so ``n m`` states for ``m`` inputs); ``"given"``: the case's
+    ``A, B, C, D`` (only for the true parameters).
+    """
+    if case.initial_state.realization == "given" and theta is None:
+        return case.ss  # type: ignore[return-value]
+    th = case.theta if theta is None else np.asarray(theta, dtype=float)
+    n, nb, p, m = case.order, case.num_degree, case.n_outputs, case.n_inputs
+    a = th[:n]  # a0..a_{n-1}
+    Ac = np.zeros((n, n))
+    Ac[0, :] = -a[::-1]
+    Ac[1:, :-1] = np.eye(n - 1)
+    A = np.kron(np.eye(m), Ac)
+    B = np.kron(np.eye(m), np.eye(n)[:, :1])
+    C = np.zeros((p, n * m))
+    D = np.zeros((p, m))
+    k = n
+    for i in range(p):
+        for j in range(m):
+            b = np.zeros(n + 1)
+            b[: nb + 1] = th[k: k + nb + 1]
+            k += nb + 1
+            d = b[n]  # direct feedthrough when num_degree == n
+            c_asc = b[:n] - d * a  # strictly proper remainder, ascending
+            C[i, j * n:(j + 1) * n] = c_asc[::-1]
+            D[i, j] = d
+    return A, B, C, D
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """The sampled experiment of a case: time, input, the X0 = 0 noise-free output."""
+
+    case: IdentCase
+
+    @cached_property
+    def t(self) -> np.ndarray:
+        return np.arange(self.case.n_samples) * self.case.dt
+
+    @cached_property
+    def u(self) -> np.ndarray:
+        """(N, m) input samples."""
+        return np.column_stack([_input_samples(law, self.t, self.case.dt)
+                                for law in self.case.inputs])
+
+    def simulate(self, theta: np.ndarray | None = None, x0: np.ndarray | None = None
+                 ) -> np.ndarray:
+        """(N, p) noise-free output of the model (true, or ``theta``) from ``x0`` (default 0)."""
+        A, B, C, D = realization(self.case, theta)
+        nx = A.shape[0]
+        x0 = np.zeros(nx) if x0 is None else np.asarray(x0, dtype=float)
+        if self.case.simulation == "exact":
+            laws, dt = self.case.inputs, self.case.dt
+
+            def rhs(tt: float, x: np.ndarray) -> np.ndarray:
+                uu = np.array([_law_value(law, tt, dt) for law in laws])
+                return A @ x + B @ uu
+
+            sol = solve_ivp(rhs, (0.0, float(self.t[-1])), x0, t_eval=self.t, method="DOP853",
+                            rtol=1e-11, atol=1e-13)
+            if not sol.success:  # pragma: no cover
+                raise MorbenchError(f"simulation of case {self.case.name} failed: "
+                                    f"{sol.message}")
+            return (C @ sol.y + D @ self.u.T).T
+        _, yout, _ = signal.lsim((A, B, C, D), self.u, self.t, X0=x0,
+                                 interp=self.case.simulation == "foh")
+        return np.asarray(yout, dtype=float).reshape(self.t.size, -1)
+
+    @cached_property
+    def y0(self) -> np.ndarray:
+        """(N, p) noise-free output from rest: the reference of NSR (eq. 2.124) and of SER."""
+        return self.simulate()
+
+    @cached_property
+    def n_states(self) -> int:
+        return realization(self.case)[0].shape[0]
+
+    @cached_property
+    def noise_gain(self) -> float:
+        """Std of the colouring filter's output for unit white input (1 for white noise)."""
+        nz = self.case.noise
+        if nz.kind == "white":
+            return 1.0
+        imp = signal.lfilter(nz.filter_num, nz.filter_den, np.r_[1.0, np.zeros(4095)])
+        return float(np.sqrt(imp @ imp))
+
+    def sigma(self, level: int, y: np.ndarray | None = None) -> np.ndarray:
+        """Per-output noise std of level ``level`` (index); ``y`` the run's noise-free output
+        for ``scale = "per-run"``."""
+        nz = self.case.noise
+        lv = nz.levels[level]
+        if nz.measure == "sigma":
+            return lv.astype(float)
+        ref = self.y0 if (nz.scale == "fixed" or y is None) else y
+        return lv / 100.0 * np.linalg.norm(ref, axis=0) / np.sqrt(self.t.size)
+
+    def draw_x0(self, rng: np.random.Generator) -> np.ndarray | None:
+        """An initial state by the case's law (None for zero)."""
+        law = self.case.initial_state
+        nx = self.n_states
+        if law.law == "zero":
+            return None
+        if law.law == "normal":
+            mean = np.broadcast_to(np.asarray(law.params.get("mean", 0.0), float), (nx,))
+            std = np.broadcast_to(np.asarray(law.params.get("std", 1.0), float), (nx,))
+            return mean + std * rng.standard_normal(nx)
+        lo = np.broadcast_to(np.asarray(law.params.get("low", -1.0), float), (nx,))
+        hi = np.broadcast_to(np.asarray(law.params.get("high", 1.0), float), (nx,))
+        return lo + (hi - lo) * rng.random(nx)
+
+    def record(self, level: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """One Monte Carlo record ``(y_clean, y_noisy)``, each (N, p): X0 drawn first, then
+        the noise (one standard normal stream, outputs in order)."""
+        x0 = self.draw_x0(rng)
+        yc = self.y0 if x0 is None else self.simulate(x0=x0)
+        e = rng.standard_normal(yc.shape)
+        nz = self.case.noise
+        if nz.kind != "white":
+            e = signal.lfilter(nz.filter_num, nz.filter_den, e, axis=0) / self.noise_gain
+        return yc, yc + e * self.sigma(level, yc)
+
+    def sensitivities(self, rel_step: float = 1e-5) -> np.ndarray:
+        """(N p, n_theta) ``d y / d theta`` at the truth, X0 = 0, by central differences of
+        :meth:`simulate` (step ``rel_step * max(|theta_i|, 1)``; truncation error ~1e-10)."""
+        th = self.case.theta
+        cols = []
+        for i in range(th.size):
+            h = rel_step * max(abs(th[i]), 1.0)
+            tp, tm = th.copy(), th.copy()
+            tp[i] += h
+            tm[i] -= h
+            cols.append(((self.simulate(tp) - self.simulate(tm)) / (2 * h)).reshape(-1, order="F"))
+        return np.column_stack(cols)
+
+    def free_responses(self) -> np.ndarray:
+        """(N p, n_x) free responses ``d y / d x0`` (the initial state's nuisance columns)."""
+        A, B, C, D = realization(self.case)
+        nx = A.shape[0]
+        Ad = linalg.expm(A * self.case.dt)
+        X = np.empty((self.t.size, nx, nx))
+        P = np.eye(nx)
+        for k in range(self.t.size):
+            X[k] = P
+            P = Ad @ P
+        Y = np.einsum("pi,kij->kpj", C, X)  # (N, p, nx)
+        return Y.transpose(1, 0, 2).reshape(-1, nx)
+
+
+def crlb(exp: Experiment, level: int) -> np.ndarray:
+    """Cramer-Rao bound ``cov(theta) >= F^-1`` of output-error ML for level ``level``.
+
+    ``F = S^T Sigma^-1 S`` with ``S = dy/dtheta`` at the truth (X0 = 0) and ``Sigma`` the
+    noise covariance (white: ``diag(sigma_i^2)``; coloured: whitened exactly by the inverse
+    filter).  With a random initial state the free responses ``dy/dx0`` join ``S`` as nuisance
+    parameters and the bound is the inverse of the Schur complement (the efficient bound when
+    X0 is unknown and estimated).  Evaluated at X0 = 0: a random X0's own effect on ``dy/dtheta``
+    is second order and left out.
+    """
+    case = exp.case
+    S = exp.sensitivities()
+    if case.initial_state.random:
+        S = np.column_stack([S, exp.free_responses()])
+    N, p = exp.t.size, case.n_outputs
+    sig = exp.sigma(level)
+    if np.any(sig <= 0):
+        return np.zeros((case.theta.size, case.theta.size))
+    blocks = []
+    for i in range(p):
+        Si = S[i * N:(i + 1) * N]
+        if case.noise.kind != "white":
+            Si = signal.lfilter(case.noise.filter_den, case.noise.filter_num, Si, axis=0) \
+                * exp.noise_gain
+        blocks.append(Si / sig[i])
+    W = np.vstack(blocks)
+    F = W.T @ W
+    k = case.theta.size
+    if F.shape[0] > k:  # nuisance: Schur complement
+        Faa, Fab, Fbb = F[:k, :k], F[:k, k:], F[k:, k:]
+        F = Faa - Fab @ np.linalg.solve(Fbb, Fab.T)
+    return np.linalg.inv(F)

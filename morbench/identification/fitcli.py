@@ -1,0 +1,127 @@
+"""The ``fit`` subcommand: identify a transfer function from a CSV file with any identifier.
+
+:func:`register` adds it to morbench's CLI; :func:`fit_report` does the computing (so the CLI
+only parses and prints).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Any
+
+import numpy as np
+
+from ..errors import MorbenchError
+from ..identifiers import available_identifiers
+
+__all__ = ["fit_report", "register", "run"]
+
+_MFT = ("ls", "wls", "awls")
+
+
+def _check(args: argparse.Namespace) -> None:
+    """Range checks of ``fit``'s options, so that the message names the option as typed."""
+    if args.order < 1:
+        raise MorbenchError(f"--order must be >= 1 (the denominator degree), got {args.order}")
+    for opt, v, unit in (("--fb", args.fb, "Hz"), ("--wb", args.wb, "rad/s")):
+        if v is not None and not (math.isfinite(v) and v > 0):
+            raise MorbenchError(f"{opt} must be a positive bandwidth in {unit}, got {v:g}")
+    if args.M is not None and args.M < 0:
+        raise MorbenchError(f"--M must be >= 0 (a modulating index), got {args.M}")
+    if args.num_degree is not None and not 0 <= args.num_degree <= args.order:
+        raise MorbenchError(
+            f"--num-degree must be between 0 and --order ({args.order}), got {args.num_degree}"
+        )
+    if args.dt is not None and not (math.isfinite(args.dt) and args.dt > 0):
+        raise MorbenchError(f"--dt must be a positive number of seconds, got {args.dt:g}")
+    known = available_identifiers()
+    if args.method not in known:
+        raise MorbenchError(f"--method: unknown identifier '{args.method}'; the identifiers "
+                            f"are {', '.join(sorted(known))}")
+    mft_only = [o for o, v in (("--fb", args.fb), ("--wb", args.wb), ("--M", args.M),
+                               ("--stable", args.stable or None)) if v is not None]
+    if mft_only and args.method not in _MFT:
+        raise MorbenchError(f"{', '.join(mft_only)} set(s) the modulating bandwidth of ls, wls "
+                            f"and awls; identifier '{args.method}' takes -o KEY=VALUE options")
+
+
+def fit_report(path: str, order: int, method: str = "awls", *, dt: float | None = None,
+               num_degree: int | None = None, **options: Any) -> dict[str, Any]:
+    """Fit ``method`` to the CSV ``path`` and return what ``morbench fit`` prints."""
+    from ..diagnosis.data import load_csv
+    from ..fit import fit
+    from ..score import ser_db
+    from ..signals import simulate
+    from ..systems import coefficients
+
+    data = load_csv(path, dt=dt)
+    u, y = data.siso("fit")
+    model = fit(data.t, u, y, order, method, num_degree=num_degree, **options)
+    res = model.info
+    num, den = coefficients(model)
+    y_hat = simulate(model, data.t - data.t[0], u)
+    stable = bool(np.all(np.real(np.roots(den)) < 0))
+    out = {
+        "data": str(path), "method": method, "order": order, "stable": stable,
+        "num": [float(v) for v in num], "den": [float(v) for v in den],
+        "params": dict(zip(res.param_names, (float(v) for v in res.params), strict=True)),
+        "std": (dict(zip(res.param_names, (float(v) for v in res.std()), strict=True))
+                if res.covariance is not None else None),
+        "iterations": res.iterations, "converged": res.converged,
+        "ser_db": ser_db(y, y - y_hat),
+        "note": "SER of the model simulated from rest with the measured input (FOH)",
+    }
+    for k in ("M", "w0", "wb", "bandwidth_rule", "cost"):
+        if k in res.info:
+            out[k] = res.info[k]
+    return out
+
+
+def _text(out: dict[str, Any]) -> str:
+    num = " ".join(f"{v:.6g}" for v in out["num"])
+    den = " ".join(f"{v:.6g}" for v in out["den"])
+    band = (f"  M {out['M']} (wB {out['wb']:.3g} rad/s, {out['bandwidth_rule']})"
+            if "M" in out else "")
+    return (f"num [{num}]  den [{den}]  {out['iterations']} iterations{band}  "
+            f"SER {out['ser_db']:.2f} dB"
+            + ("" if out["converged"] else "  (did NOT converge)")
+            + ("" if out["stable"] else "  (UNSTABLE: try --stable)"))
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..cli import _emit, _parse_options
+
+    _check(args)
+    opts = _parse_options(args.option)
+    for k, v in (("fb", args.fb), ("wb", args.wb), ("M", args.M)):
+        if v is not None:
+            opts[k] = v
+    if args.stable:
+        opts["stable"] = True
+    out = fit_report(args.data, args.order, args.method, dt=args.dt,
+                     num_degree=args.num_degree, **opts)
+    _emit(out, args.json, _text(out))
+    return 0
+
+
+def register(sub: Any) -> None:
+    """Add ``fit`` to the subcommands ``sub``."""
+    f = sub.add_parser("fit", help="identify a transfer function from CSV data")
+    f.add_argument("data", help="CSV with columns t,u,y (or u,y with --dt)")
+    f.add_argument("--order", type=int, required=True, help="denominator degree n")
+    f.add_argument("--method", default="awls",
+                   help="identifier (morbench identifiers lists them; default awls)")
+    bw = f.add_mutually_exclusive_group()
+    bw.add_argument("--fb", type=float, default=None,
+                    help="ls/wls/awls: modulating bandwidth in Hz (default: M by the "
+                         "estimator's predicted parameter variance)")
+    bw.add_argument("--wb", type=float, default=None, help="ls/wls/awls: bandwidth in rad/s")
+    bw.add_argument("--M", type=int, default=None, help="ls/wls/awls: highest modulating index")
+    f.add_argument("--num-degree", type=int, default=None, help="numerator degree (default n-1)")
+    f.add_argument("--stable", action="store_true", help="Algorithm 3: mirror unstable poles")
+    f.add_argument("--dt", type=float, default=None, help="sample interval (data without t)")
+    f.add_argument("--option", "-o", action="append", metavar="KEY=VALUE",
+                   help="identifier option (value parsed as JSON when it can be); repeatable")
+    f.add_argument("--json", action="store_true")
+    f.set_defaults(func=run)

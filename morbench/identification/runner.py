@@ -1,0 +1,306 @@
+"""The identification harness: Monte Carlo runs of identifier plugins on a case.
+
+:func:`run_case` is the entry point (``morbench identify`` and ``morbench results`` call it).
+Every noisy record goes through every identifier (as in Shen §2.4), so the identifiers are
+compared on the same data.  Run ``r`` of level ``l`` draws from
+``numpy.random.default_rng(SeedSequence(case.seed, spawn_key=(l, r)))`` — X0 first, then the
+noise — so a table does not depend on how the runs are split among workers (``--workers``,
+``--dask``: byte-identical but for the timing columns).  A failing identifier becomes a failed
+run with its reason; it never stops the grid.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from scipy import signal
+
+from ..errors import MorbenchError
+from ..executors import map_ordered
+from ..identifiers import available_identifiers, check_options, get_identifier
+from ..threads import single_threaded_blas
+from .cases import IdentCase
+from .cases import get as get_case
+from .experiment import Experiment, crlb
+
+__all__ = ["RunSpec", "TABLE_COLUMNS", "run_case", "summarize"]
+
+#: Runs per task: the unit of work given to a worker.
+CHUNK = 25
+
+#: Columns of the table :func:`run_case` returns (one row per identifier, level, parameter).
+TABLE_COLUMNS = [
+    "case", "identifier", "settings", "level", "param", "true", "mean", "mean_se", "bias",
+    "var", "var_se", "mse", "crlb", "mse_over_crlb", "mse_over_crlb_se", "coverage95",
+    "printed_table", "printed_mean", "printed_var", "ser_db_median", "runs", "failed",
+    "converged", "iterations", "ms_per_fit", "failure",
+]
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One task: runs ``[start, stop)`` of level ``level`` for every identifier."""
+
+    case: IdentCase
+    level: int
+    start: int
+    stop: int
+    identifiers: tuple[str, ...]
+    options: tuple[tuple[str, tuple[tuple[str, Any], ...]], ...]
+
+
+def _options_for(case: IdentCase, name: str, settings: str,
+                 extra: dict[str, dict[str, Any]] | None) -> dict[str, Any]:
+    opts = case.settings_for(name) if settings == "source" else {}
+    opts.update((extra or {}).get(name, {}))
+    return opts
+
+
+def _ser_db(ref: np.ndarray, model: Any, t: np.ndarray, u: np.ndarray) -> float:
+    """SER (dB) of ``model`` simulated from rest with the case input (FOH) against the true
+    model simulated the same way."""
+    try:
+        sys = model if hasattr(model, "ninputs") else None
+        if sys is None:
+            return float("nan")
+        import control as ct
+
+        ss = ct.ss(sys)
+        _, yout, _ = signal.lsim((ss.A, ss.B, ss.C, ss.D), u, t, interp=True)
+        yout = np.asarray(yout, float).reshape(ref.shape)
+        if not np.all(np.isfinite(yout)):
+            return float("-inf")
+        err = float(np.sum((ref - yout) ** 2))
+        return float(10 * math.log10(np.sum(ref**2) / err)) if err > 0 else float("inf")
+    except Exception:  # noqa: BLE001 - a score that cannot be computed is a nan, not a crash
+        return float("nan")
+
+
+def _run_chunk(spec: RunSpec) -> dict[str, dict[str, Any]]:
+    with single_threaded_blas(), warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # per-run warnings are counted, not printed
+        return _run_chunk_st(spec)
+
+
+def _run_chunk_st(spec: RunSpec) -> dict[str, dict[str, Any]]:
+    case = spec.case
+    exp = Experiment(case)
+    t, u = exp.t, exp.u
+    uu = u[:, 0] if case.n_inputs == 1 else u
+    # the FOH-simulated truth, the reference of SER
+    import control as ct
+
+    tss = ct.ss(case.model())
+    _, yref, _ = signal.lsim((tss.A, tss.B, tss.C, tss.D), u, t, interp=True)
+    yref = np.asarray(yref, float).reshape(t.size, -1)
+    k = spec.stop - spec.start
+    npar = case.theta.size
+    opts = {name: dict(o) for name, o in spec.options}
+    idents = {}
+    out: dict[str, dict[str, Any]] = {}
+    for name in spec.identifiers:
+        out[name] = dict(theta=np.full((k, npar), np.nan), std=np.full((k, npar), np.nan),
+                         ser=np.full(k, np.nan), sec=np.full(k, np.nan),
+                         conv=np.zeros(k, bool), iters=np.zeros(k), failures=[])
+        try:
+            idents[name] = get_identifier(name)
+        except MorbenchError as e:
+            out[name]["failures"] = [str(e)] * k
+    for r in range(spec.start, spec.stop):
+        i = r - spec.start
+        rng = np.random.default_rng(np.random.SeedSequence(case.seed, spawn_key=(spec.level, r)))
+        _, y = exp.record(spec.level, rng)
+        yy = y[:, 0] if case.n_outputs == 1 else y
+        for name, ident in idents.items():
+            o = out[name]
+            t0 = time.perf_counter()
+            try:
+                res = ident.identify(t, uu, yy, case.order, num_degree=case.num_degree,
+                                     **opts[name])
+                th = np.asarray(res.params, dtype=float)
+                if th.shape != (npar,):
+                    raise MorbenchError(f"returned {th.size} parameters, the case has {npar}")
+            except Exception as e:  # noqa: BLE001 - a failing plugin is a failed run
+                o["sec"][i] = time.perf_counter() - t0
+                o["failures"].append(f"{type(e).__name__}: {e}".splitlines()[0][:200])
+                continue
+            o["sec"][i] = time.perf_counter() - t0
+            o["theta"][i] = th
+            sd = res.std()
+            if sd is not None and sd.shape == (npar,):
+                o["std"][i] = sd
+            o["conv"][i] = bool(res.converged)
+            o["iters"][i] = res.iterations
+            o["ser"][i] = _ser_db(yref, res.model, t, u)
+    return out
+
+
+def _check_request(case: IdentCase, identifiers: Sequence[str], levels: Sequence[int],
+                   runs: int) -> None:
+    known = available_identifiers()
+    for name in identifiers:
+        if name not in known:
+            raise MorbenchError(f"unknown identifier '{name}'; the identifiers are "
+                                f"{', '.join(sorted(known)) or '(none)'}")
+        ident = get_identifier(name)
+        if not case.siso and not getattr(ident, "mimo", False):
+            raise MorbenchError(f"identifier '{name}' is SISO-only and case '{case.name}' has "
+                                f"{case.n_inputs} input(s) and {case.n_outputs} output(s); "
+                                "choose a MIMO identifier")
+        supports = getattr(ident, "supports", None)
+        if callable(supports):
+            why = supports(case.order, case.num_degree)
+            if why:
+                raise MorbenchError(f"identifier '{name}' cannot identify case '{case.name}' "
+                                    f"(order {case.order}, numerator degree "
+                                    f"{case.num_degree}): {why}")
+    if isinstance(runs, bool) or not isinstance(runs, int | np.integer) or runs < 2:
+        raise MorbenchError(f"--runs must be an integer >= 2 (mean and variance need two "
+                            f"runs), got {runs!r}")
+    if not levels:
+        raise MorbenchError("no noise level chosen")
+
+
+def run_case(
+    case: str | IdentCase,
+    identifiers: Sequence[str] | None = None,
+    *,
+    levels: Sequence[float] | None = None,
+    runs: int | None = None,
+    settings: str = "source",
+    options: dict[str, dict[str, Any]] | None = None,
+    workers: int | None = 1,
+    dask: str | None = None,
+    quiet: bool = True,
+) -> pd.DataFrame:
+    """Monte Carlo of ``identifiers`` on ``case``; one row per identifier, level, parameter.
+
+    Parameters
+    ----------
+    case : name or :class:`~morbench.identification.cases.IdentCase`
+    identifiers : registered identifier names (default: every registered one)
+    levels : noise levels to run, as listed in the case (NSR % or sigma; default: all)
+    runs : Monte Carlo runs per level (default: the case's)
+    settings : ``"source"`` (the case's ``[identifiers.NAME]`` settings, e.g. the thesis'
+        Fb = 0.4 Hz) or ``"default"`` (each identifier's own defaults)
+    options : extra options per identifier, ``{name: {option: value}}``
+    workers, dask : executors (:func:`morbench.executors.map_ordered`)
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns :data:`TABLE_COLUMNS`; ``df.attrs`` holds the case name, ``||y0||``, the
+        seconds taken and the failure reasons.
+    """
+    c = get_case(case)
+    names = list(identifiers) if identifiers is not None else sorted(available_identifiers())
+    if settings not in ("source", "default"):
+        raise MorbenchError(f"settings must be 'source' or 'default', got {settings!r}")
+    all_levels = c.noise.labels
+    if levels is None:
+        idx = list(range(len(all_levels)))
+    else:
+        idx = []
+        for lv in levels:
+            hit = [i for i, v in enumerate(all_levels) if abs(v - float(lv)) <= 1e-9 * max(1, v)]
+            if not hit:
+                raise MorbenchError(
+                    f"noise level {lv} is not one of case '{c.name}': "
+                    f"{', '.join(f'{v:g}' for v in all_levels)} "
+                    f"({'NSR %' if c.noise.measure == 'nsr' else 'sigma'})")
+            idx.append(hit[0])
+    n_runs = c.runs if runs is None else runs
+    _check_request(c, names, idx, n_runs)
+    checked = {}
+    for name in names:
+        opts = _options_for(c, name, settings, options)
+        checked[name] = tuple(sorted(check_options(get_identifier(name), opts).items()))
+    specs = [
+        RunSpec(c, li, s, min(s + CHUNK, n_runs), tuple(names), tuple(checked.items()))
+        for li in idx for s in range(0, n_runs, CHUNK)
+    ]
+    t0 = time.perf_counter()
+    parts = map_ordered(_run_chunk, specs, workers=workers, dask=dask, quiet=quiet,
+                        desc=f"identify {c.name}")
+    merged: dict[tuple[int, str], dict[str, Any]] = {}
+    for spec, part in zip(specs, parts, strict=True):
+        for name, o in part.items():
+            m = merged.setdefault((spec.level, name), {k: [] for k in o})
+            for key, v in o.items():
+                m[key].append(v)
+    df = summarize(c, merged, names, idx, settings)
+    df.attrs.update(case=c.name, seconds=time.perf_counter() - t0, runs=n_runs)
+    return df
+
+
+def _var_se(v: np.ndarray) -> np.ndarray:
+    R = v.shape[0]
+    mean = v.mean(0)
+    var = v.var(0, ddof=1)
+    m4 = ((v - mean) ** 4).mean(0)
+    return np.sqrt(np.maximum(m4 - var**2 * (R - 3) / (R - 1), 0.0) / R)
+
+
+def summarize(case: IdentCase, merged: dict[tuple[int, str], dict[str, Any]],
+              names: Sequence[str], levels: Sequence[int], settings: str) -> pd.DataFrame:
+    """The table of :func:`run_case` from the per-run arrays."""
+    exp = Experiment(case)
+    truth = case.theta
+    pnames = case.param_names
+    printed = {(p.identifier, p.level, p.settings): p for p in case.printed}
+    rows = []
+    for li in levels:
+        C = np.diag(crlb(exp, li))
+        label = case.noise.labels[li]
+        for name in names:
+            m = merged[(li, name)]
+            theta = np.vstack(m["theta"])
+            std = np.vstack(m["std"])
+            ok = np.all(np.isfinite(theta), axis=1)
+            fails = [f for part in m["failures"] for f in part]
+            v, R = theta[ok], int(ok.sum())
+            sec = np.concatenate(m["sec"])
+            conv = np.concatenate(m["conv"])[ok]
+            its = np.concatenate(m["iters"])[ok]
+            ser = np.concatenate(m["ser"])[ok]
+            pr = printed.get((name, label, settings))
+            for j, pn in enumerate(pnames):
+                base = dict(case=case.name, identifier=name, settings=settings, level=label,
+                            param=pn, true=truth[j], crlb=C[j], runs=R,
+                            failed=len(theta) - R,
+                            printed_table=pr.table if pr else "",
+                            printed_mean=pr.mean.get(pn, np.nan) if pr else np.nan,
+                            printed_var=pr.var.get(pn, np.nan) if pr else np.nan,
+                            ms_per_fit=1e3 * float(np.nanmean(sec)) if sec.size else np.nan,
+                            failure=max(set(fails), key=fails.count) if fails else "")
+                if R >= 2:
+                    x = v[:, j]
+                    err2 = (x - truth[j]) ** 2
+                    mse = float(err2.mean())
+                    sd = std[ok, j]
+                    has_sd = np.isfinite(sd)
+                    cover = (float(np.mean(np.abs(x[has_sd] - truth[j]) <= 1.96 * sd[has_sd]))
+                             if has_sd.any() else np.nan)
+                    base.update(
+                        mean=float(x.mean()), mean_se=float(x.std(ddof=1) / math.sqrt(R)),
+                        bias=float(x.mean() - truth[j]), var=float(x.var(ddof=1)),
+                        var_se=float(_var_se(v)[j]), mse=mse,
+                        mse_over_crlb=mse / C[j] if C[j] > 0 else np.nan,
+                        mse_over_crlb_se=(float(err2.std(ddof=1) / math.sqrt(R) / C[j])
+                                          if C[j] > 0 else np.nan),
+                        coverage95=cover, converged=float(conv.mean()),
+                        iterations=float(its.mean()),
+                        ser_db_median=float(np.median(ser)) if ser.size else np.nan)
+                rows.append(base)
+    df = pd.DataFrame(rows)
+    for col in TABLE_COLUMNS:
+        if col not in df.columns:
+            df[col] = np.nan
+    return df[TABLE_COLUMNS]

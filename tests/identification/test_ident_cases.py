@@ -1,0 +1,126 @@
+"""Identification case files: the loader's checks and the experiment they describe."""
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from morbench.errors import MorbenchError
+from morbench.identification import cases
+from morbench.identification.experiment import Experiment, crlb
+
+BASE = {
+    "name": "t1", "model": {"den": [1, 3, 8], "num": [5], "num_degree": 0},
+    "input": {"law": "quadratic_chirp", "rate": 0.2},
+    "sampling": {"fs": 25.6, "n_samples": 256},
+    "noise": {"nsr": [12.7]}, "monte_carlo": {"runs": 10, "seed": 0},
+}
+
+
+def with_(**kw):
+    d = {k: (dict(v) if isinstance(v, dict) else v) for k, v in BASE.items()}
+    for k, v in kw.items():
+        sec, _, key = k.partition("__")
+        if key:
+            d[sec][key] = v
+        else:
+            d[sec] = v
+    return d
+
+
+def test_builtin_shen_cases_load_with_their_printed_tables():
+    assert {"shen24-x0zero", "shen24-x0random"} <= set(cases.names())
+    c = cases.get("shen24-x0zero")
+    assert c.param_names == ["a0", "a1", "b0"]
+    np.testing.assert_array_equal(c.theta, [8, 3, 5])
+    assert c.record_length == pytest.approx(10.0)  # T = N dt
+    assert len(c.printed) == 20 and {p.table for p in c.printed} == {"2.2", "2.3", "2.4", "2.5"}
+    r = cases.get("shen24-x0random")
+    assert r.initial_state.random and {p.table for p in r.printed} >= {"2.6", "2.9"}
+
+
+def test_y_norm_is_the_printed_one_to_0_1_percent():
+    # printed ||y||_2 = 6.472 (256 samples of the X0 = 0 response; ours 6.466)
+    e = Experiment(cases.get("shen24-x0zero"))
+    assert np.linalg.norm(e.y0) == pytest.approx(6.472, rel=1e-3)
+
+
+def test_exact_simulation_agrees_with_lsim_foh():
+    # another way: scipy lsim (FOH) of the samples, 10x finer grid, against solve_ivp
+    c = cases.from_dict(with_(sampling={"fs": 256.0, "n_samples": 2560}))
+    e = Experiment(c)
+    _, y, _ = signal.lsim(([5.0], [1.0, 3.0, 8.0]), e.u[:, 0], e.t, interp=True)
+    # FOH interpolation error O(h^2 u''): measured 1.1e-5 of the peak at 256 Hz
+    assert np.max(np.abs(e.y0[:, 0] - y)) < 3e-5 * np.max(np.abs(y))
+
+
+def test_crlb_agrees_with_the_sensitivity_ode_bound():
+    # the bound of morbench.mft.montecarlo (sensitivity ODEs, 257 samples) vs ours
+    # (central differences of the simulator) on the same 257-sample record
+    from morbench.mft.montecarlo import crlb as crlb_ode
+    from morbench.mft.montecarlo import make_experiment
+
+    c = cases.from_dict(with_(sampling={"fs": 25.6, "n_samples": 257}))
+    ours = np.diag(crlb(Experiment(c), 0))  # a0, a1, b0
+    ex = make_experiment()
+    ref = np.diag(crlb_ode(ex, 12.7 / 100 * np.linalg.norm(Experiment(c).y0) / np.sqrt(257)))
+    np.testing.assert_allclose(ours, ref[[1, 0, 2]], rtol=1e-5)
+
+
+def test_a_random_initial_state_raises_the_bound_and_is_drawn_per_run():
+    c0 = cases.get("shen24-x0zero")
+    c1 = cases.get("shen24-x0random")
+    b0, b1 = np.diag(crlb(Experiment(c0), 0)), np.diag(crlb(Experiment(c1), 0))
+    assert np.all(b1 >= b0)
+    e = Experiment(c1)
+    x1 = e.draw_x0(np.random.default_rng(1))
+    x2 = e.draw_x0(np.random.default_rng(2))
+    assert x1.shape == (2,) and not np.allclose(x1, x2)
+
+
+def test_noise_scale_is_fixed_by_the_x0_zero_output():
+    e = Experiment(cases.get("shen24-x0random"))
+    rng = np.random.default_rng(0)
+    k = [np.std(y - yc) for yc, y in (e.record(0, rng) for _ in range(200))]
+    # sigma = 0.127 * 6.466 / 16 = 0.0513; the average std of 200 records of 256 samples
+    assert np.mean(k) == pytest.approx(0.127 * np.linalg.norm(e.y0) / 16, rel=0.01)
+
+
+def test_mimo_state_space_case_has_common_denominator_parameters():
+    A = [[-1.0, 0.5], [0.0, -2.0]]
+    d = with_(model={"A": A, "B": [[1.0, 0.0], [0.0, 1.0]], "C": [[1.0, 0.0], [0.0, 1.0]],
+                     "num_degree": 1},
+              input=[{"law": "quadratic_chirp"}, {"law": "multisine", "freqs": [0.3, 1.1]}],
+              initial_state={"law": "normal", "std": 0.1, "realization": "given"})
+    c = cases.from_dict(d)
+    assert (c.n_inputs, c.n_outputs) == (2, 2)
+    assert c.param_names[:2] == ["a0", "a1"] and "b1_y2u1" in c.param_names
+    np.testing.assert_allclose(c.den, [1, 3, 2])
+    e = Experiment(c)
+    _, y, _ = signal.lsim((np.array(A), np.eye(2), np.eye(2), np.zeros((2, 2))), e.u, e.t,
+                          interp=True)
+    # FOH of a 1.1 Hz sine at 25.6 Hz: measured 1.8e-3 of the peak (h^2 u'' / 8 ~ 9e-3 of u)
+    assert np.max(np.abs(e.y0 - y)) < 4e-3 * np.max(np.abs(y))
+    assert crlb(e, 0).shape == (len(c.param_names),) * 2
+
+
+@pytest.mark.parametrize("mutate, fragment", [
+    (dict(model={"den": [1, -3, 8], "num": [5]}), "unstable"),
+    (dict(model={"den": [1, 3, 8], "num": [5], "order": 3}), "order"),
+    (dict(input={"law": "sawtooth"}), "unknown input law"),
+    (dict(noise={"nsr": [12.7], "sigma": [0.1]}), "exactly one"),
+    (dict(noise={"nsr": [-1.0]}), ">= 0"),
+    (dict(noise={"nsr": [5000.0]}), "percent"),
+    (dict(monte_carlo={"runs": 0}), "runs"),
+    (dict(sampling={"fs": 25.6}), "n_samples"),
+    (dict(input={"law": "prbs"}), "analytic"),
+    (dict(bogus=1), "unknown key"),
+])
+def test_bad_case_files_are_refused_naming_the_key(mutate, fragment):
+    d = {**{k: (dict(v) if isinstance(v, dict) else v) for k, v in BASE.items()}, **mutate}
+    with pytest.raises(MorbenchError, match=fragment):
+        cases.from_dict(d)
+
+
+def test_unknown_case_name_lists_the_cases():
+    with pytest.raises(MorbenchError, match="unknown identification case 'nope'.*shen24"):
+        cases.get("nope")
