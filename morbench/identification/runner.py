@@ -100,6 +100,9 @@ def _run_chunk_st(spec: RunSpec) -> dict[str, dict[str, Any]]:
     tss = ct.ss(case.model())
     _, yref, _ = signal.lsim((tss.A, tss.B, tss.C, tss.D), u, t, interp=True)
     yref = np.asarray(yref, float).reshape(t.size, -1)
+    # the identifiers' inter-sample assumption: a smooth (exactly simulated) input is closest
+    # to first-order hold
+    intersample = "zoh" if case.simulation == "zoh" else "foh"
     k = spec.stop - spec.start
     npar = case.theta.size
     opts = {name: dict(o) for name, o in spec.options}
@@ -123,7 +126,7 @@ def _run_chunk_st(spec: RunSpec) -> dict[str, dict[str, Any]]:
             t0 = time.perf_counter()
             try:
                 res = ident.identify(t, uu, yy, case.order, num_degree=case.num_degree,
-                                     **opts[name])
+                                     intersample=intersample, **opts[name])
                 th = np.asarray(res.params, dtype=float)
                 if th.shape != (npar,):
                     raise MorbenchError(f"returned {th.size} parameters, the case has {npar}")

@@ -1,0 +1,124 @@
+"""Output-error maximum likelihood with a free initial state, for the identifiers.
+
+A front end to the suite's one output-error fitter, :func:`morbench.diagnosis.oefit.fit`
+(variable projection: numerator and initial-state coefficients solved inside every step, the
+denominator iterated in a stable parameterization), plus what an identifier must report: the
+parameters in the :mod:`morbench.identifiers` convention and their Gauss-Newton covariance.
+
+The fitter holds the input constant between samples (ZOH).  For a smooth input sampled without
+a hold (``intersample="foh"``), the held value of interval ``k`` is the interval's mean of the
+first-order-hold signal, ``(u_k + u_{k+1}) / 2``: the simulated output then agrees with FOH to
+O(dt^2) instead of ZOH's O(dt) half-sample delay (measured on Shen §2.4: the bias of a0 falls
+from 0.5 % to below its Monte Carlo standard error).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..diagnosis.model import Model
+from ..diagnosis.oefit import fit as oe_fit
+from ..diagnosis.simulate import discretize, forced_states, mode_basis, realize
+from ..errors import MorbenchError
+from ..identifiers import IdentificationResult, param_names
+
+__all__ = ["held_input", "output_error_fit"]
+
+
+def held_input(u: np.ndarray, intersample: str) -> np.ndarray:
+    """The piecewise-constant input the ZOH fitter sees (see the module docstring)."""
+    if intersample == "zoh":
+        return u
+    if intersample != "foh":
+        raise MorbenchError(f"intersample must be 'zoh' or 'foh', got {intersample!r}")
+    nxt = np.r_[u[1:], 2 * u[-1] - u[-2]]
+    return 0.5 * (u + nxt)
+
+
+def _design(v: np.ndarray, dt: float, den: np.ndarray, n_num: int) -> np.ndarray:
+    """Columns of the output linear in the numerator (ascending) and the free response."""
+    R = realize(den, None, None)
+    Phi, Ga, Gb, d = discretize(R.A, R.B, dt, 0.0)
+    X = forced_states(Phi, Ga, Gb, d, v)[:, R.base]
+    n = den.size - 1
+    cols = [X[:, j] for j in range(min(n_num, n))]
+    if n_num > n:
+        cols.append(v - X @ R.a_asc)
+    F = mode_basis(Phi, v.size)
+    return np.column_stack(cols + [F[:, i] for i in range(F.shape[1])])
+
+
+def _covariance(v: np.ndarray, y: np.ndarray, dt: float, theta: np.ndarray, n: int,
+                n_num: int) -> tuple[np.ndarray, float]:
+    """Gauss-Newton covariance ``s^2 (J^T P J)^-1`` of ``theta = [a, b]``, the initial state
+    projected out (``P``), ``J`` by central differences of the simulated output."""
+    def yhat(th: np.ndarray) -> np.ndarray:
+        den = np.r_[1.0, th[:n][::-1]]
+        D = _design(v, dt, den, n_num)
+        forced = D[:, :n_num] @ th[n:]
+        # free response: least squares on what the forced part leaves
+        Fr = D[:, n_num:]
+        c, *_ = np.linalg.lstsq(Fr, y - forced, rcond=None)
+        return forced + Fr @ c
+
+    base = yhat(theta)
+    r = y - base
+    k = theta.size + n  # + the initial state
+    s2 = float(r @ r) / max(1, y.size - k)
+    J = np.empty((y.size, theta.size))
+    for i in range(theta.size):
+        h = 1e-6 * max(abs(theta[i]), 1.0)
+        tp, tm = theta.copy(), theta.copy()
+        tp[i] += h
+        tm[i] -= h
+        J[:, i] = (yhat(tp) - yhat(tm)) / (2 * h)
+    return s2 * np.linalg.pinv(J.T @ J), s2
+
+
+def output_error_fit(t: np.ndarray, u: np.ndarray, y: np.ndarray, order: int,
+                     num_degree: int, start: Any, *, intersample: str = "zoh",
+                     max_nfev: int = 200) -> IdentificationResult:
+    """Output-error ML of ``b(s)/a(s)`` (degrees ``num_degree``/``order``) with a free
+    initial state, started at ``start`` (a SISO transfer function)."""
+    from ..systems import coefficients
+
+    t = np.asarray(t, dtype=float).reshape(-1)
+    u = np.asarray(u, dtype=float).reshape(-1)
+    y = np.asarray(y, dtype=float).reshape(-1)
+    if not (t.size == u.size == y.size) or t.size < 3 * (order + num_degree + 1):
+        raise MorbenchError("t, u and y must be 1-D arrays of one length, a few samples per "
+                            "parameter")
+    dt = float(t[1] - t[0])
+    v = held_input(u, intersample)
+    num0, den0 = coefficients(start)
+    num0 = np.trim_zeros(num0, "f")
+    if not np.all(np.real(np.roots(den0)) < 0):  # the fitter's parameterization is stable
+        r = np.roots(den0)
+        den0 = np.real(np.poly(np.where(r.real >= 0, -np.abs(r.real) - 1e-3, r.real)
+                               + 1j * r.imag))
+    if num0.size == 0 or not np.any(num0):
+        num0 = np.array([1.0])
+    res = oe_fit(v, y, dt, Model(num=num0, den=den0), n_num=num_degree + 1, max_nfev=max_nfev,
+                 label="oe")
+    den = np.asarray(res.model.den, dtype=float)
+    den = den / den[0]
+    num = np.asarray(res.model.num, dtype=float) / res.model.den[0]
+    b = np.zeros(num_degree + 1)
+    asc = num[::-1][: num_degree + 1]
+    b[: asc.size] = asc
+    theta = np.r_[den[1:][::-1], b]
+    cov, s2 = None, math.nan
+    try:
+        cov, s2 = _covariance(v, y, dt, theta, order, num_degree + 1)
+    except (np.linalg.LinAlgError, ValueError):
+        pass
+    import control as ct
+
+    return IdentificationResult(
+        model=ct.tf(b[::-1], den), params=theta, param_names=param_names(order, num_degree),
+        covariance=cov, converged=bool(res.converged), iterations=int(res.nfev),
+        info=dict(rss=res.rss, sigma2=s2, intersample=intersample, nfev=int(res.nfev)),
+    )
