@@ -1,0 +1,217 @@
+"""``srivc``: Young's simplified refined instrumental variable method for continuous-time
+transfer functions.
+
+The model ``A(s) x = B(s) u``, ``y = x + e`` (white output noise).  Given the estimate
+``A_j, B_j`` of iteration ``j``, every signal is prefiltered by ``1 / A_j(s)`` — which both gives
+the time derivatives the continuous-time regression needs and is the optimal prefilter when the
+noise is white — and the instrument is the auxiliary model's noise-free output
+``x_hat = B_j / A_j u`` filtered the same way:
+
+    y_f^(n) = -sum_{i<n} a_i y_f^(i) + sum_{i<=m} b_i u_f^(i) + sum_{k<n} c_k g_k + noise,
+    theta_{j+1} = (sum zeta phi^T)^-1 sum zeta y_f^(n),
+
+with ``phi = [-y_f^(i); u_f^(i); g_k]`` and ``zeta = [-x_hat_f^(i); u_f^(i); g_k]`` (Young and
+Jakeman 1980, §3, the SRIVC algorithm; Garnier and Young 2004, §IV.B; Young 2008).  The terms
+``g_k`` — the impulse responses of ``s^k / A_j(s)`` — absorb the initial state of the system and
+of the filters (``x0="estimate"``, the default; ``"zero"`` drops them when the record starts from
+rest).  At convergence the estimate satisfies the output-error ML first-order conditions, so it
+is asymptotically efficient under white noise (Young 2008; Pan, Gonzalez, Welsh and Rojas 2020
+prove its consistency).  Covariance: Young's ``sigma^2 (sum zeta zeta^T)^-1`` with ``sigma^2``
+the variance of ``y - x_hat``.
+
+The filters are simulated exactly for a piecewise-linear signal between samples (FOH,
+``intersample="foh"``) or a held one (``"zoh"``): one matrix exponential per iteration and a
+state recursion over all signals at once.  The first iterate starts from the ``awls`` estimate
+with its default bandwidth (through the core, :func:`morbench.fit.mft_fit`); the CONTSID
+toolbox starts from an SVF-IV estimate instead.
+
+References
+----------
+P. C. Young and A. J. Jakeman, "Refined instrumental variable methods of recursive time-series
+analysis, Part III. Extensions", Int. J. Control 31(4), 741-764, 1980.
+H. Garnier and P. C. Young, "Time-domain approaches to continuous-time model identification of
+dynamical systems from sampled data", Proc. American Control Conference, 2004, 667-672.
+P. C. Young, "The refined instrumental variable method: unified estimation of discrete and
+continuous-time transfer function models", J. Europeen des Systemes Automatises 42, 149-179, 2008.
+S. Pan, R. A. Gonzalez, J. S. Welsh and C. R. Rojas, "Consistency analysis of the simplified
+refined instrumental variable method for continuous-time systems", Automatica 113, 2020.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import control as ct
+import numpy as np
+import scipy.linalg as sla
+from scipy import signal
+
+from morbench.errors import MorbenchError, MorbenchWarning
+from morbench.fit import mft_fit
+from morbench.identifiers import IdentificationResult, IdentifierBase, param_names
+from morbench.plugins import Option
+
+
+def _companion(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``1 / A(s)``, ``a = [a_0..a_{n-1}]``: states ``[w^(n-1), ..., w]``, ``w = u / A``."""
+    n = a.size
+    Ac = np.zeros((n, n))
+    Ac[0, :] = -a[::-1]
+    Ac[1:, :-1] = np.eye(n - 1)
+    B = np.zeros((n, 1))
+    B[0, 0] = 1.0
+    return Ac, B
+
+
+def _markov(Phi: np.ndarray, G: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Numerators (n, n + 1) and denominator, in ``z^-1``, of the sequences ``Phi^k G``
+    (k = 0, 1, ...) per state: ``lfilter(num[i], den, delta)`` is ``(Phi^k G)_i``.
+
+    ``adj(qI - Phi) = sum_k q^(n-1-k) N_k`` with ``N_0 = I``, ``N_k = Phi N_{k-1} + c_k I``
+    (Leverrier; ``c`` the characteristic polynomial) gives the numerators in one pass."""
+    n = Phi.shape[0]
+    c = np.poly(Phi)
+    num = np.zeros((n, n + 1))
+    Nk = np.eye(n)
+    for k in range(n):
+        num[:, k] = Nk @ G
+        Nk = Phi @ Nk + c[k + 1] * np.eye(n)
+    return num, c
+
+
+def _filter(a: np.ndarray, h: float, X: np.ndarray, hold: str) -> np.ndarray:
+    """``[s^(n) / A, s^(n-1) / A, ..., 1 / A]`` applied to the columns of ``X`` (N, k), from
+    rest, exact for a FOH (or ZOH) signal.  Returns (n + 1, N, k): derivative order n..0.
+
+    The sampled recursion ``z_{k+1} = Phi z_k + G0 x_k + G1 (x_{k+1} - x_k)``, ``z_0 = 0``, is
+    run by ``scipy.signal.lfilter`` (its transfer function per state), the ``G1 x_0`` a
+    transfer function would put at ``k = 0`` taken out again."""
+    Ac, B = _companion(a)
+    n = a.size
+    M = np.zeros((n + 2, n + 2))
+    M[:n, :n], M[:n, n:n + 1] = Ac, B
+    M[n, n + 1] = 1.0 / h
+    E = sla.expm(M * h)
+    Phi, G0, G1 = E[:n, :n], E[:n, n], E[:n, n + 1]
+    if hold != "foh":
+        G1 = np.zeros(n)
+    n0, den = _markov(Phi, G0 - G1)
+    n1, _ = _markov(Phi, G1)
+    N = X.shape[0]
+    delta = np.zeros(N)
+    delta[0] = 1.0
+    Z = np.empty((n, N, X.shape[1]))
+    Xd = np.vstack([np.zeros((1, X.shape[1])), X[:-1]])  # x_{k-1}: z_k sums up to x_{k-1}
+    for i in range(n):
+        # z_k = sum_j (Phi^j (G0 - G1))_i x_{k-1-j} + sum_j (Phi^j G1)_i x_{k-j} - (Phi^k G1)_i x_0
+        Z[i] = signal.lfilter(n0[i], den, Xd, axis=0) + signal.lfilter(n1[i], den, X, axis=0) \
+            - np.outer(signal.lfilter(n1[i], den, delta), X[0])
+    top = X - np.einsum("i,ijk->jk", a[::-1], Z)  # w^(n) = x - sum a_i w^(i)
+    return np.concatenate([top[None], Z], axis=0)
+
+
+def _impulses(a: np.ndarray, h: float, N: int) -> np.ndarray:
+    """(N, n) impulse responses of ``s^k / A(s)``, k = n-1..0: the filter's free responses."""
+    Ac, B = _companion(a)
+    num, den = _markov(sla.expm(Ac * h), B[:, 0])
+    delta = np.zeros(N)
+    delta[0] = 1.0
+    return np.column_stack([signal.lfilter(num[i], den, delta) for i in range(a.size)])
+
+
+def _simulate(a: np.ndarray, b: np.ndarray, h: float, u: np.ndarray, hold: str) -> np.ndarray:
+    """``B(s) / A(s) u`` from rest (``b = [b_0..b_m]``, ``m <= n``)."""
+    F = _filter(a, h, u[:, None], hold)[:, :, 0]  # rows: s^n/A u ... 1/A u
+    n = a.size
+    return sum(b[i] * F[n - i] for i in range(b.size))
+
+
+class SRIVC(IdentifierBase):
+    name = "srivc"
+    description = "Young's simplified refined instrumental variable method (CONTSID, tfest IV)"
+    option_spec = {
+        "x0": Option("str", choices=("estimate", "zero"),
+                     help="estimate the initial-condition terms (default) or assume rest"),
+        "max_iter": Option("int", lo=1, hi=1000, help="iteration limit (default 30)"),
+        "tol": Option("float", lo=0.0, lo_strict=True, help="relative step to stop (1e-8)"),
+    }
+
+    def identify(self, t: np.ndarray, u: np.ndarray, y: np.ndarray, order: int, *,
+                 num_degree: int | None = None, intersample: str = "foh", x0: str = "estimate",
+                 max_iter: int = 30, tol: float = 1e-8, **options: Any) -> IdentificationResult:
+        import warnings
+
+        n = int(order)
+        nb = n - 1 if num_degree is None else int(num_degree)
+        if intersample not in ("foh", "zoh"):
+            raise MorbenchError(f"intersample must be 'foh' or 'zoh', got {intersample!r}")
+        start = mft_fit(t, u, y, n, "awls", num_degree=nb, stable=True)
+        t = np.asarray(t, dtype=float)
+        u = np.asarray(u, dtype=float).reshape(-1)
+        y = np.asarray(y, dtype=float).reshape(-1)
+        h = float(t[1] - t[0])
+        N = t.size
+        theta = np.asarray(start.params, dtype=float)
+        a, b = theta[:n], theta[n:]
+        converged, it, history = False, 0, []
+        for step_no in range(1, max_iter + 1):
+            it = step_no
+            xh = _simulate(a, b, h, u, intersample)
+            F = _filter(a, h, np.column_stack([y, u, xh]), intersample)  # (n+1, N, 3)
+            yf, uf, xf = F[:, :, 0], F[:, :, 1], F[:, :, 2]
+            # derivative order i sits at row n - i
+            cols_phi = [-yf[n - i] for i in range(n)] + [uf[n - i] for i in range(nb + 1)]
+            cols_zeta = [-xf[n - i] for i in range(n)] + [uf[n - i] for i in range(nb + 1)]
+            if x0 == "estimate":
+                G = _impulses(a, h, N)
+                cols_phi += list(G.T)
+                cols_zeta += list(G.T)
+            Phi_, Zeta = np.column_stack(cols_phi), np.column_stack(cols_zeta)
+            s = np.linalg.norm(Zeta, axis=0)
+            s[s == 0] = 1.0
+            lhs = (Zeta / s).T @ (Phi_ / s)
+            try:
+                x = np.linalg.solve(lhs, (Zeta / s).T @ yf[0]) / s
+            except np.linalg.LinAlgError:
+                raise MorbenchError("the instrumental-variable equations are singular; the "
+                                    "input does not excite this order") from None
+            new = x[: n + nb + 1]
+            step = float(np.linalg.norm(new - theta) / max(1.0, np.linalg.norm(new)))
+            history.append(new.tolist())
+            a_new = new[:n]
+            if not np.all(np.real(np.roots(np.r_[1.0, a_new[::-1]])) < 0):
+                # the next prefilter would be unstable: keep the last stable estimate
+                warnings.warn("srivc: an iterate was unstable; stopped at the last stable one",
+                              MorbenchWarning, stacklevel=2)
+                break
+            theta, a, b = new, a_new, new[n:]
+            if step <= tol:
+                converged = True
+                break
+        xh = _simulate(a, b, h, u, intersample)
+        e = y - xh
+        k = theta.size + (n if x0 == "estimate" else 0)
+        sigma2 = float(e @ e) / max(1, N - k)
+        F = _filter(a, h, np.column_stack([u, xh]), intersample)
+        uf, xf = F[:, :, 0], F[:, :, 1]
+        cols = [-xf[n - i] for i in range(n)] + [uf[n - i] for i in range(nb + 1)]
+        if x0 == "estimate":
+            cols += list(_impulses(a, h, N).T)
+        Z = np.column_stack(cols)
+        cov = None
+        try:
+            cov = sigma2 * np.linalg.inv(Z.T @ Z)[: theta.size, : theta.size]
+        except np.linalg.LinAlgError:
+            pass
+        if not converged:
+            warnings.warn(f"srivc did not converge in {it} iterations", MorbenchWarning,
+                          stacklevel=2)
+        model = ct.tf(b[::-1], np.r_[1.0, a[::-1]])
+        return IdentificationResult(
+            model=model, params=theta.copy(), param_names=param_names(n, nb), covariance=cov,
+            converged=converged, iterations=it,
+            info=dict(sigma2=sigma2, x0=x0, intersample=intersample, history=history,
+                      start="awls (default bandwidth, stable)",
+                      rmse=math.sqrt(float(e @ e) / N)),
+        )
