@@ -26,6 +26,8 @@ class OutputError(IdentifierBase):
     name = "oe"
     description = "output-error maximum likelihood, free initial state (the PEM reference)"
     option_spec = {
+        "intersample": Option("str", choices=("zoh", "foh"),
+                              help="the input between samples: held (zoh) or linear (foh)"),
         "max_nfev": Option("int", lo=1, hi=100000, help="iteration (function evaluation) limit"),
     }
 

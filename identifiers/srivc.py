@@ -131,6 +131,8 @@ class SRIVC(IdentifierBase):
     name = "srivc"
     description = "Young's simplified refined instrumental variable method (CONTSID, tfest IV)"
     option_spec = {
+        "intersample": Option("str", choices=("zoh", "foh"),
+                              help="the input between samples: held (zoh) or linear (foh)"),
         "x0": Option("str", choices=("estimate", "zero"),
                      help="estimate the initial-condition terms (default) or assume rest"),
         "max_iter": Option("int", lo=1, hi=1000, help="iteration limit (default 30)"),

@@ -469,6 +469,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .identification.fitcli import register as register_fit
 
     register_fit(sub)
+    from .identification.cli import register as register_identify
+
+    register_identify(sub)
 
     w = sub.add_parser("sweep", help="Monte Carlo sweep: noise level x seed x reducer")
     w.add_argument("--study", default=None, help="a built-in study: shen-ch2 (Tables 2.3-2.5)")

@@ -365,4 +365,9 @@ def write_results(
     written.append(p)
     if readme is not None:
         update_readme(Path(readme), head_md)
+    if case_names is None and reducers is None:  # the identification bench (results/ident_*)
+        from .identification.results import write_ident_results
+
+        written += write_ident_results(out, figures=figures, workers=workers, dask=dask,
+                                       quiet=quiet)
     return written

@@ -3,7 +3,7 @@
 :func:`run_case` is the entry point (``morbench identify`` and ``morbench results`` call it).
 Every noisy record goes through every identifier (as in Shen §2.4), so the identifiers are
 compared on the same data.  Run ``r`` of level ``l`` draws from
-``numpy.random.default_rng(SeedSequence(case.seed, spawn_key=(l, r)))`` — X0 first, then the
+``default_rng(SeedSequence(case.seed, spawn_key=(level_key(l), r)))`` — X0 first, then the
 noise — so a table does not depend on how the runs are split among workers (``--workers``,
 ``--dask``: byte-identical but for the timing columns).  A failing identifier becomes a failed
 run with its reason; it never stops the grid.
@@ -15,7 +15,7 @@ import math
 import time
 import warnings
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -83,6 +83,12 @@ def _ser_db(ref: np.ndarray, model: Any, t: np.ndarray, u: np.ndarray) -> float:
         return float("nan")
 
 
+def level_key(level: float) -> int:
+    """The seed key of a noise level: the same level draws the same records whatever else is
+    run with it."""
+    return int(round(level * 10000))
+
+
 def _run_chunk(spec: RunSpec) -> dict[str, dict[str, Any]]:
     with single_threaded_blas(), warnings.catch_warnings():
         warnings.simplefilter("ignore")  # per-run warnings are counted, not printed
@@ -103,6 +109,7 @@ def _run_chunk_st(spec: RunSpec) -> dict[str, dict[str, Any]]:
     # the identifiers' inter-sample assumption: a smooth (exactly simulated) input is closest
     # to first-order hold
     intersample = "zoh" if case.simulation == "zoh" else "foh"
+    key = level_key(case.noise.labels[spec.level])
     k = spec.stop - spec.start
     npar = case.theta.size
     opts = {name: dict(o) for name, o in spec.options}
@@ -118,15 +125,15 @@ def _run_chunk_st(spec: RunSpec) -> dict[str, dict[str, Any]]:
             out[name]["failures"] = [str(e)] * k
     for r in range(spec.start, spec.stop):
         i = r - spec.start
-        rng = np.random.default_rng(np.random.SeedSequence(case.seed, spawn_key=(spec.level, r)))
+        rng = np.random.default_rng(np.random.SeedSequence(case.seed, spawn_key=(key, r)))
         _, y = exp.record(spec.level, rng)
         yy = y[:, 0] if case.n_outputs == 1 else y
         for name, ident in idents.items():
             o = out[name]
             t0 = time.perf_counter()
             try:
-                res = ident.identify(t, uu, yy, case.order, num_degree=case.num_degree,
-                                     intersample=intersample, **opts[name])
+                kw = {"intersample": intersample} | opts[name]  # an option overrides it
+                res = ident.identify(t, uu, yy, case.order, num_degree=case.num_degree, **kw)
                 th = np.asarray(res.params, dtype=float)
                 if th.shape != (npar,):
                     raise MorbenchError(f"returned {th.size} parameters, the case has {npar}")
@@ -143,6 +150,34 @@ def _run_chunk_st(spec: RunSpec) -> dict[str, dict[str, Any]]:
             o["iters"][i] = res.iterations
             o["ser"][i] = _ser_db(yref, res.model, t, u)
     return out
+
+
+def _with_levels(c: IdentCase, levels: Sequence[float] | None) -> tuple[IdentCase, list[int]]:
+    """The case with the requested noise levels (the case's own by default); a level the case
+    does not list is added (same law, that level for every output)."""
+    if levels is None:
+        return c, list(range(len(c.noise.labels)))
+    what = "NSR" if c.noise.measure == "nsr" else "sigma"
+    hi = 1000.0 if what == "NSR" else float("inf")
+    vals = []
+    for lv in levels:
+        try:
+            v = float(lv)
+        except (TypeError, ValueError):
+            raise MorbenchError(f"--nsr: a noise level must be a number, got {lv!r}") from None
+        if not (math.isfinite(v) and 0 <= v <= hi):
+            raise MorbenchError(f"--nsr: noise level {lv} is out of range; {what} levels are "
+                                + ("percentages in [0, 1000]" if what == "NSR"
+                                   else "non-negative standard deviations"))
+        vals.append(v)
+    if len(set(vals)) != len(vals):
+        raise MorbenchError("--nsr: a noise level is listed twice")
+    rows = []
+    for v in vals:
+        hit = [i for i, x in enumerate(c.noise.labels) if abs(x - v) <= 1e-9 * max(1.0, v)]
+        rows.append(c.noise.levels[hit[0]] if hit else np.full(c.n_outputs, v))
+    noise = replace(c.noise, levels=np.array(rows))
+    return replace(c, noise=noise), list(range(len(vals)))
 
 
 def _check_request(case: IdentCase, identifiers: Sequence[str], levels: Sequence[int],
@@ -168,7 +203,7 @@ def _check_request(case: IdentCase, identifiers: Sequence[str], levels: Sequence
         raise MorbenchError(f"--runs must be an integer >= 2 (mean and variance need two "
                             f"runs), got {runs!r}")
     if not levels:
-        raise MorbenchError("no noise level chosen")
+        raise MorbenchError("--nsr: no noise level chosen")
 
 
 def run_case(
@@ -179,6 +214,8 @@ def run_case(
     runs: int | None = None,
     settings: str = "source",
     options: dict[str, dict[str, Any]] | None = None,
+    order: int | None = None,
+    num_degree: int | None = None,
     workers: int | None = 1,
     dask: str | None = None,
     quiet: bool = True,
@@ -189,11 +226,14 @@ def run_case(
     ----------
     case : name or :class:`~morbench.identification.cases.IdentCase`
     identifiers : registered identifier names (default: every registered one)
-    levels : noise levels to run, as listed in the case (NSR % or sigma; default: all)
+    levels : noise levels to run (NSR % or sigma, as the case measures them; default: the
+        case's; a level the case does not list is added)
     runs : Monte Carlo runs per level (default: the case's)
     settings : ``"source"`` (the case's ``[identifiers.NAME]`` settings, e.g. the thesis'
         Fb = 0.4 Hz) or ``"default"`` (each identifier's own defaults)
     options : extra options per identifier, ``{name: {option: value}}``
+    order, num_degree : the model structure asked for; refused unless it is the case's (the
+        bias, variance and bound are of the case's true parameters)
     workers, dask : executors (:func:`morbench.executors.map_ordered`)
 
     Returns
@@ -206,19 +246,13 @@ def run_case(
     names = list(identifiers) if identifiers is not None else sorted(available_identifiers())
     if settings not in ("source", "default"):
         raise MorbenchError(f"settings must be 'source' or 'default', got {settings!r}")
-    all_levels = c.noise.labels
-    if levels is None:
-        idx = list(range(len(all_levels)))
-    else:
-        idx = []
-        for lv in levels:
-            hit = [i for i, v in enumerate(all_levels) if abs(v - float(lv)) <= 1e-9 * max(1, v)]
-            if not hit:
-                raise MorbenchError(
-                    f"noise level {lv} is not one of case '{c.name}': "
-                    f"{', '.join(f'{v:g}' for v in all_levels)} "
-                    f"({'NSR %' if c.noise.measure == 'nsr' else 'sigma'})")
-            idx.append(hit[0])
+    for what, asked, has in (("order", order, c.order), ("num_degree", num_degree,
+                                                          c.num_degree)):
+        if asked is not None and asked != has:
+            raise MorbenchError(f"case '{c.name}' has a true model of {what} {has}; "
+                                f"{what} {asked} does not match it (the Monte Carlo scores the "
+                                "true parameters); drop the option or choose another case")
+    c, idx = _with_levels(c, levels)
     n_runs = c.runs if runs is None else runs
     _check_request(c, names, idx, n_runs)
     checked = {}

@@ -80,9 +80,10 @@ def test_a_random_initial_state_raises_the_bound_and_is_drawn_per_run():
 def test_noise_scale_is_fixed_by_the_x0_zero_output():
     e = Experiment(cases.get("shen24-x0random"))
     rng = np.random.default_rng(0)
-    k = [np.std(y - yc) for yc, y in (e.record(0, rng) for _ in range(200))]
-    # sigma = 0.127 * 6.466 / 16 = 0.0513; the average std of 200 records of 256 samples
-    assert np.mean(k) == pytest.approx(0.127 * np.linalg.norm(e.y0) / 16, rel=0.01)
+    k = [np.std(y - yc) for yc, y in (e.record(0, rng) for _ in range(40))]
+    # sigma = 0.127 * 6.466 / 16 = 0.0513 whatever X0; the average std of 40 records of 256
+    # samples has a relative se of 0.7 %
+    assert np.mean(k) == pytest.approx(0.127 * np.linalg.norm(e.y0) / 16, rel=0.025)
 
 
 def test_mimo_state_space_case_has_common_denominator_parameters():

@@ -1,0 +1,47 @@
+"""Markdown tables of an identification Monte Carlo (:func:`~.runner.run_case`).
+
+Two views of one table: the *reproduction* (our mean and variance, with Monte Carlo standard
+errors, beside the printed ones, and how many standard errors apart they are) and the
+*efficiency* (bias, variance, MSE over the Cramer-Rao bound with its standard error, coverage
+of the method's own 95 % intervals, SER of the identified model, failures, time per fit).
+"""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from ..report import markdown_table
+
+__all__ = ["FORMATS", "efficiency_table", "reproduction_table", "to_markdown"]
+
+
+def reproduction_table(df: pd.DataFrame) -> pd.DataFrame:
+    """Rows with a printed counterpart: ours (mean, se, var, se) beside the printed values;
+    ``z_mean = (ours - printed) / se`` and ``var_ratio = ours / printed``."""
+    d = df[df["printed_table"].astype(str) != ""].copy()
+    d["z_mean"] = (d["mean"] - d["printed_mean"]) / d["mean_se"]
+    d["var_ratio"] = d["var"] / d["printed_var"]
+    d["z_var"] = (d["var"] - d["printed_var"]) / d["var_se"]
+    return d[["identifier", "printed_table", "level", "param", "true", "mean", "mean_se",
+              "printed_mean", "z_mean", "var", "var_se", "printed_var", "var_ratio", "z_var",
+              "runs"]]
+
+
+def efficiency_table(df: pd.DataFrame) -> pd.DataFrame:
+    """Every identifier, level and parameter: bias, variance, MSE/CRLB and the rest."""
+    return df[["identifier", "settings", "level", "param", "bias", "var", "crlb",
+               "mse_over_crlb", "mse_over_crlb_se", "coverage95", "ser_db_median", "runs",
+               "failed", "converged", "ms_per_fit"]]
+
+
+FORMATS = {
+    "mean": ".4f", "mean_se": ".4f", "printed_mean": ".4f", "z_mean": ".1f", "var": ".4g",
+    "var_se": ".2g", "printed_var": ".4g", "var_ratio": ".2f", "z_var": ".1f", "bias": ".4f",
+    "crlb": ".4g", "mse_over_crlb": ".3f", "mse_over_crlb_se": ".3f", "coverage95": ".3f",
+    "ser_db_median": ".2f", "converged": ".3f", "ms_per_fit": ".1f", "true": "g", "level": "g",
+}
+
+
+def to_markdown(df: pd.DataFrame) -> str:
+    """``df`` as Markdown with this module's number formats."""
+    return markdown_table(df, FORMATS)
