@@ -101,7 +101,7 @@ def mft_fit(
     stable: bool = False,
     num_degree: int | None = None,
     exact_weights: bool = True,
-    bandwidth: str = "covariance",
+    bandwidth: str = "energy",
     **options: Any,
 ) -> IdentificationResult:
     """LS/WLS/AWLS-MFT (Shen 1993, ch. 2) with the record-length convention of this module.
@@ -116,11 +116,14 @@ def mft_fit(
     exact_weights : bool
         Lemma 4's exact real/imaginary weights (eq. 2.104-2.105; default); ``False`` for the
         thesis' approximate ``W_R = W_I`` (eq. 2.46), to reproduce its tables.
-    bandwidth : {"covariance", "energy"}
-        With no fb/wb/M: ``"covariance"`` (default) picks M minimizing the estimator's own
-        predicted parameter variance (:func:`_covariance_index`); ``"energy"`` the band below
-        which 99.5 % of the output's coherent power lies.  ``info["bandwidth_rule"]`` says which
-        applied and why.
+    bandwidth : {"energy", "covariance"}
+        With no fb/wb/M: ``"energy"`` (default) the band below which 99.5 % of the output's
+        coherent power lies, at least 4 (n + m + 1) lines; ``"covariance"`` the M minimizing the
+        estimator's own predicted relative parameter variance over a scan
+        (:func:`_covariance_index`; ``info["bandwidth_scan"]`` lists it).  On Shen §2.4 the
+        predicted AWLS variance is flat within Monte Carlo noise from M = 6 to 120 (it is the
+        CRLB), so the scan cannot rank the band and the energy rule stays the default; see
+        docs/identification.md.  ``info["bandwidth_rule"]`` says which rule applied.
     **options
         Any other keyword of :func:`morbench.mft.estimate.mft_estimate`.
     """
@@ -147,7 +150,7 @@ def mft_fit(
             wb = None
     if wb is None and M is None:
         M, rule = _energy_index(tt, u, y, order, num_degree, options)
-        if bandwidth == "covariance" and M is not None:
+        if bandwidth == "covariance" and M is not None and method != "ls":
             M, rule, scan = _covariance_index(tt, u, y, order, M, kw)
     res = mft_estimate(t, u, y, order, M=M, wb=wb, **kw)
     res = replace(res, bandwidth_rule=rule)
@@ -164,9 +167,14 @@ def _result(res: MFTResult, order: int, scan: list) -> IdentificationResult:
                 num=res.num.tolist(), den=res.den.tolist())
     if scan:
         info["bandwidth_scan"] = scan
+    cov = None
+    if res.covariance is not None:  # MFTResult order [den[1:], num] (descending) -> ascending
+        n = res.den.size - 1
+        perm = np.r_[np.arange(n)[::-1], n + np.arange(nb + 1)[::-1]]
+        cov = res.covariance[np.ix_(perm, perm)]
     return IdentificationResult(
         model=res.to_tf(), params=theta, param_names=param_names(order, nb),
-        covariance=None, converged=res.converged, iterations=res.iterations, info=info,
+        covariance=cov, converged=res.converged, iterations=res.iterations, info=info,
     )
 
 
@@ -205,5 +213,30 @@ def _energy_index(
 
 def _covariance_index(t: np.ndarray, u: Any, y: Any, order: int, M_energy: int,
                       kw: dict[str, Any]) -> tuple[int, str, list]:
-    """Placeholder until the predicted-covariance rule lands: the energy index."""
-    return M_energy, "99.5 % coherent output-energy bandwidth", []
+    """M minimizing the estimator's own predicted relative variance ``sum_i var_i / theta_i^2``
+    over a geometric scan from ``4 (n + m + 1)`` lines to the Nyquist limit, the energy index
+    included.  Returns the index, the rule's text and the scan ``[(M, predicted), ...]``."""
+    nb = order - 1 if kw.get("num_degree") is None else int(kw["num_degree"])
+    lo = 4 * (order + nb + 1)
+    h = float(t[1] - t[0])
+    grid = modulation_grid(t.size, h, w0=kw.get("w0"), quadrature=kw.get("quadrature",
+                                                                         "gregory"))
+    hi = (grid.L - 1) // 2 - int(kw.get("mod_order") or order)
+    cands = sorted({int(v) for v in np.geomspace(max(1, min(lo, hi)), max(hi, 1), 6)}
+                   | {M_energy})
+    scan = []
+    for M in cands:
+        try:
+            r = mft_estimate(t, u, y, order, M=M, **kw)
+        except MorbenchError:
+            continue
+        if r.covariance is None:
+            continue
+        th = r.theta
+        rel = float(np.sum(np.diag(r.covariance) / np.maximum(th**2, 1e-300)))
+        if math.isfinite(rel):
+            scan.append([M, rel])
+    if not scan:
+        return M_energy, "99.5 % coherent output-energy bandwidth", []
+    best = min(scan, key=lambda mr: mr[1])[0]
+    return best, f"least predicted relative variance over M = {[m for m, _ in scan]}", scan

@@ -17,7 +17,7 @@ MFT_OPTIONS: dict[str, Option] = {
     "exact_weights": Option("bool", help="Lemma 4's exact weights (default true; false: the "
                                          "thesis' W_R = W_I of eq. 2.46)"),
     "bandwidth": Option("str", choices=("covariance", "energy"),
-                        help="default-M rule when no fb/wb/M is given"),
+                        help="default-M rule without fb/wb/M: energy, or a covariance scan"),
     "mod_order": Option("int", lo=1, hi=50, nullable=True, help="modulating order p >= n"),
     "w0": Option("float", lo=0.0, lo_strict=True, nullable=True,
                  help="resolving frequency (rad/s); default 2 pi / T"),

@@ -90,6 +90,10 @@ class MFTResult:
     mod_order: int = 0
     stability_constraint: bool = False
     bandwidth_rule: str = ""
+    #: predicted ``cov(theta)`` (theta = concatenate([den[1:], num])): ``(J / dof) (A^T A)^-1``
+    #: of the final weighted regression ``A`` (whitened by the last weights), unscaled; None
+    #: for LS (unweighted: the equation errors are correlated) and when dof <= 0.
+    covariance: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def theta(self) -> np.ndarray:
@@ -482,6 +486,15 @@ def mft_estimate(
 
     den, num = prob.unscale(x)
     dof = 2 * (M + 1) - npar
+    cov = None
+    if method != "ls" and dof > 0:
+        A, _ = _whitened(prob, W)
+        try:
+            cx = (J / dof) * np.linalg.inv(A.T @ A)
+            sc = np.concatenate([ws ** np.arange(1, n + 1), ws ** (n + np.arange(nb + 1) - nb)])
+            cov = cx * np.outer(sc, sc)
+        except np.linalg.LinAlgError:
+            cov = None
     if method == "ls":
         cost = J * ws ** (2 * n)
         pval = float("nan")
@@ -502,4 +515,5 @@ def mft_estimate(
         converged=converged,
         mod_order=p,
         stability_constraint=bool(stable),
+        covariance=cov,
     )
