@@ -4,8 +4,8 @@ Minimizes ``sum_k (y_k - yhat_k)^2`` over the transfer function and the initial 
 white Gaussian output noise this is the maximum-likelihood estimate, efficient (its covariance
 reaches the Cramer-Rao bound as the record grows) — the prediction-error method (PEM) of the
 comparison in Shen 1993 §2.4, and the reference every other identifier is measured against.
-Started from the ``awls`` estimate with its default bandwidth (computed through the core,
-:func:`morbench.fit.mft_fit`), iterated by the suite's output-error engine
+Started from a stable ``awls`` estimate (through the core, :func:`morbench.fit.start_model`),
+iterated by the suite's output-error engine
 (:func:`morbench.diagnosis.oefit.fit` via :mod:`morbench.identification.outputerror`).
 Covariance: Gauss-Newton, the initial state projected out.
 """
@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from morbench.fit import mft_fit
+from morbench.fit import start_model
 from morbench.identification.outputerror import output_error_fit
 from morbench.identifiers import IdentificationResult, IdentifierBase
 from morbench.plugins import Option
@@ -35,8 +35,8 @@ class OutputError(IdentifierBase):
                  num_degree: int | None = None, intersample: str = "zoh",
                  max_nfev: int = 200, **options: Any) -> IdentificationResult:
         nb = order - 1 if num_degree is None else int(num_degree)
-        start = mft_fit(t, u, y, order, "awls", num_degree=nb, stable=True)
+        start = start_model(t, u, y, order, nb)
         res = output_error_fit(t, u, y, order, nb, start.model, intersample=intersample,
                                max_nfev=max_nfev)
-        res.info["start"] = "awls (default bandwidth, stable)"
+        res.info["start"] = "awls (M = max(4 (n + m + 1), N / 16), stable)"
         return res

@@ -21,8 +21,8 @@ the variance of ``y - x_hat``.
 
 The filters are simulated exactly for a piecewise-linear signal between samples (FOH,
 ``intersample="foh"``) or a held one (``"zoh"``): one matrix exponential per iteration and a
-state recursion over all signals at once.  The first iterate starts from the ``awls`` estimate
-with its default bandwidth (through the core, :func:`morbench.fit.mft_fit`); the CONTSID
+state recursion over all signals at once.  The first iterate starts from a stable ``awls``
+estimate (through the core, :func:`morbench.fit.start_model`); the CONTSID
 toolbox starts from an SVF-IV estimate instead.
 
 References
@@ -48,7 +48,7 @@ import scipy.linalg as sla
 from scipy import signal
 
 from morbench.errors import MorbenchError, MorbenchWarning
-from morbench.fit import mft_fit
+from morbench.fit import start_model
 from morbench.identifiers import IdentificationResult, IdentifierBase, param_names
 from morbench.plugins import Option
 
@@ -148,7 +148,7 @@ class SRIVC(IdentifierBase):
         nb = n - 1 if num_degree is None else int(num_degree)
         if intersample not in ("foh", "zoh"):
             raise MorbenchError(f"intersample must be 'foh' or 'zoh', got {intersample!r}")
-        start = mft_fit(t, u, y, n, "awls", num_degree=nb, stable=True)
+        start = start_model(t, u, y, n, nb)
         t = np.asarray(t, dtype=float)
         u = np.asarray(u, dtype=float).reshape(-1)
         y = np.asarray(y, dtype=float).reshape(-1)
@@ -214,6 +214,6 @@ class SRIVC(IdentifierBase):
             model=model, params=theta.copy(), param_names=param_names(n, nb), covariance=cov,
             converged=converged, iterations=it,
             info=dict(sigma2=sigma2, x0=x0, intersample=intersample, history=history,
-                      start="awls (default bandwidth, stable)",
+                      start="awls (M = max(4 (n + m + 1), N / 16), stable)",
                       rmse=math.sqrt(float(e @ e) / N)),
         )

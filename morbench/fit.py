@@ -29,7 +29,7 @@ from .mft.modulation import modulation_grid
 from .signals import energy_bandwidth
 from .threads import single_threaded_blas
 
-__all__ = ["ENERGY_FRACTION", "fit", "mft_fit", "thesis_index"]
+__all__ = ["ENERGY_FRACTION", "fit", "mft_fit", "start_model", "thesis_index"]
 
 #: Share of the output's coherent power the energy band holds.  Measured on the demos with
 #: known systems and on a 2nd-order system under white output noise: 0.99 stops below
@@ -155,6 +155,16 @@ def mft_fit(
     res = mft_estimate(t, u, y, order, M=M, wb=wb, **kw)
     res = replace(res, bandwidth_rule=rule)
     return _result(res, order, scan)
+
+
+def start_model(t: Any, u: Any, y: Any, order: int, num_degree: int) -> IdentificationResult:
+    """A cheap, stable starting estimate for the iterative identifiers (oe, srivc): AWLS with
+    Algorithm 3 on ``M = max(4 (n + m + 1), N / 16)`` lines (up to an eighth of the Nyquist
+    frequency; no spectral estimate of the bandwidth, which costs more than the fit)."""
+    tt = np.asarray(t, dtype=float)
+    kmax = (tt.size - 2) // 2 - order
+    M = max(0, min(max(4 * (order + num_degree + 1), tt.size // 16), kmax))
+    return mft_fit(t, u, y, order, "awls", M=M, num_degree=num_degree, stable=True)
 
 
 def _result(res: MFTResult, order: int, scan: list) -> IdentificationResult:

@@ -2,9 +2,9 @@
 ``morbench results``, i.e. ``make results``).
 
 Per case: every identifier with the case's source settings (the thesis' Fb = 0.4 Hz and
-approximate weights for ls/wls/awls: the reproduction of the printed tables), the MFT
-identifiers with the public defaults (no bandwidth given), and ``awls`` with Fb = 0.4 Hz and the
-default (exact) weights.  ``RUNS`` runs per level (the cases' 200).
+approximate weights for ls/wls/awls, ZOH for oe: the reproduction of the printed tables),
+``awls`` and ``oe`` with the public defaults (no bandwidth given, exact weights; FOH), and
+``awls`` with Fb = 0.4 Hz and the default (exact) weights; the cases' runs (200) per level.
 """
 
 from __future__ import annotations
@@ -31,8 +31,9 @@ def identification_grid(case: str, *, runs: int | None = None, workers: int | No
                         dask: str | None = None, quiet: bool = True) -> pd.DataFrame:
     """The three runs of the module docstring, concatenated."""
     have = [n for n in BUILTIN if n in available_identifiers()]
-    # the identifiers whose defaults differ from the cases' source settings
-    mft = [n for n in ("ls", "wls", "awls", "oe") if n in have]
+    # the identifiers whose defaults differ from the cases' source settings and matter (ls and
+    # wls with the wide default band are worse than with Fb = 0.4 Hz; run them by hand)
+    mft = [n for n in ("awls", "oe") if n in have]
     kw = dict(runs=runs, workers=workers, dask=dask, quiet=quiet)
     parts = [run_case(case, have, settings="source", **kw)]
     if mft:
