@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from morbench.fit import start_model
+from morbench.identification.mftspec import INTERSAMPLE
 from morbench.identification.outputerror import output_error_fit
 from morbench.identifiers import IdentificationResult, IdentifierBase
 from morbench.plugins import Option
@@ -26,8 +27,7 @@ class OutputError(IdentifierBase):
     name = "oe"
     description = "output-error maximum likelihood, free initial state (the PEM reference)"
     option_spec = {
-        "intersample": Option("str", choices=("zoh", "foh"),
-                              help="the input between samples: held (zoh) or linear (foh)"),
+        "intersample": INTERSAMPLE,
         "max_nfev": Option("int", lo=1, hi=100000, help="iteration (function evaluation) limit"),
     }
 

@@ -49,6 +49,7 @@ from scipy import signal
 
 from morbench.errors import MorbenchError, MorbenchWarning
 from morbench.fit import start_model
+from morbench.identification.mftspec import INTERSAMPLE
 from morbench.identifiers import IdentificationResult, IdentifierBase, param_names
 from morbench.plugins import Option
 
@@ -131,8 +132,7 @@ class SRIVC(IdentifierBase):
     name = "srivc"
     description = "Young's simplified refined instrumental variable method (CONTSID, tfest IV)"
     option_spec = {
-        "intersample": Option("str", choices=("zoh", "foh"),
-                              help="the input between samples: held (zoh) or linear (foh)"),
+        "intersample": INTERSAMPLE,
         "x0": Option("str", choices=("estimate", "zero"),
                      help="estimate the initial-condition terms (default) or assume rest"),
         "max_iter": Option("int", lo=1, hi=1000, help="iteration limit (default 30)"),

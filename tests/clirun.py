@@ -18,3 +18,31 @@ def refused(capsys, *argv, fragment=""):
     assert "Traceback" not in err
     assert fragment in err, err
     return err
+
+
+def install_fixture(package_dir, target):
+    """pip-install a fixture package (a third-party plugin) into ``target``; return the
+    environment that finds it (PYTHONPATH), or fail the test with pip's message."""
+    import os
+    import subprocess
+    import sys
+
+    import pytest
+
+    proc = subprocess.run(
+        [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation",
+         "--target", str(target), str(package_dir)],
+        capture_output=True, text=True, check=False,
+    )
+    if proc.returncode != 0:
+        pytest.fail(f"could not install the fixture package: {proc.stderr[-2000:]}")
+    return dict(os.environ, PYTHONPATH=str(target) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+
+
+def morbench_subprocess(env, *args):
+    """``python -m morbench.cli ARGS`` in a fresh process with ``env`` (a CompletedProcess)."""
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "morbench.cli", *args], capture_output=True,
+                          text=True, check=False, env=env)

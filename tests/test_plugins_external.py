@@ -1,33 +1,22 @@
 """A reducer from a separately installed package, found through the entry point."""
 
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from clirun import install_fixture, morbench_subprocess
 
 FIXTURE = Path(__file__).parent / "fixtures" / "thirdparty"
 
 
 @pytest.fixture(scope="module")
 def installed(tmp_path_factory):
-    target = tmp_path_factory.mktemp("site")
-    proc = subprocess.run(
-        [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation",
-         "--target", str(target), str(FIXTURE)],
-        capture_output=True, text=True, check=False,
-    )
-    if proc.returncode != 0:
-        pytest.fail(f"could not install the fixture package: {proc.stderr[-2000:]}")
-    env = dict(os.environ, PYTHONPATH=str(target) + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    return env
+    return install_fixture(FIXTURE, tmp_path_factory.mktemp("site"))
 
 
-def _morbench(env, *args):
-    return subprocess.run([sys.executable, "-m", "morbench.cli", *args], capture_output=True,
-                          text=True, check=False, env=env)
+_morbench = morbench_subprocess
 
 
 def test_third_party_reducer_is_listed_and_runs(installed):

@@ -1,11 +1,12 @@
-"""The declared options of the modulating-function identifiers (``ls``, ``wls``, ``awls``):
-one table, so that the three plugins check the same names the same way."""
+"""The declared options the built-in identifiers share: the modulating-function ones
+(``ls``, ``wls``, ``awls``: one table, so that the three check the same names the same way)
+and the inter-sample assumption of the simulation-based ones (``oe``, ``srivc``)."""
 
 from __future__ import annotations
 
 from ..plugins import Option
 
-__all__ = ["MFT_OPTIONS"]
+__all__ = ["INTERSAMPLE", "MFT_OPTIONS"]
 
 MFT_OPTIONS: dict[str, Option] = {
     "fb": Option("float", lo=0.0, lo_strict=True, nullable=True,
@@ -27,3 +28,7 @@ MFT_OPTIONS: dict[str, Option] = {
     "noise_var": Option("float", lo=0.0, lo_strict=True, nullable=True,
                         help="known per-sample output-noise variance (chi-square cost)"),
 }
+
+#: ``intersample``: how the input behaves between samples (``oe``, ``srivc``).
+INTERSAMPLE = Option("str", choices=("zoh", "foh"),
+                     help="the input between samples: held (zoh) or linear (foh)")

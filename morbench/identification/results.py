@@ -79,13 +79,13 @@ def _markdown(case_name: str, df: pd.DataFrame, seconds: float) -> str:
 
 
 def write_ident_results(out: str | Path, *, figures: bool = True, runs: int | None = None,
-                        workers: int | None = 1, dask: str | None = None,
-                        quiet: bool = True) -> list[Path]:
+                        workers: int | None = 1, dask: str | None = None, quiet: bool = True,
+                        cases: list[str] | None = None) -> list[Path]:
     """Write ``ident_CASE.md``/``.csv`` (and ``figures/ident_CASE.png``) for every
-    identification case; return the files written."""
+    identification case (or ``cases``); return the files written."""
     out = Path(out)
     written: list[Path] = []
-    for name in case_names():
+    for name in cases or case_names():
         t0 = time.perf_counter()
         df = identification_grid(name, runs=runs, workers=workers, dask=dask, quiet=quiet)
         secs = time.perf_counter() - t0

@@ -6,6 +6,7 @@ import json
 import control as ct
 import numpy as np
 import pytest
+from clirun import refused
 from scipy import signal
 
 import morbench
@@ -120,9 +121,8 @@ def test_bad_requests_are_refused(kwargs, fragment):
     (["-o", "fb=0.4"], "IDENTIFIER.KEY=VALUE"),
 ])
 def test_identify_cli_refusals_are_one_line_exit_2(capsys, argv, fragment):
-    code = main(["identify", "--case", "shen24-x0zero", "--runs", "3", *argv])
-    _, err = capsys.readouterr()
-    assert code == 2 and fragment in err and err.count("\n") == 1 and "Traceback" not in err
+    refused(capsys, "identify", "--case", "shen24-x0zero", "--runs", "3", *argv,
+            fragment=fragment)
 
 
 def test_identify_cli_json_rows(capsys):

@@ -1,33 +1,23 @@
 """Identifiers from a separately installed package, found through the entry point."""
 
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from clirun import install_fixture, morbench_subprocess
 
 FIXTURE = Path(__file__).resolve().parents[1] / "fixtures" / "thirdparty_ident"
 
 
 @pytest.fixture(scope="module")
 def installed(tmp_path_factory):
-    target = tmp_path_factory.mktemp("site")
-    proc = subprocess.run(
-        [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation",
-         "--target", str(target), str(FIXTURE)],
-        capture_output=True, text=True, check=False,
-    )
-    if proc.returncode != 0:
-        pytest.fail(f"could not install the fixture package: {proc.stderr[-2000:]}")
-    return dict(os.environ, PYTHONPATH=str(target) + os.pathsep + os.environ.get("PYTHONPATH", ""),
-                OMP_NUM_THREADS="1")
+    env = install_fixture(FIXTURE, tmp_path_factory.mktemp("site"))
+    return env | {"OMP_NUM_THREADS": "1"}
 
 
-def _morbench(env, *args):
-    return subprocess.run([sys.executable, "-m", "morbench.cli", *args], capture_output=True,
-                          text=True, check=False, env=env)
+_morbench = morbench_subprocess
 
 
 def test_third_party_identifiers_are_listed_and_run_beside_the_builtin(installed):
