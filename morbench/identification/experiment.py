@@ -167,7 +167,9 @@ class Experiment:
         """One Monte Carlo record ``(y_clean, y_noisy)``, each (N, p): X0 drawn first, then
         the noise (one standard normal stream, outputs in order)."""
         x0 = self.draw_x0(rng)
-        yc = self.y0 if x0 is None else self.simulate(x0=x0)
+        # superposition: the forced response from rest plus the exact free response
+        yc = self.y0 if x0 is None else self.y0 + (self._free @ x0).reshape(
+            self.case.n_outputs, -1).T
         e = rng.standard_normal(yc.shape)
         nz = self.case.noise
         if nz.kind != "white":
@@ -186,6 +188,10 @@ class Experiment:
             tm[i] -= h
             cols.append(((self.simulate(tp) - self.simulate(tm)) / (2 * h)).reshape(-1, order="F"))
         return np.column_stack(cols)
+
+    @cached_property
+    def _free(self) -> np.ndarray:
+        return self.free_responses()
 
     def free_responses(self) -> np.ndarray:
         """(N p, n_x) free responses ``d y / d x0`` (the initial state's nuisance columns)."""
