@@ -125,3 +125,26 @@ def test_bad_case_files_are_refused_naming_the_key(mutate, fragment):
 def test_unknown_case_name_lists_the_cases():
     with pytest.raises(MorbenchError, match="unknown identification case 'nope'.*shen24"):
         cases.get("nope")
+
+
+def test_coloured_noise_bound_equals_the_dense_covariance_bound():
+    # whitening by the inverse filter against S^T Sigma^-1 S with Sigma built densely from the
+    # filter's impulse response (n = k L e / g, Sigma = k^2 L L^T / g^2)
+    from scipy.linalg import toeplitz
+
+    d = with_(noise={"kind": "coloured", "nsr": [20.0], "filter": {"num": [1.0, 0.5],
+                                                                   "den": [1.0, -0.7]}})
+    c = cases.from_dict(d)
+    e = Experiment(c)
+    N = e.t.size
+    h = signal.lfilter([1.0, 0.5], [1.0, -0.7], np.r_[1.0, np.zeros(N - 1)])
+    L = np.tril(toeplitz(h))
+    k = e.sigma(0)[0]
+    Sigma = (k / e.noise_gain) ** 2 * L @ L.T
+    S = e.sensitivities()
+    dense = np.linalg.inv(S.T @ np.linalg.solve(Sigma, S))
+    np.testing.assert_allclose(crlb(e, 0), dense, rtol=1e-8)
+    # and the drawn noise has the case's per-sample std (stationary part, 40 records)
+    rng = np.random.default_rng(0)
+    sd = np.mean([np.std((y - yc)[50:]) for yc, y in (e.record(0, rng) for _ in range(40))])
+    assert sd == pytest.approx(k, rel=0.05)
