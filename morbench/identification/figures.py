@@ -26,7 +26,7 @@ def plot_bias_std(df: pd.DataFrame, path: str | Path, title: str = "") -> Path:
         sub = df[df["param"] == pn]
         for (ident, settings), g in sub.groupby(["identifier", "settings"], sort=True):
             g = g.sort_values("level")
-            label = ident if settings == "source" else f"{ident} ({settings})"
+            label = f"{ident} ({settings})"
             bias = 100 * np.abs(g["mean"] - g["true"]) / np.abs(g["true"])
             std = 100 * np.sqrt(g["var"]) / np.abs(g["mean"])
             axes[0, j].plot(g["level"], bias, marker="o", label=label)
