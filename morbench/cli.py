@@ -18,7 +18,6 @@ import warnings
 from collections.abc import Sequence
 from typing import Any, NoReturn
 
-import numpy as np
 from scipy.signal import BadCoefficients
 
 from . import cases as cases_mod
@@ -264,91 +263,6 @@ def _cmd_reducers(args: argparse.Namespace) -> int:
     return 0
 
 
-def _check_fit_options(args: argparse.Namespace) -> None:
-    """Range checks of ``fit``'s options, so that the message names the option as typed."""
-    if args.order < 1:
-        raise MorbenchError(f"--order must be >= 1 (the denominator degree), got {args.order}")
-    for opt, v, unit in (("--fb", args.fb, "Hz"), ("--wb", args.wb, "rad/s")):
-        if v is not None and not (math.isfinite(v) and v > 0):
-            raise MorbenchError(f"{opt} must be a positive bandwidth in {unit}, got {v:g}")
-    if args.M is not None and args.M < 0:
-        raise MorbenchError(f"--M must be >= 0 (a modulating index), got {args.M}")
-    if args.num_degree is not None and not 0 <= args.num_degree <= args.order:
-        raise MorbenchError(
-            f"--num-degree must be between 0 and --order ({args.order}), got {args.num_degree}"
-        )
-    if args.dt is not None and not (math.isfinite(args.dt) and args.dt > 0):
-        raise MorbenchError(f"--dt must be a positive number of seconds, got {args.dt:g}")
-
-
-def _cmd_fit(args: argparse.Namespace) -> int:
-    from .diagnosis.data import load_csv
-    from .fit import fit
-    from .score import ser_db
-    from .signals import simulate
-
-    _check_fit_options(args)
-    data = load_csv(args.data, dt=args.dt)
-    if data.ninputs > 1 or data.noutputs > 1:  # several channels: Shen's Algorithms 6-7 (h14)
-        from .mimo_fit import run_fit_cli
-
-        return run_fit_cli(args, data)
-    u, y = data.siso("fit")
-    model = fit(
-        data.t,
-        u,
-        y,
-        args.order,
-        args.method,
-        fb=args.fb,
-        wb=args.wb,
-        M=args.M,
-        stable=args.stable,
-        num_degree=args.num_degree,
-    )
-    info = model.info
-    from .diagnosis.compare import check_intersample, pick_hold  # issue 10: the data's hold
-
-    req = check_intersample(args.intersample if args.intersample else data.intersample)
-    sims = {h: simulate(model, data.t - data.t[0], u, method=h)
-            for h in (("zoh", "foh") if req == "auto" else (req,))}
-    hold = req if req != "auto" else pick_hold(
-        {h: float(np.sum((y - v) ** 2)) for h, v in sims.items()}, y.size, data.u)[0]
-    y_hat = sims[hold]
-    stable = bool(np.all(np.real(np.roots(info.den)) < 0))
-    out = {
-        "data": args.data,
-        "method": args.method,
-        "order": args.order,
-        "stable": stable,
-        "num": info.num.tolist(),
-        "den": info.den.tolist(),
-        "iterations": info.iterations,
-        "converged": info.converged,
-        "M": info.M,
-        "w0": info.w0,
-        "wb": info.M * info.w0,
-        "bandwidth_rule": info.bandwidth_rule,
-        "cost": info.cost,
-        "ser_db": ser_db(y, y - y_hat),
-        "note": f"SER of the model simulated from rest with the measured input ({hold.upper()})",
-        "intersample": {"requested": req, "chosen": hold,
-                        "ser_db": {h: ser_db(y, y - v) for h, v in sims.items()}},
-    }
-    num = " ".join(f"{v:.6g}" for v in out["num"])
-    den = " ".join(f"{v:.6g}" for v in out["den"])
-    _emit(
-        out,
-        args.json,
-        f"num [{num}]  den [{den}]  {info.iterations} iterations  "
-        f"M {info.M} (wB {out['wb']:.3g} rad/s, {info.bandwidth_rule})  "
-        f"SER {out['ser_db']:.2f} dB"
-        + ("" if info.converged else "  (did NOT converge)")
-        + ("" if stable else "  (UNSTABLE: try --stable)"),
-    )
-    return 0
-
-
 def _int_list(text: str, what: str) -> Sequence[int]:
     """N (0..N-1), A:B or a comma list; N and A:B stay ranges (a billion seeds cost nothing
     until the sweep's size check has refused them)."""
@@ -554,28 +468,12 @@ def build_parser() -> argparse.ArgumentParser:
     _json_option(d)
     d.set_defaults(func=_cmd_reducers)
 
-    f = sub.add_parser("fit", help="identify a transfer function from CSV data by AWLS/MFT")
-    f.add_argument("data", help="CSV with columns t,u,y (or u,y with --dt)")
-    f.add_argument("--order", type=int, required=True, help="denominator degree n")
-    f.add_argument("--method", default="awls", choices=["awls", "wls", "ls"],
-                   help="adaptive weighted, weighted or plain least squares (default awls)")
-    bw = f.add_mutually_exclusive_group()
-    bw.add_argument("--fb", type=float, default=None,
-                    help="modulating bandwidth in Hz (default: below which 99.5 %% of the "
-                         "output's coherent power lies, at least 4 (n + m + 1) lines)")
-    bw.add_argument("--wb", type=float, default=None, help="modulating bandwidth in rad/s")
-    bw.add_argument("--M", type=int, default=None, help="highest modulating index")
-    f.add_argument("--num-degree", type=int, default=None, help="numerator degree (default n-1)")
-    f.add_argument("--stable", action="store_true", help="Algorithm 3: mirror unstable poles")
-    f.add_argument("--dt", type=float, default=None, help="sample interval (data without t)")
-    from .mimo_fit import add_fit_arguments  # --nu (several outputs, h14)
+    from .identification.fitcli import register as register_fit
 
-    add_fit_arguments(f)
-    f.add_argument("--intersample", default=None, metavar="zoh|foh|auto",
-                   help="the input between samples for the reported SER (default: the CSV's "
-                        "'# intersample:' line, else auto: the better of the two)")
-    _json_option(f)
-    f.set_defaults(func=_cmd_fit)
+    register_fit(sub)
+    from .identification.cli import register as register_identify
+
+    register_identify(sub)
 
     w = sub.add_parser("sweep", help="Monte Carlo sweep: noise level x seed x reducer")
     w.add_argument("--study", default=None, help="a built-in study: shen-ch2 (Tables 2.3-2.5)")
