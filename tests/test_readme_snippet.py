@@ -23,7 +23,7 @@ def test_readme_snippet_runs_as_written(monkeypatch):
     ns: dict = {}
     exec(compile(_snippet(), "README.md", "exec"), ns)  # noqa: S102 - the README's own code
     assert isinstance(ns["red"], ct.StateSpace) and ns["red"].nstates == 3
-    assert ns["m"].info.den.size == 3  # order 2
+    assert len(ns["m"].den[0][0]) == 3  # order 2
     assert ns["m"].info.iterations >= 1
     assert isinstance(ns["d"]["verdict"], str) and ns["d"]["verdict"]
     scores = ns["morbench"].score_model(ns["h2"].plant, ns["red"], band="0.01:1000", order=3)
