@@ -48,7 +48,12 @@ def _ceiling_text(s: dict[str, Any]) -> str:
     if s.get("noise_ceiling_db") is None:
         return f"noise ceiling: {s.get('noise_ceiling_note') or 'not estimable'}"
     bound = ">= " if s.get("noise_ceiling_lower_bound") else ""
-    return f"noise ceiling {bound}{_f(s['noise_ceiling_db'])} dB"
+    text = f"noise ceiling {bound}{_f(s['noise_ceiling_db'])} dB"
+    if s.get("bla_ceiling_db") is not None:
+        text += (f" ({s.get('noise_ceiling_method')})   best-linear ceiling "
+                 f"{_f(s['bla_ceiling_db'])} dB   distortion "
+                 f"{_f(s.get('distortion_over_noise_db'))} dB over the noise")
+    return text
 
 
 def _hold_text(b: dict[str, Any] | None) -> str:
@@ -64,6 +69,8 @@ def _compare_text(s: dict[str, Any]) -> str:
     for b in s["bands"]:
         lines.append(f"  band [{b['band'][0]:.4g}, {b['band'][1]:.4g}] rad/s  SER "
                      f"{_f(b['ser_db'])} dB{'  FAILING' if b['failing'] else ''}")
+    if s.get("levels_verdict"):
+        lines.append("  " + s["levels_verdict"])
     w, i = s["whiteness"], s["independence"]
     lines.append(f"  residual white: {w['white']} (Ljung-Box p = {w['p_value']:.3g});"
                  f" independent of input: {i['independent']}")
@@ -75,7 +82,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     bands = "octaves" if args.octaves else args.bands
     res = compare(data, args.model, bands=bands, windows=args.windows, plot=args.plot,
                   intersample=None if args.intersample is None
-                  else check_intersample(args.intersample))
+                  else check_intersample(args.intersample),
+                  noise_method=args.noise_method, periods=args.periods)
     _emit(res.summary, args.json, _compare_text(res.summary))
     return 0
 
@@ -131,6 +139,12 @@ def register(sub: Any) -> None:
                         "(default 4; at most N_samples/8)")
     c.add_argument("--plot", default=None, metavar="DIR", help="write the figures into DIR")
     c.add_argument("--intersample", default=None, metavar="zoh|foh|auto", help=_HOLD_HELP)
+    c.add_argument("--periods", default=None, metavar="P",
+                   help="the record holds P periods of a periodic input (checked): the noise is "
+                        "their period-to-period variance")
+    c.add_argument("--noise-method", default="auto", metavar="auto|periodic|nonlinear|linear",
+                   help="how noise is told from nonlinear distortion (default auto: periods when "
+                        "the input repeats, else a cross-validated polynomial NFIR residual)")
     c.add_argument("--json", action="store_true",
                    help="print the full result as JSON (bands, windows, whiteness, noise ceiling)")
     c.set_defaults(func=_cmd_compare)

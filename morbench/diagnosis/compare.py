@@ -10,6 +10,7 @@ least squares on the free response (see :mod:`morbench.diagnosis.simulate`).
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -23,6 +24,7 @@ from ..errors import MorbenchError
 from ..score import ser_db
 from ._threads import single_threaded_blas
 from .data import Data, load_csv
+from .distortion import levels, noise_residuals
 from .model import Model, load_model, require_stable
 from .oefit import lsq
 
@@ -32,10 +34,14 @@ __all__ = ["CompareResult", "check_output_varies", "compare", "excited_range", "
 Z99 = 2.5758293035489004  # two-sided 99 % normal quantile
 CEILING_MIN_SAMPLES = 128  # fewer samples: no noise ceiling (16 FIR taps, 7 Welch averages)
 CEILING_DEFINITION = (
-    "noise ceiling = output power / noise-floor power, the noise floor being what the best of "
-    "(a) a FIR model of u -> y with min(N/8, 800) taps and (b) the compared model plus such a FIR "
-    "correction leaves unexplained; the SER any model can reach without fitting noise"
+    "noise ceiling = output power / noise power, the noise being the period-to-period variance "
+    "(periodic input) or the residual of a cross-validated polynomial NFIR refit (otherwise): "
+    "the SER any model can reach without fitting noise; best-linear (BLA) ceiling = output "
+    "power / what the best of (a) a FIR model of u -> y with min(N/8, 800) taps and (b) the "
+    "compared model plus such a FIR correction leaves unexplained: the SER any linear model "
+    "can reach; nonlinear distortion = the BLA floor minus the noise"
 )
+NO_LEVELS = levels(0.0, None, None)
 X0_METHOD = "least squares on the free response (all initial states free)"
 INTERSAMPLE = ("auto", "zoh", "foh")
 HOLD_TIE = 10.0  # |N ln(RSS_zoh / RSS_foh)| below this: the data cannot tell the holds apart
@@ -357,7 +363,7 @@ def noise_floor(y: np.ndarray, e: np.ndarray, u: np.ndarray) -> dict[str, Any]:
         return {"residuals": None, "method": None, "lower_bound": False,
                 "note": f"not estimable from {N} samples (need >= {CEILING_MIN_SAMPLES})"}
     L = min(800, max(8, N // 8))
-    out, methods, lower = [], [], False
+    out, methods, targets, lower = [], [], [], False
     for j in range(p):
         best = None
         for name, z in (("FIR", y[:, j]), ("model + FIR correction", e[:, j])):
@@ -371,18 +377,61 @@ def noise_floor(y: np.ndarray, e: np.ndarray, u: np.ndarray) -> dict[str, Any]:
             lower = True
         out.append(v)
         methods.append(name)
+        targets.append([z] + [c for c in (y[:, j], e[:, j]) if c is not z])
     return {"residuals": out, "method": methods[0] if len(set(methods)) == 1 else methods,
-            "taps": L, "lower_bound": lower, "note": None}
+            "taps": L, "lower_bound": lower, "note": None, "targets": targets}
+
+
+def model_filters(model: Model, dt: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The model's linear part, ZOH-discretized, as ``(b, a)`` for ``scipy.signal.lfilter``
+    (SISO models; none otherwise): a fixed block of the nonlinear noise estimate."""
+    if not model.siso:
+        return []
+    try:
+        with warnings.catch_warnings():  # a tiny leading numerator term only: the filter is
+            warnings.simplefilter("ignore", signal.BadCoefficients)  # a basis, not a result
+            sysd = model.linear_system().sample(dt, method="zoh")
+        b, a = (np.atleast_1d(np.squeeze(np.asarray(v, dtype=float)))
+                for v in (sysd.num[0][0], sysd.den[0][0]))
+    except Exception:  # noqa: BLE001 - a model that cannot be sampled just adds no block
+        return []
+    if not (np.all(np.isfinite(b)) and np.all(np.isfinite(a))) or a[0] == 0:
+        return []
+    return [(b, a)]
+
+
+def levels_verdict(lv: dict[str, Any], noise: dict[str, Any], ser: float) -> str:
+    """One sentence: what limits a linear model here, noise or nonlinear distortion."""
+    if lv["bla_ceiling_db"] is None:
+        return "noise and distortion not estimable: " + str(noise.get("note") or "")
+    b, n, d = lv["bla_ceiling_db"], lv["noise_ceiling_db"], lv["distortion_over_noise_db"]
+    how = f"noise by {noise['method']}: {noise['description']}"
+    if noise["method"] == "linear":
+        return (f"A linear model can reach {b:.1f} dB; noise and nonlinear distortion are not "
+                f"told apart ({how}).")
+    if lv["limited_by"] == "nonlinear distortion":
+        return (f"Nonlinear distortion, not noise, limits any linear model: it can reach "
+                f"{b:.1f} dB (best linear approximation), the noise would allow {n:.1f} dB "
+                f"(distortion {d:.1f} dB above the noise; this model {ser:.1f} dB; {how}).")
+    return (f"Noise limits the model: a linear model can reach {b:.1f} dB, the noise allows "
+            f"{n:.1f} dB (no significant nonlinear distortion, {d:.1f} dB; this model "
+            f"{ser:.1f} dB; {how}).")
 
 
 def band_table(y: np.ndarray, e: np.ndarray, u: np.ndarray, dt: float,
                bands: list[tuple[float, float]],
                floor: dict[str, Any] | None = None,
+               noise: list[np.ndarray] | None = None,
                ) -> tuple[list[dict[str, Any]], dict[str, Any]]:
-    """SER and noise floor per band; ``failing`` when the residual is significantly above it.
+    """SER and the three levels per band; ``failing`` when the residual is significantly above
+    the best-linear floor (a linear correction could still lower it).
 
-    ``floor`` is :func:`noise_floor` (computed when not given).  Without a floor estimate (too
-    few samples) every band has ``noise_ceiling_db`` None and is never ``failing``.
+    ``floor`` is :func:`noise_floor` (computed when not given); ``noise`` the noise residuals
+    (:func:`morbench.diagnosis.distortion.noise_residuals`; None: the floor is the noise).
+    Each band gets ``bla_ceiling_db``, ``noise_ceiling_db``, ``nonlinear_distortion_db``,
+    ``distortion_over_noise_db`` and ``limited_by`` (:func:`~.distortion.levels`).  Without a
+    floor estimate (too few samples) every band has ``noise_ceiling_db`` None and is never
+    ``failing``.
     """
     N = y.shape[0]
     if floor is None:
@@ -397,6 +446,7 @@ def band_table(y: np.ndarray, e: np.ndarray, u: np.ndarray, dt: float,
     eoff = 20 * math.log10(se / scale)  # dB to add to a ratio (residual / output)
     y, e = y / scale, e / se
     vres = None if floor["residuals"] is None else [v / scale for v in floor["residuals"]]
+    nres = None if vres is None or noise is None else [v / scale for v in noise]
     w = 2 * math.pi * np.fft.rfftfreq(N, dt)
     Y = np.abs(np.fft.rfft(y - y.mean(axis=0), axis=0)) ** 2
     E = np.abs(np.fft.rfft(e - e.mean(axis=0), axis=0)) ** 2
@@ -412,7 +462,15 @@ def band_table(y: np.ndarray, e: np.ndarray, u: np.ndarray, dt: float,
                 noise_ += signal.welch(v, fs=1 / dt, nperseg=min(nper, v.size))[1]
             pee = signal.welch(e, fs=1 / dt, nperseg=nper, axis=0)[1].sum(axis=1)
             cache[nper] = (2 * math.pi * fw, pyy.sum(axis=1), pee, noise_)
+            if nres is not None:
+                pnn = np.zeros_like(fw)
+                for v in nres:
+                    pnn += np.interp(fw, *signal.welch(v, fs=1 / dt,
+                                                       nperseg=min(nper, v.size)))
+                ncache[nper] = pnn
         return cache[nper]
+
+    ncache: dict[int, np.ndarray] = {}
 
     def db(num: float, den: float) -> float | None:
         if not num > 0:
@@ -425,13 +483,13 @@ def band_table(y: np.ndarray, e: np.ndarray, u: np.ndarray, dt: float,
     for (w1, w2) in bands:
         sel = (w >= w1) & (w < w2)
         if not sel.any():
-            rows.append({"band": [w1, w2], "ser_db": None, "noise_ceiling_db": None,
+            rows.append({"band": [w1, w2], "ser_db": None, **NO_LEVELS,
                          "residual_over_floor_db": None, "failing": False})
             continue
         ser = db(float(Y[sel].sum()), float(E[sel].sum()))
         ser = None if ser is None else ser - eoff
         if vres is None:
-            rows.append({"band": [w1, w2], "ser_db": ser, "noise_ceiling_db": None,
+            rows.append({"band": [w1, w2], "ser_db": ser, **NO_LEVELS,
                          "residual_over_floor_db": None, "failing": False,
                          "note": f"noise ceiling {floor['note']}"})
             continue
@@ -446,7 +504,7 @@ def band_table(y: np.ndarray, e: np.ndarray, u: np.ndarray, dt: float,
             bw, bpy, bpe, bpn = spectra_at(nper)
             selw = (bw >= w1) & (bw < w2)
         if not selw.any():
-            rows.append({"band": [w1, w2], "ser_db": ser, "noise_ceiling_db": None,
+            rows.append({"band": [w1, w2], "ser_db": ser, **NO_LEVELS,
                          "residual_over_floor_db": None, "failing": False,
                          "note": "band narrower than the record's frequency resolution"})
             continue
@@ -456,10 +514,11 @@ def band_table(y: np.ndarray, e: np.ndarray, u: np.ndarray, dt: float,
         over = db(pe, pn)  # residual over floor, dB
         over = -300.0 if over is None else over + eoff
         thr = max(2.0, float(stats.f.ppf(0.99, 2 * nb * nseg, 2 * nb * nseg)))
+        lv = levels(py, pn, None if nres is None else float(ncache[nper][selw].sum()))
         rows.append({
             "band": [w1, w2],
             "ser_db": ser,
-            "noise_ceiling_db": db(py, pn),
+            **lv,
             "residual_over_floor_db": over,
             "failing": bool(over > 10 * math.log10(thr)),
         })
@@ -513,6 +572,8 @@ def compare(
     plot: str | Path | None = None,
     lags: int = 25,
     intersample: str | None = None,
+    noise_method: str = "auto",
+    periods: int | None = None,
 ) -> CompareResult:
     """Simulate ``model`` with the measured input and say where it fails.
 
@@ -530,14 +591,30 @@ def compare(
         (the better of the two on this model, :data:`INTERSAMPLE_RULE`); None (default): the
         data's own (:attr:`Data.intersample`, ``auto`` unless declared).  The summary's
         ``intersample`` block gives the choice and the SER under both holds.
+    noise_method : how the noise floor is told from nonlinear distortion
+        (:mod:`morbench.diagnosis.distortion`): ``auto`` (period-to-period variance when the
+        input repeats, else a cross-validated polynomial NFIR residual), ``periodic``,
+        ``nonlinear`` or ``linear`` (the best-linear floor is the noise).
+    periods : the number of input periods in the record (checked; refused when the input is
+        not that periodic or too short).
 
     Returns
     -------
     CompareResult
         ``.summary`` (JSON form) has ``ser_db, fit_percent, bands, windows, whiteness,
-        independence, x0`` and ``noise_ceiling_db`` (None below :data:`CEILING_MIN_SAMPLES`
-        samples, with the reason in ``noise_ceiling_note``; ``noise_ceiling_lower_bound`` when
-        the FIR floor has not converged; definition in :func:`noise_floor`).
+        independence, x0``, the three levels ``noise_ceiling_db`` (the noise alone, by
+        ``noise_ceiling_method``), ``bla_ceiling_db`` (what any linear model can reach, by
+        ``bla_method``; definition in :func:`noise_floor`), ``nonlinear_distortion_db`` (output
+        over distortion power), ``distortion_over_noise_db``, ``limited_by`` and
+        ``levels_verdict`` (None below :data:`CEILING_MIN_SAMPLES` samples, with the reason in
+        ``noise_ceiling_note``; ``noise_ceiling_lower_bound`` when the FIR floor has not
+        converged).  Each band carries the same levels.
+
+    Raises
+    ------
+    MorbenchError
+        A ``periods`` claim the input does not bear out; data too short for the asked noise
+        method.
     """
     if isinstance(data, str | Path):
         data = load_csv(data)
@@ -560,15 +637,21 @@ def compare(
         raise MorbenchError("the model's simulated output is not finite (unstable model?); "
                             "give a stable model or shorter data")
     floor = noise_floor(y, e, u)
-    rows, spectra = band_table(y, e, u, dt, blist, floor)
+    with single_threaded_blas():
+        noise = noise_residuals(y, u, floor, noise_method, periods, model_filters(model, dt))
+    rows, spectra = band_table(y, e, u, dt, blist, floor, noise["residuals"])
     yc = y - y.mean(axis=0)
     if floor["residuals"] is None:
-        ceiling = None
+        lv = dict(NO_LEVELS)
     else:
         # powers per sample (the floor residual is shorter than y: its first taps are dropped)
         py = _norm(yc) ** 2 / y.shape[0]
-        pn = sum(_norm(v) ** 2 / v.size for v in floor["residuals"])
-        ceiling = 10 * (math.log10(py) - math.log10(pn)) if pn > 0 else math.inf
+        pb = sum(_norm(v) ** 2 / v.size for v in floor["residuals"])
+        pn = None if noise["residuals"] is None else sum(
+            _norm(v) ** 2 / v.size for v in noise["residuals"])
+        lv = levels(py, pb, pn)
+    lv["verdict"] = levels_verdict(lv, noise, safe_ser_db(y, e))
+    ceiling = lv["noise_ceiling_db"]
     summary: dict[str, Any] = {
         "model": model.describe(),
         "n_samples": data.n,
@@ -580,8 +663,17 @@ def compare(
         "noise_ceiling_db": ceiling,
         "noise_ceiling_lower_bound": bool(floor["lower_bound"]) if ceiling is not None else None,
         "noise_ceiling_note": floor["note"],
-        "noise_ceiling_method": floor["method"],
+        "noise_ceiling_method": noise["method"],
+        "noise_ceiling_description": noise["description"],
         "noise_ceiling_definition": CEILING_DEFINITION,
+        "bla_ceiling_db": lv["bla_ceiling_db"],
+        "bla_method": floor["method"],
+        "nonlinear_distortion_db": lv["nonlinear_distortion_db"],
+        "distortion_over_noise_db": lv["distortion_over_noise_db"],
+        "limited_by": lv["limited_by"],
+        "levels_verdict": lv["verdict"],
+        **({"period": noise["period"], "periods_used": noise["periods_used"]}
+           if noise["method"] == "periodic" else {}),
         "excited_range": list(excited_range(u, dt)),
         "bands": rows,
         "failing_bands": [r["band"] for r in rows if r["failing"]],
