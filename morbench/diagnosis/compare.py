@@ -377,7 +377,7 @@ def noise_floor(y: np.ndarray, e: np.ndarray, u: np.ndarray) -> dict[str, Any]:
             lower = True
         out.append(v)
         methods.append(name)
-        targets.append([z] + [c for c in (y[:, j], e[:, j]) if c is not z])
+        targets.append([y[:, j], e[:, j]] if name == "FIR" else [e[:, j], y[:, j]])
     return {"residuals": out, "method": methods[0] if len(set(methods)) == 1 else methods,
             "taps": L, "lower_bound": lower, "note": None, "targets": targets}
 
@@ -413,6 +413,11 @@ def levels_verdict(lv: dict[str, Any], noise: dict[str, Any], ser: float) -> str
         return (f"Nonlinear distortion, not noise, limits any linear model: it can reach "
                 f"{b:.1f} dB (best linear approximation), the noise would allow {n:.1f} dB "
                 f"(distortion {d:.1f} dB above the noise; this model {ser:.1f} dB; {how}).")
+    if noise["method"] == "nonlinear" and not any(noise.get("kept", [True])):
+        return (f"No nonlinear distortion found: a linear model can reach {b:.1f} dB and no "
+                f"polynomial correction generalizes beyond it (this model {ser:.1f} dB; {how}); "
+                "a nonlinearity that basis cannot follow would count as noise here, so the "
+                "noise ceiling is a lower bound.")
     return (f"Noise limits the model: a linear model can reach {b:.1f} dB, the noise allows "
             f"{n:.1f} dB (no significant nonlinear distortion, {d:.1f} dB; this model "
             f"{ser:.1f} dB; {how}).")

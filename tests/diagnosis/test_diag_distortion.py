@@ -1,0 +1,222 @@
+"""Noise and nonlinear distortion told apart in ``compare`` (issue 10, item 3).
+
+Data are made here, not with morbench's simulator: the Duffing oscillator with
+``scipy.integrate.solve_ivp`` (input linear between samples), linear systems with
+``scipy.signal.lsim`` (FOH) and a periodic multisine with ``scipy.signal.dlsim`` in steady state.
+Noise is white Gaussian of a known power, so the true noise ceiling (SNR) is known.
+"""
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy import signal
+from scipy.integrate import solve_ivp
+
+from morbench.diagnosis import compare, fit, from_arrays, load_model
+from morbench.diagnosis.distortion import check_periods, detect_period
+from morbench.errors import MorbenchError
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from clirun import refused, run  # noqa: E402
+
+DT = 0.05
+W, ZETA = 2.0, 0.3  # Duffing: y'' + 2 zeta w y' + w^2 y + k3 y^3 = w^2 u
+LINEAR = {"num": [W * W], "den": [1.0, 2 * ZETA * W, W * W]}
+
+
+def gaussian_input(n, rng):
+    """Band-limited Gaussian noise (4th-order Butterworth at 0.2 Nyquist), unit variance."""
+    b, a = signal.butter(4, 0.2)
+    u = signal.lfilter(b, a, rng.standard_normal(n + 200))[200:]
+    return u / u.std()
+
+
+def add_noise(y0, snr_db, rng):
+    return y0 + 10 ** (-snr_db / 20) * y0.std() * rng.standard_normal(y0.size)
+
+
+def duffing_data(k3, n=3000, snr_db=40.0, seed=1):
+    rng = np.random.default_rng(seed)
+    u = gaussian_input(n, rng)
+    t = np.arange(n) * DT
+
+    def rhs(tt, x):
+        return [x[1], W * W * np.interp(tt, t, u) - 2 * ZETA * W * x[1] - W * W * x[0]
+                - k3 * x[0] ** 3]
+
+    sol = solve_ivp(rhs, (0.0, t[-1]), [0.0, 0.0], t_eval=t, rtol=1e-8, atol=1e-10)
+    assert sol.success
+    return u, add_noise(sol.y[0], snr_db, rng)
+
+
+@pytest.fixture(scope="module")
+def duffing():
+    u, y = duffing_data(0.3)
+    data = from_arrays(u, y, dt=DT, intersample="foh")
+    return data, compare(data, LINEAR).summary
+
+
+def test_duffing_noise_ceiling_is_the_true_snr(duffing):
+    _, s = duffing
+    assert s["noise_ceiling_method"] == "nonlinear"
+    assert abs(s["noise_ceiling_db"] - 40.0) < 3.0, s["noise_ceiling_db"]
+    # the distortion is well above the noise, and the verdict says so
+    assert s["limited_by"] == "nonlinear distortion"
+    assert s["distortion_over_noise_db"] > 10.0
+    assert s["levels_verdict"].startswith("Nonlinear distortion, not noise, limits")
+    assert s["bla_ceiling_db"] < s["noise_ceiling_db"] - 10.0
+
+
+def test_duffing_best_linear_ceiling_is_what_a_linear_fit_reaches(duffing):
+    data, s = duffing
+    # an independent linear fit: output-error, 2nd and 4th order, under the data's hold
+    sers = []
+    for den in ([1.0, 1.2, 4.0], [1.0, 3.0, 7.0, 6.0, 4.0]):
+        base = load_model({"num": [0.0] * (len(den) - 2) + [4.0], "den": den})
+        r = fit(data.u[:, 0], data.y[:, 0], DT, base, hold="foh")
+        sers.append(10 * math.log10(np.sum((data.y - data.y.mean()) ** 2) / r.rss))
+    best_fit = max(sers)
+    # the BLA ceiling is what linear models reach: within 1 dB of the better fit either way
+    # (the FIR floor is scaled by N/(N - taps) = 3000/2625 for its 375 taps, 0.58 dB; the
+    # fits' in-sample RSS is not)
+    assert abs(best_fit - s["bla_ceiling_db"]) < 1.0, (sers, s["bla_ceiling_db"])
+
+
+def test_duffing_bands_carry_the_three_levels(duffing):
+    _, s = duffing
+    rows = [b for b in s["bands"] if b["bla_ceiling_db"] is not None]
+    assert rows
+    for b in rows:
+        assert b["noise_ceiling_db"] >= b["bla_ceiling_db"] - 1e-9
+        assert b["limited_by"] in ("noise", "nonlinear distortion")
+    assert any(b["limited_by"] == "nonlinear distortion" for b in rows)
+
+
+@pytest.mark.parametrize("seed", [3, 4])
+def test_linear_system_reports_no_distortion(seed):
+    """A 3rd-order linear plant simulated by lsim (FOH), 30 dB SNR: no distortion within 1 dB."""
+    rng = np.random.default_rng(seed)
+    n = 4000
+    u = gaussian_input(n, rng)
+    t = np.arange(n) * DT
+    num, den = [2.0, 3.0], [1.0, 2.0, 3.0, 1.5]
+    y0 = signal.lsim((num, den), u, t)[1]
+    y = add_noise(y0, 30.0, rng)
+    s = compare(from_arrays(u, y, dt=DT, intersample="foh"), {"num": num, "den": den}).summary
+    assert s["distortion_over_noise_db"] < 1.0
+    assert s["limited_by"] == "noise"
+    assert abs(s["noise_ceiling_db"] - 30.0) < 1.5
+    assert s["levels_verdict"].startswith(("Noise limits the model",
+                                           "No nonlinear distortion found"))
+    for b in s["bands"]:
+        if b["distortion_over_noise_db"] is not None:
+            assert b["distortion_over_noise_db"] < 1.0, b
+
+
+def multisine(n_period, periods, rng, lines=(1, 60)):
+    """Random-phase multisine, flat amplitude on DFT lines ``lines``, ``periods`` periods."""
+    k = np.arange(*lines)
+    ph = rng.uniform(0, 2 * np.pi, k.size)
+    tt = np.arange(n_period)
+    one = np.sum(np.cos(2 * np.pi * np.outer(tt, k) / n_period + ph), axis=1)
+    return np.tile(one / one.std(), periods)
+
+
+def periodic_data(nonlinear=0.0, sigma_rel=0.01, periods=6, n_period=512, seed=7):
+    """Steady-state periodic response (two warm-up periods simulated and dropped) of a
+    discrete linear system (ZOH of a 2nd-order plant), optionally followed by a static cubic."""
+    rng = np.random.default_rng(seed)
+    u = multisine(n_period, periods + 2, rng)
+    sysd = signal.cont2discrete(([4.0], [1.0, 1.2, 4.0]), DT, method="zoh")
+    x = signal.dlsim((sysd[0], sysd[1], DT), u)[1][:, 0]
+    y0 = x + nonlinear * x**3
+    u, y0 = u[2 * n_period:], y0[2 * n_period:]
+    sigma = sigma_rel * y0.std()
+    return u, y0 + sigma * rng.standard_normal(y0.size), 10 * math.log10(np.var(y0) / sigma**2)
+
+
+def test_periodic_noise_from_period_to_period_variance():
+    u, y, snr = periodic_data()
+    assert detect_period(u) == 512
+    data = from_arrays(u, y, dt=DT, intersample="zoh")
+    for periods in (None, 6):
+        s = compare(data, LINEAR, periods=periods).summary
+        assert s["noise_ceiling_method"] == "periodic"
+        assert s["period"] == 512 and s["periods_used"] == 5  # first dropped as transient
+        assert abs(s["noise_ceiling_db"] - snr) < 0.5, (s["noise_ceiling_db"], snr)
+        assert "period-to-period variance" in s["noise_ceiling_description"]
+        assert s["distortion_over_noise_db"] < 1.0
+
+
+def test_periodic_nonlinear_distortion_is_told_from_noise():
+    u, y, snr = periodic_data(nonlinear=0.1)
+    s = compare(from_arrays(u, y, dt=DT, intersample="zoh"), LINEAR).summary
+    assert s["noise_ceiling_method"] == "periodic"
+    assert abs(s["noise_ceiling_db"] - snr) < 1.0
+    assert s["limited_by"] == "nonlinear distortion"
+    assert s["bla_ceiling_db"] < snr - 6.0
+
+
+# --- refusals: one line, exit 2 ---------------------------------------------------------------
+def test_periods_claim_the_input_does_not_bear_out():
+    u, y = duffing_data(0.0, n=1200, seed=2)
+    with pytest.raises(MorbenchError, match="not 4-periodic"):
+        check_periods(u, 4)
+    with pytest.raises(MorbenchError, match="not a multiple of 7"):
+        check_periods(u, 7)
+    with pytest.raises(MorbenchError, match="at least 2"):
+        check_periods(u, 1)
+
+
+def _csv(tmp_path, u, y, name="d.csv"):
+    p = tmp_path / name
+    p.write_text("t,u,y\n" + "\n".join(f"{i * DT:.6f},{a:.10g},{b:.10g}"
+                                        for i, (a, b) in enumerate(zip(u, y, strict=True))))
+    return str(p)
+
+
+def test_cli_refuses_periods_on_aperiodic_data(tmp_path, capsys):
+    u, y = duffing_data(0.0, n=1200, seed=2)
+    p = _csv(tmp_path, u, y)
+    refused(capsys, "compare", p, "--model", json.dumps(LINEAR), "--periods", "4",
+            fragment="not 4-periodic")
+    refused(capsys, "compare", p, "--model", json.dumps(LINEAR), "--periods", "x",
+            fragment="whole number")
+    refused(capsys, "compare", p, "--model", json.dumps(LINEAR), "--noise-method", "magic",
+            fragment="--noise-method")
+
+
+def test_cli_refuses_data_too_short_for_the_noise_method(tmp_path, capsys):
+    u, y = duffing_data(0.0, n=300, seed=2)
+    p = _csv(tmp_path, u, y)
+    refused(capsys, "compare", p, "--model", json.dumps(LINEAR), "--noise-method", "nonlinear",
+            fragment="data too short")
+    refused(capsys, "compare", p, "--model", json.dumps(LINEAR), "--periods", "60",
+            fragment="too short")
+    # not asked for: the auto method falls back to the best-linear floor and says so
+    code, out, err = run(capsys, "compare", p, "--model", json.dumps(LINEAR), "--json")
+    assert code == 0, err
+    s = json.loads(out)
+    assert s["noise_ceiling_method"] == "linear"
+    assert s["noise_ceiling_db"] == s["bla_ceiling_db"]
+
+
+def test_cli_json_and_text_carry_the_three_levels(tmp_path, capsys):
+    u, y = duffing_data(0.3, n=1500, seed=5)
+    p = _csv(tmp_path, u, y)
+    code, out, err = run(capsys, "compare", p, "--model", json.dumps(LINEAR), "--json")
+    assert code == 0, err
+    s = json.loads(out)
+    for k in ("noise_ceiling_db", "bla_ceiling_db", "nonlinear_distortion_db",
+              "noise_ceiling_method", "limited_by", "levels_verdict"):
+        assert s[k] is not None, k
+    assert s["noise_ceiling_method"] == "nonlinear"
+    assert all("bla_ceiling_db" in b and "nonlinear_distortion_db" in b for b in s["bands"])
+    code, out, err = run(capsys, "compare", p, "--model", json.dumps(LINEAR))
+    assert code == 0, err
+    assert "best-linear ceiling" in out and "(nonlinear)" in out
+    assert "Nonlinear distortion, not noise" in out
