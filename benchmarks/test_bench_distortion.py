@@ -4,9 +4,9 @@ the cross-validated polynomial NFIR) against today's peer, the best-linear floor
 record 50 times shorter."""
 
 import pytest
+from test_bench_diagnose import DEN, NUM, _data
 
 from morbench.diagnosis import compare
-from test_bench_diagnose import DEN, NUM, _data
 
 
 @pytest.mark.parametrize("method", ["linear", "auto"])

@@ -357,6 +357,9 @@ def write_results(
         from .diagnosis.coverage import write_coverage  # issue 10: calibrated uncertainty
 
         written.append(write_coverage(out / "diagnosis_coverage.md"))
+        from .diagnosis.distortion_cases import write_distortion  # issue 10: noise/distortion
+
+        written.append(write_distortion(out / "diagnosis_distortion.md"))
     head = _headline(df, chosen)
     head_md = markdown_table(
         head,

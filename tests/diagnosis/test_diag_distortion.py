@@ -1,9 +1,9 @@
 """Noise and nonlinear distortion told apart in ``compare`` (issue 10, item 3).
 
-Data are made here, not with morbench's simulator: the Duffing oscillator with
-``scipy.integrate.solve_ivp`` (input linear between samples), linear systems with
-``scipy.signal.lsim`` (FOH) and a periodic multisine with ``scipy.signal.dlsim`` in steady state.
-Noise is white Gaussian of a known power, so the true noise ceiling (SNR) is known.
+Data are made without morbench's simulator (:mod:`morbench.diagnosis.distortion_cases`): the
+Duffing oscillator with ``scipy.integrate.solve_ivp`` (input linear between samples), linear
+systems with ``scipy.signal.lsim`` (FOH) and a periodic multisine with ``scipy.signal.dlsim`` in
+steady state.  Noise is white Gaussian of a known power, so the true noise ceiling is known.
 """
 
 import json
@@ -13,44 +13,21 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy import signal
-from scipy.integrate import solve_ivp
 
 from morbench.diagnosis import compare, fit, from_arrays, load_model
 from morbench.diagnosis.distortion import check_periods, detect_period
+from morbench.diagnosis.distortion_cases import (
+    DT,
+    LINEAR,
+    PLANT3,
+    duffing_data,
+    linear_data,
+    periodic_data,
+)
 from morbench.errors import MorbenchError
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from clirun import refused, run  # noqa: E402
-
-DT = 0.05
-W, ZETA = 2.0, 0.3  # Duffing: y'' + 2 zeta w y' + w^2 y + k3 y^3 = w^2 u
-LINEAR = {"num": [W * W], "den": [1.0, 2 * ZETA * W, W * W]}
-
-
-def gaussian_input(n, rng):
-    """Band-limited Gaussian noise (4th-order Butterworth at 0.2 Nyquist), unit variance."""
-    b, a = signal.butter(4, 0.2)
-    u = signal.lfilter(b, a, rng.standard_normal(n + 200))[200:]
-    return u / u.std()
-
-
-def add_noise(y0, snr_db, rng):
-    return y0 + 10 ** (-snr_db / 20) * y0.std() * rng.standard_normal(y0.size)
-
-
-def duffing_data(k3, n=3000, snr_db=40.0, seed=1):
-    rng = np.random.default_rng(seed)
-    u = gaussian_input(n, rng)
-    t = np.arange(n) * DT
-
-    def rhs(tt, x):
-        return [x[1], W * W * np.interp(tt, t, u) - 2 * ZETA * W * x[1] - W * W * x[0]
-                - k3 * x[0] ** 3]
-
-    sol = solve_ivp(rhs, (0.0, t[-1]), [0.0, 0.0], t_eval=t, rtol=1e-8, atol=1e-10)
-    assert sol.success
-    return u, add_noise(sol.y[0], snr_db, rng)
 
 
 @pytest.fixture(scope="module")
@@ -99,13 +76,8 @@ def test_duffing_bands_carry_the_three_levels(duffing):
 @pytest.mark.parametrize("seed", [3, 4])
 def test_linear_system_reports_no_distortion(seed):
     """A 3rd-order linear plant simulated by lsim (FOH), 30 dB SNR: no distortion within 1 dB."""
-    rng = np.random.default_rng(seed)
-    n = 4000
-    u = gaussian_input(n, rng)
-    t = np.arange(n) * DT
-    num, den = [2.0, 3.0], [1.0, 2.0, 3.0, 1.5]
-    y0 = signal.lsim((num, den), u, t)[1]
-    y = add_noise(y0, 30.0, rng)
+    u, y = linear_data(seed=seed)
+    num, den = PLANT3
     s = compare(from_arrays(u, y, dt=DT, intersample="foh"), {"num": num, "den": den}).summary
     assert s["distortion_over_noise_db"] < 1.0
     assert s["limited_by"] == "noise"
@@ -115,28 +87,6 @@ def test_linear_system_reports_no_distortion(seed):
     for b in s["bands"]:
         if b["distortion_over_noise_db"] is not None:
             assert b["distortion_over_noise_db"] < 1.0, b
-
-
-def multisine(n_period, periods, rng, lines=(1, 60)):
-    """Random-phase multisine, flat amplitude on DFT lines ``lines``, ``periods`` periods."""
-    k = np.arange(*lines)
-    ph = rng.uniform(0, 2 * np.pi, k.size)
-    tt = np.arange(n_period)
-    one = np.sum(np.cos(2 * np.pi * np.outer(tt, k) / n_period + ph), axis=1)
-    return np.tile(one / one.std(), periods)
-
-
-def periodic_data(nonlinear=0.0, sigma_rel=0.01, periods=6, n_period=512, seed=7):
-    """Steady-state periodic response (two warm-up periods simulated and dropped) of a
-    discrete linear system (ZOH of a 2nd-order plant), optionally followed by a static cubic."""
-    rng = np.random.default_rng(seed)
-    u = multisine(n_period, periods + 2, rng)
-    sysd = signal.cont2discrete(([4.0], [1.0, 1.2, 4.0]), DT, method="zoh")
-    x = signal.dlsim((sysd[0], sysd[1], DT), u)[1][:, 0]
-    y0 = x + nonlinear * x**3
-    u, y0 = u[2 * n_period:], y0[2 * n_period:]
-    sigma = sigma_rel * y0.std()
-    return u, y0 + sigma * rng.standard_normal(y0.size), 10 * math.log10(np.var(y0) / sigma**2)
 
 
 def test_periodic_noise_from_period_to_period_variance():
