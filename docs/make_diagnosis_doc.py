@@ -18,6 +18,63 @@ def _f(v):
     return "n/a" if v is None else f"{v:.1f}"
 
 
+DISTORTION_SECTION = """\
+## Noise or nonlinear distortion: three levels
+
+`compare` reports three levels, overall and in every band, each as a ceiling in dB (output power
+over the level's power): `bla_ceiling_db`, what any linear model can reach (the best-linear
+floor below); `noise_ceiling_db`, the measurement noise alone; and between them the nonlinear
+distortion (`nonlinear_distortion_db`: output over distortion power; `distortion_over_noise_db`:
+how far the best-linear floor lies above the noise, 0 dB when there is none). `limited_by` is
+`nonlinear distortion` when the distortion power exceeds the noise power (the floor more than 3
+dB above the noise), and `levels_verdict` says it in a sentence, with the method.
+
+How the noise is estimated (`noise_ceiling_method`, `morbench.diagnosis.distortion`):
+
+- `periodic`: the input repeats (a period of at least 8 samples found twice or more in the
+  record with a mismatch below -30 dB of its variance, or claimed with `--periods P`). A
+  periodic input gives a periodic steady state for any time-invariant system, linear or not, so
+  what changes from period to period is noise: its sample variance over the periods (Pintelon
+  and Schoukens, *System Identification: A Frequency Domain Approach*, ch. 2-3), the first
+  period dropped as a transient when there are three or more. Several records of one multisine
+  (the realization-to-realization spread of the BLA) are not taken yet; the BLA is the FIR floor
+  below.
+
+- `nonlinear`: otherwise the best-linear target is refitted by a polynomial NFIR: u (the BLA's
+  taps) plus u^2, u^3, y(k-1)^2 and y(k-1)^3, each with 8 lags directly, through the BLA's FIR
+  and through the compared model's linear part (a parallel Wiener-Hammerstein basis with fixed
+  linear blocks; y(k)'s own noise never enters its regressor). The terms are kept only when they
+  lower the two-fold cross-validated residual (fit on one half, predict the other, both ways);
+  the noise is then their residual, scaled by N/(N - p). A nonlinearity this basis cannot follow
+  stays counted as noise, and the verdict says so ("No nonlinear distortion found ... the noise
+  ceiling is a lower bound").
+
+- `linear`: below 512 samples, or when asked (`--noise-method linear`): the noise is the
+  best-linear floor.
+
+`--periods P` that the input does not bear out (not P equal periods, or periods shorter than 8
+samples) and `--noise-method nonlinear` on fewer than 512 samples are refused in one line (exit
+2). `failing` still compares the residual with the best-linear floor: a band fails when a linear
+correction could still lower it.
+
+Measured (`tests/diagnosis/test_diag_distortion.py`; Monte Carlo in
+`results/diagnosis_distortion.md`, written by `morbench results`): a Duffing oscillator
+(solve_ivp, Gaussian input, 40 dB SNR) gets a noise ceiling of 39.7 dB for k3 = 0.3 and 1.0, and
+a best-linear ceiling within 0.2 dB of an output-error linear fit; linear systems (lsim, 30 and
+40 dB) report 0.0 dB of distortion; a 6-period multisine gives the noise from the period
+variance within 0.3 dB and separates a static cubic (8 dB of distortion over the noise). compare
+at 1e5 samples costs 1.9 s more than with the best-linear floor alone
+(`benchmarks/test_bench_distortion.py`).
+
+Where it does not reach: the shipped `duffing` demo (k3 = 3, a linear model at -7 dB) is beyond
+the basis: its noise ceiling comes out 16.5 dB for a true 34 dB (the distortion is still found,
+11.9 dB over the noise). On the cascaded-tanks record (`../shared/data`, square-root outflow and
+overflow) no polynomial term generalizes from one half to the other (the halves cover different
+levels and cubic terms extrapolate badly): the verdict is "No nonlinear distortion found", with
+the lower-bound caveat.
+"""
+
+
 def main() -> None:
     FIG.mkdir(exist_ok=True)
     data, model, meta = load_demo("f18_actuator")
@@ -133,8 +190,10 @@ def main() -> None:
         ]
     else:
         lines.append("(the shared data folder was absent when this page was generated)")
-    lines += ["", "## Limits", "",
-              "- The noise floor is the smaller residual of an N/8-tap FIR fit of u -> y and of "
+    lines += ["", *DISTORTION_SECTION.splitlines(), ""]
+    lines += ["## Limits", "",
+              "- The best-linear floor is the smaller residual of an N/8-tap FIR fit of u -> y "
+              "and of "
               "the compared model plus an N/8-tap FIR correction of its residual "
               "(`morbench.diagnosis.compare.noise_floor`); below 128 samples it is not "
               "estimated, and when halving the taps moves it by more than 1 dB the ceiling is "
