@@ -59,10 +59,11 @@ correction could still lower it.
 
 Measured (`tests/diagnosis/test_diag_distortion.py`; Monte Carlo in
 `results/diagnosis_distortion.md`, written by `morbench results`): a Duffing oscillator
-(solve_ivp, Gaussian input, 40 dB SNR) gets a noise ceiling of 39.7 dB for k3 = 0.3 and 1.0, and
+(solve_ivp, Gaussian input, 40 dB SNR) gets a noise ceiling of 39.8 / 39.7 dB for k3 = 0.3 /
+1.0, and
 a best-linear ceiling within 0.2 dB of an output-error linear fit; linear systems (lsim, 30 and
 40 dB) report 0.0 dB of distortion; a 6-period multisine gives the noise from the period
-variance within 0.3 dB and separates a static cubic (8 dB of distortion over the noise). compare
+variance within 0.3 dB and separates a static cubic (11.6 dB of distortion over the noise). compare
 at 1e5 samples costs 1.9 s more than with the best-linear floor alone
 (`benchmarks/test_bench_distortion.py`).
 
