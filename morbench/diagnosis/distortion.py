@@ -47,7 +47,8 @@ from scipy import linalg, signal
 from ..errors import MorbenchError
 
 __all__ = ["NL_MIN_SAMPLES", "NL_TAPS", "NOISE_METHODS", "PERIOD_TOL", "check_periods",
-           "detect_period", "noise_residuals", "nonlinear_residual", "periodic_residual"]
+           "detect_period", "noise_residuals", "nonlinear_residual", "periodic_residual",
+           "realizations_levels"]
 
 NL_TAPS = 8  # lags of each polynomial regressor (its own memory beyond the fixed filters)
 NL_MIN_SAMPLES = 512  # fewer samples: no nonlinear-residual noise estimate
@@ -374,3 +375,77 @@ def levels(py: float, p_bla: float | None, p_noise: float | None) -> dict[str, A
             "nonlinear_distortion_db": db(py, pd) if pd > 0 else math.inf,
             "distortion_over_noise_db": over,
             "limited_by": "nonlinear distortion" if pd > pn else "noise"}
+
+
+def realizations_levels(records: list[tuple[np.ndarray, np.ndarray]], periods: int
+                        ) -> dict[str, Any]:
+    """The three levels from several records of one multisine (random-phase realizations),
+    each holding ``periods`` periods: Pintelon and Schoukens' robust BLA (*System
+    Identification: A Frequency Domain Approach*, 2nd ed., sec. 3.4; Schoukens, Vaes and
+    Pintelon, IEEE CSM 2016).
+
+    Per realization ``m`` and DFT line ``k`` of one period: the period means
+    ``U_m(k), Y_m(k)`` and the period-to-period noise variance ``s2_m(k)``; on excited lines
+    ``G_m = Y_m / U_m`` and ``G_BLA = mean_m G_m``.  Powers (one period, time-domain
+    equivalent, all lines): noise ``sum s2``; nonlinear distortion ``sum_excited |Y_m - G_BLA
+    U_m|^2 M / (M - 1) + sum_unexcited |Y_m|^2``, less the noise left in the period means
+    (``sum s2 / P``); output ``sum |Y_m|^2`` less the same.  Returns :func:`levels` plus
+    ``method`` (``realizations``), ``g_bla`` (excited lines), ``g_bla_std`` (its total
+    standard deviation: noise and distortion, from the realization spread),
+    ``g_bla_noise_std`` (noise alone) and ``lines``.
+
+    Raises
+    ------
+    MorbenchError
+        Fewer than 2 records or 2 periods, records of unequal length, or an input that is not
+        ``periods``-periodic in some record.
+    """
+    M = len(records)
+    if M < 2:
+        raise MorbenchError("give at least 2 records (multisine realizations): their spread is "
+                            "the nonlinear distortion")
+    n = None
+    Us, Ys, S2 = [], [], []
+    for i, (u, y) in enumerate(records):
+        u = np.asarray(u, dtype=float).reshape(-1)
+        y = np.asarray(y, dtype=float).reshape(-1)
+        if u.size != y.size:
+            raise MorbenchError(f"record {i + 1}: u has {u.size} samples, y {y.size}")
+        ni = check_periods(u[:, None], periods)
+        if n is not None and ni != n:
+            raise MorbenchError(f"record {i + 1}: periods of {ni} samples, record 1 of {n}; "
+                                "give realizations of one multisine (same period)")
+        n = ni
+        Pu = y.size // n
+        drop = 1 if Pu >= 3 else 0
+        Uf = np.fft.rfft(u.reshape(Pu, n)[drop:], axis=1)
+        Yf = np.fft.rfft(y.reshape(Pu, n)[drop:], axis=1)
+        Us.append(Uf.mean(axis=0))
+        Ys.append(Yf.mean(axis=0))
+        S2.append(np.sum(np.abs(Yf - Yf.mean(axis=0)) ** 2, axis=0) / (Yf.shape[0] - 1))
+    P = Yf.shape[0]
+    U, Y, s2 = np.array(Us), np.array(Ys), np.array(S2)
+    w = np.full(U.shape[1], 2.0)  # one-sided spectrum weights (DC and Nyquist once)
+    w[0] = 0.0  # the mean is not compared
+    if n % 2 == 0:
+        w[-1] = 1.0
+    amp = np.abs(U).max(axis=0)
+    exc = amp > 1e-6 * amp.max()
+    exc[0] = False
+    G = Y[:, exc] / U[:, exc]
+    g = G.mean(axis=0)
+    g_std = np.sqrt(np.sum(np.abs(G - g) ** 2, axis=0) / (M * (M - 1)))
+    g_nstd = np.sqrt(np.sum(s2[:, exc] / (P * np.abs(U[:, exc]) ** 2), axis=0)) / M
+    noise = float(np.sum(w * s2))
+    ys = Y[:, exc] - g * U[:, exc]
+    dist = float(np.sum(w[exc] * np.abs(ys) ** 2) * M / (M - 1)
+                 + np.sum(w[~exc] * np.abs(Y[:, ~exc]) ** 2)) - noise / P
+    py = float(np.sum(w * np.abs(Y) ** 2)) - noise / P
+    out = levels(py, noise + max(dist, 0.0), noise)
+    out.update({"method": "realizations", "records": M, "periods_used": P, "period": n,
+                "lines": np.nonzero(exc)[0], "g_bla": g, "g_bla_std": g_std,
+                "g_bla_noise_std": g_nstd,
+                "description": (f"robust BLA: {M} realizations x {P} periods of {n} samples; "
+                                "noise from the period-to-period variance, distortion from "
+                                "the realization-to-realization spread")})
+    return out

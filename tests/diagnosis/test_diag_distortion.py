@@ -13,9 +13,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy import signal
 
 from morbench.diagnosis import compare, fit, from_arrays, load_model
-from morbench.diagnosis.distortion import check_periods, detect_period
+from morbench.diagnosis.distortion import check_periods, detect_period, realizations_levels
 from morbench.diagnosis.distortion_cases import (
     DT,
     LINEAR,
@@ -170,3 +171,40 @@ def test_cli_json_and_text_carry_the_three_levels(tmp_path, capsys):
     assert code == 0, err
     assert "best-linear ceiling" in out and "(nonlinear)" in out
     assert "Nonlinear distortion, not noise" in out
+
+
+# --- several realizations of one multisine: Pintelon and Schoukens' robust BLA ---------------
+def _realizations(c, m=6, periods=4):
+    return [periodic_data(nonlinear=c, periods=periods, seed=400 + i)[:2] for i in range(m)]
+
+
+def test_realizations_linear_noise_and_bla_against_the_true_response():
+    r = realizations_levels(_realizations(0.0), 4)
+    assert r["method"] == "realizations" and r["periods_used"] == 3
+    assert abs(r["noise_ceiling_db"] - 40.0) < 0.5
+    assert r["distortion_over_noise_db"] < 1.0 and r["limited_by"] == "noise"
+    # the BLA of a linear plant is its frequency response: the reported spread covers it
+    A, B, C, D, _ = signal.cont2discrete(signal.tf2ss(LINEAR["num"], LINEAR["den"]), DT,
+                                         method="zoh")
+    _, g0 = signal.dfreqresp((A, B, C, D, DT), 2 * np.pi * r["lines"] / r["period"])
+    z = np.abs(r["g_bla"] - g0) / r["g_bla_std"]
+    assert np.mean(z < 3.0) > 0.95, np.sort(z)[-5:]
+    assert np.all(r["g_bla_std"] < 3 * r["g_bla_noise_std"])
+
+
+def test_realizations_distortion_from_the_spread():
+    r = realizations_levels(_realizations(0.1), 4)
+    assert abs(r["noise_ceiling_db"] - 40.0) < 0.5
+    assert r["limited_by"] == "nonlinear distortion"
+    assert r["distortion_over_noise_db"] > 10.0
+    # the distortion shows as a realization spread well above the noise alone
+    assert np.median(r["g_bla_std"] / r["g_bla_noise_std"]) > 3.0
+
+
+def test_realizations_refusals():
+    recs = _realizations(0.0, m=2)
+    with pytest.raises(MorbenchError, match="at least 2 records"):
+        realizations_levels(recs[:1], 4)
+    u, y = duffing_data(0.0, n=1024, seed=2)
+    with pytest.raises(MorbenchError, match="not 4-periodic"):
+        realizations_levels([recs[0], (u, y)], 4)
