@@ -36,10 +36,14 @@ How the noise is estimated (`noise_ceiling_method`, `morbench.diagnosis.distorti
   periodic input gives a periodic steady state for any time-invariant system, linear or not, so
   what changes from period to period is noise: its sample variance over the periods (Pintelon
   and Schoukens, *System Identification: A Frequency Domain Approach*, ch. 2-3), the first
-  period dropped as a transient when there are three or more. Several records of one multisine
-  (the realization-to-realization spread of the BLA) are not taken yet; the BLA is the FIR floor
-  below.
-
+  period dropped as a transient when there are three or more. Several records of one multisine:
+  `morbench.diagnosis.distortion.realizations_levels` (Python only, not yet a `compare` option)
+  is Pintelon and Schoukens' robust BLA: noise from the period variance, distortion from the
+  realization-to-realization spread of G_BLA, with its standard deviation per line. On one
+  periodic record the BLA is the FIR floor below, which is optimistic: its N/8 taps can follow
+  one realization's distortion on the excited lines (a multisine through a static cubic, 6
+  seeds: 11.6 +/- 3.1 dB of distortion over the noise from one 6-period record, 18.6 +/- 1.9 dB
+  from 6 realizations x 4 periods, whose linear twin shows 0.02 dB).
 - `nonlinear`: otherwise the best-linear target is refitted by a polynomial NFIR: u (the BLA's
   taps) plus u^2, u^3, y(k-1)^2 and y(k-1)^3, each with 8 lags directly, through the BLA's FIR
   and through the compared model's linear part (a parallel Wiener-Hammerstein basis with fixed

@@ -139,6 +139,18 @@ def write_distortion(path: str | Path, runs: int = 6) -> Path:
             u, y, snr = periodic_data(nonlinear=c, seed=300 + seed)
             rr.append(levels(u, y, LINEAR, "zoh"))
         rows.append(_row(f"multisine, 6 periods, + {c:g} x^3", snr, rr))
+    from .distortion import realizations_levels
+
+    for c in (0.0, 0.1):
+        rr = []
+        for seed in range(runs):
+            recs = [periodic_data(nonlinear=c, periods=4, seed=500 + 10 * seed + m)[:2]
+                    for m in range(6)]
+            r = realizations_levels(recs, 4)
+            rr.append({"noise": r["noise_ceiling_db"], "bla": r["bla_ceiling_db"],
+                       "over": r["distortion_over_noise_db"], "limited_by": r["limited_by"],
+                       "method": r["method"]})
+        rows.append(_row(f"multisine, 6 realizations x 4 periods, + {c:g} x^3", 40.0, rr))
     lines = [
         "# Noise, best-linear ceiling and nonlinear distortion (compare)",
         "",
