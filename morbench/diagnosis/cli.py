@@ -67,8 +67,11 @@ def _compare_text(s: dict[str, Any]) -> str:
     lines = [f"SER {_f(s['ser_db'])} dB   fit {_f(s['fit_percent'])} %   {_ceiling_text(s)}   "
              f"x0 {[f'{v:.4g}' for v in s['x0']]}   {_hold_text(s.get('intersample'))}"]
     for b in s["bands"]:
+        lv = ("" if b.get("bla_ceiling_db") is None else
+              f"  best-linear {_f(b['bla_ceiling_db'])} dB  noise {_f(b['noise_ceiling_db'])} dB"
+              f"{'  (distortion-limited)' if b['limited_by'] == 'nonlinear distortion' else ''}")
         lines.append(f"  band [{b['band'][0]:.4g}, {b['band'][1]:.4g}] rad/s  SER "
-                     f"{_f(b['ser_db'])} dB{'  FAILING' if b['failing'] else ''}")
+                     f"{_f(b['ser_db'])} dB{lv}{'  FAILING' if b['failing'] else ''}")
     if s.get("levels_verdict"):
         lines.append("  " + s["levels_verdict"])
     w, i = s["whiteness"], s["independence"]

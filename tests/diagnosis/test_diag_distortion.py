@@ -171,6 +171,7 @@ def test_cli_json_and_text_carry_the_three_levels(tmp_path, capsys):
     assert code == 0, err
     assert "best-linear ceiling" in out and "(nonlinear)" in out
     assert "Nonlinear distortion, not noise" in out
+    assert "(distortion-limited)" in out  # per band, beside its best-linear and noise ceilings
 
 
 # --- several realizations of one multisine: Pintelon and Schoukens' robust BLA ---------------
