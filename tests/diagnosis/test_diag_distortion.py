@@ -130,38 +130,37 @@ def _csv(tmp_path, u, y, name="d.csv"):
     return str(p)
 
 
-def test_cli_refuses_periods_on_aperiodic_data(tmp_path, capsys):
-    u, y = duffing_data(0.0, n=1200, seed=2)
-    p = _csv(tmp_path, u, y)
-    refused(capsys, "compare", p, "--model", json.dumps(LINEAR), "--periods", "4",
-            fragment="not 4-periodic")
-    refused(capsys, "compare", p, "--model", json.dumps(LINEAR), "--periods", "x",
-            fragment="whole number")
-    refused(capsys, "compare", p, "--model", json.dumps(LINEAR), "--noise-method", "magic",
-            fragment="--noise-method")
+@pytest.mark.parametrize(("n", "args", "fragment"), [
+    (1200, ["--periods", "4"], "not 4-periodic"),  # a claim the data do not bear out
+    (1200, ["--periods", "x"], "whole number"),
+    (1200, ["--noise-method", "magic"], "--noise-method"),
+    (300, ["--noise-method", "nonlinear"], "data too short"),  # too short for the method
+    (300, ["--periods", "60"], "too short"),
+])
+def test_cli_refusals(tmp_path, capsys, n, args, fragment):
+    u, y = duffing_data(0.0, n=n, seed=2)
+    refused(capsys, "compare", _csv(tmp_path, u, y), "--model", json.dumps(LINEAR), *args,
+            fragment=fragment)
 
 
-def test_cli_refuses_data_too_short_for_the_noise_method(tmp_path, capsys):
-    u, y = duffing_data(0.0, n=300, seed=2)
-    p = _csv(tmp_path, u, y)
-    refused(capsys, "compare", p, "--model", json.dumps(LINEAR), "--noise-method", "nonlinear",
-            fragment="data too short")
-    refused(capsys, "compare", p, "--model", json.dumps(LINEAR), "--periods", "60",
-            fragment="too short")
-    # not asked for: the auto method falls back to the best-linear floor and says so
-    code, out, err = run(capsys, "compare", p, "--model", json.dumps(LINEAR), "--json")
+def _compare_json(tmp_path, capsys, k3, n, seed):
+    u, y = duffing_data(k3, n=n, seed=seed)
+    code, out, err = run(capsys, "compare", _csv(tmp_path, u, y), "--model", json.dumps(LINEAR),
+                         "--json")
     assert code == 0, err
-    s = json.loads(out)
+    return json.loads(out)
+
+
+def test_cli_short_data_fall_back_to_the_linear_floor(tmp_path, capsys):
+    # not asked for: the auto method falls back to the best-linear floor and says so
+    s = _compare_json(tmp_path, capsys, 0.0, 300, 2)
     assert s["noise_ceiling_method"] == "linear"
     assert s["noise_ceiling_db"] == s["bla_ceiling_db"]
 
 
 def test_cli_json_and_text_carry_the_three_levels(tmp_path, capsys):
-    u, y = duffing_data(0.3, n=1500, seed=5)
-    p = _csv(tmp_path, u, y)
-    code, out, err = run(capsys, "compare", p, "--model", json.dumps(LINEAR), "--json")
-    assert code == 0, err
-    s = json.loads(out)
+    s = _compare_json(tmp_path, capsys, 0.3, 1500, 5)
+    p = str(tmp_path / "d.csv")
     for k in ("noise_ceiling_db", "bla_ceiling_db", "nonlinear_distortion_db",
               "noise_ceiling_method", "limited_by", "levels_verdict"):
         assert s[k] is not None, k
