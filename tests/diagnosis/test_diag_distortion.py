@@ -186,7 +186,8 @@ def test_realizations_linear_noise_and_bla_against_the_true_response():
     # the BLA of a linear plant is its frequency response: the reported spread covers it
     A, B, C, D, _ = signal.cont2discrete(signal.tf2ss(LINEAR["num"], LINEAR["den"]), DT,
                                          method="zoh")
-    _, g0 = signal.dfreqresp((A, B, C, D, DT), 2 * np.pi * r["lines"] / r["period"])
+    zs = np.exp(2j * np.pi * r["lines"] / r["period"])
+    g0 = np.array([(C @ np.linalg.solve(z * np.eye(A.shape[0]) - A, B) + D)[0, 0] for z in zs])
     z = np.abs(r["g_bla"] - g0) / r["g_bla_std"]
     assert np.mean(z < 3.0) > 0.95, np.sort(z)[-5:]
     assert np.all(r["g_bla_std"] < 3 * r["g_bla_noise_std"])
