@@ -37,8 +37,8 @@ How the noise is estimated (`noise_ceiling_method`, `morbench.diagnosis.distorti
   what changes from period to period is noise: its sample variance over the periods (Pintelon
   and Schoukens, *System Identification: A Frequency Domain Approach*, ch. 2-3), the first
   period dropped as a transient when there are three or more. Several records of one multisine:
-  `morbench.diagnosis.distortion.realizations_levels` (Python only, not yet a `compare` option)
-  is Pintelon and Schoukens' robust BLA: noise from the period variance, distortion from the
+  `morbench compare A.csv B.csv ... --model M --periods P` (Python:
+  `morbench.diagnosis.distortion.realizations_levels`, `apply_realizations`) is Pintelon and Schoukens' robust BLA: noise from the period variance, distortion from the
   realization-to-realization spread of G_BLA, with its standard deviation per line. On one
   periodic record the BLA is the FIR floor below, which is optimistic: its N/8 taps can follow
   one realization's distortion on the excited lines (a multisine through a static cubic, 6

@@ -82,13 +82,27 @@ def _compare_text(s: dict[str, Any]) -> str:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    data = load_csv(args.data, dt=_dt(args.dt))
+    paths = list(args.data)
+    if len(paths) > 1 and args.periods is None:
+        raise MorbenchError("several records are realizations of one multisine: give --periods "
+                            "P, the number of periods each record holds")
+    if len(set(paths)) != len(paths):
+        raise MorbenchError("a record is named twice; give each realization once")
+    records = [load_csv(p, dt=_dt(args.dt)) for p in paths]
+    data = records[0]
     bands = "octaves" if args.octaves else args.bands
     res = compare(data, args.model, bands=bands, windows=args.windows, plot=args.plot,
                   intersample=None if args.intersample is None
                   else check_intersample(args.intersample),
                   noise_method=args.noise_method, periods=args.periods)
-    _emit(res.summary, args.json, _compare_text(res.summary))
+    summary = res.summary
+    if len(records) > 1:  # Pintelon-Schoukens robust BLA over the realizations
+        from .distortion import apply_realizations
+
+        # compare has checked --periods on the first record; realizations_levels checks the rest
+        summary = apply_realizations(summary, [d.siso("compare") for d in records],
+                                     int(str(args.periods).strip()))
+    _emit(summary, args.json, _compare_text(summary))
     return 0
 
 
@@ -138,7 +152,10 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
 def register(sub: Any) -> None:
     """Add ``compare`` and ``diagnose`` to the subparsers object of ``morbench.cli``."""
     c = sub.add_parser("compare", help="compare a model with measured data: where it fails")
-    c.add_argument("data", help="CSV with columns t,u,y (or u,y with --dt)")
+    c.add_argument("data", nargs="+",
+                   help="CSV with columns t,u,y (or u,y with --dt); several files: realizations "
+                        "of one multisine (with --periods), the noise and distortion levels from "
+                        "their spread (robust BLA), the model compared on the first")
     c.add_argument("--model", required=True,
                    help='JSON spec {"num":..,"den":..,"effects":[..]}, a JSON file, '
                         "or CASE:published:NAME[:printed]")

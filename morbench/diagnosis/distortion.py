@@ -449,3 +449,40 @@ def realizations_levels(records: list[tuple[np.ndarray, np.ndarray]], periods: i
                                 "noise from the period-to-period variance, distortion from "
                                 "the realization-to-realization spread")})
     return out
+
+
+#: What the text output says the several-records method is.
+REALIZATIONS_DESCRIPTION = ("robust BLA over several records of one multisine: noise from the "
+                            "period-to-period variance, distortion from the realization spread")
+
+
+def apply_realizations(summary: dict[str, Any], records: list[tuple[np.ndarray, np.ndarray]],
+                       periods: int) -> dict[str, Any]:
+    """``summary`` (a ``compare`` summary of the first record) with its overall three levels
+    taken from :func:`realizations_levels` over ``records`` (the first record included).
+
+    The per-band levels stay those of the first record; ``summary["realizations"]`` holds the
+    robust-BLA numbers and the record count.  Returns a new dict; ``summary`` is not modified.
+    """
+    r = realizations_levels(records, periods)
+    keys = ("noise_ceiling_db", "bla_ceiling_db", "nonlinear_distortion_db",
+            "distortion_over_noise_db", "limited_by")
+    out = dict(summary)
+    out.update({k: r[k] for k in keys})
+    out["noise_ceiling_method"] = "realizations"
+    out["noise_ceiling_description"] = REALIZATIONS_DESCRIPTION
+    out["realizations"] = {"records": len(records), "periods": periods,
+                           "period": int(r["period"]), "periods_used": int(r["periods_used"]),
+                           **{k: r[k] for k in keys}}
+    if r["limited_by"] == "nonlinear distortion":
+        verdict = (f"Nonlinear distortion, not noise, limits any linear model: over "
+                   f"{len(records)} realizations the best linear approximation reaches "
+                   f"{r['bla_ceiling_db']:.1f} dB while the noise allows "
+                   f"{r['noise_ceiling_db']:.1f} dB (robust BLA).")
+    else:
+        verdict = (f"Noise, not nonlinear distortion, limits the model: over {len(records)} "
+                   f"realizations the distortion is {r['distortion_over_noise_db']:.1f} dB "
+                   f"over the noise (robust BLA); the noise allows "
+                   f"{r['noise_ceiling_db']:.1f} dB.")
+    out["levels_verdict"] = verdict
+    return out

@@ -209,3 +209,38 @@ def test_realizations_refusals():
     u, y = duffing_data(0.0, n=1024, seed=2)
     with pytest.raises(MorbenchError, match="not 4-periodic"):
         realizations_levels([recs[0], (u, y)], 4)
+
+
+def _csvs(tmp_path, recs):
+    paths = []
+    for i, (u, y) in enumerate(recs):
+        p = tmp_path / f"realization{i}.csv"
+        t = DT * np.arange(u.size)
+        np.savetxt(p, np.column_stack([t, u, y]), delimiter=",", header="t,u,y", comments="")
+        paths.append(str(p))
+    return paths
+
+
+@pytest.mark.parametrize("cubic, limited", [(0.0, "noise"), (0.1, "nonlinear distortion")])
+def test_compare_cli_several_realizations_gives_the_robust_bla_levels(
+        tmp_path, capsys, cubic, limited):
+    """`compare A.csv B.csv ... --periods P`: levels from the realization spread (dlsim data,
+    40 dB SNR); noise ceiling within 0.5 dB of the truth, the verdict names the limit."""
+    paths = _csvs(tmp_path, _realizations(cubic, m=4))
+    code, text, err = run(capsys, "compare", *paths, "--model", json.dumps(LINEAR),
+                          "--periods", "4", "--json")
+    assert code == 0, err
+    out = json.loads(text)
+    assert out["noise_ceiling_method"] == "realizations"
+    assert out["realizations"]["records"] == 4
+    assert abs(out["noise_ceiling_db"] - 40.0) < 0.5
+    assert out["limited_by"] == limited
+    assert ("Nonlinear distortion, not noise" in out["levels_verdict"]) == (cubic > 0)
+
+
+def test_compare_cli_several_realizations_refusals(tmp_path, capsys):
+    paths = _csvs(tmp_path, _realizations(0.0, m=2))
+    refused(capsys, "compare", *paths, "--model", json.dumps(LINEAR),
+            fragment="give --periods")
+    refused(capsys, "compare", paths[0], paths[0], "--model", json.dumps(LINEAR),
+            "--periods", "4", fragment="named twice")
