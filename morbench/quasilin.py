@@ -351,8 +351,6 @@ def fit(
             break
         if mode == "ee" and schedule == "equation-error" and last_of_mode:
             break
-    else:
-        pass
     if not converged and not warn:
         warn.append(f"not converged after {len(modes)} iterations (tolerance {tol:g})")
     finite = all(np.all(np.isfinite(v)) for v in (model.F, model.G, model.H))
