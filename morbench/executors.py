@@ -1,8 +1,9 @@
-"""Run independent tasks serially, on local processes, or on a Dask cluster, in order.
+"""Run independent tasks serially, on local threads or processes, or on a Dask cluster, in order.
 
-One function, :func:`map_ordered`, so that the grid harness and the Monte Carlo sweeps share
-the executors.  Results come back in task order whatever the executor, so tables built from
-them are identical (tested byte for byte).
+One function, :func:`map_ordered`, so that the grid harness, the Monte Carlo sweeps and the
+frequency solves of a sparse plant (:class:`morbench.plants.SparsePlant`, threads: LAPACK
+releases the GIL) share the executors.  Results come back in task order whatever the
+executor, so tables built from them are identical (tested byte for byte).
 """
 
 from __future__ import annotations
@@ -61,6 +62,7 @@ def map_ordered(
     dask: str | None = None,
     quiet: bool = True,
     desc: str = "morbench",
+    threads: bool = False,
 ) -> list[R]:
     """``[fn(t) for t in tasks]``, computed serially, on ``workers`` processes, or on Dask.
 
@@ -75,6 +77,9 @@ def map_ordered(
         A scheduler address, or ``"local"`` for a ``LocalCluster`` with one process per core.
     quiet : bool
         No progress bar (the bar goes to stderr and appears only after one second).
+    threads : bool
+        With ``workers`` > 1, a ``ThreadPoolExecutor`` instead of processes (for tasks that
+        release the GIL, e.g. LAPACK solves; ``fn`` need not pickle).
     """
     tasks = list(tasks)
     bar = _progress(len(tasks), desc, quiet)
@@ -102,10 +107,12 @@ def map_ordered(
                 bar.update(1)
             return out
         import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor
+        from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
         # forkserver: no inherited BLAS thread state or locks from this process
-        with ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("forkserver")) as ex:
+        pool = (ThreadPoolExecutor(max_workers=n) if threads else
+                ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("forkserver")))
+        with pool as ex:
             futures = [ex.submit(fn, t) for t in tasks]
             out = []
             for f in futures:

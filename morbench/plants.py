@@ -9,7 +9,11 @@ response you can evaluate.
   AAA, FF-Pade, vector fitting, Loewner) takes it without densifying.  Each frequency costs
   one sparse solve: a banded LAPACK solve (``scipy.linalg.solve_banded``, no symbolic
   analysis, no fill beyond the band) when ``sE - A`` is banded, else one SuperLU
-  factorization (``scipy.sparse.linalg.splu``); frequencies can be spread over threads.
+  factorization (``scipy.sparse.linalg.splu``); frequencies can be spread over threads
+  (:func:`morbench.executors.map_ordered`, the executor the grid uses: same values, in order).
+  :meth:`SparsePlant.solve` gives the solutions themselves, ``(sE - A)^-1 B`` and
+  ``(sE - A)^-H C^T`` from one factorization, for the low-rank Gramians of
+  :mod:`morbench.lowrank`.
 * :class:`FrequencyResponsePlant` -- only ``H(jw)`` (a callable): for the methods that sample.
 * A method that needs the matrices densifies through :meth:`SparsePlant.to_statespace`, which
   refuses above a memory limit (``max_dense_mb``, default :data:`MAX_DENSE_MB`, raisable by
@@ -22,13 +26,12 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
 import control as ct
 import numpy as np
-import scipy.linalg as sla
+import scipy.linalg.lapack as lapack
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
@@ -69,6 +72,10 @@ class SparsePlant:
     E : (n, n), optional (identity when omitted)
     workers : int
         Threads used to evaluate many frequencies at once (default 1).
+    max_dense_mb : float, optional
+        This plant's limit on a dense copy (default: :data:`MAX_DENSE_MB` or the environment
+        variable ``MORBENCH_MAX_DENSE_MB``); an explicit ``max_dense_mb`` argument of
+        :meth:`to_statespace` overrides it.
     """
 
     A: Any
@@ -77,6 +84,7 @@ class SparsePlant:
     D: Any = None
     E: Any = None
     workers: int = 1
+    max_dense_mb: float | None = None
 
     def __post_init__(self) -> None:
         a = sp.csr_matrix(self.A, dtype=float)
@@ -114,6 +122,9 @@ class SparsePlant:
         if lo + up <= _MAX_BAND:  # banded storage of A and E, once: each shift is then O(n)
             eye = sp.identity(n, format="csr") if e is None else e
             object.__setattr__(self, "_ab", (_banded(a, lo, up), _banded(eye, lo, up)))
+        if self.max_dense_mb is not None and not float(self.max_dense_mb) >= 0:
+            raise MorbenchError(
+                f"max_dense_mb must be a non-negative number of MB, got {self.max_dense_mb!r}")
 
     # -- what python-control systems also have
     ninputs = 1
@@ -154,31 +165,40 @@ class SparsePlant:
 
     def __call__(self, s: Any) -> np.ndarray:
         """``H(s) = C (sE - A)^-1 B + D`` at complex ``s`` (scalar or array): one solve each."""
+        from .executors import map_ordered
+
         s_arr = np.asarray(s, dtype=complex)
         flat = s_arr.reshape(-1)
         if self.workers > 1 and flat.size > 1:
             chunks = np.array_split(flat, min(self.workers, flat.size))
-            with ThreadPoolExecutor(self.workers) as pool:
-                out = np.concatenate(list(pool.map(self._evaluate, chunks)))
+            out = np.concatenate(map_ordered(self._evaluate, chunks, workers=self.workers,
+                                             threads=True))
         else:
             out = self._evaluate(flat)
         return out.reshape(s_arr.shape) if s_arr.ndim else out[0]
 
     def _evaluate(self, svals: np.ndarray) -> np.ndarray:
-        out = np.empty(svals.size, dtype=complex)
-        lo, up = self._band  # type: ignore[attr-defined]
+        return np.array([self.C @ self.solve(si)[0] + self.D for si in svals], dtype=complex)
+
+    def solve(self, s: complex, adjoint: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
+        """``x = (sE - A)^-1 B`` and, with ``adjoint``, ``y = (sE - A)^-H C^T``: one LU of
+        ``sE - A`` (banded LAPACK ``gbtrf``/``gbtrs`` when ``sE - A`` is banded, else SuperLU),
+        two triangular solves."""
         b = self.B.astype(complex)
         banded = getattr(self, "_ab", None)
+        if banded is not None:
+            lo, up = self._band  # type: ignore[attr-defined]
+            ab_a, ab_e = banded
+            lu, piv, info = lapack.zgbtrf(s * ab_e - ab_a, lo, up)
+            if info > 0:
+                raise MorbenchError(f"sE - A is singular at s = {s}: a pole on the shift")
+            x, _ = lapack.zgbtrs(lu, lo, up, b, piv, trans=0)
+            y = lapack.zgbtrs(lu, lo, up, self.C.astype(complex), piv, trans=2)[0] \
+                if adjoint else None
+            return x, y
         ident = sp.identity(self.nstates, format="csc") if self.E is None else self.E
-        for i, si in enumerate(svals):
-            if banded is not None:
-                ab_a, ab_e = banded
-                x = sla.solve_banded((lo, up), si * ab_e - ab_a, b, overwrite_ab=True,
-                                     check_finite=False)
-            else:
-                x = spla.splu(sp.csc_matrix(si * ident - self.A, dtype=complex)).solve(b)
-            out[i] = self.C @ x + self.D
-        return out
+        lu = spla.splu(sp.csc_matrix(s * ident - self.A, dtype=complex))
+        return lu.solve(b), (lu.solve(self.C.astype(complex), trans="H") if adjoint else None)
 
     def dcgain(self) -> float:
         """``H(0) = D - C A^-1 B`` (one sparse solve)."""
@@ -190,13 +210,13 @@ class SparsePlant:
 
     def to_statespace(self, max_dense_mb: float | None = None, *, why: str = "") -> ct.StateSpace:
         """A dense ``control.StateSpace`` (E folded into A, B), refused above the memory limit."""
-        limit = _limit_mb(max_dense_mb)
+        limit = _limit_mb(self.max_dense_mb if max_dense_mb is None else max_dense_mb)
         if self.dense_mb() > limit:
             raise MorbenchError(
                 f"{why or 'this method'} needs the plant's matrices dense: "
                 f"{self.dense_mb():.0f} MB for {self.nstates} states, above the "
                 f"{limit:.0f} MB limit. Use a method that works from the sparse model (awls, "
-                "wls, ls, aaa, ffpade, vf, loewner, irka), or raise the limit "
+                "wls, ls, aaa, vf, loewner, irka, bt, flbt), or raise the limit "
                 "(max_dense_mb=..., or MORBENCH_MAX_DENSE_MB)"
             )
         a = self.A.toarray()
@@ -221,10 +241,11 @@ def _bandwidth(a: sp.csr_matrix, e: sp.csr_matrix | None) -> tuple[int, int]:
 
 
 def _banded(m: Any, lo: int, up: int) -> np.ndarray:
-    """LAPACK banded storage ``ab[up + i - j, j] = m[i, j]`` of a sparse matrix."""
+    """LAPACK ``gbtrf`` banded storage ``ab[lo + up + i - j, j] = m[i, j]`` of a sparse matrix
+    (the first ``lo`` rows are the room LU's fill needs)."""
     coo = sp.coo_matrix(m)
-    ab = np.zeros((lo + up + 1, m.shape[0]))
-    ab[up + coo.row - coo.col, coo.col] = coo.data
+    ab = np.zeros((2 * lo + up + 1, m.shape[0]))
+    ab[lo + up + coo.row - coo.col, coo.col] = coo.data
     return ab
 
 
@@ -255,7 +276,7 @@ class FrequencyResponsePlant:
     def to_statespace(self, max_dense_mb: float | None = None, *, why: str = "") -> ct.StateSpace:
         raise MorbenchError(
             f"{why or 'this method'} needs a state-space model; this plant is only a frequency "
-            "response. Use a method that samples it (awls, wls, ls, aaa, ffpade, vf, loewner)"
+            "response. Use a method that samples it (awls, wls, ls, aaa, vf, loewner)"
         )
 
 

@@ -4,9 +4,11 @@ All functions are pure: they take python-control systems and return numbers.
 
 * :func:`ser_f` — frequency-domain signal-to-error ratio over a band, eq. 3.2;
 * :func:`ser_t` — time-domain signal-to-error ratio of step or impulse responses, eq. 3.1;
-* :func:`hinf_error` — ``||G - Gr||_inf``;
+* :func:`hinf_error` — ``||G - Gr||_inf`` (for a sparse or response-only plant:
+  :func:`sampled_hinf_error`, a refined sampled peak);
 * :func:`hankel_bound` — the Hankel singular value sigma_{r+1} of the plant, a lower bound on the
-  H-inf error of *any* stable order-r model (Glover 1984);
+  H-inf error of *any* stable order-r model (Glover 1984); for a sparse plant from low-rank
+  Gramian factors (:mod:`morbench.lowrank`), never densified;
 * :func:`dc_gain_error`, :func:`morbench.systems.is_stable`.
 
 A model identical to its plant has zero error and an SER of ``+inf`` (returned as
@@ -25,7 +27,8 @@ import numpy as np
 from .balanced import hankel_singular_values
 from .bands import Band, parse_band
 from .errors import MorbenchError
-from .systems import as_ss, check_plant, is_stable
+from .plants import SparsePlant, is_large
+from .systems import as_ss, check_plant, is_stable, poles
 
 __all__ = [
     "dc_gain_error",
@@ -33,6 +36,8 @@ __all__ = [
     "frequency_response",
     "hankel_bound",
     "hinf_error",
+    "hinf_grid",
+    "sampled_hinf_error",
     "score_model",
     "ser_db",
     "ser_f",
@@ -173,10 +178,13 @@ def hinf_error(plant: ct.LTI, model: ct.LTI) -> float:
     """``||G - Gr||_inf``; ``inf`` when the model is unstable (its error is not in H-inf).
 
     Computed by python-control's ``linfnorm`` (SLICOT AB13DD, a level-set method), not by
-    sampling a grid.
+    sampling a grid.  A sparse or frequency-response plant (:mod:`morbench.plants`) is not
+    densified: :func:`sampled_hinf_error` (a lower bound of the norm).
     """
     if not is_stable(model):
         return math.inf
+    if is_large(plant):
+        return sampled_hinf_error(plant, model)
     err = as_ss(plant) - as_ss(model)
     if err.nstates == 0:
         return float(np.abs(err.D).max())
@@ -184,14 +192,72 @@ def hinf_error(plant: ct.LTI, model: ct.LTI) -> float:
     return float(gpeak)
 
 
+def hinf_grid(model: ct.LTI, band: Band | tuple[float, float] | None = None,
+              per_decade: int = 50) -> np.ndarray:
+    """Log-spaced frequencies for a sampled H-inf error: [1e-4, 1e4] rad/s widened to two
+    decades beyond the model's poles and the band, ``per_decade`` points a decade."""
+    p = np.abs(poles(model))
+    p = p[p > 0]
+    lo, hi = 1e-4, 1e4
+    if p.size:
+        lo, hi = min(lo, float(p.min()) / 100), max(hi, float(p.max()) * 100)
+    if band is not None:
+        b = parse_band(band)
+        lo, hi = min(lo, b.w1 / 100), max(hi, b.w2 * 100 if math.isfinite(b.w2) else hi)
+    n = int(math.ceil(per_decade * math.log10(hi / lo))) + 1
+    return np.geomspace(lo, hi, n)
+
+
+def sampled_hinf_error(
+    plant: ct.LTI, model: ct.LTI, w: np.ndarray | None = None, h0: np.ndarray | None = None,
+    *, refine: int = 3,
+) -> float:
+    """``max_w |G(jw) - Gr(jw)|`` over ``w`` (default :func:`hinf_grid`), each of the
+    ``refine`` largest local peaks then maximized between its grid neighbours (bounded scalar
+    search in log w, SciPy ``minimize_scalar``).  A lower bound of the H-inf norm, for plants
+    known by their frequency response or too large to densify.  ``h0``: ``G(jw)`` if known.
+    ``inf`` when the model is unstable."""
+    from scipy.optimize import minimize_scalar
+
+    if not is_stable(model):
+        return math.inf
+    w = hinf_grid(model) if w is None else np.asarray(w, dtype=float)
+    g = frequency_response(plant, w) if h0 is None else np.asarray(h0, dtype=complex)
+    e = np.abs(g - frequency_response(model, w))
+    best = float(e.max())
+    inner = np.flatnonzero((e[1:-1] >= e[:-2]) & (e[1:-1] >= e[2:])) + 1
+    for i in inner[np.argsort(e[inner])[::-1][:refine]]:
+        def neg(lw: float) -> float:
+            x = 10.0**lw
+            return -abs(complex(plant(1j * x)) - complex(model(1j * x)))
+
+        r = minimize_scalar(neg, bounds=(math.log10(w[i - 1]), math.log10(w[i + 1])),
+                            method="bounded", options={"xatol": 1e-6, "maxiter": 40})
+        best = max(best, -float(r.fun))
+    return best
+
+
 def hankel_bound(plant: ct.LTI, order: int) -> float:
     """sigma_{r+1}: the (r+1)-th Hankel singular value of the plant.
 
     No stable model of order ``order`` has an H-inf error below it (Glover 1984), so
     ``hinf_error / hankel_bound >= 1`` measures how far a model is from the best possible.
+    A :class:`SparsePlant`'s sigmas come from low-rank Gramian factors
+    (:func:`morbench.lowrank.lowrank_hsv`, cached on the plant).
     """
     check_plant(plant)
-    hsv = hankel_singular_values(plant)  # square-root method: never NaN (not control.hsvd)
+    if isinstance(plant, SparsePlant):
+        from .lowrank import lowrank_hsv
+
+        hsv = getattr(plant, "_lowrank_hsv", None)
+        if hsv is None:  # low-rank Gramians by quadrature, computed once per plant
+            hsv = lowrank_hsv(plant)
+            object.__setattr__(plant, "_lowrank_hsv", hsv)
+    elif is_large(plant):
+        raise MorbenchError("the Hankel bound needs a state-space plant; a frequency-response "
+                            "plant has none")
+    else:
+        hsv = hankel_singular_values(plant)  # square-root method: never NaN (not control.hsvd)
     if not 0 <= order < hsv.size:
         raise MorbenchError(f"order must be in 0..{hsv.size - 1} for this plant, got {order}")
     return float(hsv[order])

@@ -71,6 +71,15 @@ Numerics, in order:
 With ``gramians="gj"`` the plugin returns what the projection gives, stable or not; the harness
 scores an unstable model (``hinf_error = inf``).  ``gramians="modified"`` preserves stability.
 
+6. **Sparse plants** (:class:`morbench.plants.SparsePlant`, ``gramians="gj"``, truncation):
+   never densified.  The band Gramians are the same integrals computed by quadrature from
+   sparse solves, as low-rank factors (:func:`morbench.lowrank.lowrank_gramians`; PSD by
+   construction, so step 3's PSD part is not needed), and the square-root projection uses only
+   n x r matrices (:func:`morbench.lowrank.lowrank_truncation`).  On a 200-state heat rod the
+   reduced model agrees with the dense path to 1e-11 relative (tests/test_lowrank.py).
+   Residualization (``flbt-matchdc``) and ``gramians="modified"`` need the complement of the
+   projection or ``S(w)`` (both n x n): they densify, within the plant's memory limit.
+
 Limits tested: band ``(0, inf)`` reproduces ``control.balred(..., method="truncate")`` (and
 ``"matchdc"``) to rounding; bands ``[1e-9, 1e9]`` to 1e-7 relative.
 """
@@ -93,9 +102,11 @@ from morbench.balanced import (
 )
 from morbench.bands import Band, resolve_band
 from morbench.errors import MorbenchError
-from morbench.plants import as_dense
+from morbench.lowrank import lowrank_gramians, lowrank_truncation
+from morbench.plants import SparsePlant, as_dense
 from morbench.plugins import Option, ReducerBase
-from morbench.systems import as_ss, check_plant, system_order
+from morbench.reduction import ReductionResult
+from morbench.systems import as_ss, check_order, check_plant, system_order
 
 __all__ = [
     "FrequencyLimitedBT",
@@ -244,9 +255,18 @@ class FrequencyLimitedBT(ReducerBase):
         band: Band | None = None,
         settings: Mapping[str, Any] | None = None,
     ) -> ct.StateSpace:
-        plant = as_dense(plant, self.name)  # a sparse plant is densified within the limit
         gramians = (settings or {}).get("gramians", "gj")
         b = resolve_band(band, None, self.name)
+        if isinstance(plant, SparsePlant) and gramians == "gj" and not self._matchdc:
+            _check_edges(b.w1, b.w2)
+            check_order(plant, order)
+            g = lowrank_gramians(plant, b.w1, b.w2)
+            model, sigma = lowrank_truncation(plant, order, g)
+            return ReductionResult(model, info={
+                "method": "low-rank band Gramians by quadrature (morbench.lowrank)",
+                "quadrature_nodes": g.nodes, "band_hsv": [float(x) for x in sigma[:order + 1]]})
+        why = self.name + (" residualization" if self._matchdc else " with gramians=modified")
+        plant = as_dense(plant, why)  # densified within the plant's memory limit
         return flbt_reduce(plant, order, b.w1, b.w2, matchdc=self._matchdc, gramians=gramians)
 
 
