@@ -23,11 +23,11 @@ Why quadrature, not low-rank ADI: SciPy has no low-rank Lyapunov solver
 extra and has no frequency-limited variant, while the band integral above is exactly what
 ``flbt`` needs, and the same code gives the full Gramians for the Hankel bound.
 
-The rule: composite Gauss-Legendre in ``u = ln nu`` (the integrand's singularities, at
-``nu = -j lambda``, lie a distance ``~ arcsin(damping ratio)`` from the real ``u`` axis),
-panels of half a decade, each panel bisected while its 8-node and 2 x 8-node values of
-``diag P`` and ``diag Q~`` differ by more than ``rtol`` of the largest entry (adaptive: lightly
-damped resonances get dense nodes, smooth stretches few).  For the full axis ``(0, inf)`` the
+The rule: adaptive Gauss-Kronrod (7-15, as QUADPACK's ``qk15``) in ``u = ln nu`` (the
+integrand's singularities, at ``nu = -j lambda``, lie a distance ``~ arcsin(damping ratio)``
+from the real ``u`` axis), panels of a decade, each bisected while its Kronrod and Gauss
+values of ``diag P`` and ``diag Q~`` differ by more than ``rtol`` of the largest entry
+(lightly damped resonances get dense nodes, smooth stretches few).  For the full axis ``(0, inf)`` the
 range is extended by decades until ``x(nu)`` has reached its DC value and ``nu x(nu)`` its
 high-frequency limit ``-j E^-1 B`` to 1e-3, and the two tails are added in closed form
 (``nu_lo x(0) x(0)^T / pi`` and ``E^-1 B B^T E^-T / (pi nu_hi)``, first order).
@@ -46,9 +46,32 @@ from .errors import MorbenchError
 
 __all__ = ["LowRankGramians", "lowrank_gramians", "lowrank_hsv", "lowrank_truncation"]
 
-_GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
-_PANEL = 0.5 * math.log(10.0)  # half a decade in u = ln(nu)
+# Gauss-Kronrod 7-15 (QUADPACK qk15): 15 Kronrod nodes, the 7 Gauss ones among them.
+_XK = np.array([0.991455371120812639206854697526329, 0.949107912342758524526189684047851,
+                0.864864423359769072789712788640926, 0.741531185599394439863864773280788,
+                0.586087235467691130294144845693013, 0.405845151377397166906606412076961,
+                0.207784955007898467600689403773245, 0.0])
+_WK = np.array([0.022935322010529224963732008058970, 0.063092092629978553290700663189204,
+                0.104790010322250183839876322541518, 0.140653259715525918745189590510238,
+                0.169004726639267902826583426598550, 0.190350578064785409913256402421014,
+                0.204432940075298892414161999234649, 0.209482141084727828012999174891714])
+_WG = np.array([0.129484966168869693270611432679082, 0.279705391489276667901467771423780,
+                0.381830050505118944950369775488975, 0.417959183673469387755102040816327])
+_GK_X = np.concatenate([-_XK[:-1], _XK[::-1]])
+_GK_W = np.concatenate([_WK[:-1], _WK[::-1]])
+_G_W = np.zeros(15)
+_G_W[1:7:2] = _WG[:3]
+_G_W[7] = _WG[3]
+_G_W[9:15:2] = _WG[2::-1]
+_PANEL = math.log(10.0)  # a decade in u = ln(nu)
 _MAX_NODES = 20_000
+#: When a factor would pass ``_MAX_MB`` it is compressed (QR + SVD), dropping columns below
+#: ``_TRUNC`` of the largest singular value (Gramian eigenvalues below 1e-18 of the largest:
+#: under rounding of any Hankel singular value).  Below that the raw quadrature columns are
+#: kept: a compression costs O(n k^2) plus an SVD of k x k, while the products the factors
+#: are used in (``Zo^T E Zc``, or a few of its singular values by ARPACK) cost O(n k).
+_TRUNC = 1e-9
+_MAX_MB = 1024.0
 
 
 @dataclass(frozen=True)
@@ -65,10 +88,11 @@ class LowRankGramians:
     band: tuple[float, float]
 
 
-def _gl(a: float, b: float) -> tuple[np.ndarray, np.ndarray]:
-    """Gauss-Legendre nodes and weights on [a, b] (8 points)."""
+def _gk(a: float, b: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Kronrod nodes, Kronrod weights and the embedded Gauss weights (0 off its nodes) on
+    [a, b]."""
     h = 0.5 * (b - a)
-    return a + h * (_GL_X + 1.0), h * _GL_W
+    return a + h * (_GK_X + 1.0), h * _GK_W, h * _G_W
 
 
 class _Panels:
@@ -76,53 +100,74 @@ class _Panels:
 
     def __init__(self, plant) -> None:
         self.plant = plant
-        self.cols_c: list[np.ndarray] = []
-        self.cols_o: list[np.ndarray] = []
+        n = plant.nstates
+        self.zc, self.zo = np.zeros((n, 0)), np.zeros((n, 0))
+        self.pending_c: list[np.ndarray] = []
+        self.pending_o: list[np.ndarray] = []
         self.nodes = 0
 
-    def _panel(self, a: float, b: float) -> tuple[list, list, np.ndarray, np.ndarray]:
-        u, g = _gl(a, b)
+    def add(self, cols_c: list[np.ndarray], cols_o: list[np.ndarray], force: bool = False
+            ) -> None:
+        """Accept columns; compress the factors when they pass ``_BLOCK`` columns (memory);
+        ``force`` stacks the pending columns without compressing."""
+        self.pending_c += cols_c
+        self.pending_o += cols_o
+        if force:
+            self.zc = np.column_stack([self.zc, *self.pending_c])
+            self.zo = np.column_stack([self.zo, *self.pending_o])
+            self.pending_c, self.pending_o = [], []
+        elif (self.zc.shape[1] + len(self.pending_c)) * self.plant.nstates * 8e-6 > _MAX_MB:
+            self.zc = _compress([self.zc, *self.pending_c], _TRUNC)
+            self.zo = _compress([self.zo, *self.pending_o], _TRUNC)
+            self.pending_c, self.pending_o = [], []
+
+    def _panel(self, a: float, b: float) -> tuple[list, list, np.ndarray]:
+        """Factor columns (Kronrod rule) and the Kronrod-minus-Gauss error of diag P, diag Q~."""
+        u, gk, gg = _gk(a, b)
         cc, co = [], []
-        dc = np.zeros(self.plant.nstates)
-        do = np.zeros(self.plant.nstates)
-        for uk, gk in zip(u, g, strict=True):
+        n = self.plant.nstates
+        err = np.zeros((2, n))
+        for uk, wk, wg in zip(u, gk, gg, strict=True):
             nu = math.exp(uk)
             x, y = self.plant.solve(1j * nu, adjoint=True)
-            wk = math.sqrt(gk * nu / math.pi)  # d nu = nu du
-            for z, cols, diag in ((x, cc, dc), (y, co, do)):
-                cols += [wk * z.real, wk * z.imag]
-                diag += (wk * wk) * (z.real**2 + z.imag**2)
+            f = math.sqrt(wk * nu / math.pi)  # d nu = nu du
+            for i, (z, cols) in enumerate(((x, cc), (y, co))):
+                cols += [f * z.real, f * z.imag]
+                err[i] += (wk - wg) * nu / math.pi * (z.real**2 + z.imag**2)
         self.nodes += u.size
-        return cc, co, dc, do
+        return cc, co, np.abs(err)
 
     def integrate(self, u1: float, u2: float, rtol: float) -> None:
+        """Adaptive Gauss-Kronrod over [u1, u2]: a panel whose Kronrod and Gauss values of
+        ``diag P``, ``diag Q~`` differ by more than ``rtol`` of the largest diagonal entry is
+        bisected."""
         edges = np.linspace(u1, u2, max(1, math.ceil((u2 - u1) / _PANEL)) + 1)
-        coarse = [(a, b, self._panel(a, b)) for a, b in zip(edges[:-1], edges[1:], strict=True)]
-        scale_c = max(float(np.max(sum(p[2][2] for p in coarse))), np.finfo(float).tiny)
-        scale_o = max(float(np.max(sum(p[2][3] for p in coarse))), np.finfo(float).tiny)
-        stack = coarse[::-1]
+        first = [(a, b, self._panel(a, b)) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+        scale = np.zeros(2)
+        for _, _, (cc, co, _) in first:
+            scale[0] = max(scale[0], float(np.max(sum(c**2 for c in cc))))
+            scale[1] = max(scale[1], float(np.max(sum(c**2 for c in co))))
+        scale = np.maximum(scale, np.finfo(float).tiny)
+        stack = first[::-1]
         while stack:
-            a, b, whole = stack.pop()
-            m = 0.5 * (a + b)
-            left, right = self._panel(a, m), self._panel(m, b)
-            err_c = np.max(np.abs(left[2] + right[2] - whole[2])) / scale_c
-            err_o = np.max(np.abs(left[3] + right[3] - whole[3])) / scale_o
-            if max(err_c, err_o) <= rtol or b - a < 1e-6:
-                for part in (left, right):
-                    self.cols_c += part[0]
-                    self.cols_o += part[1]
+            a, b, (cc, co, err) = stack.pop()
+            if np.max(err.max(axis=1) / scale) <= rtol or b - a < 1e-6:
+                self.add(cc, co)
                 continue
             if self.nodes > _MAX_NODES:
                 raise MorbenchError(
                     f"the Gramian quadrature did not converge in {_MAX_NODES} nodes (rtol "
                     f"{rtol:g}); the plant has very lightly damped poles: loosen rtol or use "
                     "pyMOR's low-rank BT (bt with morbench[peers])")
-            stack += [(m, b, right), (a, m, left)]
+            m = 0.5 * (a + b)
+            stack += [(m, b, self._panel(m, b)), (a, m, self._panel(a, m))]
 
 
 def _compress(cols: list[np.ndarray], rtol: float) -> np.ndarray:
     """An orthogonal-times-diagonal factor with the same ``Z Z^T`` to ``rtol``, fewer columns."""
     z = np.column_stack(cols)
+    if z.shape[1] == 0:
+        return z
     q, r = np.linalg.qr(z)
     u, s, _ = np.linalg.svd(r, full_matrices=False)
     keep = s > rtol * s[0] if s.size and s[0] > 0 else np.zeros(s.size, bool)
@@ -147,7 +192,7 @@ def _full_range(plant, x0: np.ndarray, einv_b: np.ndarray) -> tuple[float, float
 
 
 def lowrank_gramians(plant, w1: float = 0.0, w2: float = math.inf, *,
-                     rtol: float = 1e-9) -> LowRankGramians:
+                     rtol: float = 1e-6) -> LowRankGramians:
     """Low-rank factors of the band Gramians of a stable :class:`SparsePlant` (module doc).
 
     Parameters
@@ -182,19 +227,35 @@ def lowrank_gramians(plant, w1: float = 0.0, w2: float = math.inf, *,
             tails_c.append(eb / math.sqrt(math.pi * hi))
             tails_o.append(ec / math.sqrt(math.pi * hi))
     panels.integrate(math.log(lo), math.log(hi), rtol)
-    zc = _compress(panels.cols_c + tails_c, 1e-14)
-    zo = _compress(panels.cols_o + tails_o, 1e-14)
-    return LowRankGramians(zc, zo, panels.nodes, (float(w1), float(w2)))
+    panels.add(tails_c, tails_o, force=True)
+    return LowRankGramians(panels.zc, panels.zo, panels.nodes, (float(w1), float(w2)))
 
 
 def _e_times(plant, z: np.ndarray) -> np.ndarray:
     return z if plant.E is None else plant.E @ z
 
 
-def lowrank_hsv(plant, gramians: LowRankGramians | None = None) -> np.ndarray:
-    """Hankel singular values ``svd(Zo^T E Zc)`` (as many as the factors' rank), largest first."""
-    g = gramians or lowrank_gramians(plant)
-    return np.linalg.svd(g.zo.T @ _e_times(plant, g.zc), compute_uv=False)
+def _e_times_t(plant, z: np.ndarray) -> np.ndarray:
+    return z if plant.E is None else plant.E.T @ z
+
+
+def lowrank_hsv(plant, gramians: LowRankGramians | None = None, *, rtol: float = 1e-6,
+                count: int | None = None) -> np.ndarray:
+    """Hankel singular values ``svd(Zo^T E Zc)``, largest first (of ``gramians``, else of the
+    full Gramians computed to ``rtol``): all of them (as many as the factors have columns), or
+    the ``count`` largest, by ARPACK (``scipy.sparse.linalg.svds``) on the product as an
+    operator, never forming the k x k matrix (O(n k) a step)."""
+    g = gramians or lowrank_gramians(plant, rtol=rtol)
+    zc, zo = g.zc, g.zo
+    if count is None or 3 * count >= min(zc.shape[1], zo.shape[1]):
+        s = np.linalg.svd(zo.T @ _e_times(plant, zc), compute_uv=False)
+        return s if count is None else s[:count]
+    op = spla.LinearOperator(
+        (zo.shape[1], zc.shape[1]), dtype=float,
+        matvec=lambda v: zo.T @ _e_times(plant, zc @ v),
+        rmatvec=lambda v: zc.T @ (_e_times_t(plant, zo @ v)))
+    s = spla.svds(op, k=count, return_singular_vectors=False, random_state=0, tol=0)
+    return np.sort(s)[::-1]
 
 
 def lowrank_truncation(plant, order: int, gramians: LowRankGramians):

@@ -12,8 +12,7 @@ response you can evaluate.
   factorization (``scipy.sparse.linalg.splu``); frequencies can be spread over threads
   (:func:`morbench.executors.map_ordered`, the executor the grid uses: same values, in order).
   :meth:`SparsePlant.solve` gives the solutions themselves, ``(sE - A)^-1 B`` and
-  ``(sE - A)^-H C^T`` from one factorization, for the low-rank Gramians of
-  :mod:`morbench.lowrank`.
+  ``(sE - A)^-H C^T``, for the low-rank Gramians of :mod:`morbench.lowrank`.
 * :class:`FrequencyResponsePlant` -- only ``H(jw)`` (a callable): for the methods that sample.
 * A method that needs the matrices densifies through :meth:`SparsePlant.to_statespace`, which
   refuses above a memory limit (``max_dense_mb``, default :data:`MAX_DENSE_MB`, raisable by
@@ -31,7 +30,7 @@ from typing import Any
 
 import control as ct
 import numpy as np
-import scipy.linalg.lapack as lapack
+import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
@@ -181,23 +180,31 @@ class SparsePlant:
         return np.array([self.C @ self.solve(si)[0] + self.D for si in svals], dtype=complex)
 
     def solve(self, s: complex, adjoint: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
-        """``x = (sE - A)^-1 B`` and, with ``adjoint``, ``y = (sE - A)^-H C^T``: one LU of
-        ``sE - A`` (banded LAPACK ``gbtrf``/``gbtrs`` when ``sE - A`` is banded, else SuperLU),
-        two triangular solves."""
-        b = self.B.astype(complex)
+        """``x = (sE - A)^-1 B`` and, with ``adjoint``, ``y = (sE - A)^-H C^T``.
+
+        Banded ``sE - A``: LAPACK's banded solvers through ``scipy.linalg.solve_banded`` (``gtsv``
+        for a tridiagonal matrix, ``gbsv`` otherwise; no symbolic analysis, O(n)), the adjoint
+        with the banded storage of ``A^T``, ``E^T``; else one SuperLU factorization for both.
+        """
         banded = getattr(self, "_ab", None)
         if banded is not None:
             lo, up = self._band  # type: ignore[attr-defined]
             ab_a, ab_e = banded
-            lu, piv, info = lapack.zgbtrf(s * ab_e - ab_a, lo, up)
-            if info > 0:
-                raise MorbenchError(f"sE - A is singular at s = {s}: a pole on the shift")
-            x, _ = lapack.zgbtrs(lu, lo, up, b, piv, trans=0)
-            y = lapack.zgbtrs(lu, lo, up, self.C.astype(complex), piv, trans=2)[0] \
-                if adjoint else None
+            x = sla.solve_banded((lo, up), s * ab_e - ab_a, self.B.astype(complex),
+                                 overwrite_ab=True, check_finite=False)
+            if not adjoint:
+                return x, None
+            abt = getattr(self, "_abt", None)
+            if abt is None:  # A^T, E^T in banded storage, once
+                eye = sp.identity(self.nstates, format="csr") if self.E is None else self.E
+                abt = (_banded(self.A.T, up, lo), _banded(eye.T, up, lo))
+                object.__setattr__(self, "_abt", abt)
+            y = sla.solve_banded((up, lo), np.conj(s) * abt[1] - abt[0],
+                                 self.C.astype(complex), overwrite_ab=True, check_finite=False)
             return x, y
         ident = sp.identity(self.nstates, format="csc") if self.E is None else self.E
         lu = spla.splu(sp.csc_matrix(s * ident - self.A, dtype=complex))
+        b = self.B.astype(complex)
         return lu.solve(b), (lu.solve(self.C.astype(complex), trans="H") if adjoint else None)
 
     def dcgain(self) -> float:
@@ -241,11 +248,10 @@ def _bandwidth(a: sp.csr_matrix, e: sp.csr_matrix | None) -> tuple[int, int]:
 
 
 def _banded(m: Any, lo: int, up: int) -> np.ndarray:
-    """LAPACK ``gbtrf`` banded storage ``ab[lo + up + i - j, j] = m[i, j]`` of a sparse matrix
-    (the first ``lo`` rows are the room LU's fill needs)."""
+    """LAPACK banded storage ``ab[up + i - j, j] = m[i, j]`` of a sparse matrix."""
     coo = sp.coo_matrix(m)
-    ab = np.zeros((2 * lo + up + 1, m.shape[0]))
-    ab[lo + up + coo.row - coo.col, coo.col] = coo.data
+    ab = np.zeros((lo + up + 1, m.shape[0]))
+    ab[up + coo.row - coo.col, coo.col] = coo.data
     return ab
 
 

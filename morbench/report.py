@@ -369,4 +369,7 @@ def write_results(
 
         written += write_ident_results(out, figures=figures, workers=workers, dask=dask,
                                        quiet=quiet)
+        from .scale_results import write_scale  # issue 12: every reducer on sparse plants
+
+        written += write_scale(out)
     return written

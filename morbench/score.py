@@ -250,8 +250,8 @@ def hankel_bound(plant: ct.LTI, order: int) -> float:
         from .lowrank import lowrank_hsv
 
         hsv = getattr(plant, "_lowrank_hsv", None)
-        if hsv is None:  # low-rank Gramians by quadrature, computed once per plant
-            hsv = lowrank_hsv(plant)
+        if hsv is None or hsv.size <= order:  # low-rank Gramians by quadrature, once
+            hsv = lowrank_hsv(plant, rtol=1e-5, count=order + 1)
             object.__setattr__(plant, "_lowrank_hsv", hsv)
     elif is_large(plant):
         raise MorbenchError("the Hankel bound needs a state-space plant; a frequency-response "

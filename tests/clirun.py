@@ -39,10 +39,11 @@ def install_fixture(package_dir, target):
     return dict(os.environ, PYTHONPATH=str(target) + os.pathsep + os.environ.get("PYTHONPATH", ""))
 
 
-def morbench_subprocess(env, *args):
-    """``python -m morbench.cli ARGS`` in a fresh process with ``env`` (a CompletedProcess)."""
+def morbench_subprocess(env, *args, timeout=None):
+    """``python -m morbench.cli ARGS`` in a fresh process (a CompletedProcess); ``env`` None
+    is this process' environment."""
     import subprocess
     import sys
 
-    return subprocess.run([sys.executable, "-m", "morbench.cli", *args], capture_output=True,
-                          text=True, check=False, env=env)
+    return subprocess.run([sys.executable, "-m", "morbench.cli", *[str(a) for a in args]],
+                          capture_output=True, text=True, check=False, env=env, timeout=timeout)

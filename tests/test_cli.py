@@ -1,10 +1,7 @@
 import json
-import subprocess
-import sys
 
 import pytest
-
-from morbench.cli import main
+from clirun import morbench_subprocess, run
 
 SCORE_FIELDS = {"case", "model", "band", "ser_f_db", "ser_t_db", "hinf_error", "stable"}
 RUN_FIELDS = {
@@ -22,12 +19,6 @@ RUN_FIELDS = {
     "num",
     "den",
 }
-
-
-def run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_cases_json(capsys):
@@ -139,23 +130,7 @@ def test_bad_model_file_contents(capsys, tmp_path):
 
 
 def test_console_script_prints_no_traceback():
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "morbench.cli",
-            "run",
-            "--case",
-            "H3",
-            "--reducer",
-            "bt",
-            "--order",
-            "9",
-        ],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
+    proc = morbench_subprocess(None, "run", "--case", "H3", "--reducer", "bt", "--order", "9")
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr
     assert proc.stderr.strip().splitlines() == [

@@ -5,8 +5,8 @@ import json
 import control as ct
 import numpy as np
 import pytest
+from clirun import run
 
-from morbench.cli import main
 from morbench.signals import simulate
 
 
@@ -18,12 +18,6 @@ def data_csv(tmp_path):
     p = tmp_path / "d.csv"
     np.savetxt(p, np.column_stack([t, u, y]), delimiter=",", header="t,u,y", comments="")
     return p, t, u, y
-
-
-def run(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_fit_prints_the_model_and_its_ser(capsys, data_csv):

@@ -27,14 +27,14 @@ class _Imgs(HTMLParser):
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
     import json
-    import subprocess
-    import sys
+
+    from clirun import morbench_subprocess
 
     folder = tmp_path_factory.mktemp("diag") / "report"
-    proc = subprocess.run(
-        [sys.executable, "-m", "morbench.cli", "diagnose", str(DEMOS / "f18_actuator.csv"),
-         "--model", str(DEMOS / "f18_actuator.model.json"), "--add", "lag", "--report",
-         str(folder), "--json"], capture_output=True, text=True, check=False, timeout=600)
+    proc = morbench_subprocess(
+        None, "diagnose", DEMOS / "f18_actuator.csv", "--model",
+        DEMOS / "f18_actuator.model.json", "--add", "lag", "--report", folder, "--json",
+        timeout=600)
     assert proc.returncode == 0, proc.stderr
     return folder, json.loads(proc.stdout)
 

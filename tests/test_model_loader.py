@@ -9,7 +9,6 @@ from clirun import refused, run
 
 import morbench
 from morbench import cases
-from morbench.cli import main
 from morbench.diagnosis import load_model
 from morbench.errors import MorbenchError
 from morbench.modelspec import resolve_model
@@ -109,7 +108,5 @@ def test_score_names_the_fix_for_a_model_with_effects(capsys, tmp_path):
     p = tmp_path / "after.json"
     p.write_text(json.dumps({"num": [1.0], "den": [1.0, 1.0],
                              "effects": [{"kind": "lag", "params": {"pole": 4.0}}]}))
-    code = main(["score", "--case", "H3", "--model", str(p)])
-    out, err = capsys.readouterr()
-    assert code == 2 and out == ""
-    assert "has effects (lag)" in err and "morbench compare" in err
+    err = refused(capsys, "score", "--case", "H3", "--model", p, fragment="has effects (lag)")
+    assert "morbench compare" in err

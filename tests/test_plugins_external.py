@@ -1,8 +1,6 @@
 """A reducer from a separately installed package, found through the entry point."""
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -34,7 +32,6 @@ def test_third_party_reducer_is_listed_and_runs(installed):
 
 
 def test_without_the_package_the_reducer_is_unknown():
-    proc = subprocess.run([sys.executable, "-m", "morbench.cli", "run", "--case", "H3",
-                           "--reducer", "modal"], capture_output=True, text=True, check=False)
+    proc = morbench_subprocess(None, "run", "--case", "H3", "--reducer", "modal")
     assert proc.returncode == 2
     assert "unknown reducer 'modal'" in proc.stderr

@@ -4,10 +4,10 @@ import inspect
 
 import numpy as np
 import pytest
+from clirun import refused
 
 import morbench
 from morbench import cases
-from morbench.cli import main
 from morbench.errors import MorbenchError
 from morbench.plugins import Option, available, check_options, get_reducer
 
@@ -92,12 +92,8 @@ def test_memory_guards():
     (["--reducer", "awls", "-o", "fb=0.4"], "its options: discretization"),
 ])
 def test_cli_refuses_bad_option_values_in_one_line(capsys, args, match):
-    code = main(["run", "--case", "H3", *args])
-    out, err = capsys.readouterr()
-    assert code == 2 and out == ""
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and "Traceback" not in err
-    assert match in lines[0]
+    err = refused(capsys, "run", "--case", "H3", *args, fragment=match)
+    assert match in err.strip().splitlines()[0]
 
 
 def test_pooled_mffm_records_are_capped():

@@ -6,11 +6,10 @@ import json
 import control as ct
 import numpy as np
 import pytest
-from clirun import refused
+from clirun import refused, run
 from scipy import signal
 
 import morbench
-from morbench.cli import main
 from morbench.errors import MorbenchError
 from morbench.identification.runner import run_case
 
@@ -126,9 +125,8 @@ def test_identify_cli_refusals_are_one_line_exit_2(capsys, argv, fragment):
 
 
 def test_identify_cli_json_rows(capsys):
-    code = main(["identify", "--case", "shen24-x0zero", "--identifier", "wls", "--nsr", "12.7",
-                 "--runs", "5", "-o", "wls.fb=0.4", "--json"])
-    out, _ = capsys.readouterr()
+    code, out, _ = run(capsys, "identify", "--case", "shen24-x0zero", "--identifier", "wls",
+                       "--nsr", "12.7", "--runs", "5", "-o", "wls.fb=0.4", "--json")
     rows = json.loads(out)
     assert code == 0 and [r["param"] for r in rows] == ["a0", "a1", "b0"]
     assert all(r["runs"] == 5 and r["crlb"] > 0 for r in rows)
@@ -138,13 +136,11 @@ def test_fit_cli_takes_any_identifier(capsys, tmp_path, shen_record):
     t, u, y = shen_record
     p = tmp_path / "d.csv"
     np.savetxt(p, np.column_stack([t, u, y]), delimiter=",", header="t,u,y", comments="")
-    code = main(["fit", str(p), "--order", "2", "--num-degree", "0", "--method", "srivc",
-                 "--json"])
-    out, _ = capsys.readouterr()
+    code, out, _ = run(capsys, "fit", p, "--order", "2", "--num-degree", "0", "--method",
+                       "srivc", "--json")
     r = json.loads(out)
     assert code == 0 and r["den"] == pytest.approx([1, 3, 8], rel=1e-3) and r["std"] is not None
-    code = main(["fit", str(p), "--order", "2", "--method", "oe", "--fb", "0.4"])
-    _, err = capsys.readouterr()
+    code, _, err = run(capsys, "fit", p, "--order", "2", "--method", "oe", "--fb", "0.4")
     assert code == 2 and "modulating bandwidth" in err
 
 

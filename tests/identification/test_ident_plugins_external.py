@@ -50,6 +50,5 @@ def test_third_party_identifier_through_fit(installed):
 
 
 def test_without_the_package_the_identifier_is_unknown():
-    proc = subprocess.run([sys.executable, "-m", "morbench.cli", "identify", "--identifier",
-                           "eqerr"], capture_output=True, text=True, check=False)
+    proc = morbench_subprocess(None, "identify", "--identifier", "eqerr")
     assert proc.returncode == 2 and "unknown identifier 'eqerr'" in proc.stderr
