@@ -27,9 +27,9 @@ The rule: adaptive Gauss-Kronrod (7-15, as QUADPACK's ``qk15``) in ``u = ln nu``
 integrand's singularities, at ``nu = -j lambda``, lie a distance ``~ arcsin(damping ratio)``
 from the real ``u`` axis), panels of a decade, each bisected while its Kronrod and Gauss
 values of ``diag P`` and ``diag Q~`` differ by more than ``rtol`` of the largest entry
-(lightly damped resonances get dense nodes, smooth stretches few).  For the full axis ``(0, inf)`` the
-range is extended by decades until ``x(nu)`` has reached its DC value and ``nu x(nu)`` its
-high-frequency limit ``-j E^-1 B`` to 1e-3, and the two tails are added in closed form
+(lightly damped resonances get dense nodes, smooth stretches few).  For the full axis
+``(0, inf)`` the range is extended by decades until ``x(nu)`` has reached its DC value and
+``nu x(nu)`` its high-frequency limit ``-j E^-1 B`` to 1e-3, and the two tails are added in closed form
 (``nu_lo x(0) x(0)^T / pi`` and ``E^-1 B B^T E^-T / (pi nu_hi)``, first order).
 """
 

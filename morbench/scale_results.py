@@ -141,12 +141,12 @@ def scale_rows(members: Iterable[ScalePlant], reducers: Iterable[str], *,
         else:
             sigma_note = ""
         calls: list[tuple[str, str, Callable[[], Any]]] = [
-            ("computed", r, lambda r=r: reduce(plant, m.order, r, band=m.band,
-                                               return_result=True))
+            ("computed", r, lambda r=r, p=plant, m=m: reduce(p, m.order, r, band=m.band,
+                                                             return_result=True))
             for r in reducers
         ]
         if peers:
-            calls += [("peer", name, lambda fn=fn: fn(plant, m.order))
+            calls += [("peer", name, lambda fn=fn, p=plant, m=m: fn(p, m.order))
                       for name, fn in PEERS.items()]
         for kind, name, call in calls:
             row: dict[str, Any] = {"plant": m.name, "states": plant.nstates, "kind": kind,
