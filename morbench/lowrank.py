@@ -29,8 +29,8 @@ from the real ``u`` axis), panels of a decade, each bisected while its Kronrod a
 values of ``diag P`` and ``diag Q~`` differ by more than ``rtol`` of the largest entry
 (lightly damped resonances get dense nodes, smooth stretches few).  For the full axis
 ``(0, inf)`` the range is extended by decades until ``x(nu)`` has reached its DC value and
-``nu x(nu)`` its high-frequency limit ``-j E^-1 B`` to 1e-3, and the two tails are added in closed form
-(``nu_lo x(0) x(0)^T / pi`` and ``E^-1 B B^T E^-T / (pi nu_hi)``, first order).
+``nu x(nu)`` its high-frequency limit ``-j E^-1 B`` to 1e-3, and the two tails are added in
+closed form (``nu_lo x(0) x(0)^T / pi`` and ``E^-1 B B^T E^-T / (pi nu_hi)``, first order).
 """
 
 from __future__ import annotations
