@@ -192,6 +192,14 @@ def _scores(plant: SparsePlant, model: Any, w: np.ndarray, h_band: np.ndarray,
             "stable": stable}
 
 
+def _pymor_version() -> str:
+    if not PYMOR_AVAILABLE:
+        return PYMOR_MISSING
+    from importlib.metadata import version
+
+    return f"Run with pyMOR {version('pymor')} (the peer rows, and `bt`, `irka`, `vf`, `loewner`)"
+
+
 def _markdown(df: pd.DataFrame, members: list[ScalePlant]) -> str:
     from .report import markdown_table
 
@@ -210,6 +218,7 @@ def _markdown(df: pd.DataFrame, members: list[ScalePlant]) -> str:
         "densify is a failed row saying so. Run times: `results/scale_timings.csv` (the "
         "ratios against pyMOR, measured properly: `docs/scale.md`, `make bench`). The "
         "100,000-state rod: `benchmarks/test_bench_scale.py` and `docs/scale.md`.\n",
+        f"\n{_pymor_version()}.\n",
     ]
     fmt = {"ser_f_db": ".2f", "hinf/sigma": ".3g"}
     for m in members:
@@ -222,6 +231,8 @@ def _markdown(df: pd.DataFrame, members: list[ScalePlant]) -> str:
         table = sub[["kind", "model", "order", "ser_f_db", "hinf_error", "hankel_bound",
                      "hinf_over_bound", "stable", "note"]].rename(
             columns={"hinf_over_bound": "hinf/sigma"})
+        # the first sentence of each reason (the CSV has all of it)
+        table["note"] = [n.split(". ")[0] if isinstance(n, str) else n for n in table["note"]]
         out.append(markdown_table(table, fmt))
     return "".join(out)
 
