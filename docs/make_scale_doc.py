@@ -1,16 +1,19 @@
 """Write docs/scale.md: the public AWLS API on sparse heat rods against pyMOR's BT and IRKA.
 
-Usage (from the repository root; needs ``morbench[peers]``; about 2 minutes on one core)::
+Usage (from the repository root; needs ``morbench[peers]``; about 5 minutes on one core)::
 
-    .venv/bin/python docs/make_scale_doc.py                   # n = 2e3, 1e4, 5e4; r = 6
-    .venv/bin/python docs/make_scale_doc.py --sizes 2000 --repeat 1
+    .venv-peers/bin/python docs/make_scale_doc.py             # n = 2e3, 1e4, 5e4, 1e5; r = 6
+    .venv-peers/bin/python docs/make_scale_doc.py --sizes 2000 --chain 500 --repeat 1
 
 Plant, band and methods are those of ``benchmarks/test_bench_scale.py`` (its docstring).  Each
 method is timed from the sparse matrices to the reduced model (best of ``--repeat`` calls,
 ``time.perf_counter``, one BLAS thread), scored by SER_f in the band (eq. 3.2, 100 log-spaced
-points) and by the H-inf error, estimated on 400 log-spaced frequencies over [1e-4, 1e4] rad/s
-(a sampled peak: a lower bound of the true norm; the rod's response and every model's fall
-monotonically far outside the band, so the peak lies inside this range).
+points) and by the H-inf error, the sampled peak on 401 log-spaced frequencies over
+[1e-4, 1e4] rad/s with its largest local peaks refined (:func:`morbench.score.sampled_hinf_error`,
+a lower bound of the true norm).  Peak memory: ``tracemalloc``'s peak of the Python-visible
+allocations (numpy arrays, pyMOR's vectors) during the call.  The second plant, the damped
+mass-spring chain (:func:`morbench_cases.scale.mass_spring_chain`, descriptor form, r = 10,
+band [0.02, 0.5] rad/s), is reduced by the same public API and peers.
 """
 
 from __future__ import annotations
@@ -19,19 +22,20 @@ import argparse
 import math
 import platform
 import time
+import tracemalloc
 from pathlib import Path
 
 import control as ct
 import numpy as np
 import scipy
-from morbench_cases.scale import frequency_response_sparse, heat_rod
+from morbench_cases.scale import frequency_response_sparse, heat_rod, mass_spring_chain
 
 import morbench
 from morbench.mft.lines import fit_lines
 from morbench.mft.reduction import settings_for_band
 from morbench.plants import SparsePlant
 from morbench.pymor_bridge import to_statespace
-from morbench.score import frequency_grid, frequency_response, ser_db
+from morbench.score import frequency_grid, frequency_response, sampled_hinf_error, ser_db
 from morbench.systems import is_stable
 from morbench.threads import single_threaded_blas
 
@@ -39,13 +43,43 @@ ORDER, BAND = 6, (0.01, 1.0)
 
 
 def best_of(fn, repeat: int):
-    best, out = math.inf, None
-    for _ in range(repeat):
+    best, out, peak = math.inf, None, 0.0
+    for i in range(repeat):
         with single_threaded_blas():
+            if i == repeat - 1:  # the last call measures memory (tracemalloc slows it)
+                tracemalloc.start()
+                out = fn()
+                peak = tracemalloc.get_traced_memory()[1] / 1e6
+                tracemalloc.stop()
+                continue
             t0 = time.perf_counter()
             out = fn()
             best = min(best, time.perf_counter() - t0)
-    return best, out
+    if repeat == 1:
+        with single_threaded_blas():
+            t0 = time.perf_counter()
+            out = fn()
+            best = time.perf_counter() - t0
+    return best, out, peak
+
+
+def chain_methods(e, a, b, c, d, order, band):
+    from pymor.reductors.bt import BTReductor
+    from pymor.reductors.h2 import IRKAReductor
+
+    def plant():
+        return SparsePlant(a, b, c, d, e)
+
+    return {
+        "`morbench.reduce(plant, 10, \"awls\")`":
+            lambda: morbench.reduce(plant(), order, "awls", band=band),
+        "`morbench.reduce(plant, 10, \"flbt\")` (low-rank band Gramians)":
+            lambda: morbench.reduce(plant(), order, "flbt", band=band),
+        "pyMOR `BTReductor` (low-rank ADI)":
+            lambda: to_statespace(BTReductor(plant().to_pymor()).reduce(order)),
+        "pyMOR `IRKAReductor` (tol 1e-4)":
+            lambda: to_statespace(IRKAReductor(plant().to_pymor()).reduce(order, tol=1e-4)),
+    }
 
 
 def methods(a, b, c, d):
@@ -63,6 +97,8 @@ def methods(a, b, c, d):
         "`morbench.reduce(plant, 6, \"awls\")` (public API, banded solves)":
             lambda: morbench.reduce(SparsePlant(a, b, c, d), ORDER, "awls", band=BAND),
         "AWLS lines, one SuperLU each (the previous benchmark path)": lines,
+        "`morbench.reduce(plant, 6, \"flbt\")` (low-rank band Gramians, new)":
+            lambda: morbench.reduce(SparsePlant(a, b, c, d), ORDER, "flbt", band=BAND),
         "pyMOR `BTReductor` (low-rank ADI)":
             lambda: to_statespace(BTReductor(SparsePlant(a, b, c, d).to_pymor()).reduce(ORDER)),
         "pyMOR `IRKAReductor` (tol 1e-4)":
@@ -73,39 +109,51 @@ def methods(a, b, c, d):
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--sizes", default="2000,10000,50000", help="states, comma-separated")
+    ap.add_argument("--sizes", default="2000,10000,50000,100000",
+                    help="states, comma-separated")
+    ap.add_argument("--chain", type=int, default=1000, help="masses of the chain (0: none)")
     ap.add_argument("--repeat", type=int, default=3, help="timed calls per method (best of)")
     ap.add_argument("--out", default=str(Path(__file__).with_name("scale.md")))
     args = ap.parse_args(argv)
     sizes = [int(x) for x in args.sizes.split(",")]
     w = frequency_grid(BAND)
-    wh = np.geomspace(1e-4, 1e4, 400)
-    table: dict[str, dict[int, tuple[float, float, float, bool]]] = {}
+    wh = np.geomspace(1e-4, 1e4, 401)
+    table: dict[str, dict[int, tuple[float, float, float, bool, float]]] = {}
+
+    def measure(plant, fns, w, key, store):
+        h0, hh = plant(1j * w), plant(1j * wh)
+        for name, fn in fns.items():
+            t, model, peak = best_of(fn, args.repeat)
+            ser = ser_db(h0, h0 - frequency_response(model, w))
+            hinf = sampled_hinf_error(plant, model, wh, hh)
+            store.setdefault(name, {})[key] = (t, ser, hinf, is_stable(model), peak)
+            print(f"n={key:6d} {name[:40]:40s} {t:8.3f} s  SER_f {ser:7.2f} dB  "
+                  f"H-inf {hinf:.3e}  peak {peak:.0f} MB", flush=True)
+
     for n in sizes:
         a, b, c, d = heat_rod(n)
-        plant = SparsePlant(a, b, c, d)
-        h0, hh = plant(1j * w), plant(1j * wh)
-        for name, fn in methods(a, b, c, d).items():
-            t, model = best_of(fn, args.repeat)
-            ser = ser_db(h0, h0 - frequency_response(model, w))
-            hinf = float(np.max(np.abs(hh - frequency_response(model, wh))))
-            table.setdefault(name, {})[n] = (t, ser, hinf, is_stable(model))
-            print(f"n={n:6d} {name[:40]:40s} {t:8.3f} s  SER_f {ser:7.2f} dB  "
-                  f"H-inf {hinf:.3e}", flush=True)
+        measure(SparsePlant(a, b, c, d), methods(a, b, c, d), w, n, table)
+    chain: dict[str, dict[int, tuple[float, float, float, bool, float]]] = {}
+    cband = (0.02, 0.5)
+    if args.chain:
+        e, a_, b_, c_, d_ = mass_spring_chain(args.chain)
+        measure(SparsePlant(a_, b_, c_, d_, e), chain_methods(e, a_, b_, c_, d_, 10, cband),
+                frequency_grid(cband), 2 * args.chain, chain)
     a, b, c, d = heat_rod(sizes[-1])
     lines_s = 1j * np.arange(1, 107) * settings_for_band(*BAND).w0
     par = {k: best_of(lambda k=k: SparsePlant(a, b, c, d, workers=k)(lines_s), args.repeat)[0]
            for k in (1, 2)}
     names = list(table)
-    api, irka, bt = names[0], names[3], names[2]
+    api, flbt, bt, irka = names[0], names[2], names[3], names[4]
     head = "| method | " + " | ".join(f"{n:,} states" for n in sizes) + \
-        " | SER_f in band [dB] | H-inf error (sampled) |"
+        " | SER_f in band [dB] | H-inf error (sampled) | peak memory [MB] |"
     lines = [
         "# Scale: sparse heat rods through the public API, against pyMOR's BT and IRKA",
         "",
         "Generated by `docs/make_scale_doc.py` (issue 12); do not edit by hand. The same "
         "methods are timed with pytest-benchmark in `benchmarks/test_bench_scale.py` "
-        "(`make bench`, ratios to pyMOR's IRKA in `results/benchmarks.md`).",
+        "(`make bench`, ratios to pyMOR's IRKA in `results/benchmarks.md`); every reducer on "
+        "these plants, with the reasons of those that refuse: `results/scale.md`.",
         "",
         "**Plant**: `morbench_cases.scale.heat_rod(n)` (1-D heat equation, 10 cm aluminium bar, "
         "heat flux in at x = 0, temperature at x = L/2; tridiagonal A) as a "
@@ -115,18 +163,19 @@ def main(argv: list[str] | None = None) -> None:
         f"{np.__version__}, scipy {scipy.__version__}, control {ct.__version__}, pyMOR "
         f"{__import__('pymor').__version__}. The machine was shared with other jobs: "
         "absolute seconds are noisy, the ratios (same run) are what is reported. SER_f and "
-        f"H-inf are those of the {sizes[-1]:,}-state run (the other sizes agree to 0.4 dB).",
+        f"H-inf are those of the {sizes[-1]:,}-state run (the other sizes agree to 0.4 dB). "
+        "Peak memory: tracemalloc's peak during the largest run's last call.",
         "",
         "## Time [s] and accuracy",
         "",
         head,
-        "|---" * (len(sizes) + 3) + "|",
+        "|---" * (len(sizes) + 4) + "|",
     ]
     for name in names:
         cells = [f"{table[name][n][0]:.3g}" for n in sizes]
-        t, ser, hinf, st = table[name][sizes[-1]]
+        t, ser, hinf, st, peak = table[name][sizes[-1]]
         lines.append(f"| {name} | " + " | ".join(cells) + f" | {ser:.1f} | {hinf:.3g}"
-                     + ("" if st else " (unstable)") + " |")
+                     + ("" if st else " (unstable)") + f" | {peak:.0f} |")
     lines += ["", "## Ratios (same run)", "",
               "| states | IRKA / public AWLS | pyMOR BT / public AWLS | public / previous "
               "path |", "|---|---|---|---|"]
@@ -134,9 +183,10 @@ def main(argv: list[str] | None = None) -> None:
         lines.append(f"| {n:,} | {table[irka][n][0] / table[api][n][0]:.2f}x | "
                      f"{table[bt][n][0] / table[api][n][0]:.2f}x | "
                      f"{table[api][n][0] / table[names[1]][n][0]:.2f} |")
-    t_api, ser_api, hinf_api, _ = table[api][sizes[-1]]
-    t_irka, ser_irka, hinf_irka, _ = table[irka][sizes[-1]]
-    _, ser_bt, hinf_bt, _ = table[bt][sizes[-1]]
+    t_api, ser_api, hinf_api, _, _ = table[api][sizes[-1]]
+    t_irka, ser_irka, hinf_irka, _, _ = table[irka][sizes[-1]]
+    _, ser_bt, hinf_bt, _, _ = table[bt][sizes[-1]]
+    t_fl, ser_fl, hinf_fl, _, _ = table[flbt][sizes[-1]]
     lines += [
         "",
         "## Reading",
@@ -154,6 +204,14 @@ def main(argv: list[str] | None = None) -> None:
         f"{hinf_api / hinf_bt:.0f}x BT's ({hinf_bt:.3g}) and {hinf_api / hinf_irka:.0f}x "
         f"IRKA's ({hinf_irka:.3g}). A user who needs a uniformly good model (all frequencies, "
         "a guaranteed H-inf bound) should take BT; one who needs the band, AWLS.",
+        f"* **Frequency-limited BT without densifying** (new this round): `flbt` on a sparse "
+        f"plant computes the band Gramians by adaptive Gauss-Kronrod quadrature of their "
+        f"frequency-domain integral from sparse solves (`morbench.lowrank`). At "
+        f"{sizes[-1]:,} states it took {t_fl:.3g} s ({t_irka / t_fl:.1f}x faster than IRKA, "
+        f"{t_api / t_fl:.2f}x the AWLS time) for {ser_fl:.1f} dB in the band "
+        f"({ser_fl - ser_api:+.1f} dB over AWLS) with H-inf error {hinf_fl:.3g} "
+        f"({hinf_fl / hinf_bt:.1f}x BT's): on this plant it beats AWLS in the band and out "
+        "of it.",
         "* **Against the dense path.** morbench's own dense `bt` took 85 s at 2,000 states "
         "(issue 12's measurement, O(n^3)); with a sparse plant `bt` hands the plant to pyMOR's "
         "low-rank BT when pyMOR is installed and otherwise densifies only below the memory "
@@ -164,6 +222,22 @@ def main(argv: list[str] | None = None) -> None:
         f"({par[1] / par[2]:.2f}x) in this run; the table uses one thread (the benchmarks' "
         "rule).",
     ]
+    if chain:
+        cn = 2 * args.chain
+        cnames = list(chain)
+        lines += ["", f"## Second plant: damped mass-spring chain, {cn:,} states "
+                  "(second order, descriptor E), r = 10, band [0.02, 0.5] rad/s", "",
+                  "| method | time [s] | ratio to IRKA | SER_f in band [dB] | H-inf error "
+                  "(sampled) | stable | peak memory [MB] |", "|---|---|---|---|---|---|---|"]
+        t_ci = chain[cnames[3]][cn][0]
+        for name in cnames:
+            t, ser, hinf, st, peak = chain[name][cn]
+            lines.append(f"| {name} | {t:.3g} | {t / t_ci:.2f} | {ser:.1f} | {hinf:.3g} | "
+                         f"{'yes' if st else 'no'} | {peak:.0f} |")
+        lines += ["", "Lightly damped modes (damping ratios down to about 0.008) make the "
+                  "Gramians' numerical rank high and pyMOR's ADI converge slowly (it warns "
+                  "that 500 ADI steps do not reach its residual tolerance); the band itself "
+                  "holds five modes (order 10)."]
     Path(args.out).write_text("\n".join(lines) + "\n", encoding="utf-8")
     print(f"wrote {args.out}")
 
