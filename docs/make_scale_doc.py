@@ -164,7 +164,9 @@ def main(argv: list[str] | None = None) -> None:
         f"{__import__('pymor').__version__}. The machine was shared with other jobs: "
         "absolute seconds are noisy, the ratios (same run) are what is reported. SER_f and "
         f"H-inf are those of the {sizes[-1]:,}-state run (the other sizes agree to 0.4 dB). "
-        "Peak memory: tracemalloc's peak during the largest run's last call.",
+        "Peak memory: tracemalloc's peak during the largest run's last call (numpy and "
+        "Python allocations; SuperLU's and LAPACK's own workspace are not seen); the whole "
+        f"run's peak resident memory was {{rss}} MB.",
         "",
         "## Time [s] and accuracy",
         "",
@@ -210,8 +212,9 @@ def main(argv: list[str] | None = None) -> None:
         f"{sizes[-1]:,} states it took {t_fl:.3g} s ({t_irka / t_fl:.1f}x faster than IRKA, "
         f"{t_api / t_fl:.2f}x the AWLS time) for {ser_fl:.1f} dB in the band "
         f"({ser_fl - ser_api:+.1f} dB over AWLS) with H-inf error {hinf_fl:.3g} "
-        f"({hinf_fl / hinf_bt:.1f}x BT's): on this plant it beats AWLS in the band and out "
-        "of it.",
+        f"({hinf_fl / hinf_bt:.1f}x BT's)"
+        + (": on this plant it beats AWLS in the band and out of it." if ser_fl > ser_api and
+           hinf_fl < hinf_api else "."),
         "* **Against the dense path.** morbench's own dense `bt` took 85 s at 2,000 states "
         "(issue 12's measurement, O(n^3)); with a sparse plant `bt` hands the plant to pyMOR's "
         "low-rank BT when pyMOR is installed and otherwise densifies only below the memory "
@@ -238,7 +241,11 @@ def main(argv: list[str] | None = None) -> None:
                   "Gramians' numerical rank high and pyMOR's ADI converge slowly (it warns "
                   "that 500 ADI steps do not reach its residual tolerance); the band itself "
                   "holds five modes (order 10)."]
-    Path(args.out).write_text("\n".join(lines) + "\n", encoding="utf-8")
+    import resource
+
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KB on Linux
+    text = "\n".join(lines).replace("{rss}", f"{rss:.0f}")
+    Path(args.out).write_text(text + "\n", encoding="utf-8")
     print(f"wrote {args.out}")
 
 

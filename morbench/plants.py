@@ -207,6 +207,23 @@ class SparsePlant:
         b = self.B.astype(complex)
         return lu.solve(b), (lu.solve(self.C.astype(complex), trans="H") if adjoint else None)
 
+    def taylor_coefficients(self, k: int) -> np.ndarray:
+        """``c_0..c_{k-1}`` of ``H(s) = sum c_i s^i`` about s = 0 (time moments) by one sparse LU
+        of A: ``(sE - A)^-1 = -sum_i s^i (A^-1 E)^i A^-1``, so ``c_0 = D - C A^-1 B`` and
+        ``c_i = -C (A^-1 E)^i A^-1 B``."""
+        try:
+            lu = spla.splu(sp.csc_matrix(self.A))
+        except RuntimeError:
+            raise MorbenchError(
+                "A is singular (a pole at s = 0): the plant has no Taylor series there"
+            ) from None
+        v = lu.solve(self.B)
+        out = np.empty(int(k))
+        for i in range(int(k)):
+            out[i] = -float(self.C @ v) + (self.D if i == 0 else 0.0)
+            v = lu.solve(v if self.E is None else self.E @ v)
+        return out
+
     def dcgain(self) -> float:
         """``H(0) = D - C A^-1 B`` (one sparse solve)."""
         return float(np.real(self(0.0)))

@@ -56,8 +56,11 @@ def taylor_coefficients(sys: ct.LTI, k: int) -> np.ndarray:
     """First ``k`` Taylor coefficients ``c0..c_{k-1}`` of ``sys`` about s = 0 (time moments).
 
     ``G(s) = sum c_i s^i``; ``c_i = (-1)^i m_i / i!`` with ``m_i`` the i-th time moment of the
-    impulse response.  Computed by long division of the ascending polynomials.
+    impulse response.  Computed by long division of the ascending polynomials; a sparse plant
+    (:meth:`morbench.plants.SparsePlant.taylor_coefficients`) by sparse solves, never dense.
     """
+    if hasattr(sys, "taylor_coefficients"):
+        return np.asarray(sys.taylor_coefficients(k), dtype=float)
     num, den = coefficients(sys)
     n = np.asarray(num, dtype=float)[::-1]
     d = np.asarray(den, dtype=float)[::-1]
@@ -167,7 +170,8 @@ class FFPade(ReducerBase):
         band: Band | None = None,
         settings: Mapping[str, Any] | None = None,
     ) -> ct.TransferFunction:
-        plant = as_dense(plant, self.name)  # a sparse plant is densified within the limit
+        if not hasattr(plant, "taylor_coefficients"):  # sparse plants: moments by sparse LU
+            plant = as_dense(plant, self.name)  # else densified within the limit
         s = settings or {}
         moments = s.get("moments", 2)
         num_degree = s.get("num_degree")

@@ -103,3 +103,22 @@ def test_response_only_plant_has_no_hankel_bound():
     with pytest.raises(MorbenchError, match="frequency-response"):
         hankel_bound(plant, 1)
     assert math.isinf(hinf_error(plant, __import__("control").tf([1.0], [1.0, -1.0])))
+
+
+@pytest.mark.parametrize("make", [_rod, _chain], ids=["heat-rod", "mass-spring"])
+def test_sparse_taylor_coefficients_and_ffpade_without_densifying(make):
+    from morbench_reducers.ffpade import taylor_coefficients
+
+    plant = make()
+    dense = plant.to_statespace()
+    a, b, c = (np.asarray(m) for m in (dense.A, dense.B, dense.C))
+    ref, v = [], np.linalg.solve(a, b)  # dense: c_i = -C A^-(i+1) B (+ D at i = 0)
+    for _ in range(4):
+        ref.append(-(c @ v).item())
+        v = np.linalg.solve(a, v)
+    np.testing.assert_allclose(plant.taylor_coefficients(4), ref, rtol=1e-8)
+    band = (0.01, 1.0) if make is _rod else (0.3, 3.0)
+    big = SparsePlant(plant.A, plant.B, plant.C, plant.D, plant.E, max_dense_mb=0.0)
+    model = morbench.reduce(big, 4, "ffpade", band=band)  # refused if it densified
+    # FF-Pade's defining property: the model keeps the plant's first two time moments
+    np.testing.assert_allclose(taylor_coefficients(model, 2), ref[:2], rtol=1e-6)
