@@ -41,7 +41,7 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     from ..paths import check_output_path
     from .cases import names
     from .runner import run_case
-    from .tables import efficiency_table, to_markdown
+    from .tables import efficiency_table, split_timings, to_markdown
 
     if args.runs is not None and args.runs < 2:
         raise MorbenchError(f"--runs must be at least 2 (a variance needs two runs), got "
@@ -49,18 +49,21 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     case_names = args.case.split(",") if args.case else names()
     idents = args.identifier.split(",") if args.identifier else None
     opts = _identifier_options(args.option)
-    if args.out:
-        check_output_path(args.out, overwrite=args.force, option="--out")
+    for path, option in ((args.out, "--out"), (args.timings, "--timings")):
+        if path:
+            check_output_path(path, overwrite=args.force, option=option)
     frames = [
         run_case(c, idents, levels=_levels(args.nsr), runs=args.runs, settings=args.settings,
                  options=opts, order=args.order, num_degree=args.num_degree,
                  workers=args.workers, dask=args.dask, quiet=args.quiet or args.json)
         for c in case_names
     ]
-    df = pd.concat(frames, ignore_index=True)
+    df, timings = split_timings(pd.concat(frames, ignore_index=True))
     if args.out:
-        df.drop(columns=["ms_per_fit"]).to_csv(args.out, index=False, float_format="%.6g")
-    rows = df.drop(columns=["ms_per_fit"]).to_dict(orient="records")
+        df.to_csv(args.out, index=False, float_format="%.6g")
+    if args.timings:
+        timings.to_csv(args.timings, index=False, float_format="%.3g")
+    rows = df.to_dict(orient="records")
     _emit(rows, args.json, to_markdown(efficiency_table(df)))
     return 0
 
@@ -111,7 +114,11 @@ def register(sub: Any) -> None:
     p.add_argument("--num-degree", type=int, default=None,
                    help="the numerator degree asked for (must be the case's)")
     p.add_argument("--out", default=None, metavar="FILE.csv", help="write the table as CSV")
-    p.add_argument("--force", action="store_true", help="let --out replace an existing file")
+    p.add_argument("--timings", default=None, metavar="FILE.csv",
+                   help="write the mean time per fit (per identifier and level) as CSV; the "
+                        "tables never hold times, so the same command gives the same tables")
+    p.add_argument("--force", action="store_true",
+                   help="let --out/--timings replace an existing file")
     p.add_argument("--json", action="store_true")
     _executor_options(p, default_workers=1)
     p.set_defaults(func=_cmd_identify)

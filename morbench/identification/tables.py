@@ -3,7 +3,10 @@
 Two views of one table: the *reproduction* (our mean and variance, with Monte Carlo standard
 errors, beside the printed ones, and how many standard errors apart they are) and the
 *efficiency* (bias, variance, MSE over the Cramer-Rao bound with its standard error, coverage
-of the method's own 95 % intervals, SER of the identified model, failures, time per fit).
+of the method's own 95 % intervals, SER of the identified model, failures).  Run times vary
+from run to run, so they are never in these tables: :func:`split_timings` moves them to a
+table of their own (``results/ident_timings.csv``), and the same command gives byte-identical
+tables.
 """
 
 from __future__ import annotations
@@ -12,7 +15,11 @@ import pandas as pd
 
 from ..report import markdown_table
 
-__all__ = ["FORMATS", "efficiency_table", "reproduction_table", "to_markdown"]
+__all__ = ["FORMATS", "TIMING_COLUMNS", "efficiency_table", "reproduction_table", "split_timings",
+           "to_markdown"]
+
+#: Columns of the timings table (:func:`split_timings`).
+TIMING_COLUMNS = ["case", "identifier", "settings", "level", "runs", "ms_per_fit"]
 
 
 def reproduction_table(df: pd.DataFrame) -> pd.DataFrame:
@@ -28,10 +35,21 @@ def reproduction_table(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def efficiency_table(df: pd.DataFrame) -> pd.DataFrame:
-    """Every identifier, level and parameter: bias, variance, MSE/CRLB and the rest."""
+    """Every identifier, level and parameter: bias, variance, MSE/CRLB and the rest (no
+    timings: they are in :func:`split_timings`' second table)."""
     return df[["identifier", "settings", "level", "param", "bias", "var", "crlb",
                "mse_over_crlb", "mse_over_crlb_se", "coverage95", "ser_db_median", "runs",
-               "failed", "converged", "ms_per_fit"]]
+               "failed", "converged"]]
+
+
+def split_timings(df: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """``(table, timings)``: the results without the per-fit time (the same for every run of
+    the same command) and one timing row per case, identifier, settings and level."""
+    table = df.drop(columns=["ms_per_fit"], errors="ignore")
+    if "ms_per_fit" not in df.columns:
+        return table, pd.DataFrame(columns=TIMING_COLUMNS)
+    timings = df.drop_duplicates(["case", "identifier", "settings", "level"])[TIMING_COLUMNS]
+    return table, timings.reset_index(drop=True)
 
 
 FORMATS = {
