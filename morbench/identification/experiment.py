@@ -193,9 +193,11 @@ class Experiment:
     def _free(self) -> np.ndarray:
         return self.free_responses()
 
-    def free_responses(self) -> np.ndarray:
-        """(N p, n_x) free responses ``d y / d x0`` (the initial state's nuisance columns)."""
-        A, B, C, D = realization(self.case)
+    def free_responses(self, theta: np.ndarray | None = None) -> np.ndarray:
+        """(N p, n_x) free responses ``d y / d x0`` (the initial state's nuisance columns), in
+        the case's coordinates (or, for ``theta``, in the controllable form of
+        :func:`realization`)."""
+        A, B, C, D = realization(self.case, theta)
         nx = A.shape[0]
         Ad = linalg.expm(A * self.case.dt)
         X = np.empty((self.t.size, nx, nx))
@@ -206,36 +208,79 @@ class Experiment:
         Y = np.einsum("pi,kij->kpj", C, X)  # (N, p, nx)
         return Y.transpose(1, 0, 2).reshape(-1, nx)
 
+    def free_sensitivities(self, rel_step: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
+        """``(Fc, dF)``: the free responses in the controllable form at the truth, (N p, n_c),
+        and their derivatives with respect to theta, (n_theta, N p, n_c), by central
+        differences.  The response of a run from ``x0`` (controllable coordinates) has
+        ``d y / d theta = S + dF @ x0``: first order in x0, so a random X0 changes the
+        information about theta (:func:`crlb`)."""
+        th = self.case.theta
+        d = []
+        for i in range(th.size):
+            h = rel_step * max(abs(th[i]), 1.0)
+            tp, tm = th.copy(), th.copy()
+            tp[i] += h
+            tm[i] -= h
+            d.append((self.free_responses(tp) - self.free_responses(tm)) / (2 * h))
+        return self.free_responses(th), np.array(d)
 
-def crlb(exp: Experiment, level: int) -> np.ndarray:
-    """Cramer-Rao bound ``cov(theta) >= F^-1`` of output-error ML for level ``level``.
 
-    ``F = S^T Sigma^-1 S`` with ``S = dy/dtheta`` at the truth (X0 = 0) and ``Sigma`` the
-    noise covariance (white: ``diag(sigma_i^2)``; coloured: whitened exactly by the inverse
-    filter).  With a random initial state the free responses ``dy/dx0`` join ``S`` as nuisance
-    parameters and the bound is the inverse of the Schur complement (the efficient bound when
-    X0 is unknown and estimated).  Evaluated at X0 = 0: a random X0's own effect on ``dy/dtheta``
-    is second order and left out.
-    """
+def _information(exp: Experiment, W: np.ndarray, sig: np.ndarray) -> np.ndarray:
+    """``W^T Sigma^-1 W`` for columns ``W`` (N p rows, outputs stacked) under the case's
+    noise law: white, or coloured and whitened exactly by the inverse filter."""
     case = exp.case
-    S = exp.sensitivities()
-    if case.initial_state.random:
-        S = np.column_stack([S, exp.free_responses()])
-    N, p = exp.t.size, case.n_outputs
-    sig = exp.sigma(level)
-    if np.any(sig <= 0):
-        return np.zeros((case.theta.size, case.theta.size))
+    N = exp.t.size
     blocks = []
-    for i in range(p):
-        Si = S[i * N:(i + 1) * N]
+    for i in range(case.n_outputs):
+        Wi = W[i * N:(i + 1) * N]
         if case.noise.kind != "white":
-            Si = signal.lfilter(case.noise.filter_den, case.noise.filter_num, Si, axis=0) \
+            Wi = signal.lfilter(case.noise.filter_den, case.noise.filter_num, Wi, axis=0) \
                 * exp.noise_gain
-        blocks.append(Si / sig[i])
-    W = np.vstack(blocks)
-    F = W.T @ W
-    k = case.theta.size
-    if F.shape[0] > k:  # nuisance: Schur complement
+        blocks.append(Wi / sig[i])
+    V = np.vstack(blocks)
+    return V.T @ V
+
+
+def _schur_inverse(F: np.ndarray, k: int) -> np.ndarray:
+    """Inverse of the Schur complement of the nuisance block ``F[k:, k:]``."""
+    if F.shape[0] > k:
         Faa, Fab, Fbb = F[:k, :k], F[:k, k:], F[k:, k:]
         F = Faa - Fab @ np.linalg.solve(Fbb, Fab.T)
     return np.linalg.inv(F)
+
+
+def crlb(exp: Experiment, level: int, x0s: np.ndarray | None = None) -> np.ndarray:
+    """Cramer-Rao bound ``cov(theta) >= F^-1`` of output-error ML for level ``level``.
+
+    ``F = S^T Sigma^-1 S`` with ``S = dy/dtheta`` at the truth and ``Sigma`` the noise
+    covariance (white: ``diag(sigma_i^2)``; coloured: whitened exactly by the inverse filter).
+    With a random initial state X0 is a nuisance parameter, unknown and estimated in every run
+    (as ``oe`` and ``srivc`` do): the bound of a run is the inverse of the Schur complement of
+    the free responses ``dy/dx0``, and it depends on that run's X0, because
+    ``dy/dtheta = S0 + dF x0`` (:meth:`Experiment.free_sensitivities`; the free response's
+    own dependence on the poles carries information).  With ``x0s`` (the runs' initial states,
+    (R, n_x) in the case's coordinates) the bound returned is the mean of the runs' bounds —
+    the least MSE an estimator unbiased in every run can average over those runs.  Without it
+    the bound is evaluated at X0 = 0 (on Shen §2.4 that is 3-8 % too high: measured over 1000
+    draws of the case's law, the mean bound is 0.967 / 0.923 / 0.943 of it for a0 / a1 / b0).
+    The bound is the same in any state coordinates (a change of coordinates of x0 moves
+    ``dy/dtheta`` within the span of the nuisance columns), so it is computed in the
+    controllable form and the runs' X0 are mapped there.
+    """
+    case = exp.case
+    k = case.theta.size
+    sig = exp.sigma(level)
+    if np.any(sig <= 0):
+        return np.zeros((k, k))
+    S = exp.sensitivities()
+    if not case.initial_state.random:
+        return _schur_inverse(_information(exp, S, sig), k)
+    Fc, dF = exp.free_sensitivities()
+    if x0s is None or len(x0s) == 0:
+        return _schur_inverse(_information(exp, np.column_stack([S, Fc]), sig), k)
+    # the runs' X0 in controllable coordinates: the same free responses
+    to_c = np.linalg.lstsq(Fc, exp.free_responses(), rcond=None)[0]
+    xc = np.asarray(x0s, dtype=float) @ to_c.T
+    bounds = [_schur_inverse(_information(exp, np.column_stack([S + (dF @ x).T, Fc]), sig), k)
+              for x in xc]
+    return np.mean(bounds, axis=0)

@@ -5,7 +5,8 @@ Every noisy record goes through every identifier (as in Shen §2.4), so the iden
 compared on the same data.  Run ``r`` of level ``l`` draws from
 ``default_rng(SeedSequence(case.seed, spawn_key=(level_key(l), r)))`` — X0 first, then the
 noise — so a table does not depend on how the runs are split among workers (``--workers``,
-``--dask``: byte-identical but for the timing columns).  A failing identifier becomes a failed
+``--dask``: byte-identical; the timing column is split off by
+:func:`~morbench.identification.tables.split_timings`).  A failing identifier becomes a failed
 run with its reason; it never stops the grid.
 """
 
@@ -89,6 +90,12 @@ def level_key(level: float) -> int:
     return int(round(level * 10000))
 
 
+def run_rng(case: IdentCase, level: int, r: int) -> np.random.Generator:
+    """The generator of run ``r`` of level index ``level`` (X0 first, then the noise)."""
+    key = level_key(case.noise.labels[level])
+    return np.random.default_rng(np.random.SeedSequence(case.seed, spawn_key=(key, r)))
+
+
 def _run_chunk(spec: RunSpec) -> dict[str, dict[str, Any]]:
     with single_threaded_blas(), warnings.catch_warnings():
         warnings.simplefilter("ignore")  # per-run warnings are counted, not printed
@@ -109,7 +116,6 @@ def _run_chunk_st(spec: RunSpec) -> dict[str, dict[str, Any]]:
     # the identifiers' inter-sample assumption: a smooth (exactly simulated) input is closest
     # to first-order hold
     intersample = "zoh" if case.simulation == "zoh" else "foh"
-    key = level_key(case.noise.labels[spec.level])
     k = spec.stop - spec.start
     npar = case.theta.size
     opts = {name: dict(o) for name, o in spec.options}
@@ -125,8 +131,7 @@ def _run_chunk_st(spec: RunSpec) -> dict[str, dict[str, Any]]:
             out[name]["failures"] = [str(e)] * k
     for r in range(spec.start, spec.stop):
         i = r - spec.start
-        rng = np.random.default_rng(np.random.SeedSequence(case.seed, spawn_key=(key, r)))
-        _, y = exp.record(spec.level, rng)
+        _, y = exp.record(spec.level, run_rng(case, spec.level, r))
         yy = y[:, 0] if case.n_outputs == 1 else y
         for name, ident in idents.items():
             o = out[name]
@@ -294,13 +299,22 @@ def summarize(case: IdentCase, merged: dict[tuple[int, str], dict[str, Any]],
     printed = {(p.identifier, p.level, p.settings): p for p in case.printed}
     rows = []
     for li in levels:
-        C = np.diag(crlb(exp, li))
         label = case.noise.labels[li]
+        n_runs = sum(len(a) for a in merged[(li, names[0])]["theta"]) if names else 0
+        # the runs' own initial states: the bound is their mean bound (experiment.crlb)
+        x0s = (np.array([exp.draw_x0(run_rng(case, li, r)) for r in range(n_runs)])
+               if case.initial_state.random else None)
+        bounds: dict[bytes, np.ndarray] = {}
         for name in names:
             m = merged[(li, name)]
             theta = np.vstack(m["theta"])
             std = np.vstack(m["std"])
             ok = np.all(np.isfinite(theta), axis=1)
+            # over the runs this identifier returned (all of them, usually: one bound per level)
+            if ok.tobytes() not in bounds:
+                sel = x0s[ok] if x0s is not None else None
+                bounds[ok.tobytes()] = np.diag(crlb(exp, li, sel))
+            C = bounds[ok.tobytes()]
             fails = [f for part in m["failures"] for f in part]
             v, R = theta[ok], int(ok.sum())
             sec = np.concatenate(m["sec"])

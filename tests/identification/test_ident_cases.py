@@ -77,6 +77,38 @@ def test_a_random_initial_state_raises_the_bound_and_is_drawn_per_run():
     assert x1.shape == (2,) and not np.allclose(x1, x2)
 
 
+def _bound_by_solve_ivp(e, x0, level=0, h=1e-5):
+    """The per-run bound made another way: central differences of the solve_ivp simulation
+    from x0 (theta and x0 both perturbed), the x0 columns projected out by least squares."""
+    th = e.case.theta
+
+    def y(theta, x):
+        return e.simulate(theta, x).ravel(order="F")
+
+    S = np.column_stack([(y(th + h * d, x0) - y(th - h * d, x0)) / (2 * h)
+                         for d in np.eye(th.size)])
+    X = np.column_stack([(y(th, x0 + h * d) - y(th, x0 - h * d)) / (2 * h)
+                         for d in np.eye(x0.size)])
+    P = S - X @ np.linalg.lstsq(X, S, rcond=None)[0]  # S with the span of X removed
+    return np.linalg.inv(P.T @ P) * e.sigma(level)[0] ** 2
+
+
+def test_random_x0_bound_is_the_mean_of_the_runs_bounds():
+    # d y / d theta depends on the run's X0 (first order), so the bound of a run does too;
+    # the harness averages the runs' bounds.  Checked against solve_ivp from each X0 to 1e-6.
+    e = Experiment(cases.get("shen24-x0random"))
+    x0s = np.array([[0.1, -0.05], [-0.2, 0.15]])
+    want = [_bound_by_solve_ivp(e, x) for x in x0s]
+    for x, w in zip(x0s, want, strict=True):
+        np.testing.assert_allclose(crlb(e, 0, x[None]), w, rtol=1e-6)
+    np.testing.assert_allclose(crlb(e, 0, x0s), np.mean(want, axis=0), rtol=1e-6)
+    # 1000 draws of the case's law: the mean bound is 3-8 % below the X0 = 0 bound
+    rng = np.random.default_rng(5)
+    ratio = np.diag(crlb(e, 0, np.array([e.draw_x0(rng) for _ in range(1000)]))) / np.diag(
+        crlb(e, 0))
+    assert np.all((ratio > 0.90) & (ratio < 0.99)), ratio
+
+
 def test_noise_scale_is_fixed_by_the_x0_zero_output():
     e = Experiment(cases.get("shen24-x0random"))
     rng = np.random.default_rng(0)
