@@ -24,7 +24,7 @@ from .tables import efficiency_table, reproduction_table, split_timings, to_mark
 __all__ = ["BUILTIN", "identification_grid", "write_ident_results"]
 
 #: The identifiers of the built-in results (third-party ones are run by ``morbench identify``).
-BUILTIN = ("ls", "wls", "awls", "srivc", "oe")
+BUILTIN = ("ls", "wls", "awls", "srivc", "oe", "subspace")
 
 
 def identification_grid(case: str, *, runs: int | None = None,
