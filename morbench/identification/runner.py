@@ -31,7 +31,7 @@ from .cases import IdentCase
 from .cases import get as get_case
 from .experiment import Experiment, crlb
 
-__all__ = ["RunSpec", "TABLE_COLUMNS", "run_case", "summarize"]
+__all__ = ["RunSpec", "TABLE_COLUMNS", "not_applicable", "run_case", "run_rng", "summarize"]
 
 #: Runs per task: the unit of work given to a worker.
 CHUNK = 25
@@ -185,6 +185,15 @@ def _with_levels(c: IdentCase, levels: Sequence[float] | None) -> tuple[IdentCas
     return replace(c, noise=noise), list(range(len(vals)))
 
 
+def not_applicable(case: IdentCase, name: str) -> str:
+    """Why identifier ``name`` does not apply to ``case`` ("" when it does): a SISO-only
+    identifier on a multi-input or multi-output case."""
+    if case.siso or getattr(get_identifier(name), "mimo", False):
+        return ""
+    return (f"not applicable: SISO only (case '{case.name}' has {case.n_inputs} input(s) and "
+            f"{case.n_outputs} output(s))")
+
+
 def _check_request(case: IdentCase, identifiers: Sequence[str], levels: Sequence[int],
                    runs: int) -> None:
     known = available_identifiers()
@@ -193,10 +202,8 @@ def _check_request(case: IdentCase, identifiers: Sequence[str], levels: Sequence
             raise MorbenchError(f"unknown identifier '{name}'; the identifiers are "
                                 f"{', '.join(sorted(known)) or '(none)'}")
         ident = get_identifier(name)
-        if not case.siso and not getattr(ident, "mimo", False):
-            raise MorbenchError(f"identifier '{name}' is SISO-only and case '{case.name}' has "
-                                f"{case.n_inputs} input(s) and {case.n_outputs} output(s); "
-                                "choose a MIMO identifier")
+        if not_applicable(case, name):
+            continue  # a row saying so (run_case), not a refusal
         supports = getattr(ident, "supports", None)
         if callable(supports):
             why = supports(case.order, case.num_degree)
@@ -260,23 +267,32 @@ def run_case(
     c, idx = _with_levels(c, levels)
     n_runs = c.runs if runs is None else runs
     _check_request(c, names, idx, n_runs)
+    skipped = {name: why for name in names if (why := not_applicable(c, name))}
+    run_names = [name for name in names if name not in skipped]
     checked = {}
-    for name in names:
+    for name in run_names:
         opts = _options_for(c, name, settings, options)
         checked[name] = tuple(sorted(check_options(get_identifier(name), opts).items()))
     specs = [
-        RunSpec(c, li, s, min(s + CHUNK, n_runs), tuple(names), tuple(checked.items()))
+        RunSpec(c, li, s, min(s + CHUNK, n_runs), tuple(run_names), tuple(checked.items()))
         for li in idx for s in range(0, n_runs, CHUNK)
-    ]
+    ] if run_names else []
     t0 = time.perf_counter()
     parts = map_ordered(_run_chunk, specs, workers=workers, dask=dask, quiet=quiet,
-                        desc=f"identify {c.name}")
+                        desc=f"identify {c.name}") if specs else []
     merged: dict[tuple[int, str], dict[str, Any]] = {}
     for spec, part in zip(specs, parts, strict=True):
         for name, o in part.items():
             m = merged.setdefault((spec.level, name), {k: [] for k in o})
             for key, v in o.items():
                 m[key].append(v)
+    for name, why in skipped.items():  # every run of an identifier that does not apply
+        for li in idx:
+            merged[(li, name)] = dict(theta=[np.full((n_runs, c.theta.size), np.nan)],
+                                      std=[np.full((n_runs, c.theta.size), np.nan)],
+                                      ser=[np.full(n_runs, np.nan)], sec=[np.zeros(0)],
+                                      conv=[np.zeros(n_runs, bool)], iters=[np.zeros(n_runs)],
+                                      failures=[[why] * n_runs])
     df = summarize(c, merged, names, idx, settings)
     df.attrs.update(case=c.name, seconds=time.perf_counter() - t0, runs=n_runs)
     return df

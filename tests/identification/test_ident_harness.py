@@ -162,3 +162,25 @@ def test_nothing_the_user_gave_is_modified(shen_record):
     np.testing.assert_array_equal(y, shen_record[2])
     assert opts == {"fb": 0.4}
     _ = ct  # python-control objects come back
+
+
+def test_a_mimo_case_runs_its_mimo_identifiers_and_says_why_not_the_others():
+    # a SIMO case (one input, two outputs, common denominator): awls-mimo runs; ls and srivc
+    # are SISO-only and become rows saying so, not a refusal of the whole grid
+    from morbench.identification import cases
+
+    c = cases.from_dict({
+        "name": "simo-test",
+        "model": {"den": [1, 3, 8], "num": [[[5.0]], [[1.0, 2.0]]], "num_degree": 1},
+        "input": {"law": "quadratic_chirp", "rate": 0.2},
+        "sampling": {"fs": 25.6, "n_samples": 256, "simulation": "foh"},
+        "noise": {"nsr": [5.0]}, "monte_carlo": {"runs": 3, "seed": 0}})
+    df = run_case(c, ["ls", "awls-mimo", "srivc"], runs=3)
+    na = df[df["identifier"].isin(["ls", "srivc"])]
+    assert (na["failed"] == 3).all() and (na["runs"] == 0).all()
+    assert na["failure"].str.startswith("not applicable: SISO only").all()
+    ok = df[df["identifier"] == "awls-mimo"]
+    assert (ok["failed"] == 0).all() and (ok["runs"] == 3).all()
+    # 5 % NSR, 3 runs: the common denominator within 10 % (measured bias below 2 %)
+    den = ok[ok["param"].isin(["a0", "a1"])]
+    np.testing.assert_allclose(den["mean"], [8.0, 3.0], rtol=0.1)
