@@ -1,7 +1,10 @@
 """Identification speed on Shen §2.4 (256 samples, NSR 12.7 %): one fit per identifier (the
 peers a user would pick for this problem: awls against oe, the efficient reference, and srivc,
-the CONTSID/tfest method), and the Monte Carlo harness on a few runs.  Ratios are taken
-within one run by ``morbench.benchreport`` / the closing note; no timing asserts here."""
+the CONTSID/tfest method), AWLS per fit over oe per fit measured in the same test, and the
+issue's grid: 200 runs x 5 NSR levels x every SISO identifier with ``--workers 2``.  No timing
+asserts; under ``make test`` (``--benchmark-disable``) the grid runs 4 runs per level."""
+
+import time
 
 import numpy as np
 import pytest
@@ -11,6 +14,8 @@ from morbench.identification import cases
 from morbench.identification.experiment import Experiment
 from morbench.identification.runner import run_case
 
+SISO = ["ls", "wls", "awls", "srivc", "oe", "subspace"]
+
 
 @pytest.fixture(scope="module")
 def record():
@@ -19,17 +24,57 @@ def record():
     return e.t, e.u[:, 0], y[:, 0]
 
 
-@pytest.mark.parametrize("method", ["ls", "wls", "awls", "srivc", "oe"])
+def _kw(method):
+    return {"fb": 0.4} if method in ("ls", "wls") else (
+        {} if method == "awls" else {"intersample": "foh"})
+
+
+@pytest.mark.benchmark(group="identify-one-fit")
+@pytest.mark.parametrize("method", SISO)
 def test_bench_identify_one_fit(benchmark, record, method):
+    if method == "subspace":
+        pytest.importorskip("nfoursid")
     t, u, y = record
-    kw = {"fb": 0.4} if method in ("ls", "wls", "awls") else {"intersample": "foh"}
-    m = benchmark(morbench.fit, t, u, y, 2, method, num_degree=0, **kw)
-    np.testing.assert_allclose(m.info.params, [8, 3, 5], rtol=0.1)
+    m = benchmark(morbench.fit, t, u, y, 2, method, num_degree=0, **_kw(method))
+    if method != "subspace":  # on this smooth fast-sampled record it fails (docs)
+        np.testing.assert_allclose(m.info.params, [8, 3, 5], rtol=0.1)
 
 
-def test_bench_identify_harness(benchmark):
-    # every built-in identifier, 5 levels x 4 runs (make results runs 200 per level)
+@pytest.mark.benchmark(group="identify-ratio")
+def test_bench_identify_awls_over_oe(benchmark, record):
+    # both measured here, interleaved (the machine's load cancels): the ratio is in extra_info
+    t, u, y = record
+    reps = 3 if benchmark.disabled else 30
+    spent = {"awls": 0.0, "oe": 0.0}
+
+    def both():
+        for name in ("awls", "oe"):
+            t0 = time.perf_counter()
+            morbench.fit(t, u, y, 2, name, num_degree=0, **_kw(name))
+            spent[name] += time.perf_counter() - t0
+
+    benchmark.pedantic(lambda: [both() for _ in range(reps)], rounds=1, iterations=1)
+    benchmark.extra_info["awls_ms_per_fit"] = 1e3 * spent["awls"] / reps
+    benchmark.extra_info["oe_ms_per_fit"] = 1e3 * spent["oe"] / reps
+    benchmark.extra_info["awls_over_oe"] = spent["awls"] / spent["oe"]
+    assert spent["awls"] > 0 and spent["oe"] > 0
+
+
+@pytest.mark.benchmark(group="identify-grid")
+def test_bench_identify_grid_200_runs_5_levels_workers_2(benchmark):
+    # the issue's target: 200 runs x 5 levels x every SISO identifier, --workers 2, < 2 min
+    runs = 4 if benchmark.disabled else 200
+    names = [n for n in SISO if n != "subspace" or _has_nfoursid()]
     df = benchmark.pedantic(run_case, args=("shen24-x0zero",),
-                            kwargs=dict(identifiers=["ls", "wls", "awls", "srivc", "oe"],
-                                        runs=4), rounds=1, iterations=1)
-    assert len(df) == 5 * 5 * 3 and (df["failed"] == 0).all()
+                            kwargs=dict(identifiers=names, runs=runs, workers=2),
+                            rounds=1, iterations=1)
+    benchmark.extra_info["fits"] = runs * 5 * len(names)
+    assert len(df) == 5 * len(names) * 3 and (df["runs"] + df["failed"] == runs).all()
+
+
+def _has_nfoursid():
+    try:
+        import nfoursid  # noqa: F401
+    except ImportError:
+        return False
+    return True

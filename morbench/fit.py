@@ -29,7 +29,8 @@ from .mft.modulation import modulation_grid
 from .signals import energy_bandwidth
 from .threads import single_threaded_blas
 
-__all__ = ["ENERGY_FRACTION", "fit", "mft_fit", "start_model", "thesis_index"]
+__all__ = ["ENERGY_FRACTION", "SNR_THRESHOLD", "fit", "mft_fit", "snr_bandwidth", "start_model",
+           "thesis_index"]
 
 #: Share of the output's coherent power the energy band holds.  Measured on the demos with
 #: known systems and on a 2nd-order system under white output noise: 0.99 stops below
@@ -217,12 +218,53 @@ def _energy_index(
     wb = energy_bandwidth(yy, h, ENERGY_FRACTION, u=uu)
     if not math.isfinite(wb):
         return min(floor_m, kmax), "4 (n + m + 1) lines"
+    rule = "99.5 % coherent output-energy bandwidth"
+    w_snr = snr_bandwidth(yy, h)
+    if math.isfinite(w_snr) and w_snr < wb:
+        wb, rule = w_snr, ("99.5 % of the output power above the noise floor (the coherent "
+                           "band was wider: noise)")
     M = int(math.ceil(wb / grid.w0 - 1e-9))
     if M > kmax or floor_m > kmax:
         return kmax, "Nyquist limit"
     if M < floor_m:
         return floor_m, "4 (n + m + 1) lines"
-    return M, "99.5 % coherent output-energy bandwidth"
+    return M, rule
+
+
+#: A Welch bin counts as signal when its power exceeds this multiple of the noise floor: with
+#: the K >= 7 averaged segments of :func:`snr_bandwidth` a noise-only bin exceeds 3x the floor
+#: with probability below 1e-4 (chi-square with 2K degrees of freedom over 2K).
+SNR_THRESHOLD = 3.0
+
+
+def snr_bandwidth(y: np.ndarray, dt: float, fraction: float = ENERGY_FRACTION) -> float:
+    """The frequency (rad/s) below which ``fraction`` of the output power *above the noise
+    floor* lies; ``nan`` when no bin stands above it.
+
+    Welch spectrum of ``y`` (Hann segments of N/8 samples, at least 64, linear trend removed:
+    the segments of :func:`morbench.signals.energy_bandwidth`), the noise floor the median
+    power of the upper half of the band (the record is taken to be sampled well above its
+    dynamics, so that half holds the output noise), and the power ``P - floor`` of the bins
+    above :data:`SNR_THRESHOLD` times the floor.  It caps the coherent-energy band at high
+    noise, where the coherence of a short record lets noise widen it (Shen §2.4 at NSR
+    76-103 %: the coherent band reached the Nyquist limit and a third of the AWLS runs
+    diverged; docs/identification.md).
+    """
+    from scipy.signal import welch
+
+    seg = int(min(y.size, max(64, y.size // 8)))
+    f, P = welch(y, fs=1.0 / dt, window="hann", nperseg=seg, detrend="linear")
+    f, P = f[1:], P[1:]
+    upper = f >= 0.25 / dt
+    if upper.sum() < 4:
+        return math.nan
+    floor = float(np.median(P[upper]))
+    excess = np.where(P > SNR_THRESHOLD * floor, P - floor, 0.0)
+    total = float(excess.sum())
+    if not (math.isfinite(total) and total > 0):
+        return math.nan
+    k = int(np.searchsorted(np.cumsum(excess), fraction * total))
+    return float(2.0 * np.pi * f[min(k, f.size - 1)])
 
 
 def _covariance_index(t: np.ndarray, u: Any, y: Any, order: int, M_energy: int,

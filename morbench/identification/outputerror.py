@@ -54,28 +54,33 @@ def _design(v: np.ndarray, dt: float, den: np.ndarray, n_num: int) -> np.ndarray
 def _covariance(v: np.ndarray, y: np.ndarray, dt: float, theta: np.ndarray, n: int,
                 n_num: int) -> tuple[np.ndarray, float]:
     """Gauss-Newton covariance ``s^2 (J^T P J)^-1`` of ``theta = [a, b]``, the initial state
-    projected out (``P``), ``J`` by central differences of the simulated output."""
-    def yhat(th: np.ndarray) -> np.ndarray:
-        den = np.r_[1.0, th[:n][::-1]]
-        D = _design(v, dt, den, n_num)
-        forced = D[:, :n_num] @ th[n:]
-        # free response: least squares on what the forced part leaves
-        Fr = D[:, n_num:]
-        c, *_ = np.linalg.lstsq(Fr, y - forced, rcond=None)
-        return forced + Fr @ c
+    projected out (``P``, the projector off the free responses).  The output is linear in ``b``,
+    so its columns of ``J`` are the design's; the ``a`` columns are forward differences of the
+    whole simulated output, forced and free (the free response at the fitted initial state
+    depends on the poles too; step 1e-6 relative: a relative error ~1e-6 of the covariance
+    with n + 1 simulations instead of the 2 (n + m + 1) + 1 of central differences)."""
+    def design(a: np.ndarray) -> np.ndarray:
+        return _design(v, dt, np.r_[1.0, a[::-1]], n_num)
 
-    base = yhat(theta)
-    r = y - base
+    a, b = theta[:n], theta[n:]
+    D = design(a)
+    Fr = D[:, n_num:]
+    c = np.linalg.lstsq(Fr, y - D[:, :n_num] @ b, rcond=None)[0]
+    coef = np.r_[b, c]
+    full = D @ coef
+    J = np.empty((y.size, theta.size))
+    J[:, n:] = D[:, :n_num]
+    for i in range(n):
+        h = 1e-6 * max(abs(a[i]), 1.0)
+        ap = a.copy()
+        ap[i] += h
+        J[:, i] = (design(ap) @ coef - full) / h
+    r = y - full
     k = theta.size + n  # + the initial state
     s2 = float(r @ r) / max(1, y.size - k)
-    J = np.empty((y.size, theta.size))
-    for i in range(theta.size):
-        h = 1e-6 * max(abs(theta[i]), 1.0)
-        tp, tm = theta.copy(), theta.copy()
-        tp[i] += h
-        tm[i] -= h
-        J[:, i] = (yhat(tp) - yhat(tm)) / (2 * h)
-    return s2 * np.linalg.pinv(J.T @ J), s2
+    Q, _ = np.linalg.qr(Fr)
+    PJ = J - Q @ (Q.T @ J)
+    return s2 * np.linalg.pinv(PJ.T @ PJ), s2
 
 
 def output_error_fit(t: np.ndarray, u: np.ndarray, y: np.ndarray, order: int,

@@ -110,4 +110,8 @@ def write_ident_results(out: str | Path, *, figures: bool = True, runs: int | No
         p = out / "ident_timings.csv"
         pd.concat(timings, ignore_index=True).to_csv(p, index=False, float_format="%.3g")
         written.append(p)
+    if cases is None and runs is None and levels is None:  # the full set: the 1000-run targets
+        from .targets import write_targets
+
+        written += write_targets(out, workers=workers, dask=dask, quiet=quiet)
     return written

@@ -231,6 +231,7 @@ def run_case(
     workers: int | None = 1,
     dask: str | None = None,
     quiet: bool = True,
+    estimates: dict[tuple[float, str], np.ndarray] | None = None,
 ) -> pd.DataFrame:
     """Monte Carlo of ``identifiers`` on ``case``; one row per identifier, level, parameter.
 
@@ -247,6 +248,9 @@ def run_case(
     order, num_degree : the model structure asked for; refused unless it is the case's (the
         bias, variance and bound are of the case's true parameters)
     workers, dask : executors (:func:`morbench.executors.map_ordered`)
+    estimates : dict, optional
+        Filled with every run's estimate, ``{(level, identifier): (runs, n_theta) array}``
+        (NaN rows for failed runs), for paired comparisons on the same records.
 
     Returns
     -------
@@ -293,6 +297,9 @@ def run_case(
                                       ser=[np.full(n_runs, np.nan)], sec=[np.zeros(0)],
                                       conv=[np.zeros(n_runs, bool)], iters=[np.zeros(n_runs)],
                                       failures=[[why] * n_runs])
+    if estimates is not None:
+        for (li, name), m in merged.items():
+            estimates[(float(c.noise.labels[li]), name)] = np.vstack(m["theta"])
     df = summarize(c, merged, names, idx, settings)
     df.attrs.update(case=c.name, seconds=time.perf_counter() - t0, runs=n_runs)
     return df

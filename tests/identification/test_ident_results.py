@@ -43,3 +43,28 @@ def test_ls_and_the_pem_reproduction_agree_with_the_printed_means(case):
         ["oe"] if case == "shen24-x0zero" else [])) & df["level"].isin([12.7, 25.7])]
     z = (d["mean"] - d["printed_mean"]) / d["mean_se"]
     assert len(d) > 0 and (z.abs() < 3).all(), d.assign(z=z)[["identifier", "level", "param", "z"]]
+
+
+def test_paired_ratio_and_its_standard_error():
+    import numpy as np
+
+    from morbench.identification.targets import paired_ratio
+
+    rng = np.random.default_rng(0)
+    b = rng.standard_normal(4000) ** 2
+    assert paired_ratio(b, b) == (1.0, 0.0)
+    r, se = paired_ratio(2 * b, b)
+    assert r == pytest.approx(2.0) and se == pytest.approx(0.0, abs=1e-12)
+    # independent chi-square(1) errors: ratio 1 with se about sqrt(2 (2 / R)) = 0.032
+    r, se = paired_ratio(rng.standard_normal(4000) ** 2, b)
+    assert abs(r - 1) < 4 * se and se == pytest.approx(0.032, rel=0.2)
+
+
+def test_target_table_on_a_few_runs():
+    from morbench.identification.targets import target_table
+
+    df = target_table("shen24-x0random", runs=6)
+    assert len(df) == 4 * 3 and (df["runs"] == 6).all()
+    oe = df[df["identifier"] == "oe"]
+    assert (oe["mse_over_oe"] == 1.0).all() and (oe["mse_over_oe_se"] == 0.0).all()
+    assert set(df["target"]) == {1.10, 1.25, 1.05}

@@ -1,0 +1,107 @@
+"""``results/ident_targets.*``: issue 13's MSE/CRLB targets at NSR 12.7 % on Shen §2.4, with
+enough runs (1000 by default) that the Monte Carlo standard error of an MSE ratio is about
+sqrt(2 / 1000) = 0.045 instead of the 0.10 of the 200-run tables.
+
+Per case (X0 = 0 and randomized X0), on the same seeded records: ``awls`` with the public
+defaults (no bandwidth given), ``awls`` with Fb = 0.4 Hz (default exact weights), ``oe``
+(output-error ML with a free initial state, FOH: the efficient reference) and ``srivc``.  Per
+parameter: MSE/CRLB ± its se, and the *paired* ratio MSE / MSE(oe) on the same records ± its
+se (the delta method on the per-run squared errors): the records' luck cancels in it, so it
+says how far a method is from the efficient estimator far more sharply than MSE/CRLB does.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .runner import run_case
+from .tables import split_timings, to_markdown
+
+__all__ = ["ROWS", "TARGETS", "paired_ratio", "target_table", "write_targets"]
+
+CASES = ("shen24-x0zero", "shen24-x0random")
+LEVEL = 12.7
+#: (identifier, settings label, options) of the target rows, and the issue's target of each.
+ROWS = (("awls", "default", {}), ("awls", "fb=0.4", {"fb": 0.4}), ("oe", "default", {}),
+        ("srivc", "default", {}))
+TARGETS = {("awls", "default"): 1.10, ("awls", "fb=0.4"): 1.25, ("oe", "default"): 1.05,
+           ("srivc", "default"): 1.10}
+
+
+def paired_ratio(err2: np.ndarray, ref2: np.ndarray) -> tuple[float, float]:
+    """``mean(err2) / mean(ref2)`` over the runs both have, and its standard error by the
+    delta method (``d_i = (err2_i - ratio ref2_i) / mean(ref2)``)."""
+    ok = np.isfinite(err2) & np.isfinite(ref2)
+    a, b = err2[ok], ref2[ok]
+    if a.size < 2 or b.mean() <= 0:
+        return math.nan, math.nan
+    ratio = float(a.mean() / b.mean())
+    d = (a - ratio * b) / b.mean()
+    return ratio, float(d.std(ddof=1) / math.sqrt(a.size))
+
+
+def target_table(case: str, *, runs: int = 1000, workers: int | None = 1,
+                 dask: str | None = None, quiet: bool = True) -> pd.DataFrame:
+    """The target rows of one case (module docstring), with ``ms_per_fit``."""
+    parts, est = [], {}
+    for name, label, opts in ROWS:
+        got: dict = {}
+        d = run_case(case, [name], levels=[LEVEL], runs=runs, settings="default",
+                     options={name: opts} if opts else None, workers=workers, dask=dask,
+                     quiet=quiet, estimates=got)
+        parts.append(d.assign(settings=label))
+        est[(name, label)] = got[(LEVEL, name)]
+    df = pd.concat(parts, ignore_index=True)
+    truth = df.drop_duplicates("param")["true"].to_numpy()
+    ref2 = (est[("oe", "default")] - truth) ** 2
+    ratios = {key: [paired_ratio((th - truth)[:, j] ** 2, ref2[:, j])
+                    for j in range(truth.size)] for key, th in est.items()}
+    j_of = {p: j for j, p in enumerate(df.drop_duplicates("param")["param"])}
+    df["mse_over_oe"] = [ratios[(i, s)][j_of[p]][0]
+                         for i, s, p in zip(df["identifier"], df["settings"], df["param"],
+                                            strict=True)]
+    df["mse_over_oe_se"] = [ratios[(i, s)][j_of[p]][1]
+                            for i, s, p in zip(df["identifier"], df["settings"], df["param"],
+                                               strict=True)]
+    df["target"] = [TARGETS[(i, s)] for i, s in zip(df["identifier"], df["settings"],
+                                                    strict=True)]
+    return df
+
+
+COLUMNS = ["case", "identifier", "settings", "param", "bias", "mse_over_crlb",
+           "mse_over_crlb_se", "target", "mse_over_oe", "mse_over_oe_se", "coverage95", "runs",
+           "failed", "converged"]
+
+
+def write_targets(out: str | Path, *, runs: int = 1000, workers: int | None = 1,
+                  dask: str | None = None, quiet: bool = True) -> list[Path]:
+    """Write ``ident_targets.md``/``.csv`` and ``ident_targets_timings.csv``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    df = pd.concat([target_table(c, runs=runs, workers=workers, dask=dask, quiet=quiet)
+                    for c in CASES], ignore_index=True)
+    table, timings = split_timings(df)
+    table = table[COLUMNS]
+    paths = [out / "ident_targets.csv", out / "ident_targets.md",
+             out / "ident_targets_timings.csv"]
+    table.to_csv(paths[0], index=False, float_format="%.6g")
+    se = math.sqrt(2 / runs)
+    paths[1].write_text(
+        "# Identification targets at NSR 12.7 % (Shen section 2.4)\n\n"
+        f"{runs} seeded runs per case (the case files' seeds; the first 200 are the records of "
+        "`ident_shen24-*.md`), every identifier on the same records. `mse_over_crlb` ± its "
+        f"Monte Carlo standard error (about sqrt(2/{runs}) = {se:.3f} for an efficient "
+        "estimator); the bound with random X0 is the mean of the runs' own bounds "
+        "(docs/identification.md). `mse_over_oe`: MSE over the MSE of `oe` (output-error ML, "
+        "the efficient reference) on the same records, ± its paired standard error: the "
+        "records' luck cancels in it. `target`: issue 13's bound on `mse_over_crlb`. "
+        "`default` = no bandwidth given (awls: the coherent-energy band capped at the noise "
+        "floor, exact weights; oe: FOH); `fb=0.4` = awls with Fb = 0.4 Hz (M = 4) and exact "
+        "weights. Run times: `ident_targets_timings.csv`. Regenerated by `make results`.\n\n"
+        + to_markdown(table) + "\n", encoding="utf-8")
+    timings.to_csv(paths[2], index=False, float_format="%.3g")
+    return paths
