@@ -179,15 +179,8 @@ class Experiment:
     def sensitivities(self, rel_step: float = 1e-5) -> np.ndarray:
         """(N p, n_theta) ``d y / d theta`` at the truth, X0 = 0, by central differences of
         :meth:`simulate` (step ``rel_step * max(|theta_i|, 1)``; truncation error ~1e-10)."""
-        th = self.case.theta
-        cols = []
-        for i in range(th.size):
-            h = rel_step * max(abs(th[i]), 1.0)
-            tp, tm = th.copy(), th.copy()
-            tp[i] += h
-            tm[i] -= h
-            cols.append(((self.simulate(tp) - self.simulate(tm)) / (2 * h)).reshape(-1, order="F"))
-        return np.column_stack(cols)
+        d = _central_differences(self.simulate, self.case.theta, rel_step)
+        return np.column_stack([di.reshape(-1, order="F") for di in d])
 
     @cached_property
     def _free(self) -> np.ndarray:
@@ -215,14 +208,20 @@ class Experiment:
         ``d y / d theta = S + dF @ x0``: first order in x0, so a random X0 changes the
         information about theta (:func:`crlb`)."""
         th = self.case.theta
-        d = []
-        for i in range(th.size):
-            h = rel_step * max(abs(th[i]), 1.0)
-            tp, tm = th.copy(), th.copy()
-            tp[i] += h
-            tm[i] -= h
-            d.append((self.free_responses(tp) - self.free_responses(tm)) / (2 * h))
+        d = _central_differences(self.free_responses, th, rel_step)
         return self.free_responses(th), np.array(d)
+
+
+def _central_differences(fn, th: np.ndarray, rel_step: float) -> list[np.ndarray]:
+    """``d fn / d theta_i`` at ``th`` by central differences, step ``rel_step max(|th_i|, 1)``."""
+    out = []
+    for i in range(th.size):
+        h = rel_step * max(abs(th[i]), 1.0)
+        tp, tm = th.copy(), th.copy()
+        tp[i] += h
+        tm[i] -= h
+        out.append((fn(tp) - fn(tm)) / (2 * h))
+    return out
 
 
 def _information(exp: Experiment, W: np.ndarray, sig: np.ndarray) -> np.ndarray:
