@@ -221,8 +221,8 @@ def _energy_index(
     rule = "99.5 % coherent output-energy bandwidth"
     w_snr = snr_bandwidth(yy, h)
     if math.isfinite(w_snr) and w_snr < wb:
-        wb, rule = w_snr, ("99.5 % of the output power above the noise floor (the coherent "
-                           "band was wider: noise)")
+        wb, rule = w_snr, ("the output's band above its noise floor (the coherent band was "
+                           "wider: noise)")
     M = int(math.ceil(wb / grid.w0 - 1e-9))
     if M > kmax or floor_m > kmax:
         return kmax, "Nyquist limit"
@@ -231,24 +231,26 @@ def _energy_index(
     return M, rule
 
 
-#: A Welch bin counts as signal when its power exceeds this multiple of the noise floor: with
-#: the K >= 7 averaged segments of :func:`snr_bandwidth` a noise-only bin exceeds 3x the floor
-#: with probability below 1e-4 (chi-square with 2K degrees of freedom over 2K).
+#: A Welch bin counts as signal when its power exceeds this multiple of the noise floor.
 SNR_THRESHOLD = 3.0
 
 
-def snr_bandwidth(y: np.ndarray, dt: float, fraction: float = ENERGY_FRACTION) -> float:
-    """The frequency (rad/s) below which ``fraction`` of the output power *above the noise
-    floor* lies; ``nan`` when no bin stands above it.
+def snr_bandwidth(y: np.ndarray, dt: float) -> float:
+    """The upper edge (rad/s) of the output's band above the noise floor; ``nan`` when no bin
+    stands above it.
 
     Welch spectrum of ``y`` (Hann segments of N/8 samples, at least 64, linear trend removed:
-    the segments of :func:`morbench.signals.energy_bandwidth`), the noise floor the median
+    the segments of :func:`morbench.signals.energy_bandwidth`); the noise floor is the median
     power of the upper half of the band (the record is taken to be sampled well above its
-    dynamics, so that half holds the output noise), and the power ``P - floor`` of the bins
-    above :data:`SNR_THRESHOLD` times the floor.  It caps the coherent-energy band at high
-    noise, where the coherence of a short record lets noise widen it (Shen §2.4 at NSR
-    76-103 %: the coherent band reached the Nyquist limit and a third of the AWLS runs
-    diverged; docs/identification.md).
+    dynamics, so that half holds the output noise); the band is the first run of bins above
+    :data:`SNR_THRESHOLD` times the floor, from the lowest such bin up to the first bin below
+    it.  Only the first run: a noise bin alone far above the dynamics exceeds 3x the floor in
+    about 1 % of 256-sample records (measured over 400 records of Shen §2.4: the largest
+    noise-bin ratio above 3 Hz has a 99th percentile of 3.4), and counting it sent one AWLS run
+    in 200 to M = 108 and a0 = 739.  It caps the coherent-energy band at high noise, where the
+    coherence of a short record lets noise widen it (Shen §2.4 at NSR 76-103 %: the coherent
+    band reached the Nyquist limit and a third of the AWLS runs diverged;
+    docs/identification.md).
     """
     from scipy.signal import welch
 
@@ -259,12 +261,13 @@ def snr_bandwidth(y: np.ndarray, dt: float, fraction: float = ENERGY_FRACTION) -
     if upper.sum() < 4:
         return math.nan
     floor = float(np.median(P[upper]))
-    excess = np.where(P > SNR_THRESHOLD * floor, P - floor, 0.0)
-    total = float(excess.sum())
-    if not (math.isfinite(total) and total > 0):
+    above = P > SNR_THRESHOLD * floor
+    if not (floor > 0 and above.any()):
         return math.nan
-    k = int(np.searchsorted(np.cumsum(excess), fraction * total))
-    return float(2.0 * np.pi * f[min(k, f.size - 1)])
+    i0 = int(np.argmax(above))
+    gap = np.flatnonzero(~above[i0:])
+    i1 = i0 + (int(gap[0]) - 1 if gap.size else above.size - 1 - i0)
+    return float(2.0 * np.pi * f[i1])
 
 
 def _covariance_index(t: np.ndarray, u: Any, y: Any, order: int, M_energy: int,
