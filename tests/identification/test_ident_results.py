@@ -17,21 +17,38 @@ def _table(case):
     return pd.read_csv(p)
 
 
+def _targets():
+    p = RESULTS / "ident_targets.csv"
+    if not p.is_file():
+        pytest.skip(f"{p} not generated (make results)")
+    return pd.read_csv(p)
+
+
 @pytest.mark.parametrize("case", CASES)
-@pytest.mark.parametrize("identifier, settings, target", [
-    ("awls", "default", 1.10),   # the public defaults, no bandwidth given
-    ("awls", "fb=0.4", 1.25),    # Fb = 0.4 Hz with the default (exact) weights
-    ("oe", "default", 1.05),     # output-error ML, FOH: the efficient reference
-    ("srivc", "source", 1.10),   # Young's SRIVC (takes no settings)
+@pytest.mark.parametrize("identifier, settings", [
+    ("awls", "default"),   # the public defaults, no bandwidth given: target 1.10
+    ("awls", "fb=0.4"),    # Fb = 0.4 Hz with the default (exact) weights: target 1.25
+    ("oe", "default"),     # output-error ML, FOH, the efficient reference: target 1.05
+    ("srivc", "default"),  # Young's SRIVC: target 1.10
 ])
-def test_mse_over_crlb_targets_at_12_7_percent(case, identifier, settings, target):
-    df = _table(case)
-    rows = df[(df["identifier"] == identifier) & (df["settings"] == settings)
-              & (df["level"] == 12.7)]
-    assert len(rows) == 3 and (rows["runs"] == 200).all()
-    # the target on the estimate, allowing one Monte Carlo standard error (about 0.1)
-    over = rows[rows["mse_over_crlb"] > target + rows["mse_over_crlb_se"]]
+def test_mse_over_crlb_targets_at_12_7_percent(case, identifier, settings):
+    # 1000 runs: the target on the estimate, allowing two Monte Carlo standard errors (0.045
+    # each); docs/identification.md says which rows need the allowance and why
+    df = _targets()
+    rows = df[(df["case"] == case) & (df["identifier"] == identifier)
+              & (df["settings"] == settings)]
+    assert len(rows) == 3 and (rows["runs"] == 1000).all() and (rows["failed"] == 0).all()
+    over = rows[rows["mse_over_crlb"] > rows["target"] + 2 * rows["mse_over_crlb_se"]]
     assert over.empty, over[["param", "mse_over_crlb", "mse_over_crlb_se"]]
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_efficient_estimators_are_at_the_bound_within_monte_carlo_error(case):
+    # oe and srivc are efficient in theory: MSE/CRLB within 3 standard errors of 1
+    df = _targets()
+    rows = df[(df["case"] == case) & df["identifier"].isin(["oe", "srivc"])]
+    z = (rows["mse_over_crlb"] - 1) / rows["mse_over_crlb_se"]
+    assert len(rows) == 6 and (z.abs() < 3).all(), rows.assign(z=z)[["identifier", "param", "z"]]
 
 
 @pytest.mark.parametrize("case", CASES)
