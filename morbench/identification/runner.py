@@ -5,7 +5,8 @@ Every noisy record goes through every identifier (as in Shen §2.4), so the iden
 compared on the same data.  Run ``r`` of level ``l`` draws from
 ``default_rng(SeedSequence(case.seed, spawn_key=(level_key(l), r)))`` — X0 first, then the
 noise — so a table does not depend on how the runs are split among workers (``--workers``,
-``--dask``: byte-identical but for the timing columns).  A failing identifier becomes a failed
+``--dask``: byte-identical; the timing column is split off by
+:func:`~morbench.identification.tables.split_timings`).  A failing identifier becomes a failed
 run with its reason; it never stops the grid.
 """
 
@@ -30,7 +31,7 @@ from .cases import IdentCase
 from .cases import get as get_case
 from .experiment import Experiment, crlb
 
-__all__ = ["RunSpec", "TABLE_COLUMNS", "run_case", "summarize"]
+__all__ = ["RunSpec", "TABLE_COLUMNS", "not_applicable", "run_case", "run_rng", "summarize"]
 
 #: Runs per task: the unit of work given to a worker.
 CHUNK = 25
@@ -89,6 +90,12 @@ def level_key(level: float) -> int:
     return int(round(level * 10000))
 
 
+def run_rng(case: IdentCase, level: int, r: int) -> np.random.Generator:
+    """The generator of run ``r`` of level index ``level`` (X0 first, then the noise)."""
+    key = level_key(case.noise.labels[level])
+    return np.random.default_rng(np.random.SeedSequence(case.seed, spawn_key=(key, r)))
+
+
 def _run_chunk(spec: RunSpec) -> dict[str, dict[str, Any]]:
     with single_threaded_blas(), warnings.catch_warnings():
         warnings.simplefilter("ignore")  # per-run warnings are counted, not printed
@@ -109,7 +116,6 @@ def _run_chunk_st(spec: RunSpec) -> dict[str, dict[str, Any]]:
     # the identifiers' inter-sample assumption: a smooth (exactly simulated) input is closest
     # to first-order hold
     intersample = "zoh" if case.simulation == "zoh" else "foh"
-    key = level_key(case.noise.labels[spec.level])
     k = spec.stop - spec.start
     npar = case.theta.size
     opts = {name: dict(o) for name, o in spec.options}
@@ -125,8 +131,7 @@ def _run_chunk_st(spec: RunSpec) -> dict[str, dict[str, Any]]:
             out[name]["failures"] = [str(e)] * k
     for r in range(spec.start, spec.stop):
         i = r - spec.start
-        rng = np.random.default_rng(np.random.SeedSequence(case.seed, spawn_key=(key, r)))
-        _, y = exp.record(spec.level, rng)
+        _, y = exp.record(spec.level, run_rng(case, spec.level, r))
         yy = y[:, 0] if case.n_outputs == 1 else y
         for name, ident in idents.items():
             o = out[name]
@@ -180,6 +185,15 @@ def _with_levels(c: IdentCase, levels: Sequence[float] | None) -> tuple[IdentCas
     return replace(c, noise=noise), list(range(len(vals)))
 
 
+def not_applicable(case: IdentCase, name: str) -> str:
+    """Why identifier ``name`` does not apply to ``case`` ("" when it does): a SISO-only
+    identifier on a multi-input or multi-output case."""
+    if case.siso or getattr(get_identifier(name), "mimo", False):
+        return ""
+    return (f"not applicable: SISO only (case '{case.name}' has {case.n_inputs} input(s) and "
+            f"{case.n_outputs} output(s))")
+
+
 def _check_request(case: IdentCase, identifiers: Sequence[str], levels: Sequence[int],
                    runs: int) -> None:
     known = available_identifiers()
@@ -188,10 +202,8 @@ def _check_request(case: IdentCase, identifiers: Sequence[str], levels: Sequence
             raise MorbenchError(f"unknown identifier '{name}'; the identifiers are "
                                 f"{', '.join(sorted(known)) or '(none)'}")
         ident = get_identifier(name)
-        if not case.siso and not getattr(ident, "mimo", False):
-            raise MorbenchError(f"identifier '{name}' is SISO-only and case '{case.name}' has "
-                                f"{case.n_inputs} input(s) and {case.n_outputs} output(s); "
-                                "choose a MIMO identifier")
+        if not_applicable(case, name):
+            continue  # a row saying so (run_case), not a refusal
         supports = getattr(ident, "supports", None)
         if callable(supports):
             why = supports(case.order, case.num_degree)
@@ -219,6 +231,7 @@ def run_case(
     workers: int | None = 1,
     dask: str | None = None,
     quiet: bool = True,
+    estimates: dict[tuple[float, str], np.ndarray] | None = None,
 ) -> pd.DataFrame:
     """Monte Carlo of ``identifiers`` on ``case``; one row per identifier, level, parameter.
 
@@ -235,6 +248,9 @@ def run_case(
     order, num_degree : the model structure asked for; refused unless it is the case's (the
         bias, variance and bound are of the case's true parameters)
     workers, dask : executors (:func:`morbench.executors.map_ordered`)
+    estimates : dict, optional
+        Filled with every run's estimate, ``{(level, identifier): (runs, n_theta) array}``
+        (NaN rows for failed runs), for paired comparisons on the same records.
 
     Returns
     -------
@@ -255,23 +271,35 @@ def run_case(
     c, idx = _with_levels(c, levels)
     n_runs = c.runs if runs is None else runs
     _check_request(c, names, idx, n_runs)
+    skipped = {name: why for name in names if (why := not_applicable(c, name))}
+    run_names = [name for name in names if name not in skipped]
     checked = {}
-    for name in names:
+    for name in run_names:
         opts = _options_for(c, name, settings, options)
         checked[name] = tuple(sorted(check_options(get_identifier(name), opts).items()))
     specs = [
-        RunSpec(c, li, s, min(s + CHUNK, n_runs), tuple(names), tuple(checked.items()))
+        RunSpec(c, li, s, min(s + CHUNK, n_runs), tuple(run_names), tuple(checked.items()))
         for li in idx for s in range(0, n_runs, CHUNK)
-    ]
+    ] if run_names else []
     t0 = time.perf_counter()
     parts = map_ordered(_run_chunk, specs, workers=workers, dask=dask, quiet=quiet,
-                        desc=f"identify {c.name}")
+                        desc=f"identify {c.name}") if specs else []
     merged: dict[tuple[int, str], dict[str, Any]] = {}
     for spec, part in zip(specs, parts, strict=True):
         for name, o in part.items():
             m = merged.setdefault((spec.level, name), {k: [] for k in o})
             for key, v in o.items():
                 m[key].append(v)
+    for name, why in skipped.items():  # every run of an identifier that does not apply
+        for li in idx:
+            merged[(li, name)] = dict(theta=[np.full((n_runs, c.theta.size), np.nan)],
+                                      std=[np.full((n_runs, c.theta.size), np.nan)],
+                                      ser=[np.full(n_runs, np.nan)], sec=[np.zeros(0)],
+                                      conv=[np.zeros(n_runs, bool)], iters=[np.zeros(n_runs)],
+                                      failures=[[why] * n_runs])
+    if estimates is not None:
+        for (li, name), m in merged.items():
+            estimates[(float(c.noise.labels[li]), name)] = np.vstack(m["theta"])
     df = summarize(c, merged, names, idx, settings)
     df.attrs.update(case=c.name, seconds=time.perf_counter() - t0, runs=n_runs)
     return df
@@ -294,13 +322,22 @@ def summarize(case: IdentCase, merged: dict[tuple[int, str], dict[str, Any]],
     printed = {(p.identifier, p.level, p.settings): p for p in case.printed}
     rows = []
     for li in levels:
-        C = np.diag(crlb(exp, li))
         label = case.noise.labels[li]
+        n_runs = sum(len(a) for a in merged[(li, names[0])]["theta"]) if names else 0
+        # the runs' own initial states: the bound is their mean bound (experiment.crlb)
+        x0s = (np.array([exp.draw_x0(run_rng(case, li, r)) for r in range(n_runs)])
+               if case.initial_state.random else None)
+        bounds: dict[bytes, np.ndarray] = {}
         for name in names:
             m = merged[(li, name)]
             theta = np.vstack(m["theta"])
             std = np.vstack(m["std"])
             ok = np.all(np.isfinite(theta), axis=1)
+            # over the runs this identifier returned (all of them, usually: one bound per level)
+            if ok.tobytes() not in bounds:
+                sel = x0s[ok] if x0s is not None else None
+                bounds[ok.tobytes()] = np.diag(crlb(exp, li, sel))
+            C = bounds[ok.tobytes()]
             fails = [f for part in m["failures"] for f in part]
             v, R = theta[ok], int(ok.sum())
             sec = np.concatenate(m["sec"])
