@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..csvfast import numeric_rows
 from ..errors import MorbenchError
 
 __all__ = ["Data", "MIN_SAMPLES", "from_arrays", "load_csv"]
@@ -188,14 +189,16 @@ def load_csv(path: str | Path, *, dt: float | None = None) -> Data:
     except UnicodeDecodeError:
         raise MorbenchError(f"data file '{path}' is not a text CSV file") from None
     hold = "auto"
-    for ln in text.splitlines():
+    for ln in text.splitlines() if "#" in text else ():  # (10^6 lines: no scan)
         m = _HOLD_LINE.match(ln.strip())
         if m:
             try:
                 hold = _check_intersample(m.group(1))
             except MorbenchError as e:
                 raise MorbenchError(f"data file '{path}': {e}") from None
-    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    lines = text.splitlines()
+    if "#" in text or any(not ln.strip() for ln in lines):
+        lines = [ln for ln in lines if ln.strip() and not ln.lstrip().startswith("#")]
     if not lines:
         raise MorbenchError(f"data file '{path}' is empty; give a header row t,u,y and data")
     header = [h.strip().lower() for h in lines[0].split(",")]
@@ -212,8 +215,9 @@ def load_csv(path: str | Path, *, dt: float | None = None) -> Data:
     ycols = [i for i, h in enumerate(header) if _Y.match(h)]
     if not ucols or not ycols:
         raise MorbenchError(f"data file '{path}' needs at least one u and one y column")
-    rows = []
-    for k, ln in enumerate(lines[1:], start=2):
+    fast = numeric_rows(lines[1:], len(header))  # pandas' C parser; None: line by line below
+    rows = [] if fast is None else fast
+    for k, ln in enumerate(lines[1:] if fast is None else [], start=2):
         parts = ln.split(",")
         if len(parts) != len(header):
             raise MorbenchError(
@@ -223,7 +227,7 @@ def load_csv(path: str | Path, *, dt: float | None = None) -> Data:
             rows.append([float(x) for x in parts])
         except ValueError:
             raise MorbenchError(f"data file '{path}' line {k} has a non-numeric field") from None
-    if not rows:
+    if len(rows) == 0:
         raise MorbenchError(f"data file '{path}' has a header but no data rows")
     arr = np.array(rows, dtype=float)
     t = arr[:, header.index("t")] if "t" in header else None

@@ -42,6 +42,7 @@ from typing import Any
 import numpy as np
 
 from morbench.errors import MorbenchError
+from morbench.mft.banded import modulation_matrix
 from morbench.mft.modulation import binomial_coefficients, fourier_integrals, modulation_grid
 from morbench.mft.weights import SpectralFactor, measurement_noise_spectrum, whiteners
 
@@ -358,9 +359,7 @@ def constrained_awls(
 
     regs = [regression(FY[k]) for k in range(p)]
     c = binomial_coefficients(pm)
-    C = np.zeros((M + 1, K))
-    for mm in range(M + 1):
-        C[mm, mm : mm + pm + 1] = c
+    C = modulation_matrix(c, M + 1)  # sparse banded (eq. 2.7)
     scale_a = ws ** np.arange(1, n + 1)
     scale_b = np.tile(ws ** (n + np.arange(nb + 1) - nb), m)
 

@@ -37,6 +37,7 @@ import numpy as np
 from scipy import stats
 
 from morbench.errors import MorbenchError
+from morbench.mft.banded import modulation_matrix
 from morbench.mft.modulation import (
     ModulationGrid,
     binomial_coefficients,
@@ -424,9 +425,7 @@ def mft_estimate(
     GF = np.stack(colsF, axis=1) / grid.T
     YF = jw**n * Fy / grid.T
     c = binomial_coefficients(p)
-    Cm = np.zeros((M + 1, K))
-    for m in range(M + 1):
-        Cm[m, m : m + p + 1] = c
+    Cm = modulation_matrix(c, M + 1)  # sparse: O(M p), never (M+1) x K dense
     Gc = Cm @ GF  # banded product; (M+1) x npar
     Yq = Cm @ YF
     G = np.vstack([Gc.real, Gc.imag])
