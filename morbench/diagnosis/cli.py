@@ -132,6 +132,8 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
             lines.append(f"  {c['kind']:<16} BIC {c['bic']:.0f}  SER {_f(c['ser_db'])} dB  gain "
                          f"{_f(c['gain_db'])} dB  {'SIGNIFICANT' if c['significant'] else ''}")
     lines.append(res["verdict"])
+    if "long_record" in res:  # ranked on a window, the winner refitted on the whole record
+        lines.append(res["long_record"]["rule"])
     if b and "delay_refit" in b:
         lines.append(f"intersample: {b['chosen']} ({b['reason']}; {b['basis']})")
     if "after" in res:

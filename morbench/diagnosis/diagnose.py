@@ -24,6 +24,7 @@ import numpy as np
 from scipy import signal
 
 from ..errors import MorbenchError
+from ..paths import atomic_write_text
 from ..score import ser_db
 from ._threads import single_threaded_blas
 from .compare import (
@@ -39,6 +40,7 @@ from .compare import (
 )
 from .data import Data, load_csv
 from .effects import CATALOGUE, parse_add
+from .longrecord import diagnose_long, ranking_window
 from .model import Model, load_model, require_stable
 from .oefit import FitResult, fit
 
@@ -377,6 +379,11 @@ def diagnose(
         raise MorbenchError("diagnose needs a SISO model; give num/den or a one-input state space")
     u, y = data.siso("diagnose")
     check_output_varies(data)
+    window = ranking_window(data)  # issue #16: a long record is ranked on a bounded window
+    if window is not None:
+        return diagnose_long(diagnose, data, model, window, add=add, kinds=kinds, bands=bands,
+                             windows=windows, save=save, plot=plot, max_nfev=max_nfev,
+                             intersample=intersample)
     dt = data.dt
     blist = parse_bands(bands, data.u, dt)
     kinds = list(CATALOGUE) if kinds is None else list(kinds)
@@ -718,5 +725,5 @@ def _do_add(out, data, given, refit, ev, adds, blist, windows, save, plot, max_n
         p = Path(save)
         if p.parent and not p.parent.exists():
             raise MorbenchError(f"--save: folder '{p.parent}' does not exist; create it first")
-        p.write_text(json.dumps(spec, indent=2) + "\n", encoding="utf-8")
-        out["saved"] = str(p)
+        out["saved"] = str(atomic_write_text(p, json.dumps(spec, indent=2) + "\n",
+                                             option="--save"))
