@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -56,6 +57,8 @@ def parse_band(spec: str | Band | tuple[float, float] | None, case: Case | None 
     if isinstance(spec, tuple | list):
         if len(spec) != 2:
             raise MorbenchError(f"a band is two numbers (w1, w2), got {spec!r}")
+        if not all(isinstance(w, numbers.Real) and not isinstance(w, bool) for w in spec):
+            raise MorbenchError(f"a band is two numbers (w1, w2) in rad/s, got {spec!r}")
         return Band(float(spec[0]), float(spec[1]))
     if spec is None:
         spec = "default"

@@ -28,6 +28,7 @@ from .mft.estimate import MFTResult, mft_estimate
 from .mft.modulation import modulation_grid
 from .signals import energy_bandwidth
 from .threads import single_threaded_blas
+from .validate import check_order, check_record, unknown_option
 
 __all__ = ["ENERGY_FRACTION", "fit", "mft_fit", "start_model", "thesis_index"]
 
@@ -82,10 +83,13 @@ def fit(
     """
     from .mimo_fit import fit_mimo, is_multichannel  # (N, m) / (N, p) data: Algorithms 6-7
 
+    order = check_order(order)  # issue #16: arguments and scales before any solver runs
+    num_degree = None if num_degree is None else check_order(num_degree, "num_degree", 0)
+    check_record(t, u, y)
     if is_multichannel(u, y):
         return fit_mimo(t, u, y, order, method, num_degree=num_degree, **options)
     ident = get_identifier(method)
-    with single_threaded_blas():
+    with single_threaded_blas(), unknown_option(ident):
         res = ident.identify(t, u, y, order, num_degree=num_degree, **options)
     model = res.model
     model.info = res

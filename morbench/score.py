@@ -28,6 +28,7 @@ from .errors import MorbenchError
 from .systems import as_ss, check_plant, is_stable
 
 __all__ = [
+    "check_model",
     "dc_gain_error",
     "frequency_grid",
     "frequency_response",
@@ -207,6 +208,54 @@ def dc_gain_error(plant: ct.LTI, model: ct.LTI) -> float:
     return diff / abs(g0) if g0 != 0 else diff
 
 
+def check_model(model: object, name: str = "model") -> None:
+    """Refuse a model no score can be computed for, before any solver runs.
+
+    Checks: a python-control SISO continuous-time system; finite coefficients (state-space
+    matrices, or numerator and denominator); a denominator with a non-zero leading
+    coefficient that stays finite when made monic (``[1e308] / [1e-308, 1]`` overflows to
+    ``inf``); proper.  Without this check such a model reached SLICOT's TD04AD through
+    ``control.ss`` and never returned (issue #16), or became NaN scores.
+
+    Raises
+    ------
+    MorbenchError
+        Naming the problem and the fix.
+    """
+    if not isinstance(model, ct.LTI):
+        raise MorbenchError(f"the {name} must be a python-control system (control.tf or "
+                            f"control.ss), got {type(model).__name__}")
+    if model.ninputs != 1 or model.noutputs != 1:
+        raise MorbenchError(f"the {name} must be SISO, got {model.noutputs} outputs x "
+                            f"{model.ninputs} inputs")
+    if model.dt not in (0, None):
+        raise MorbenchError(f"the {name} must be continuous-time (dt=0); convert it with "
+                            "control.d2c")
+    if isinstance(model, ct.StateSpace):
+        if not all(np.all(np.isfinite(np.asarray(m, dtype=float)))
+                   for m in (model.A, model.B, model.C, model.D)):
+            raise MorbenchError(f"the {name}'s state-space matrices have NaN or inf entries; "
+                                "give finite numbers")
+        return
+    num = np.atleast_1d(np.asarray(model.num[0][0], dtype=float))
+    den = np.atleast_1d(np.asarray(model.den[0][0], dtype=float))
+    if not (np.all(np.isfinite(num)) and np.all(np.isfinite(den))):
+        raise MorbenchError(f"the {name} has NaN or inf coefficients; give finite numbers")
+    den = np.trim_zeros(den, "f")
+    if den.size == 0:
+        raise MorbenchError(f"the {name}'s denominator is zero; give a non-zero polynomial")
+    with np.errstate(all="ignore"):
+        monic = np.concatenate([num / den[0], den / den[0]])
+    if not np.all(np.isfinite(monic)):
+        raise MorbenchError(
+            f"the {name}'s coefficients overflow when its denominator is made monic (leading "
+            f"coefficient {den[0]:.3g}, largest {np.max(np.abs(np.r_[num, den])):.3g}); "
+            "rescale the model (time or gain units)")
+    if np.trim_zeros(num, "f").size > den.size:
+        raise MorbenchError(f"the {name} is improper (numerator degree above the "
+                            "denominator's); no score is defined for it")
+
+
 def score_model(
     plant: ct.LTI,
     model: ct.LTI,
@@ -221,8 +270,10 @@ def score_model(
     """Every score of one model in one band, as a flat dict (one table row's numbers).
 
     A score that comes out NaN is an error (:class:`MorbenchError` naming it), not a number in
-    a table; ``inf`` (an unstable model's H-inf error) is a value.
+    a table; ``inf`` (an unstable model's H-inf error) is a value.  The model's numbers are
+    checked first (:func:`check_model`).
     """
+    check_model(model)
     out = {
         "ser_f_db": ser_f(plant, model, band, n_points=n_points, spacing=spacing),
         "ser_t_db": ser_t(plant, model, horizon, response=response),
@@ -236,5 +287,13 @@ def score_model(
         raise MorbenchError(
             f"the score(s) {', '.join(nan)} came out NaN for this model (non-finite "
             "coefficients or a response that over- or underflows); check the model's numbers"
+        )
+    inf = [k for k in ("ser_f_db", "ser_t_db", "hinf_error") if out["stable"]
+           and math.isinf(out[k]) and not (k != "hinf_error" and out[k] > 0)]
+    if inf:  # a stable model's error is finite: an infinite one is an overflow, not a score
+        raise MorbenchError(
+            f"the score(s) {', '.join(inf)} came out infinite for this stable model (its "
+            "response over- or underflows: poles or gains far outside the plant's scale); "
+            "rescale the model (time or gain units)"
         )
     return out

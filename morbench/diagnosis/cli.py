@@ -123,7 +123,8 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
     if args.plot is not None and Path(args.plot).exists() and not Path(args.plot).is_dir():
         raise MorbenchError(f"--plot {args.plot} is a file; give a folder for the figures")
     res = diagnose(data, args.model, add=args.add, bands=args.bands, windows=args.windows,
-                   save=args.save, plot=args.plot, intersample=intersample)
+                   save=args.save, plot=args.plot, intersample=intersample,
+                   max_order=args.max_order)
     b = res.get("intersample")
     lines = ["baseline: " + _compare_text(res["baseline"]).splitlines()[0],
              f"linear refit: SER {_f(res['linear_refit']['same_order']['ser_db'])} dB"]
@@ -197,6 +198,8 @@ def register(sub: Any) -> None:
                    help="write an HTML page of this diagnosis (DIR/index.html and its figures)")
     d.add_argument("--save", default=None, metavar="OUT.json", help="write the model after --add")
     d.add_argument("--force", action="store_true", help="let --save replace an existing file")
+    d.add_argument("--max-order", type=int, default=None, metavar="N",
+                   help="highest model order taken (default 12; the cost grows as its cube)")
     d.add_argument("--plot", default=None, metavar="DIR", help="write compare figures into DIR")
     d.add_argument("--intersample", default=None, metavar="zoh|foh|auto", help=_HOLD_HELP)
     d.add_argument("--json", action="store_true",

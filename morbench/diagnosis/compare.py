@@ -22,6 +22,7 @@ from scipy.optimize import least_squares
 from ..bands import parse_band
 from ..errors import MorbenchError
 from ..score import ser_db
+from ..validate import check_signal_scale
 from ._threads import single_threaded_blas
 from .data import Data, load_csv
 from .distortion import levels, noise_residuals
@@ -397,6 +398,8 @@ def model_filters(model: Model, dt: float) -> list[tuple[np.ndarray, np.ndarray]
         return []
     if not (np.all(np.isfinite(b)) and np.all(np.isfinite(a))) or a[0] == 0:
         return []
+    if a.size > 1 and not np.all(np.abs(np.roots(a)) < 1.0):  # issue #16: a high-order model's
+        return []  # coefficient form rounds to an unstable recursion (inf, then NaN)
     return [(b, a)]
 
 
@@ -629,6 +632,7 @@ def compare(
     if model.siso and (data.ninputs != 1 or data.noutputs != 1):
         data.siso("a SISO model")
     check_output_varies(data)
+    check_signal_scale(data.u, "the input u")  # issue #16: Levinson's recursion at 1e-301
     if isinstance(bands, str) or bands is None:
         blist = parse_bands(bands, u, dt)
     else:

@@ -40,6 +40,7 @@ from .compare import (
 )
 from .data import Data, load_csv
 from .effects import CATALOGUE, parse_add
+from .limits import check_diagnose_order
 from .longrecord import diagnose_long, ranking_window
 from .model import Model, load_model, require_stable
 from .oefit import FitResult, fit
@@ -346,6 +347,7 @@ def diagnose(
     plot: str | Path | None = None,
     max_nfev: int = 120,
     intersample: str | None = None,
+    max_order: int | None = None,
 ) -> Diagnosis:
     """Compare, refit, try every catalogue effect, rank them; with ``add``, refit with them.
 
@@ -364,6 +366,8 @@ def diagnose(
         best model (lowest BIC) is then refitted under the other hold, weighed by the same rule,
         and if the other hold wins the diagnosis runs again under it.
         ``out["intersample"]`` says what was chosen and why, with the SERs under both holds.
+    max_order : the highest model order taken (default
+        :data:`~morbench.diagnosis.limits.MAX_DIAGNOSE_ORDER`, 12); above it a refusal.
     """
     if data is None:
         if model is not None:
@@ -374,6 +378,7 @@ def diagnose(
     if isinstance(data, str | Path):
         data = load_csv(data)
     given = load_model(model)
+    check_diagnose_order(given.order, max_order)  # issue #16: before any fit runs
     require_stable(given, "diagnose")
     if not given.siso:
         raise MorbenchError("diagnose needs a SISO model; give num/den or a one-input state space")
@@ -383,7 +388,7 @@ def diagnose(
     if window is not None:
         return diagnose_long(diagnose, data, model, window, add=add, kinds=kinds, bands=bands,
                              windows=windows, save=save, plot=plot, max_nfev=max_nfev,
-                             intersample=intersample)
+                             intersample=intersample, max_order=max_order)
     dt = data.dt
     blist = parse_bands(bands, data.u, dt)
     kinds = list(CATALOGUE) if kinds is None else list(kinds)
