@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import MorbenchError
+from ..paths import atomic_output
 
 if TYPE_CHECKING:
     from .compare import CompareResult
@@ -37,15 +38,21 @@ def compare_figures(res: CompareResult, folder: Path) -> list[Path]:
     def done(fig, name):
         p = folder / name
         fig.tight_layout()
-        fig.savefig(p, dpi=90)
+        with atomic_output(p, option="--plot") as tmp:  # no half-written PNG
+            fig.savefig(tmp, format="png", dpi=90, bbox_inches="tight")  # legends outside kept
         plt.close(fig)
         files.append(p)
+
+    def legend_outside(ax):  # right of the axes, never over the data (issue #16)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, fontsize=8,
+                  frameon=False)
 
     fig, ax = plt.subplots(figsize=(8, 3))
     ax.plot(t, y, lw=0.8, label="measured")
     ax.plot(t, yh, lw=0.8, label=f"model (fit {s['fit_percent']:.1f} %)")
     ax.set_xlabel("t [s]")
-    ax.legend(loc="upper right")
+    ax.set_ylabel("output y")
+    legend_outside(ax)
     ax.set_title(f"SER {s['ser_db']:.1f} dB")
     done(fig, "overlay.png")
 
@@ -67,7 +74,7 @@ def compare_figures(res: CompareResult, folder: Path) -> list[Path]:
     ax.set_xticks(x, labels, rotation=30, fontsize=7)
     ax.set_ylabel("SER [dB]")
     ax.set_xlabel("band [rad/s] (red: failing)")
-    ax.legend()
+    legend_outside(ax)
     done(fig, "bands.png")
 
     sp = res.spectra
@@ -77,7 +84,8 @@ def compare_figures(res: CompareResult, folder: Path) -> list[Path]:
     ax.loglog(sp["w"][ok], sp["residual_psd"][ok], lw=0.8, label="residual")
     ax.loglog(sp["w"][ok], sp["noise_psd"][ok], lw=0.8, ls="--", label="noise floor")
     ax.set_xlabel("w [rad/s]")
-    ax.legend()
+    ax.set_ylabel("power spectral density")
+    legend_outside(ax)
     done(fig, "spectrum.png")
 
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(8, 3))
@@ -86,9 +94,13 @@ def compare_figures(res: CompareResult, folder: Path) -> list[Path]:
     a1.axhline(wh["bound_99"], color="k", ls="--")
     a1.axhline(-wh["bound_99"], color="k", ls="--")
     a1.set_title(f"residual autocorrelation (Ljung-Box p = {wh['p_value']:.2g})", fontsize=8)
+    a1.set_xlabel("lag [samples]")
+    a1.set_ylabel("autocorrelation (dashed: 99 % bound)", fontsize=8)
     a2.stem(ind["lags"], ind["cross_correlation"])
     a2.axhline(ind["bound_99"], color="k", ls="--")
     a2.axhline(-ind["bound_99"], color="k", ls="--")
     a2.set_title("residual-input cross-correlation", fontsize=8)
+    a2.set_xlabel("lag [samples]")
+    a2.set_ylabel("cross-correlation", fontsize=8)
     done(fig, "correlations.png")
     return files

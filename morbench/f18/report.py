@@ -134,11 +134,11 @@ def _figures(df: pd.DataFrame, out: Path) -> list[Path]:
     _nnsr_axis(ax, df)
     ax.set_ylabel("S/E [dB]")
     ax.set_title("F-18 longitudinal, Algorithm 6, 50 runs (cf. Fig. 5.7)")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     ax.grid(alpha=0.3)
     p = out / "f18_fig5_7_longitudinal_ser.png"
     fig.tight_layout()
-    fig.savefig(p, dpi=110)
+    fig.savefig(p, dpi=110, bbox_inches="tight")  # the legend outside the data (issue #16)
     plt.close(fig)
     written.append(p)
 
@@ -154,11 +154,11 @@ def _figures(df: pd.DataFrame, out: Path) -> list[Path]:
         ax.set_title(f"S/E {ch}")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("S/E [dB]")
-    axes[0].legend(fontsize=7)
+    axes[-1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     fig.suptitle("F-18 lateral, Algorithm 7, 2I3O vs 2I4O, 50 runs (cf. Fig. 5.13)")
     fig.tight_layout()
     p = out / "f18_fig5_13_lateral_ser.png"
-    fig.savefig(p, dpi=110)
+    fig.savefig(p, dpi=110, bbox_inches="tight")  # the legend outside the data (issue #16)
     plt.close(fig)
     written.append(p)
     return written

@@ -36,14 +36,17 @@ def plot_bias_std(df: pd.DataFrame, path: str | Path, title: str = "") -> Path:
                         "k--", label="CRLB")
         axes[0, j].set_title(f"{pn}: normalized bias (%)")
         axes[1, j].set_title(f"{pn}: normalized STD (%)")
+        axes[0, j].set_ylabel("|bias| / |true| (%)")
+        axes[1, j].set_ylabel("STD / |mean| (%)")
         for ax in axes[:, j]:
             ax.set_yscale("log")
             ax.set_xlabel("NSR (%)")
             ax.grid(True, which="both", alpha=0.3)
-    axes[1, -1].legend(fontsize=7)
+    axes[1, -1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0),
+                       borderaxespad=0.0)  # outside the data (issue #16)
     if title:
         fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
     return path
