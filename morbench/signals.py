@@ -147,12 +147,43 @@ def simulate(
         g = float(np.max(np.abs(num))) if num.size else 0.0
         if g > 0 and math.isfinite(g) and x0 is None:
             gain, sys = g, ct.tf(num / g, den)
+            scaled = _unit_time(num / g, den, dt)
+            if scaled is not None:  # simulated on t / dt: the output does not depend on it
+                sys, dt = scaled, 1.0
     d = ct.c2d(as_ss(sys), dt, method)
     n = d.nstates
     x0 = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
     if x0.size != n:
         raise MorbenchError(f"x0 must have {n} entries (one per state), got {x0.size}")
     return gain * discrete_recursion(d.A, d.B, d.C, d.D, u, x0)
+
+
+def _unit_time(num: np.ndarray, den: np.ndarray, dt: float) -> ct.TransferFunction | None:
+    """``G(s / dt)`` normalized, the same system on the time axis ``t / dt`` (sample interval
+    1), or None when ``dt`` is near 1 or the scaling over- or underflows.
+
+    With ``dt = 1e6`` s a second-order model reads ``s^2 + 1e-8 s + 1.4e-16``; the state-space
+    realization (SLICOT TD04AD) treats the 1e-16 as negligible and drops a state, so ``fit``
+    scored a good model at -7.7 dB (issue #16).  On the unit time axis it reads
+    ``s^2 + 0.01 s + 1.4e-4``.  Coefficient ``i`` (descending) of a degree-``n`` denominator is
+    multiplied by ``dt^i``, of a degree-``m`` numerator by ``dt^(n - m + j)``.
+    """
+    if not (math.isfinite(dt) and dt > 0) or 1e-3 <= dt <= 1e3:
+        return None
+    den = np.trim_zeros(np.asarray(den, float), "f")
+    num = np.trim_zeros(np.asarray(num, float), "f")
+    n, m = den.size - 1, num.size - 1
+    if n < 1 or m > n:
+        return None
+    with np.errstate(all="ignore"):
+        ld = math.log(dt)
+        d = den * np.exp(ld * np.arange(n + 1))
+        b = num * np.exp(ld * (n - m + np.arange(m + 1)))
+        lead = d[0]
+        d, b = d / lead, b / lead
+    if not (np.all(np.isfinite(d)) and np.all(np.isfinite(b))) or not np.any(b):
+        return None
+    return ct.tf(b, d)
 
 
 def discrete_recursion(
