@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from typing import Any
 
 import numpy as np
@@ -85,6 +86,9 @@ def fit_report(path: str, order: int, method: str = "awls", *, dt: float | None 
     for k in ("M", "w0", "wb", "bandwidth_rule", "cost"):
         if k in res.info:
             out[k] = res.info[k]
+    if not out["ser_db"] > 0:  # issue #16: a "stable" model at -28.6 dB said nothing
+        out["warning"] = (f"the model's SER is {out['ser_db']:.1f} dB, worse than predicting "
+                          "zero: try --method awls, --stable, another --order or bandwidth")
     return out
 
 
@@ -120,6 +124,8 @@ def run(args: argparse.Namespace) -> int:
                      num_degree=args.num_degree, intersample=args.intersample, loaded=data,
                      **opts)
     _emit(out, args.json, _text(out))
+    if "warning" in out:  # a warning, not an error: the fit and its output stand
+        sys.stderr.write(f"morbench: warning: {out['warning']}\n")
     return 0
 
 
