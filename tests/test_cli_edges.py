@@ -122,3 +122,12 @@ def test_lapack_lines_do_not_reach_stdout(tmp_path, capfd):
     out, err = capfd.readouterr()
     assert code == 2 and out == "", out
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="no /dev/full on this system")
+def test_diagnose_save_to_a_full_device_is_one_line(capsys, tmp_path):
+    demo = Path(__file__).resolve().parents[1] / "cases" / "demos"
+    refused(capsys, "diagnose", demo / "f18_delay.csv", "--model", demo / "f18_delay.model.json",
+            "--add", "delay", "--save", "/dev/full", "--force",
+            fragment="--save /dev/full: cannot write it (No space left on device)")
+    assert stat.S_ISCHR(os.stat("/dev/full").st_mode)
