@@ -29,7 +29,7 @@ def numeric_rows(body: list[str], ncols: int) -> np.ndarray | None:
     if not body or ncols < 1:
         return None
     text = "\n".join(body)
-    if text.count(",") != len(body) * (ncols - 1) or not _PLAIN.fullmatch(text):
+    if not text.strip() or text.count(",") != len(body) * (ncols - 1) or not _PLAIN.fullmatch(text):
         return None
     try:
         arr = np.loadtxt(io.StringIO(text), delimiter=",", dtype=float, comments=None,

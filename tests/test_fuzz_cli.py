@@ -135,3 +135,28 @@ def test_cli_options_never_show_a_traceback(tmp_path_factory, capfd, data):
     argv = data.draw(argvs(tmp))
     capfd.readouterr()
     _contract(*run(capfd, *argv))
+
+
+_CELL = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True).map(repr),
+    st.sampled_from(["nan", "-inf", "Infinity", "1e400", "1e-400", " 1.5 ", "1.", ".5", "+1",
+                     "1e", "-", "1-2", "1.2.3", "", " ", "--1", "infinit", "naN", "1_0"]),
+    st.text(alphabet="0123456789eE+-.nafity ", max_size=8),
+)
+
+
+@settings(FUZZ, max_examples=300)
+@given(rows=st.lists(st.lists(_CELL, min_size=1, max_size=4), min_size=1, max_size=6),
+       ncols=st.integers(1, 4))
+def test_fast_csv_rows_are_the_line_readers_or_none(rows, ncols):
+    """morbench.csvfast (numpy's C reader) gives exactly Python's float of every field, or
+    None so that the line-by-line reader runs; never a different number, never an exception."""
+    from morbench.csvfast import numeric_rows
+
+    body = [",".join(r) for r in rows]
+    arr = numeric_rows(body, ncols)
+    if arr is None:
+        return
+    ref = np.array([[float(x) for x in ln.split(",")] for ln in body])  # must not raise
+    assert ref.shape == arr.shape == (len(body), ncols)
+    assert np.array_equal(arr, ref, equal_nan=True)
