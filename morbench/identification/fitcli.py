@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from typing import Any
 
 import numpy as np
@@ -48,8 +49,9 @@ def _check(args: argparse.Namespace) -> None:
 
 def fit_report(path: str, order: int, method: str = "awls", *, dt: float | None = None,
                num_degree: int | None = None, intersample: str | None = None,
-               **options: Any) -> dict[str, Any]:
-    """Fit ``method`` to the CSV ``path`` and return what ``morbench fit`` prints."""
+               loaded: Any = None, **options: Any) -> dict[str, Any]:
+    """Fit ``method`` to the CSV ``path`` and return what ``morbench fit`` prints
+    (``loaded``: the file's :class:`~morbench.diagnosis.data.Data` when already read)."""
     from ..diagnosis.compare import check_intersample, pick_hold  # issue 10: the data's hold
     from ..diagnosis.data import load_csv
     from ..fit import fit
@@ -57,7 +59,7 @@ def fit_report(path: str, order: int, method: str = "awls", *, dt: float | None 
     from ..signals import simulate
     from ..systems import coefficients
 
-    data = load_csv(path, dt=dt)
+    data = load_csv(path, dt=dt) if loaded is None else loaded
     req = check_intersample(intersample if intersample else data.intersample)
     u, y = data.siso("fit")
     model = fit(data.t, u, y, order, method, num_degree=num_degree, **options)
@@ -84,6 +86,9 @@ def fit_report(path: str, order: int, method: str = "awls", *, dt: float | None 
     for k in ("M", "w0", "wb", "bandwidth_rule", "cost"):
         if k in res.info:
             out[k] = res.info[k]
+    if not out["ser_db"] > 0:  # issue #16: a "stable" model at -28.6 dB said nothing
+        out["warning"] = (f"the model's SER is {out['ser_db']:.1f} dB, worse than predicting "
+                          "zero: try --method awls, --stable, another --order or bandwidth")
     return out
 
 
@@ -116,8 +121,11 @@ def run(args: argparse.Namespace) -> int:
     if args.stable:
         opts["stable"] = True
     out = fit_report(args.data, args.order, args.method, dt=args.dt,
-                     num_degree=args.num_degree, intersample=args.intersample, **opts)
+                     num_degree=args.num_degree, intersample=args.intersample, loaded=data,
+                     **opts)
     _emit(out, args.json, _text(out))
+    if "warning" in out:  # a warning, not an error: the fit and its output stand
+        sys.stderr.write(f"morbench: warning: {out['warning']}\n")
     return 0
 
 
