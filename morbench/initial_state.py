@@ -31,7 +31,8 @@ from scipy import signal
 
 from .errors import MorbenchError
 
-__all__ = ["InitialStateEstimate", "observer_initial_state", "lstsq_initial_state"]
+__all__ = ["InitialStateEstimate", "lstsq_initial_state", "observer_initial_state",
+           "reversed_time_observer"]
 
 
 @dataclass(frozen=True)
@@ -102,9 +103,37 @@ def observer_initial_state(model: Any, t: Any, u: Any, y: Any, *, decay: float =
     """
     sys, t, U, Y = _prepare(model, t, u, y)
     A, C = np.asarray(sys.A, dtype=float), np.asarray(sys.C, dtype=float)
+    z = Y - _zero_state(sys, t, U)  # the I.C. response y - y_u
+    x0, P, rest = reversed_time_observer(A, C, t, z, decay=decay, poles=poles)
+    return InitialStateEstimate(x0, sys, "observer", P, rest)
+
+
+def reversed_time_observer(A: Any, C: Any, t: Any, z: Any, *, decay: float = 10.0,
+                           poles: Any = None) -> tuple[np.ndarray, np.ndarray, float]:
+    """Appendix C's steps 2-3 on a given I.C. response ``z(t) = C e^{A (t - t_0)} x0 (+ noise)``.
+
+    Parameters
+    ----------
+    A, C : the realization the initial state belongs to (``(n, n)``, ``(p, n)``, observable).
+    t : (N,) strictly increasing sample times.
+    z : (N,) or (N, p) the measured output minus the zero-state response.
+    decay, poles : as :func:`observer_initial_state`.
+
+    Returns
+    -------
+    x0 : (n,) ``xhat_R(T)`` (eq. C.1 reversed, the observer run from ``xhat_R(0) = 0``).
+    observer_poles : the eigenvalues of ``-(A + L C)``.
+    residual_decay : ``||e^{-(A + L C) T}||_2``.
+    """
+    from scipy.linalg import expm
+
+    A = np.atleast_2d(np.asarray(A, dtype=float))
     n = A.shape[0]
     if n == 0:
-        return InitialStateEstimate(np.zeros(0), sys, "observer", np.zeros(0), 0.0)
+        return np.zeros(0), np.zeros(0), 0.0
+    C = np.asarray(C, dtype=float).reshape(-1, n)
+    t = np.asarray(t, dtype=float)
+    z = np.asarray(z, dtype=float).reshape(t.size, C.shape[0])
     T = float(t[-1] - t[0])
     if poles is None:
         if not (np.isfinite(decay) and decay > 0):
@@ -119,14 +148,10 @@ def observer_initial_state(model: Any, t: Any, u: Any, y: Any, *, decay: float =
     K = ct.place(-A.T, C.T, P)  # eig(-A^T - C^T K) = P  =>  L = K^T
     L = np.asarray(K, dtype=float).T
     F = -(A + L @ C)
-    z = (Y - _zero_state(sys, t, U))[::-1]  # z(t) = y(T - t) - y_u(T - t)   (C.1)
-    tt = t - t[0]
-    _, _, xs = signal.lsim((F, L, np.eye(n), np.zeros((n, Y.shape[1]))), z, tt,
-                           X0=np.zeros(n))
-    from scipy.linalg import expm
-
-    return InitialStateEstimate(np.asarray(xs).reshape(t.size, n)[-1], sys, "observer",
-                                np.linalg.eigvals(F), float(np.linalg.norm(expm(F * T), 2)))
+    _, _, xs = signal.lsim((F, L, np.eye(n), np.zeros((n, C.shape[0]))), z[::-1], t - t[0],
+                           X0=np.zeros(n))  # z reversed: z_R(t) = z(T - t)   (C.1)
+    return (np.asarray(xs).reshape(t.size, n)[-1], np.linalg.eigvals(F),
+            float(np.linalg.norm(expm(F * T), 2)))
 
 
 def lstsq_initial_state(model: Any, t: Any, u: Any, y: Any) -> InitialStateEstimate:
@@ -148,3 +173,40 @@ def lstsq_initial_state(model: Any, t: Any, u: Any, y: Any) -> InitialStateEstim
     r = (Y - _zero_state(sys, t, U)).reshape(-1, order="F")
     x0, *_ = np.linalg.lstsq(obs, r, rcond=None)
     return InitialStateEstimate(x0, sys, "lstsq")
+
+
+#: how ``compare`` may estimate the initial state (``--x0``)
+X0_METHODS = ("lstsq", "observer")
+OBSERVER_X0_METHOD = ("reversed-time Luenberger observer (Shen 1993, Appendix C; observer poles "
+                      "-10/T (1, 1.1, ...))")
+
+
+def check_x0_method(value: str | None) -> str:
+    """``value`` checked against :data:`X0_METHODS` (None: ``"lstsq"``)."""
+    v = "lstsq" if value is None else str(value).strip().lower()
+    if v not in X0_METHODS:
+        raise MorbenchError(f"--x0 '{value}': choose lstsq (least squares on the free response) "
+                            "or observer (Shen's Appendix C reversed-time Luenberger observer)")
+    return v
+
+
+def observer_x0_of_model(model: Any, ic_response: np.ndarray, dt: float,
+                         decay: float = 10.0) -> np.ndarray:
+    """Appendix C's estimate in the states of a diagnosis model (``morbench.diagnosis.Model``).
+
+    ``ic_response`` is the measured output minus the model's zero-state response (N x p); the
+    state is the one of ``Model.simulate``'s free-response matrix (``model.ss`` when given,
+    else the SISO realization of ``Model.output_row``), so ``y_forced + Ob @ x0`` is the
+    model's output from it.
+    """
+    if getattr(model, "ss", None) is not None:
+        A, C = model.ss[0], model.ss[2]
+    else:
+        if model.effect("cubic_stiffness") is not None:
+            raise MorbenchError("--x0 observer needs a linear model (the Appendix C observer "
+                                "is linear); use --x0 lstsq with cubic_stiffness")
+        c, _, R = model.output_row()
+        A, C = R.A, c[None, :]
+    z = np.asarray(ic_response, dtype=float)
+    t = dt * np.arange(z.shape[0])
+    return reversed_time_observer(A, C, t, z, decay=decay)[0]

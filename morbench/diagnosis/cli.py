@@ -94,7 +94,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     res = compare(data, args.model, bands=bands, windows=args.windows, plot=args.plot,
                   intersample=None if args.intersample is None
                   else check_intersample(args.intersample),
-                  noise_method=args.noise_method, periods=args.periods)
+                  noise_method=args.noise_method, periods=args.periods, x0=args.x0)
     summary = res.summary
     if len(records) > 1:  # Pintelon-Schoukens robust BLA over the realizations
         from .distortion import apply_realizations
@@ -174,6 +174,9 @@ def register(sub: Any) -> None:
     c.add_argument("--noise-method", default="auto", metavar="auto|periodic|nonlinear|linear",
                    help="how noise is told from nonlinear distortion (default auto: periods when "
                         "the input repeats, else a cross-validated polynomial NFIR residual)")
+    c.add_argument("--x0", default="lstsq", metavar="lstsq|observer",
+                   help="the initial-state estimate: least squares on the free response "
+                        "(default) or Shen's Appendix C reversed-time Luenberger observer")
     c.add_argument("--json", action="store_true",
                    help="print the full result as JSON (bands, windows, whiteness, noise ceiling)")
     c.set_defaults(func=_cmd_compare)

@@ -21,6 +21,7 @@ from scipy.optimize import least_squares
 
 from ..bands import parse_band
 from ..errors import MorbenchError
+from ..initial_state import OBSERVER_X0_METHOD, check_x0_method
 from ..score import ser_db
 from ._threads import single_threaded_blas
 from .data import Data, load_csv
@@ -100,7 +101,8 @@ def check_intersample(value: str | None) -> str:
 
 
 def choose_hold(model: Model, u: np.ndarray, y: np.ndarray, dt: float,
-                intersample: str = "auto") -> tuple[str, dict[str, Any], dict[str, Any]]:
+                intersample: str = "auto",
+                x0_method: str = "lstsq") -> tuple[str, dict[str, Any], dict[str, Any]]:
     """The hold to use, the simulations by hold {hold: (yhat, x0)} and the JSON block.
 
     ``intersample`` ``zoh``/``foh`` is taken as given (the other hold is still simulated and its
@@ -111,7 +113,7 @@ def choose_hold(model: Model, u: np.ndarray, y: np.ndarray, dt: float,
     ser: dict[str, float] = {}
     rss: dict[str, float] = {}
     for h in (("zoh", "foh") if req == "auto" else (req,)):
-        yhat, x0 = _estimate_x0(model, u, y, dt, h)
+        yhat, x0 = _estimate_x0(model, u, y, dt, h, x0_method)
         sims[h] = (yhat, x0)
         ok = bool(np.all(np.isfinite(yhat)))
         ser[h] = safe_ser_db(y, y - yhat) if ok else -math.inf
@@ -225,9 +227,14 @@ def parse_bands(text: str | None, u: np.ndarray, dt: float) -> list[tuple[float,
     return out
 
 
-def _estimate_x0(model: Model, u: np.ndarray, y: np.ndarray, dt: float, hold: str = "zoh"):
-    """Forced + free response with x0 by least squares; returns yhat (N x p) and x0."""
+def _estimate_x0(model: Model, u: np.ndarray, y: np.ndarray, dt: float, hold: str = "zoh",
+                 x0_method: str = "lstsq"):
+    """Forced + free response with x0 by least squares (or Appendix C's observer, x0_method
+    "observer": :mod:`morbench.initial_state`); returns yhat (N x p) and x0."""
     if model.siso and model.effect("cubic_stiffness") is not None:
+        if x0_method == "observer":
+            raise MorbenchError("--x0 observer needs a linear model (Appendix C's observer is "
+                                "linear); use --x0 lstsq with cubic_stiffness")
         y1 = y[:, 0]
         x0g = np.array([y1[0], (y1[1] - y1[0]) / dt])
         ym = float(np.max(np.abs(y1)))
@@ -242,7 +249,12 @@ def _estimate_x0(model: Model, u: np.ndarray, y: np.ndarray, dt: float, hold: st
     yf, Ob = model.simulate(u, dt, hold)
     if Ob.shape[1] == 0:
         return yf, np.zeros(0)
-    x0 = lsq(Ob, (y - yf).reshape(-1, order="C") if y.shape[1] > 1 else y[:, 0] - yf[:, 0])
+    if x0_method == "observer":
+        from ..initial_state import observer_x0_of_model
+
+        x0 = observer_x0_of_model(model, y - yf, dt)
+    else:
+        x0 = lsq(Ob, (y - yf).reshape(-1, order="C") if y.shape[1] > 1 else y[:, 0] - yf[:, 0])
     free = (Ob @ x0).reshape(y.shape) if y.shape[1] > 1 else (Ob @ x0)[:, None]
     return yf + free, x0
 
@@ -579,6 +591,7 @@ def compare(
     intersample: str | None = None,
     noise_method: str = "auto",
     periods: int | None = None,
+    x0: str = "lstsq",
 ) -> CompareResult:
     """Simulate ``model`` with the measured input and say where it fails.
 
@@ -602,6 +615,9 @@ def compare(
         ``nonlinear`` or ``linear`` (the best-linear floor is the noise).
     periods : the number of input periods in the record (checked; refused when the input is
         not that periodic or too short).
+    x0 : how the initial state is estimated: ``"lstsq"`` (least squares on the free response)
+        or ``"observer"`` (Shen's Appendix C reversed-time Luenberger observer,
+        :func:`morbench.initial_state.reversed_time_observer`).
 
     Returns
     -------
@@ -625,6 +641,7 @@ def compare(
         data = load_csv(data)
     model = load_model(model)
     require_stable(model, "compare")
+    x0_method = check_x0_method(x0)
     u, y, dt = data.u, data.y, data.dt
     if model.siso and (data.ninputs != 1 or data.noutputs != 1):
         data.siso("a SISO model")
@@ -635,7 +652,7 @@ def compare(
         blist = [(float(a), float(b)) for a, b in bands]
     with single_threaded_blas():
         hold, sims, hold_block = choose_hold(
-            model, u, y, dt, data.intersample if intersample is None else intersample)
+            model, u, y, dt, data.intersample if intersample is None else intersample, x0_method)
     yhat, x0 = sims[hold]
     e = y - yhat
     if not np.all(np.isfinite(yhat)):
@@ -686,7 +703,7 @@ def compare(
         "whiteness": whiteness(e[:, 0], lags),
         "independence": independence(e[:, 0], u[:, 0], lags),
         "x0": [float(v) for v in np.atleast_1d(x0)],
-        "x0_method": X0_METHOD,
+        "x0_method": X0_METHOD if x0_method == "lstsq" else OBSERVER_X0_METHOD,
         "intersample": hold_block,
     }
     if y.shape[1] > 1:
