@@ -32,7 +32,7 @@ from .quasilin import fit
 
 __all__ = [
     "C8", "c8_record", "doublet", "effect_scatter", "gauss_markov", "input_readings",
-    "maneuvers", "six_runs",
+    "maneuvers", "relative_scatter", "six_runs",
 ]
 
 #: eq. 6.3 in the canonical form (6.1): F = [[f11, 1], [f21, 0]], G = [g11, g21], H = [1, 0]
@@ -297,6 +297,19 @@ def _identify_set(recs, opts):
     return ests, mses, conv, extra
 
 
+def relative_scatter(estimates: np.ndarray) -> float:
+    """Mean over parameters of ``var(across records) / mean(across records)^2``.
+
+    ``estimates`` is (records, parameters); NaN with fewer than two records.  The scatter
+    measure of section 6.1.4's repeated maneuvers (``morbench scatter`` and the several-record
+    ``diagnose``).
+    """
+    e = np.asarray(estimates, dtype=float)
+    if e.ndim != 2 or e.shape[0] < 2:
+        return float("nan")
+    return float(np.mean(e.var(axis=0) / np.maximum(e.mean(axis=0) ** 2, 1e-300)))
+
+
 def effect_scatter(records, order: int = 2, effects=None, *, reading: str = "average",
                    switch: int = 2, structure=None) -> pd.DataFrame:
     """For each candidate effect, the parameter scatter across records and the residual.
@@ -337,9 +350,7 @@ def effect_scatter(records, order: int = 2, effects=None, *, reading: str = "ave
                 continue
             ests.append(r.theta)
             mses.append(float(np.mean(r.residual_mse)))
-        e = np.array(ests).reshape(len(ests), -1)
-        scatter = float(np.mean(e.var(axis=0) / np.maximum(e.mean(axis=0) ** 2, 1e-300))) \
-            if len(e) > 1 else np.nan
+        scatter = relative_scatter(np.array(ests).reshape(len(ests), -1))
         out.append({"effect": name, "scatter": scatter, "residual_mse": float(np.mean(mses))
                     if mses else np.nan, "non-converged": bad})
     df = pd.DataFrame(out)

@@ -107,6 +107,11 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_diagnose(args: argparse.Namespace) -> int:
+    if len(args.data) > 1:  # several records of one system: morbench.diagnosis.multirecord
+        from .multirecord import run_cli
+
+        return run_cli(args)
+    args.data = args.data[0] if args.data else None
     data = None if args.data is None else load_csv(args.data, dt=_dt(args.dt))
     intersample = None if args.intersample is None else check_intersample(args.intersample)
     if data is not None and args.model is None:
@@ -182,8 +187,9 @@ def register(sub: Any) -> None:
     c.set_defaults(func=_cmd_compare)
 
     d = sub.add_parser("diagnose", help="find the physical effect a model misses; --add it")
-    d.add_argument("data", nargs="?", default=None,
-                   help="CSV data (default: the first shipped demo and its model)")
+    d.add_argument("data", nargs="*", default=[],
+                   help="CSV data (default: the first shipped demo and its model); several "
+                        "records of one system: each effect's parameter scatter across them too")
     d.add_argument("--model", default=None,
                    help='the model to diagnose: JSON spec {"num":..,"den":..,"effects":[..]}, '
                         "a JSON file, or CASE:published:NAME[:printed]")
