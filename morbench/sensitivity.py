@@ -55,16 +55,27 @@ _CACHE: dict = {}
 
 def _transition(F: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``Phi = e^{F dt}``, ``Gamma0 = int_0^dt e^{F s} ds`` and the first-order-hold part
-    ``Gamma1 = int_0^dt e^{F (dt - tau)} tau / dt dtau`` (all n x n), from one matrix exponential
-    of the block matrix ``[[F, I, 0], [0, 0, I/dt], [0, 0, 0]] dt``."""
+    ``Gamma1 = int_0^dt e^{F (dt - tau)} tau / dt dtau`` (all n x n).
+
+    From the diagnosis' hold code (:func:`morbench.diagnosis.simulate.hold_taps`, one column of
+    the identity at a time), so that Denery's input readings and the diagnosis' intersample
+    holds are one discretization: under ``zoh`` the held sample enters through
+    ``taps[1] = Gamma0 b``; under ``foh`` ``x[k+1] = Phi x[k] + taps[1] u[k] + taps[0] u[k+1]``
+    with ``taps[0] = Gamma1 b`` and ``taps[1] = (Gamma0 - Gamma1) b``.
+    """
+    from .diagnosis.simulate import hold_taps
+
     F = np.atleast_2d(np.asarray(F, dtype=float))
     n = F.shape[0]
-    M = np.zeros((3 * n, 3 * n))
-    M[:n, :n] = F * dt
-    M[:n, n:2 * n] = np.eye(n) * dt
-    M[n:2 * n, 2 * n:] = np.eye(n)
-    E = sla.expm(M)
-    return E[:n, :n], E[:n, n:2 * n], E[:n, 2 * n:]
+    G0, G1 = np.zeros((n, n)), np.zeros((n, n))
+    Phi = np.eye(n)
+    for i in range(n):
+        e = np.zeros((n, 1))
+        e[i] = 1.0
+        Phi, taps, _ = hold_taps(F, e, dt, 0.0, "foh")
+        G1[:, i] = taps[0]
+        G0[:, i] = taps[1] + taps[0]
+    return Phi, G0, G1
 
 
 def read_signal(w: np.ndarray, reading: str) -> np.ndarray:
