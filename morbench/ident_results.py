@@ -13,8 +13,8 @@ import numpy as np
 import pandas as pd
 
 from . import denery_study as ds
-from . import ident_cases
 from . import passeri_study as ps
+from .identification.cases import load_study
 from .threads import single_threaded_blas
 
 __all__ = ["printed_maneuver_check", "write_denery_passeri"]
@@ -34,7 +34,7 @@ def _md(df: pd.DataFrame, digits: int = 4) -> str:
 def printed_maneuver_check() -> pd.DataFrame:
     """Figures 14-16: the printed mean and M.S.E. recomputed from the printed per-maneuver
     estimates (maneuver 6 and non-converged ones left out, as Denery did)."""
-    pr = ident_cases.load("c8")["printed"]
+    pr = load_study("c8")["printed"]
     rows = []
     for fig in ("fig14", "fig15", "fig16"):
         for p in ds.DENERY_NAMES:
@@ -83,7 +83,7 @@ def write_denery_passeri(out: str | Path) -> list[Path]:
             [("Averaged estimates per iteration (figures 5-6)", six.iterations),
              ("Per run", six.runs), ("Monte Carlo, 40 runs", six.montecarlo)])
         rd = ds.input_readings()
-        pr = ident_cases.load("c8")["printed"]["fig13"]
+        pr = load_study("c8")["printed"]["fig13"]
         printed = pd.DataFrame({"u_bar(t_j) read as": pr["readings"],
                                 **{p: pr[p] for p in ds.DENERY_NAMES}})
         written += _write(

@@ -20,9 +20,9 @@ def main() -> None:
     np.savetxt(HERE / "c8_maneuver_doublet.csv", doublet(t, 0.05, 0.5), header="u",
                comments="", fmt="%.12g")
     rng = np.random.default_rng(1972)  # Passeri: white Gaussian inputs, variance 0.05 rad^2
-    np.savetxt(HERE / "mimo" / "f105b_long_input.csv", rng.standard_normal(207) * np.sqrt(0.05),
+    np.savetxt(HERE / "f105b_long_input.csv", rng.standard_normal(207) * np.sqrt(0.05),
                header="u", comments="", fmt="%.12g")
-    np.savetxt(HERE / "mimo" / "f105b_lat_input.csv", rng.standard_normal((209, 2)) * np.sqrt(0.05),
+    np.savetxt(HERE / "f105b_lat_input.csv", rng.standard_normal((209, 2)) * np.sqrt(0.05),
                header="u1,u2", comments="", fmt="%.12g", delimiter=",")
 
 

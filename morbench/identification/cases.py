@@ -16,6 +16,9 @@ can be added with the environment variable ``MORBENCH_IDENT_CASES`` (paths separ
     # OR a state space (MIMO plants printed that way; the identified denominator is det(sI - A)):
     # A = [[...]], B = [[...]], C = [[...]], D = [[...]]
     order = 2                          # optional; default: degree of den / number of states
+                                       # (refused below the number of distinct poles)
+    unstable = false                   # true: accept an unstable truth (a short record of an
+                                       # unstable plant, e.g. the F-18 lateral spiral root)
     num_degree = 0                     # numerator degree the identifiers are asked for
                                        # (default: order - 1)
 
@@ -92,7 +95,7 @@ from ..errors import MorbenchError, UnknownNameError
 
 __all__ = [
     "INPUT_LAWS", "IdentCase", "InputLaw", "NoiseLaw", "InitialStateLaw", "PrintedRow",
-    "all_cases", "get", "load", "names",
+    "STUDIES", "all_cases", "get", "load", "load_study", "names",
 ]
 
 #: Input laws and their parameters (defaults in brackets):
@@ -304,8 +307,8 @@ def _known(tab: Mapping[str, Any], allowed: set[str], where: str, section: str) 
 
 
 def _model(raw: Mapping[str, Any], where: str) -> tuple:
-    _known(raw, {"den", "num", "A", "B", "C", "D", "order", "num_degree", "note"}, where,
-           "model")
+    _known(raw, {"den", "num", "A", "B", "C", "D", "order", "num_degree", "note", "unstable"},
+           where, "model")
     ss = None
     if "A" in raw:
         A, B, C = (_matrix(raw.get(k), where, f"model.{k}") for k in "ABC")
@@ -345,12 +348,19 @@ def _model(raw: Mapping[str, Any], where: str) -> tuple:
         den = den / den[0]
     n = den.size - 1
     order = int(raw.get("order", n))
+    distinct = _distinct_poles(den)
+    if order < distinct:  # one common denominator must hold every channel's distinct poles
+        raise _err(where, f"model.order = {order} is below the {distinct} distinct poles of the "
+                          f"true system; a common denominator needs order >= {distinct}")
     if order != n:
         raise _err(where, f"model.order = {order} but the denominator has degree {n}")
     if n < 1:
         raise _err(where, "the model needs a denominator of degree >= 1")
-    if np.any(np.real(np.roots(den)) >= 0):
-        raise _err(where, "the true model is unstable; give a stable system")
+    # an unstable truth only when the case says so (the F-18 lateral spiral root, Shen B.3):
+    # its record is short against the unstable time constant
+    if np.any(np.real(np.roots(den)) >= 0) and raw.get("unstable") is not True:
+        raise _err(where, "the true model is unstable; give a stable system (or unstable = true "
+                          "in [model] when the experiment really is of an unstable plant)")
     deg = max(np.trim_zeros(nm, "f").size - 1 for row in num for nm in row)
     nd = raw.get("num_degree", n - 1)
     if isinstance(nd, bool) or not isinstance(nd, int) or not 0 <= nd <= n:
@@ -358,6 +368,16 @@ def _model(raw: Mapping[str, Any], where: str) -> tuple:
     if deg > nd:
         raise _err(where, f"a true numerator has degree {deg} > model.num_degree {nd}")
     return den, num, order, nd, ss
+
+
+def _distinct_poles(den: np.ndarray, rtol: float = 1e-6) -> int:
+    """The number of distinct roots of ``den`` (roots within ``rtol`` of their size merged)."""
+    r = np.roots(den)
+    out: list[complex] = []
+    for z in r:
+        if all(abs(z - w) > rtol * max(1.0, abs(w)) for w in out):
+            out.append(complex(z))
+    return len(out)
 
 
 def _common_numerator(A: np.ndarray, b: np.ndarray, c: np.ndarray, d: float) -> np.ndarray:
@@ -616,3 +636,24 @@ def get(name: str | IdentCase) -> IdentCase:
 def all_cases() -> list[IdentCase]:
     """Every identification case, by name."""
     return [get(n) for n in names()]
+
+
+#: The study files of Denery's and Passeri's own experiments (``cases/ident/denery``,
+#: ``cases/ident/passeri``: sub-folders, so the registry above does not read them as cases).
+#: Their format is the study's (truth, laws, seeds, printed figures; docs/denery.md,
+#: docs/passeri.md); the same experiments as benchmark cases are c8, c8-maneuvers, f105b-long,
+#: f105b-lat above.
+STUDIES = {"c8": "denery/c8_study.toml", "f105b-long": "passeri/f105b_long.toml",
+           "f105b-lat": "passeri/f105b_lat.toml"}
+
+
+def load_study(name: str) -> dict[str, Any]:
+    """The parsed TOML of study ``name`` (:data:`STUDIES`)."""
+    if name not in STUDIES:
+        raise UnknownNameError(f"unknown identification case '{name}'; the studies are "
+                               f"{', '.join(sorted(STUDIES))}")
+    f = _folders()[0].joinpath(*STUDIES[name].split("/"))
+    try:
+        return tomllib.loads(f.read_text(encoding="utf-8"))
+    except (OSError, tomllib.TOMLDecodeError) as e:
+        raise _err(f.name, f"cannot read it ({e})") from None
