@@ -5,6 +5,8 @@ Per case: every identifier with the case's source settings (the thesis' Fb = 0.4
 approximate weights for ls/wls/awls, ZOH for oe: the reproduction of the printed tables),
 ``awls`` and ``oe`` with the public defaults (no bandwidth given, exact weights; FOH), and
 ``awls`` with Fb = 0.4 Hz and the default (exact) weights; the cases' runs (200) per level.
+Identifiers a case gives ``[identifiers.NAME]`` settings for run beside them (source
+settings).  Multi-channel cases run :data:`BUILTIN_MIMO` instead.
 """
 
 from __future__ import annotations
@@ -54,6 +56,11 @@ def identification_grid(case: str, *, runs: int | None = None, workers: int | No
         d = run_case(case, ["awls"], settings="default", options={"awls": {"fb": 0.4}}, **kw)
         d["settings"] = "fb=0.4"
         parts.append(d)
+    # identifiers the case itself gives settings for (Denery's on c8): beside the built-in ones
+    named = [n for n in get_case(case).identifier_settings
+             if n not in BUILTIN and n in available_identifiers()]
+    if named:
+        parts.append(run_case(case, named, settings="source", **kw))
     return pd.concat(parts, ignore_index=True)
 
 
