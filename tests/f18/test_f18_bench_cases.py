@@ -87,9 +87,14 @@ def test_bad_case_files_refused_through_the_cli(tmp_path, capsys, edit, fragment
             "awls-mimo", "--runs", "2", fragment=fragment)
 
 
-def test_siso_identifier_on_a_mimo_case_is_refused(capsys):
-    refused(capsys, "identify", "--case", "f18-lateral-2i3o", "--identifier", "srivc",
-            "--runs", "2", fragment="SISO-only")
+def test_siso_identifier_on_a_mimo_case_says_why(capsys):
+    # a one-line refusal, or (h13-bench's harness) a row that says it does not apply
+    code, out, err = run(capsys, "identify", "--case", "f18-lateral-2i3o", "--identifier",
+                         "srivc", "--runs", "2", "--json", "--quiet")
+    if code == 2:
+        assert "SISO" in err and len(err.strip().splitlines()) == 1 and out == ""
+    else:
+        assert code == 0 and "SISO only" in out
 
 
 def test_cli_json_rows(capsys):
