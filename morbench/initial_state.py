@@ -31,8 +31,8 @@ from scipy import signal
 
 from .errors import MorbenchError
 
-__all__ = ["InitialStateEstimate", "lstsq_initial_state", "observer_initial_state",
-           "reversed_time_observer"]
+__all__ = ["InitialStateEstimate", "lstsq_initial_state", "observer_estimate",
+           "observer_initial_state", "reversed_time_observer"]
 
 
 @dataclass(frozen=True)
@@ -202,11 +202,30 @@ def observer_x0_of_model(model: Any, ic_response: np.ndarray, dt: float,
     if getattr(model, "ss", None) is not None:
         A, C = model.ss[0], model.ss[2]
     else:
-        if model.effect("cubic_stiffness") is not None:
-            raise MorbenchError("--x0 observer needs a linear model (the Appendix C observer "
-                                "is linear); use --x0 lstsq with cubic_stiffness")
         c, _, R = model.output_row()
         A, C = R.A, c[None, :]
     z = np.asarray(ic_response, dtype=float)
     t = dt * np.arange(z.shape[0])
     return reversed_time_observer(A, C, t, z, decay=decay)[0]
+
+
+def _nonlinear_state(model: Any) -> bool:
+    """Whether a diagnosis model has an effect inside its dynamics (a restoring force)."""
+    flag = getattr(model, "nonlinear_state", None)
+    if flag is not None:
+        return bool(flag)
+    return model.effect("cubic_stiffness") is not None
+
+
+def observer_estimate(model: Any, u: np.ndarray, y: np.ndarray, dt: float,
+                      hold: str = "zoh") -> tuple[np.ndarray, np.ndarray]:
+    """``compare --x0 observer``: the model's output (N x p) from Appendix C's initial state,
+    and that state (the counterpart of ``compare``'s least-squares ``_estimate_x0``)."""
+    if getattr(model, "ss", None) is None and _nonlinear_state(model):
+        raise MorbenchError("--x0 observer needs a linear model (Appendix C's observer is "
+                            "linear); use --x0 lstsq with a restoring-force effect")
+    yf, Ob = model.simulate(u, dt, hold)
+    if Ob.shape[1] == 0:
+        return yf, np.zeros(0)
+    x0 = observer_x0_of_model(model, y - yf, dt)
+    return yf + (Ob @ x0).reshape(y.shape), x0

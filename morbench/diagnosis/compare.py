@@ -21,7 +21,7 @@ from scipy.optimize import least_squares
 
 from ..bands import parse_band
 from ..errors import MorbenchError
-from ..initial_state import OBSERVER_X0_METHOD, check_x0_method
+from ..initial_state import OBSERVER_X0_METHOD, check_x0_method, observer_estimate
 from ..score import ser_db
 from ._threads import single_threaded_blas
 from .data import Data, load_csv
@@ -113,7 +113,8 @@ def choose_hold(model: Model, u: np.ndarray, y: np.ndarray, dt: float,
     ser: dict[str, float] = {}
     rss: dict[str, float] = {}
     for h in (("zoh", "foh") if req == "auto" else (req,)):
-        yhat, x0 = _estimate_x0(model, u, y, dt, h, x0_method)
+        yhat, x0 = (_estimate_x0(model, u, y, dt, h) if x0_method == "lstsq" else
+                    observer_estimate(model, u, y, dt, h))  # Appendix C (initial_state.py)
         sims[h] = (yhat, x0)
         ok = bool(np.all(np.isfinite(yhat)))
         ser[h] = safe_ser_db(y, y - yhat) if ok else -math.inf
@@ -227,14 +228,9 @@ def parse_bands(text: str | None, u: np.ndarray, dt: float) -> list[tuple[float,
     return out
 
 
-def _estimate_x0(model: Model, u: np.ndarray, y: np.ndarray, dt: float, hold: str = "zoh",
-                 x0_method: str = "lstsq"):
-    """Forced + free response with x0 by least squares (or Appendix C's observer, x0_method
-    "observer": :mod:`morbench.initial_state`); returns yhat (N x p) and x0."""
+def _estimate_x0(model: Model, u: np.ndarray, y: np.ndarray, dt: float, hold: str = "zoh"):
+    """Forced + free response with x0 by least squares; returns yhat (N x p) and x0."""
     if model.siso and model.effect("cubic_stiffness") is not None:
-        if x0_method == "observer":
-            raise MorbenchError("--x0 observer needs a linear model (Appendix C's observer is "
-                                "linear); use --x0 lstsq with cubic_stiffness")
         y1 = y[:, 0]
         x0g = np.array([y1[0], (y1[1] - y1[0]) / dt])
         ym = float(np.max(np.abs(y1)))
@@ -249,12 +245,7 @@ def _estimate_x0(model: Model, u: np.ndarray, y: np.ndarray, dt: float, hold: st
     yf, Ob = model.simulate(u, dt, hold)
     if Ob.shape[1] == 0:
         return yf, np.zeros(0)
-    if x0_method == "observer":
-        from ..initial_state import observer_x0_of_model
-
-        x0 = observer_x0_of_model(model, y - yf, dt)
-    else:
-        x0 = lsq(Ob, (y - yf).reshape(-1, order="C") if y.shape[1] > 1 else y[:, 0] - yf[:, 0])
+    x0 = lsq(Ob, (y - yf).reshape(-1, order="C") if y.shape[1] > 1 else y[:, 0] - yf[:, 0])
     free = (Ob @ x0).reshape(y.shape) if y.shape[1] > 1 else (Ob @ x0)[:, None]
     return yf + free, x0
 

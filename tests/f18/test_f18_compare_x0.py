@@ -88,3 +88,16 @@ def test_cli_x0_observer(tmp_path, capsys):
     s = json.loads(out)
     assert "Appendix C" in s["x0_method"] and s["ser_db"] > 60
     refused(capsys, "compare", f, "--model", model, "--x0", "kalman", fragment="--x0 'kalman'")
+
+
+def test_observer_refuses_a_restoring_force_model():
+    # a cubic-stiffness model (a restoring force inside the dynamics): Appendix C is linear
+    import pytest
+
+    from morbench.errors import MorbenchError
+
+    t, u, y = _siso_record()
+    spec = {"num": [4.0], "den": [1.0, 0.8, 4.0],
+            "effects": [{"kind": "cubic_stiffness", "params": {"k3": 0.5}}]}
+    with pytest.raises(MorbenchError, match="--x0 observer needs a linear model"):
+        compare(from_arrays(u, y, t=t, intersample="zoh"), spec, x0="observer")
