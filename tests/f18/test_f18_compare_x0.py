@@ -101,3 +101,28 @@ def test_observer_refuses_a_restoring_force_model():
             "effects": [{"kind": "cubic_stiffness", "params": {"k3": 0.5}}]}
     with pytest.raises(MorbenchError, match="--x0 observer needs a linear model"):
         compare(from_arrays(u, y, t=t, intersample="zoh"), spec, x0="observer")
+
+
+def test_cli_simo_csv_both_estimates(tmp_path, capsys, longitudinal):
+    # the MIMO CSV path through `morbench compare`: t,u,y1,y2 of the F-18 longitudinal A.1
+    # from a nonzero initial state (scipy lsim), the model as a state-space JSON
+    c, df = longitudinal
+    sys = c.state_space()
+    t = df.t.to_numpy()
+    u = df["delta_h"].to_numpy()
+    x0 = np.array([0.01, -0.02])
+    Y = signal.lsim((sys.A, sys.B, sys.C, sys.D), u, t, X0=x0)[1]
+    f = tmp_path / "lon.csv"
+    np.savetxt(f, np.column_stack([t, u, Y]), delimiter=",", header="t,u,y1,y2", comments="",
+               fmt="%.12e")
+    model = json.dumps({k: np.asarray(getattr(sys, k)).tolist() for k in "ABCD"})
+    got = {}
+    for m in ("lstsq", "observer"):
+        code, out, err = run(capsys, "compare", f, "--model", model, "--x0", m,
+                             "--intersample", "foh", "--json")
+        assert code == 0, err
+        s = json.loads(out)
+        assert [o["name"] for o in s["outputs"]] == ["y1", "y2"]
+        got[m] = np.array(s["x0"])
+    assert np.allclose(got["lstsq"], x0, atol=1e-6 * np.abs(x0).max())
+    assert np.allclose(got["observer"], x0, atol=1e-3 * np.abs(x0).max())
