@@ -93,3 +93,21 @@ def test_refusals(tmp_path, capsys):
             fragment="--add works on one record")
     with pytest.raises(MorbenchError, match="two or more"):
         diagnose_records([from_arrays(*_records(1)[0], dt=DT)], MODEL)
+
+
+def test_other_plant_lsim_foh_records():
+    # another plant and simulator: (2s + 1)/(s^2 + 0.8 s + 4) by scipy lsim (linear between
+    # samples), smooth random inputs (other seeds), the bias hidden on the input from rest
+    num, den, dt, n = [2.0, 1.0], [1.0, 0.8, 4.0], 0.02, 1000
+    t = dt * np.arange(n)
+    recs = []
+    for i in range(3):
+        rng = np.random.default_rng([27, i])
+        u = signal.lfilter([0.05], [1.0, -0.95], rng.standard_normal(n))
+        y = signal.lsim((num, den), u + 0.2, t)[1] + 0.01 * rng.standard_normal(n)
+        recs.append(from_arrays(u, y, t=t, intersample="foh"))
+    res = diagnose_records(recs, {"num": num, "den": den}, kinds=["offset", "delay", "lag"])
+    first = res["candidates"][0]
+    assert first["kind"] == "offset" and first["scatter_ratio"] < 0.1
+    for p in first["params"]:
+        assert p["input_equivalent"] == pytest.approx(0.2, rel=0.05)
