@@ -3,8 +3,9 @@
 Several records of one system (Denery section 6.1.4's repeated maneuvers) are identified by the
 combined algorithm with each candidate effect estimated (none, initial state, input bias, both);
 the table ranks the effects by how much they reduce the parameter scatter across records, beside
-the residual.  A first form of the multi-record ``diagnose A.csv B.csv ... --model M`` of issue
-15 (that command belongs to the diagnosis room and is not changed here).
+the residual.  ``diagnose A.csv B.csv ... --model M`` (:mod:`morbench.diagnosis.multirecord`)
+does the same for the diagnosis catalogue's effects, with the same scatter measure
+(:func:`morbench.denery_study.relative_scatter`).
 """
 
 from __future__ import annotations
