@@ -94,7 +94,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     res = compare(data, args.model, bands=bands, windows=args.windows, plot=args.plot,
                   intersample=None if args.intersample is None
                   else check_intersample(args.intersample),
-                  noise_method=args.noise_method, periods=args.periods)
+                  noise_method=args.noise_method, periods=args.periods, x0=args.x0)
     summary = res.summary
     if len(records) > 1:  # Pintelon-Schoukens robust BLA over the realizations
         from .distortion import apply_realizations
@@ -107,6 +107,11 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_diagnose(args: argparse.Namespace) -> int:
+    if len(args.data) > 1:  # several records of one system: morbench.diagnosis.multirecord
+        from .multirecord import run_cli
+
+        return run_cli(args)
+    args.data = args.data[0] if args.data else None
     data = None if args.data is None else load_csv(args.data, dt=_dt(args.dt))
     intersample = None if args.intersample is None else check_intersample(args.intersample)
     if data is not None and args.model is None:
@@ -177,13 +182,17 @@ def register(sub: Any) -> None:
     c.add_argument("--noise-method", default="auto", metavar="auto|periodic|nonlinear|linear",
                    help="how noise is told from nonlinear distortion (default auto: periods when "
                         "the input repeats, else a cross-validated polynomial NFIR residual)")
+    c.add_argument("--x0", default="lstsq", metavar="lstsq|observer",
+                   help="the initial-state estimate: least squares on the free response "
+                        "(default) or Shen's Appendix C reversed-time Luenberger observer")
     c.add_argument("--json", action="store_true",
                    help="print the full result as JSON (bands, windows, whiteness, noise ceiling)")
     c.set_defaults(func=_cmd_compare)
 
     d = sub.add_parser("diagnose", help="find the physical effect a model misses; --add it")
-    d.add_argument("data", nargs="?", default=None,
-                   help="CSV data (default: the first shipped demo and its model)")
+    d.add_argument("data", nargs="*", default=[],
+                   help="CSV data (default: the first shipped demo and its model); several "
+                        "records of one system: each effect's parameter scatter across them too")
     d.add_argument("--model", default=None,
                    help='the model to diagnose: JSON spec {"num":..,"den":..,"effects":[..]}, '
                         "a JSON file, or CASE:published:NAME[:printed]")

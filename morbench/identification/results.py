@@ -5,6 +5,8 @@ Per case: every identifier with the case's source settings (the thesis' Fb = 0.4
 approximate weights for ls/wls/awls, ZOH for oe: the reproduction of the printed tables),
 ``awls`` and ``oe`` with the public defaults (no bandwidth given, exact weights; FOH), and
 ``awls`` with Fb = 0.4 Hz and the default (exact) weights; the cases' runs (200) per level.
+Identifiers a case gives ``[identifiers.NAME]`` settings for run beside them (source
+settings).  Multi-channel cases run :data:`BUILTIN_MIMO` instead.
 """
 
 from __future__ import annotations
@@ -25,12 +27,19 @@ __all__ = ["BUILTIN", "identification_grid", "write_ident_results"]
 
 #: The identifiers of the built-in results (third-party ones are run by ``morbench identify``).
 BUILTIN = ("ls", "wls", "awls", "srivc", "oe", "subspace")
+#: ... on multi-input/multi-output cases (F-18, F-105B): the identifiers that take (N, m) / (N, p)
+#: data, with the case's source settings (one failed row with its reason where one cannot apply)
+BUILTIN_MIMO = ("awls-mimo", "combined", "output-error", "equation-error", "passeri")
 
 
 def identification_grid(case: str, *, runs: int | None = None,
                         levels: list[float] | None = None, workers: int | None = 1,
                         dask: str | None = None, quiet: bool = True) -> pd.DataFrame:
     """The three runs of the module docstring, concatenated."""
+    if not get_case(case).siso:
+        mimo = [n for n in BUILTIN_MIMO if n in available_identifiers()]
+        return run_case(case, mimo, settings="source", runs=runs, levels=levels,
+                        workers=workers, dask=dask, quiet=quiet)
     have = [n for n in BUILTIN if n in available_identifiers()]
     # the identifiers whose defaults differ from the cases' source settings and matter (ls and
     # wls with the wide default band are worse than with Fb = 0.4 Hz; run them by hand)
@@ -43,6 +52,11 @@ def identification_grid(case: str, *, runs: int | None = None,
         d = run_case(case, ["awls"], settings="default", options={"awls": {"fb": 0.4}}, **kw)
         d["settings"] = "fb=0.4"
         parts.append(d)
+    # identifiers the case itself gives settings for (Denery's on c8): beside the built-in ones
+    named = [n for n in get_case(case).identifier_settings
+             if n not in BUILTIN and n in available_identifiers()]
+    if named:
+        parts.append(run_case(case, named, settings="source", **kw))
     return pd.concat(parts, ignore_index=True)
 
 
