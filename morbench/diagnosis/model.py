@@ -275,10 +275,12 @@ def load_model(text: str | Mapping[str, Any] | Model | ct.LTI) -> Model:
         return text
     if isinstance(text, ct.LTI):
         return Model.from_system(text)
+    from .modelfile import model_spec  # fit --json reports and fit --save files (issue 11)
+
     if isinstance(text, Mapping):
-        return model_from_spec(text)
+        return model_from_spec(model_spec(text))
     src = resolve_model(text)
     if src.system is not None:
         return Model.from_system(src.system, label=src.label)
     label = src.path.name if src.path is not None else src.label
-    return model_from_spec(src.spec, label=label)
+    return model_from_spec(model_spec(src.spec), label=label)

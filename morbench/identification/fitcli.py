@@ -14,8 +14,9 @@ import numpy as np
 
 from ..errors import MorbenchError
 from ..identifiers import available_identifiers
+from ..paths import atomic_write_text, check_output_path
 
-__all__ = ["fit_report", "register", "run"]
+__all__ = ["fit_report", "free_x0_ser", "register", "run"]
 
 _MFT = ("ls", "wls", "awls")
 
@@ -69,15 +70,23 @@ def fit_report(path: str, order: int, method: str = "awls", *, dt: float | None 
         {h: float(np.sum((y - v) ** 2)) for h, v in sims.items()}, y.size, data.u)[0]
     y_hat = sims[hold]
     stable = bool(np.all(np.real(np.roots(den)) < 0))
+    spec = {"num": [float(v) for v in num], "den": [float(v) for v in den]}
+    free = free_x0_ser(data, spec, req) if stable else None
     out = {
         "data": str(path), "method": method, "order": order, "stable": stable,
-        "num": [float(v) for v in num], "den": [float(v) for v in den],
+        **spec, "model": spec,
         "params": dict(zip(res.param_names, (float(v) for v in res.params), strict=True)),
         "std": (dict(zip(res.param_names, (float(v) for v in res.std()), strict=True))
                 if res.covariance is not None else None),
         "iterations": res.iterations, "converged": res.converged,
         "ser_db": ser_db(y, y - y_hat),
-        "note": f"SER of the model simulated from rest with the measured input ({hold.upper()})",
+        "ser_from_rest_db": ser_db(y, y - y_hat),
+        "ser_free_x0_db": None if free is None else free[0],
+        "ser_free_x0_intersample": None if free is None else free[1],
+        "note": (f"ser_db = ser_from_rest_db: the model simulated from rest with the measured "
+                 f"input ({hold.upper()}); ser_free_x0_db: with the initial state fitted by "
+                 "least squares, as compare computes it (the same number compare prints"
+                 + (")" if stable else "; not computed: compare refuses an unstable model)")),
         "intersample": {"requested": req, "chosen": hold,
                         "ser_db": {h: ser_db(y, y - v) for h, v in sims.items()}},
     }
@@ -87,13 +96,30 @@ def fit_report(path: str, order: int, method: str = "awls", *, dt: float | None 
     return out
 
 
+def free_x0_ser(data: Any, spec: dict[str, Any], intersample: str) -> tuple[float, str]:
+    """(SER in dB, hold) of ``spec`` on ``data`` with a free initial state, as ``compare``.
+
+    The same computation as :func:`morbench.diagnosis.compare.compare`'s ``ser_db``: the hold
+    chosen by :func:`~morbench.diagnosis.compare.choose_hold` (``intersample`` given, or
+    ``auto``), the initial state by least squares on the free response.
+    """
+    from ..diagnosis.compare import choose_hold, safe_ser_db
+    from ..diagnosis.model import load_model
+
+    hold, sims, _ = choose_hold(load_model(spec), data.u, data.y, data.dt, intersample)
+    return safe_ser_db(data.y, data.y - sims[hold][0]), hold
+
+
 def _text(out: dict[str, Any]) -> str:
     num = " ".join(f"{v:.6g}" for v in out["num"])
     den = " ".join(f"{v:.6g}" for v in out["den"])
     band = (f"  M {out['M']} (wB {out['wb']:.3g} rad/s, {out['bandwidth_rule']})"
             if "M" in out else "")
     return (f"num [{num}]  den [{den}]  {out['iterations']} iterations{band}  "
-            f"SER {out['ser_db']:.2f} dB"
+            f"SER {out['ser_from_rest_db']:.2f} dB from rest, "
+            + ("n/a" if out["ser_free_x0_db"] is None else f"{out['ser_free_x0_db']:.2f} dB")
+            + " with a free initial state (as compare)"
+            + (f"  saved {out['saved']}" if "saved" in out else "")
             + ("" if out["converged"] else "  (did NOT converge)")
             + ("" if out["stable"] else "  (UNSTABLE: try --stable)"))
 
@@ -104,8 +130,13 @@ def run(args: argparse.Namespace) -> int:
     _check(args)
     from ..diagnosis.data import load_csv
 
+    if args.save is not None:  # refused before any work, written atomically after it
+        check_output_path(args.save, inputs=(args.data,), overwrite=args.force, option="--save")
     data = load_csv(args.data, dt=args.dt)
     if data.ninputs > 1 or data.noutputs > 1:  # several channels: Shen's Algorithms 6-7
+        if args.save is not None:
+            raise MorbenchError("--save writes a SISO model; this data has several inputs or "
+                                "outputs: use --json and keep its num/den")
         from ..mimo_fit import run_fit_cli
 
         return run_fit_cli(args, data)
@@ -117,6 +148,14 @@ def run(args: argparse.Namespace) -> int:
         opts["stable"] = True
     out = fit_report(args.data, args.order, args.method, dt=args.dt,
                      num_degree=args.num_degree, intersample=args.intersample, **opts)
+    if args.save is not None:
+        import json
+
+        from ..diagnosis.modelfile import saved_model
+
+        atomic_write_text(args.save, json.dumps(saved_model(out), indent=2) + "\n",
+                          option="--save")
+        out["saved"] = str(args.save)
     _emit(out, args.json, _text(out))
     return 0
 
@@ -145,5 +184,9 @@ def register(sub: Any) -> None:
     from ..mimo_fit import add_fit_arguments  # --nu (several outputs)
 
     add_fit_arguments(f)
+    f.add_argument("--save", default=None, metavar="OUT.json",
+                   help="write the fitted model as a JSON spec (--model of compare, diagnose, "
+                        "score)")
+    f.add_argument("--force", action="store_true", help="let --save replace an existing file")
     f.add_argument("--json", action="store_true")
     f.set_defaults(func=run)
