@@ -353,6 +353,9 @@ def write_results(
         from .diagnosis.distortion_cases import write_distortion  # issue 10: noise/distortion
 
         written.append(write_distortion(out / "diagnosis_distortion.md"))
+        from .diagnosis.realdata_study import write_realdata  # issue 11: the loop on real data
+
+        written += [p for p in [write_realdata(out / "realdata.md")] if p is not None]
     head = _headline(df, chosen)
     head_md = markdown_table(
         head,

@@ -1,0 +1,350 @@
+"""Issue 11 item 5: the modelling loop on real measurements (DaISy and the cascaded tanks).
+
+For each dataset: a linear model is fitted on the estimation record (output error, free initial
+state, :func:`morbench.fit` with ``method="oe"``), then the diagnosis loop runs on it
+(:func:`iterate_effects`: diagnose, add the best significant effect, refit, repeat) and every
+step is scored on the estimation record *and* on a validation record nobody fitted (free initial
+state, :func:`morbench.diagnosis.compare`, under the hold the diagnosis chose).  What the loop
+names is set against the known physics of the system (:data:`PHYSICS`).
+
+The data live outside the project (``../shared/data`` beside the repository, see its README);
+:func:`data_dir` finds them and every entry point here says so plainly when they are absent.
+
+:func:`iterate_effects` is the one place that knows how the loop is driven.  Until
+``diagnose(..., iterate=True)`` exists it calls :func:`diagnose` once per step to rank and once
+with ``add=[kind]`` to refit; after that it can call the iterating diagnosis and map its
+``steps[]`` to the same records.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import MorbenchError
+from .compare import compare
+from .data import Data, from_arrays
+from .diagnose import diagnose
+
+__all__ = ["DATASETS", "PHYSICS", "Dataset", "data_dir", "iterate_effects", "load_dataset",
+           "run_study", "write_realdata"]
+
+#: the environment variable that points to another copy of the data folder
+DATA_ENV = "MORBENCH_SHARED_DATA"
+
+
+def data_dir() -> Path:
+    """``$MORBENCH_SHARED_DATA``, else ``../shared/data`` beside the repository."""
+    env = os.environ.get(DATA_ENV)
+    if env:
+        return Path(env)
+    return Path(__file__).resolve().parents[2].parent / "shared" / "data"
+
+
+@dataclass(frozen=True)
+class Dataset:
+    """One real record: how to split it into estimation and validation data, and its model."""
+
+    name: str
+    file: str
+    dt: float
+    order: int
+    dt_note: str
+    split: str  # "columns": u_est,y_est,u_val,y_val; "halves": first/second half
+    num_degree: int | None = None
+
+
+DATASETS: dict[str, Dataset] = {
+    "cascaded-tanks": Dataset(
+        "cascaded-tanks", "cascaded-tanks.csv", 4.0, 2,
+        "s, the benchmark's sampling interval", "columns"),
+    "robot-arm": Dataset(
+        "robot-arm", "daisy-robot-arm.csv", 1.0, 2,
+        "(an assumption: not given in our copy; time in samples, frequencies in rad/sample)",
+        "halves"),
+    "ball-and-beam": Dataset(
+        "ball-and-beam", "daisy-ball-and-beam.csv", 0.1, 3,
+        "s (DaISy 96-004)", "halves"),
+}
+
+#: what is known of each system, and which catalogue effects would stand for it
+PHYSICS: dict[str, dict[str, Any]] = {
+    "cascaded-tanks": {
+        "known": "square-root (Torricelli) outflow of both tanks: a level-dependent, concave "
+                 "static nonlinearity; overflow of the upper tank on large inputs: a hard "
+                 "saturation of the level",
+        "matches": {
+            "saturation": "partly: overflow is a saturation of the upper tank's level, not of "
+                          "the pump voltage; a saturation at the input stands in for it",
+            "deadzone": "partly: below a pump voltage nothing reaches the lower tank in a "
+                        "square-root outflow near empty; a deadzone at the input mimics it",
+            "offset": "no physics of its own: the level's operating point, which a free "
+                      "initial state of a linear model cannot hold for a whole record",
+        },
+    },
+    "robot-arm": {
+        "known": "lightly damped flexible modes of the arm on a motor: resonances a low-order "
+                 "rigid model lacks",
+        "matches": {"resonance": "yes: a flexible mode"},
+    },
+    "ball-and-beam": {
+        "known": "ball position from beam angle: a near double integrator (rolling ball), "
+                 "run under feedback",
+        "matches": {},
+    },
+}
+
+
+def _read_columns(path: Path) -> dict[str, np.ndarray]:
+    with open(path, encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    if not rows:
+        raise MorbenchError(f"{path}: no data rows")
+    return {k.strip(): np.array([float(r[k]) for r in rows]) for k in rows[0]}
+
+
+def load_dataset(name: str, folder: str | Path | None = None) -> tuple[Data, Data]:
+    """(estimation, validation) records of ``name`` (a key of :data:`DATASETS`).
+
+    The cascaded tanks have both records in the file; the DaISy records are split in halves
+    (first half estimation, second half validation).
+    """
+    if name not in DATASETS:
+        raise MorbenchError(f"unknown real dataset '{name}'; choose one of {sorted(DATASETS)}")
+    ds = DATASETS[name]
+    path = Path(folder or data_dir()) / ds.file
+    if not path.is_file():
+        raise MorbenchError(f"{path} is not there: the real data live in ../shared/data beside "
+                            f"the repository (or ${DATA_ENV}); see that folder's README")
+    cols = _read_columns(path)
+    if ds.split == "columns":
+        recs = [(cols["u_est"], cols["y_est"]), (cols["u_val"], cols["y_val"])]
+    else:
+        h = cols["u"].size // 2
+        recs = [(cols["u"][:h], cols["y"][:h]), (cols["u"][h:], cols["y"][h:])]
+    return tuple(from_arrays(u, y, dt=ds.dt, source=f"{ds.file} ({part})")
+                 for (u, y), part in zip(recs, ("estimation", "validation"), strict=True))
+
+
+def linear_start(est: Data, order: int, num_degree: int | None = None) -> dict[str, Any]:
+    """The linear model the loop starts from: output error, free initial state (``oe``)."""
+    from ..fit import fit
+    from ..systems import coefficients
+
+    u, y = est.siso("the real-data study")
+    num, den = coefficients(fit(est.t, u, y, order, "oe", num_degree=num_degree))
+    return {"num": [float(v) for v in np.trim_zeros(num, "f")], "den": [float(v) for v in den]}
+
+
+def _step_record(d: dict[str, Any], kind: str | None, after: dict[str, Any] | None) -> dict:
+    """The fields a step keeps (the names of ``diagnose --iterate``'s ``steps[]``)."""
+    rejected = [{"kind": c["kind"],
+                 "reason": (c["reason"] if not c["applicable"] else
+                            f"not significant (BIC {c['bic']:.0f}, {c['delta_bic']:.0f} below "
+                            "the linear refit)")}
+                for c in d["candidates"] if not c.get("significant")]
+    rec: dict[str, Any] = {"kind": kind, "verdict": d["verdict"], "rejected": rejected,
+                           "hold": d["intersample"]["chosen"]}
+    if after is not None:
+        rec.update(model=after["model"], params=after["params"],
+                   uncertainty=after["uncertainty"], ser_db=after["ser_db"], bic=after["bic"],
+                   bands=after["bands"])
+    return rec
+
+
+def iterate_effects(est: Data, model: dict[str, Any], *, max_steps: int = 4,
+                    intersample: str | None = None) -> list[dict[str, Any]]:
+    """The diagnosis loop on ``est`` from ``model``: a list of steps, the first the model given.
+
+    **The adapter.**  Today: each step calls :func:`diagnose` to rank the catalogue on the
+    current model, takes the first *significant* candidate (diagnose's own rule, BIC against
+    the same-order and one-order-higher linear refits), and calls :func:`diagnose` again with
+    ``add=[kind]`` to refit every parameter with it (output error, free initial state); the
+    refitted model is the next step's model.  It stops when nothing is significant, when the
+    best is a kind the model already has, or after ``max_steps`` additions.  When
+    ``diagnose(..., iterate=True)`` lands, this function is where to call it instead.
+
+    Returns
+    -------
+    list of dict
+        ``kind`` (None for the starting model), ``model`` (spec), ``params`` and
+        ``uncertainty`` of the added effect, ``ser_db`` (free initial state, estimation
+        record), ``bic``, ``bands``, ``verdict`` of the diagnosis run on that model, ``rejected``
+        (the candidates not added and why) and ``hold``.
+    """
+    steps: list[dict[str, Any]] = []
+    current = dict(model)
+    d = diagnose(est, current, intersample=intersample)
+    base = d["linear_refit"]["same_order"]
+    start = {"model": current, "params": {}, "uncertainty": {},
+             "ser_db": d["baseline"]["ser_db"], "bic": base["bic"],
+             "bands": d["baseline"]["bands"]}
+    steps.append(_step_record(d, None, start))
+    for _ in range(max_steps):
+        sig = [c for c in d["candidates"] if c.get("significant")]
+        hold = d["intersample"]["chosen"]
+        up = d["linear_refit"]["order_plus_one"]
+        if not sig and up is not None and d["verdict"].startswith("missing linear dynamics"):
+            # diagnose's advice "refit with order n+1": its one-order-higher refit (effects kept)
+            current = up["spec"]
+            order = len(current["den"]) - 1
+            after = {"model": current, "params": {}, "uncertainty": {}, "ser_db": up["ser_db"],
+                     "bic": up["bic"], "bands": up["bands"]}
+            d = diagnose(est, current, intersample=hold)
+            steps.append(_step_record(d, f"order {order}", after))
+            continue
+        if not sig:
+            break
+        kind = sig[0]["kind"]
+        a = diagnose(est, current, add=[kind], intersample=hold)
+        eff = next(e for e in a["model"].get("effects", []) if e["kind"] == kind)
+        after = {"model": a["model"], "params": dict(eff["params"]),
+                 "uncertainty": {k.split(".", 1)[1]: v for k, v in a["uncertainty"].items()
+                                 if k.startswith(kind + ".")},
+                 "ser_db": a["after"]["ser_db"], "bic": a["after"]["bic"],
+                 "bands": a["after"]["bands"]}
+        current = a["model"]
+        d = diagnose(est, current, intersample=hold)
+        steps.append(_step_record(d, kind, after))
+    return steps
+
+
+def _validate(val: Data, spec: dict[str, Any], hold: str) -> dict[str, Any]:
+    c = compare(val, spec, intersample=hold)
+    s = c.summary
+    return {"ser_db": s["ser_db"], "bands": s["bands"], "noise_ceiling_db": s["noise_ceiling_db"],
+            "rmse": float(np.sqrt(np.mean(c.residual[:, 0] ** 2)))}
+
+
+def run_study(name: str, *, folder: str | Path | None = None, max_steps: int = 4,
+              plot: str | Path | None = None) -> dict[str, Any]:
+    """The loop on one real dataset, every step scored on estimation and validation data."""
+    ds = DATASETS[name]
+    est, val = load_dataset(name, folder)
+    start = linear_start(est, ds.order, ds.num_degree)
+    steps = iterate_effects(est, start, max_steps=max_steps)
+    for s in steps:
+        s["validation"] = _validate(val, s["model"], s["hold"])
+        s["physics"] = (None if s["kind"] is None else
+                        "linear dynamics (diagnose's advice: refit one order higher)"
+                        if s["kind"].startswith("order ") else
+                        PHYSICS[name]["matches"].get(s["kind"], "no: not a known effect of "
+                                                     "this system"))
+    out = {"name": name, "file": ds.file, "dt": ds.dt, "dt_note": ds.dt_note,
+           "order": ds.order, "split": ds.split, "n_est": est.n, "n_val": val.n,
+           "known_physics": PHYSICS[name]["known"], "start": start, "steps": steps,
+           "noise_ceiling_db": compare(est, start).summary["noise_ceiling_db"]}
+    if plot is not None:
+        out["figure"] = str(_figure(out, est, val, Path(plot)))
+    return out
+
+
+def _figure(res: dict[str, Any], est: Data, val: Data, folder: Path) -> Path:
+    """Validation output against the first and last models of the loop, and SER per step."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    folder.mkdir(parents=True, exist_ok=True)
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6))
+    t = val.t
+    ax1.plot(t, val.y[:, 0], "k", lw=1, label="measured (validation)")
+    for s, style in ((res["steps"][0], "C0--"), (res["steps"][-1], "C3-")):
+        c = compare(val, s["model"], intersample=s["hold"])
+        label = "linear" if s["kind"] is None else "after " + ", ".join(
+            x["kind"] for x in res["steps"][1:])
+        ax1.plot(t, c.yhat[:, 0], style, lw=1, label=f"{label} ({c.summary['ser_db']:.1f} dB)")
+    ax1.set_xlabel("t [s]" if res["dt"] != 1.0 else "t [samples]")
+    ax1.set_ylabel("y")
+    ax1.legend(fontsize=8)
+    k = np.arange(len(res["steps"]))
+    ax2.plot(k, [s["ser_db"] for s in res["steps"]], "o-", label="estimation")
+    ax2.plot(k, [s["validation"]["ser_db"] for s in res["steps"]], "s-", label="validation")
+    ax2.set_xticks(k, ["linear"] + ["+" + s["kind"] for s in res["steps"][1:]])
+    ax2.set_ylabel("SER [dB], free initial state")
+    ax2.legend(fontsize=8)
+    ax1.set_title(f"{res['name']}: the diagnosis loop, scored on data it did not see")
+    p = folder / f"realdata-{res['name']}.png"
+    fig.tight_layout()
+    fig.savefig(p, dpi=90)
+    plt.close(fig)
+    return p
+
+
+def _fmt(v: Any) -> str:
+    return "n/a" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:.2f}"
+
+
+def _params_text(s: dict[str, Any]) -> str:
+    bits = []
+    for k, v in s["params"].items():
+        if k in ("r0", "r1", "input"):
+            continue
+        sd = s["uncertainty"].get(k)
+        bits.append(f"{k} = {v:.4g}" + (f" +/- {sd:.2g}" if sd else ""))
+    return ", ".join(bits)
+
+
+def markdown(results: list[dict[str, Any]]) -> str:
+    """``results/realdata.md`` from :func:`run_study` results."""
+    lines = ["# The modelling loop on real data (issue 11)", "",
+             "<!-- generated by `morbench results` (morbench.diagnosis.realdata_study); "
+             "do not edit -->", "",
+             "A linear output-error model (free initial state) fitted on the estimation record, "
+             "then the diagnosis loop (`iterate_effects`: diagnose, add the best significant "
+             "effect, refit everything, repeat). Every step is scored with a free initial "
+             "state on the estimation record and on the validation record, which no step saw. "
+             "What the data are and what is known: `../shared/data/README.md`; discussion: "
+             "`docs/realdata.md`.", ""]
+    for r in results:
+        lines += [f"## {r['name']} (`{r['file']}`)", "",
+                  f"dt = {r['dt']:g} {r['dt_note']}; start: linear order {r['order']} "
+                  f"(`oe`), {r['n_est']} estimation / {r['n_val']} validation samples "
+                  f"({'the two records of the file' if r['split'] == 'columns' else 'first and second half'}); "  # noqa: E501
+                  f"noise ceiling of the estimation record {_fmt(r['noise_ceiling_db'])} dB. "
+                  f"Known physics: {r['known_physics']}.", "",
+                  "| step | added | parameters +/- standard error | SER est dB | SER val dB | "
+                  "RMSE val | BIC | matches the physics |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for i, s in enumerate(r["steps"]):
+            lines.append(f"| {i} | {s['kind'] or 'linear start'} | {_params_text(s)} | "
+                         f"{_fmt(s['ser_db'])} | {_fmt(s['validation']['ser_db'])} | "
+                         f"{s['validation']['rmse']:.3g} | {s['bic']:.0f} | {s['physics'] or ''} |")
+        last = r["steps"][-1]
+        best = max(range(len(r["steps"])), key=lambda i: r["steps"][i]["validation"]["ser_db"])
+        lines += ["", f"Best on the validation record: step {best} "
+                  f"({_fmt(r['steps'][best]['validation']['ser_db'])} dB); the last step "
+                  f"{_fmt(last['validation']['ser_db'])} dB. Final verdict of the loop: "
+                  f"{last['verdict']}", ""]
+    return "\n".join(lines)
+
+
+def write_realdata(path: str | Path, *, folder: str | Path | None = None,
+                   figures: str | Path | None = None) -> Path | None:
+    """Run the studies and write ``path`` (Markdown); None, with a warning, without the data."""
+    import warnings
+
+    from ..errors import MorbenchWarning
+
+    if not (Path(folder or data_dir()) / DATASETS["cascaded-tanks"].file).is_file():
+        warnings.warn(f"results/realdata.md not written: no real data in {folder or data_dir()}"
+                      " (../shared/data beside the repository)", MorbenchWarning, stacklevel=2)
+        return None
+    res = [run_study(n, folder=folder, plot=figures) for n in ("cascaded-tanks", "robot-arm")]
+    p = Path(path)
+    p.write_text(markdown(res), encoding="utf-8")
+    return p
+
+
+if __name__ == "__main__":  # python -m morbench.diagnosis.realdata_study OUT.md [FIGURES_DIR]
+    import sys
+
+    out_md = write_realdata(sys.argv[1], figures=sys.argv[2] if len(sys.argv) > 2 else None)
+    print(out_md)
