@@ -10,10 +10,10 @@ names is set against the known physics of the system (:data:`PHYSICS`).
 The data live outside the project (``../shared/data`` beside the repository, see its README);
 :func:`data_dir` finds them and every entry point here says so plainly when they are absent.
 
-:func:`iterate_effects` is the one place that knows how the loop is driven.  Until
-``diagnose(..., iterate=True)`` exists it calls :func:`diagnose` once per step to rank and once
-with ``add=[kind]`` to refit; after that it can call the iterating diagnosis and map its
-``steps[]`` to the same records.
+:func:`iterate_effects` is the one place that knows how the loop is driven: by
+``diagnose --iterate`` (:mod:`morbench.diagnosis.iterate`) where it exists, else by one
+:func:`diagnose` to rank and one with ``add=[kind]`` to refit per step; both give the same
+step records.
 """
 
 from __future__ import annotations
@@ -142,76 +142,121 @@ def linear_start(est: Data, order: int, num_degree: int | None = None) -> dict[s
     return {"num": [float(v) for v in np.trim_zeros(num, "f")], "den": [float(v) for v in den]}
 
 
-def _step_record(d: dict[str, Any], kind: str | None, after: dict[str, Any] | None) -> dict:
-    """The fields a step keeps (the names of ``diagnose --iterate``'s ``steps[]``)."""
-    rejected = [{"kind": c["kind"],
-                 "reason": (c["reason"] if not c["applicable"] else
-                            f"not significant (BIC {c['bic']:.0f}, {c['delta_bic']:.0f} below "
-                            "the linear refit)")}
-                for c in d["candidates"] if not c.get("significant")]
-    rec: dict[str, Any] = {"kind": kind, "verdict": d["verdict"], "rejected": rejected,
-                           "hold": d["intersample"]["chosen"]}
-    if after is not None:
-        rec.update(model=after["model"], params=after["params"],
-                   uncertainty=after["uncertainty"], ser_db=after["ser_db"], bic=after["bic"],
-                   bands=after["bands"])
-    return rec
+def _rejected(d: dict[str, Any], chosen: str | None) -> list[dict[str, str]]:
+    """The candidates of diagnosis ``d`` not added, and why (as ``steps[].rejected``)."""
+    out = []
+    for c in d["candidates"]:
+        if c["kind"] == chosen:
+            continue
+        if not c["applicable"]:
+            why = f"not applicable: {c['reason']}"
+        elif c.get("significant"):
+            why = f"significant but weaker (BIC {c['bic']:.0f})"
+        else:
+            why = f"not significant (BIC {c['delta_bic']:.0f} below the linear refit)"
+        out.append({"kind": c["kind"], "reason": why})
+    return out
+
+
+def _record(kind: str | None, spec: dict[str, Any], fit: dict[str, Any], hold: str,
+            chosen_by: dict[str, Any] | None, next_diagnosis: dict[str, Any] | None) -> dict:
+    """One step: what was added (from the diagnosis ``chosen_by``) and what the diagnosis of
+    the new model says next (``next_diagnosis``: its verdict)."""
+    return {"kind": kind, "model": spec, "params": fit.get("params", {}),
+            "uncertainty": fit.get("uncertainty", {}), "ser_db": fit["ser_db"],
+            "bic": fit.get("bic"), "bands": fit["bands"], "hold": hold,
+            "rejected": [] if chosen_by is None else _rejected(chosen_by, kind),
+            "verdict": None if next_diagnosis is None else next_diagnosis["verdict"]}
+
+
+def _pass_by_add(est: Data, model: dict[str, Any], max_steps: int, hold: str | None):
+    """Effects added one at a time: :func:`diagnose` ranks, ``diagnose(add=[kind])`` refits."""
+    steps: list[dict[str, Any]] = []
+    current = model
+    d = diagnose(est, current, intersample=hold)
+    hold = d["intersample"]["chosen"]
+    first = d
+    while len(steps) < max_steps:
+        sig = [c for c in d["candidates"] if c.get("significant")]
+        if not sig:
+            break
+        kind = sig[0]["kind"]
+        a = diagnose(est, current, add=[kind], intersample=hold)
+        eff = next(e for e in a["model"].get("effects", []) if e["kind"] == kind)
+        fit = {"params": dict(eff["params"]), "ser_db": a["after"]["ser_db"],
+               "uncertainty": {k.split(".", 1)[1]: v for k, v in a["uncertainty"].items()
+                               if k.startswith(kind + ".")},
+               "bic": a["after"]["bic"], "bands": a["after"]["bands"]}
+        current = a["model"]
+        chosen_by, d = d, diagnose(est, current, intersample=hold)
+        steps.append(_record(kind, current, fit, hold, chosen_by, d))
+    return steps, first, d, hold
+
+
+def _pass_by_iterate(iterate: Any, est: Data, model: dict[str, Any], max_steps: int,
+                     hold: str | None):
+    """The same pass by ``diagnose --iterate`` (:func:`morbench.diagnosis.iterate.iterate`)."""
+    res = iterate(est, model, max_steps=max_steps, intersample=hold)
+    hold, ds = res["intersample"], res.diagnoses
+    steps = [_record(s["kind"], s["spec"], s, hold, ds[k],
+                     ds[k + 1] if k + 1 < len(ds) else None)
+             for k, s in enumerate(res["steps"])]
+    if steps and steps[-1]["verdict"] is None:  # stopped without diagnosing the last model
+        steps[-1]["verdict"] = f"{res['stopped']}: {res['stop_reason']}"
+    last = ds[-1] if res["stopped"] == "nothing significant" else None
+    return steps, ds[0], last, hold
 
 
 def iterate_effects(est: Data, model: dict[str, Any], *, max_steps: int = 4,
                     intersample: str | None = None) -> list[dict[str, Any]]:
     """The diagnosis loop on ``est`` from ``model``: a list of steps, the first the model given.
 
-    **The adapter.**  Today: each step calls :func:`diagnose` to rank the catalogue on the
-    current model, takes the first *significant* candidate (diagnose's own rule, BIC against
-    the same-order and one-order-higher linear refits), and calls :func:`diagnose` again with
-    ``add=[kind]`` to refit every parameter with it (output error, free initial state); the
-    refitted model is the next step's model.  It stops when nothing is significant, when the
-    best is a kind the model already has, or after ``max_steps`` additions.  When
-    ``diagnose(..., iterate=True)`` lands, this function is where to call it instead.
+    **The adapter** (the one place that knows how the loop is driven).  One *pass* adds
+    effects until none is significant: by ``diagnose --iterate``
+    (:func:`morbench.diagnosis.iterate.iterate`) when that module exists, otherwise by
+    :func:`diagnose` once per step to rank the catalogue on the current model and once with
+    ``add=[kind]`` to refit every parameter with the first *significant* candidate (output
+    error, free initial state).  When a pass ends on diagnose's advice "refit with order
+    n+1" (its one-order-higher linear refit wins), that refit (effects kept) becomes the next
+    step, recorded as kind ``"order n+1"``, and another pass starts.  At most ``max_steps``
+    steps in all; the hold is chosen on the model as given and kept.
 
     Returns
     -------
     list of dict
         ``kind`` (None for the starting model), ``model`` (spec), ``params`` and
         ``uncertainty`` of the added effect, ``ser_db`` (free initial state, estimation
-        record), ``bic``, ``bands``, ``verdict`` of the diagnosis run on that model, ``rejected``
-        (the candidates not added and why) and ``hold``.
+        record), ``bic``, ``bands``, ``hold``, ``rejected`` (the other candidates of the
+        diagnosis that chose this step, and why) and ``verdict`` (what the diagnosis of this
+        step's model says).
     """
-    steps: list[dict[str, Any]] = []
-    current = dict(model)
-    d = diagnose(est, current, intersample=intersample)
-    base = d["linear_refit"]["same_order"]
-    start = {"model": current, "params": {}, "uncertainty": {},
-             "ser_db": d["baseline"]["ser_db"], "bic": base["bic"],
-             "bands": d["baseline"]["bands"]}
-    steps.append(_step_record(d, None, start))
-    for _ in range(max_steps):
-        sig = [c for c in d["candidates"] if c.get("significant")]
-        hold = d["intersample"]["chosen"]
-        up = d["linear_refit"]["order_plus_one"]
-        if not sig and up is not None and d["verdict"].startswith("missing linear dynamics"):
-            # diagnose's advice "refit with order n+1": its one-order-higher refit (effects kept)
-            current = up["spec"]
-            order = len(current["den"]) - 1
-            after = {"model": current, "params": {}, "uncertainty": {}, "ser_db": up["ser_db"],
-                     "bic": up["bic"], "bands": up["bands"]}
-            d = diagnose(est, current, intersample=hold)
-            steps.append(_step_record(d, f"order {order}", after))
-            continue
-        if not sig:
+    try:
+        from .iterate import iterate  # diagnose --iterate (issue 11, h11-effects)
+
+        def one_pass(m, n, h):
+            return _pass_by_iterate(iterate, est, m, n, h)
+    except ImportError:
+        def one_pass(m, n, h):
+            return _pass_by_add(est, m, n, h)
+
+    current, hold = dict(model), intersample
+    steps, first, last, hold = one_pass(current, max_steps, hold)
+    base = first["linear_refit"]["same_order"]
+    start = {"ser_db": first["baseline"]["ser_db"], "bic": base["bic"],
+             "bands": first["baseline"]["bands"]}
+    steps.insert(0, _record(None, current, start, hold, None, first))
+    while len(steps) - 1 < max_steps and last is not None:
+        up = last["linear_refit"]["order_plus_one"]
+        if up is None or not last["verdict"].startswith("missing linear dynamics"):
             break
-        kind = sig[0]["kind"]
-        a = diagnose(est, current, add=[kind], intersample=hold)
-        eff = next(e for e in a["model"].get("effects", []) if e["kind"] == kind)
-        after = {"model": a["model"], "params": dict(eff["params"]),
-                 "uncertainty": {k.split(".", 1)[1]: v for k, v in a["uncertainty"].items()
-                                 if k.startswith(kind + ".")},
-                 "ser_db": a["after"]["ser_db"], "bic": a["after"]["bic"],
-                 "bands": a["after"]["bands"]}
-        current = a["model"]
-        d = diagnose(est, current, intersample=hold)
-        steps.append(_step_record(d, kind, after))
+        current = up["spec"]
+        left = max_steps - len(steps)  # after this order step
+        if left > 0:
+            more, d, last, hold = one_pass(current, left, hold)
+        else:  # no step left: only what the diagnosis of this model says
+            more, d = [], diagnose(est, current, intersample=hold)
+        steps.append(_record(f"order {len(current['den']) - 1}", current, up, hold, None, d))
+        steps += more
     return steps
 
 
