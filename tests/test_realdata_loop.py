@@ -83,7 +83,8 @@ def test_robot_arm_loop_finds_the_flexible_mode_and_it_validates():
 def test_cascaded_tanks_loop_improves_validation_and_records_every_step():
     r = rs.run_study("cascaded-tanks", folder=DATA, max_steps=2)
     steps = r["steps"]
-    assert len(steps) == 3 and steps[0]["kind"] is None
+    # diagnose --iterate may stop earlier (at its noise ceiling); the last verdict says why
+    assert 2 <= len(steps) <= 3 and steps[0]["kind"] is None and steps[-1]["verdict"]
     _, val = rs.load_dataset("cascaded-tanks", DATA)
     assert steps[0]["validation"]["ser_db"] == pytest.approx(
         _scipy_free_x0_ser(steps[0]["model"], val, steps[0]["hold"]), abs=0.05)
