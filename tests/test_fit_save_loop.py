@@ -91,7 +91,8 @@ def test_the_modelling_loop_runs_as_commands(capsys, tmp_path):
               "--save", m0)
     c0 = _json(capsys, "compare", data, "--model", m0)
     assert c0["ser_db"] == pytest.approx(f["ser_free_x0_db"], abs=1e-9)
-    d = _json(capsys, "diagnose", data, "--model", m0)
+    (tmp_path / "fit.json").write_text(json.dumps(f), encoding="utf-8")
+    d = _json(capsys, "diagnose", data, "--model", tmp_path / "fit.json")  # fit --json as-is
     top = d["candidates"][0]
     assert top["kind"] == "delay" and top["significant"], d["verdict"]
     d2 = _json(capsys, "diagnose", data, "--model", m0, "--add", "delay", "--save", m1)
@@ -113,6 +114,15 @@ def test_an_older_fit_report_without_a_model_key_is_read():
     m = load_model(report)
     assert m.num.tolist() == [2.0] and m.den.tolist() == [1.0, 3.0]
     assert "model" not in report and "params" in report  # the caller's dict is left alone
+
+
+def test_a_several_output_fit_report_is_refused_by_name():
+    from morbench.errors import MorbenchError
+
+    report = {"data": "d.csv", "method": "awls (constrained, Shen Algorithm 6)", "order": 2,
+              "outputs": ["y1", "y2"], "num": [[[1.0]], [[2.0]]], "den": [1.0, 1.0, 1.0]}
+    with pytest.raises(MorbenchError, match="several outputs"):
+        load_model(report)
 
 
 def test_a_spec_typo_is_still_refused():

@@ -21,6 +21,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+from ..errors import MorbenchError
+
 __all__ = ["FIT_REPORT_KEYS", "model_spec", "saved_model"]
 
 #: keys only a ``morbench fit --json`` report has (any two of them mark one)
@@ -42,6 +44,10 @@ def model_spec(spec: Any) -> Any:
     """
     if not isinstance(spec, Mapping) or not _is_fit_report(spec):
         return spec
+    if "outputs" in spec and "model" not in spec:
+        raise MorbenchError("this fit report holds a model with several outputs "
+                            f"({', '.join(map(str, spec['outputs']))}); compare and diagnose "
+                            "take a SISO model: fit one output, or give its num/den")
     inner = spec.get("model")
     if isinstance(inner, Mapping):
         return dict(inner)
