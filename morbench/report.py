@@ -347,15 +347,15 @@ def write_results(
         from .f18.report import write_f18_results  # F-18 identification, Shen ch. 5 (h14)
 
         written += write_f18_results(out, figures=figures, workers=workers, quiet=quiet)
+        from .diagnosis.realdata_study import write_realdata  # issue 11: the loop on real data
+
+        written += [p for p in [write_realdata(out / "realdata.md")] if p is not None]
         from .diagnosis.coverage import write_coverage  # issue 10: calibrated uncertainty
 
         written.append(write_coverage(out / "diagnosis_coverage.md"))
         from .diagnosis.distortion_cases import write_distortion  # issue 10: noise/distortion
 
         written.append(write_distortion(out / "diagnosis_distortion.md"))
-        from .diagnosis.realdata_study import write_realdata  # issue 11: the loop on real data
-
-        written += [p for p in [write_realdata(out / "realdata.md")] if p is not None]
     head = _headline(df, chosen)
     head_md = markdown_table(
         head,
