@@ -49,8 +49,9 @@ def _check(args: argparse.Namespace) -> None:
 
 def fit_report(path: str, order: int, method: str = "awls", *, dt: float | None = None,
                num_degree: int | None = None, intersample: str | None = None,
-               **options: Any) -> dict[str, Any]:
-    """Fit ``method`` to the CSV ``path`` and return what ``morbench fit`` prints."""
+               loaded: Any = None, **options: Any) -> dict[str, Any]:
+    """Fit ``method`` to the CSV ``path`` and return what ``morbench fit`` prints
+    (``loaded``: the file's :class:`~morbench.diagnosis.data.Data` when already read)."""
     from ..diagnosis.compare import check_intersample, pick_hold  # issue 10: the data's hold
     from ..diagnosis.data import load_csv
     from ..fit import fit
@@ -58,7 +59,7 @@ def fit_report(path: str, order: int, method: str = "awls", *, dt: float | None 
     from ..signals import simulate
     from ..systems import coefficients
 
-    data = load_csv(path, dt=dt)
+    data = load_csv(path, dt=dt) if loaded is None else loaded
     req = check_intersample(intersample if intersample else data.intersample)
     u, y = data.siso("fit")
     model = fit(data.t, u, y, order, method, num_degree=num_degree, **options)
@@ -147,7 +148,8 @@ def run(args: argparse.Namespace) -> int:
     if args.stable:
         opts["stable"] = True
     out = fit_report(args.data, args.order, args.method, dt=args.dt,
-                     num_degree=args.num_degree, intersample=args.intersample, **opts)
+                     num_degree=args.num_degree, intersample=args.intersample, loaded=data,
+                     **opts)
     if args.save is not None:
         import json
 
