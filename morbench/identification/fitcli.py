@@ -120,7 +120,6 @@ def _text(out: dict[str, Any]) -> str:
             f"SER {out['ser_from_rest_db']:.2f} dB from rest, "
             + ("n/a" if out["ser_free_x0_db"] is None else f"{out['ser_free_x0_db']:.2f} dB")
             + " with a free initial state (as compare)"
-            + (f"  saved {out['saved']}" if "saved" in out else "")
             + ("" if out["converged"] else "  (did NOT converge)")
             + ("" if out["stable"] else "  (UNSTABLE: try --stable)"))
 
@@ -150,15 +149,16 @@ def run(args: argparse.Namespace) -> int:
     out = fit_report(args.data, args.order, args.method, dt=args.dt,
                      num_degree=args.num_degree, intersample=args.intersample, loaded=data,
                      **opts)
-    if args.save is not None:
+    _emit(out, args.json, _text(out))
+    if args.save is not None:  # after the output: checked before the work, written atomically
         import json
 
         from ..diagnosis.modelfile import saved_model
 
         atomic_write_text(args.save, json.dumps(saved_model(out), indent=2) + "\n",
                           option="--save")
-        out["saved"] = str(args.save)
-    _emit(out, args.json, _text(out))
+        if not args.json:
+            print(f"saved {args.save}")
     return 0
 
 
