@@ -13,7 +13,6 @@ nan pass the first check).
 
 from __future__ import annotations
 
-import io
 import re
 
 import numpy as np
@@ -32,7 +31,7 @@ def numeric_rows(body: list[str], ncols: int) -> np.ndarray | None:
     if not text.strip() or text.count(",") != len(body) * (ncols - 1) or not _PLAIN.fullmatch(text):
         return None
     try:
-        arr = np.loadtxt(io.StringIO(text), delimiter=",", dtype=float, comments=None,
+        arr = np.loadtxt(body, delimiter=",", dtype=float, comments=None,
                          quotechar=None, ndmin=2)
     except ValueError:
         return None
