@@ -1,7 +1,7 @@
 """A fast path for the numeric body of a CSV file: numpy's C reader (:func:`numpy.loadtxt`).
 
 :func:`morbench.diagnosis.data.load_csv` reads a record line by line with Python's ``float``
-so that each refusal names its line; on 10^6 lines that costs 4 s, more than the whole ``fit``
+so that each refusal names its line; on 10^6 lines that cost 4 s, more than the whole ``fit``
 (issue #16: a long record).  :func:`numeric_rows` parses the same lines with numpy's C reader
 and returns ``None`` whenever they are anything but a plain table of numbers with the expected
 number of fields per line, so that the caller's line-by-line loop then runs and says what is
