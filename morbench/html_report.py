@@ -265,6 +265,10 @@ def write_diagnosis_page(res: dict[str, Any], folder: str | Path) -> Path:
         body.append(f"<p class=\"note\">data: {html.escape(str(data.get('source', '')))}, "
                     f"{data.get('n_samples', '?')} samples, dt = {_num(data.get('dt'), '.4g')} "
                     "s</p>")
+    if "long_record" in res:  # ranked on a window: the tables below are the window's
+        body.append(f"<p class=\"note\"><b>Long record.</b> "
+                    f"{html.escape(str(res['long_record']['rule']))}; the tables and figures "
+                    "below are the ranking window's.</p>")
     body.append("<h2>The model as given</h2>")
     body.append(f"<p>SER {_num(base.get('ser_db'))} dB, fit {_num(base.get('fit_percent'))} %, "
                 f"noise ceiling {_num(base.get('noise_ceiling_db'))} dB; x0 = "

@@ -82,3 +82,14 @@ def test_cli_says_the_rule_and_saves_the_whole_record_model(small_limits, capsys
     assert "the model after --add" in out
     spec = json.loads(save.read_text())
     assert abs(spec["effects"][0]["params"]["tau"] - SHIFT * DT) < 0.1 * DT
+
+
+def test_report_page_says_the_long_record_rule(small_limits, tmp_path):
+    from morbench.html_report import write_diagnosis_page
+
+    t, u, y = _record(7000, 4000)
+    res = diagnose(from_arrays(u, y, t=t, intersample="foh"), {"num": NUM, "den": DEN},
+                   kinds=["delay"])
+    page = write_diagnosis_page(dict(res), tmp_path / "rep")
+    text = page.read_text() if page.is_file() else (page / "index.html").read_text()
+    assert "Long record." in text and "candidates ranked on samples" in text
