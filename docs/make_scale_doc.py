@@ -210,7 +210,7 @@ def main(argv: list[str] | None = None) -> None:
         f"plant computes the band Gramians by adaptive Gauss-Kronrod quadrature of their "
         f"frequency-domain integral from sparse solves (`morbench.lowrank`). At "
         f"{sizes[-1]:,} states it took {t_fl:.3g} s ({t_irka / t_fl:.1f}x faster than IRKA, "
-        f"{t_api / t_fl:.2f}x the AWLS time) for {ser_fl:.1f} dB in the band "
+        f"{t_fl / t_api:.2f}x the AWLS time) for {ser_fl:.1f} dB in the band "
         f"({ser_fl - ser_api:+.1f} dB over AWLS) with H-inf error {hinf_fl:.3g} "
         f"({hinf_fl / hinf_bt:.1f}x BT's)"
         + (": on this plant it beats AWLS in the band and out of it." if ser_fl > ser_api and
