@@ -17,7 +17,9 @@ plant's matrices dense is refused with its reason (at 2,000 states morbench's de
 took 85 s, O(n^3); such methods belong to the H1..H6 tables).  Run times go to
 ``results/scale_timings.csv`` only, so the same command writes byte-identical tables.
 The 100,000-state rod is timed in ``benchmarks/test_bench_scale.py`` and ``docs/scale.md``
-(it does not fit the ``make results`` budget).
+(it does not fit the ``make results`` budget).  Cost of the whole family, one BLAS thread:
+73 s of CPU with pyMOR installed (the pyMOR rows, ``bt``, ``irka`` and ``aaa`` are most of
+it), 38 s without (measured with ``time.process_time`` on a shared machine).
 """
 
 from __future__ import annotations

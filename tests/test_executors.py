@@ -60,3 +60,20 @@ def test_sweeps_are_executor_independent():
     s1 = run_study(n_runs=10, nsr=(12.7, 51.5))
     s2 = run_study(n_runs=10, nsr=(12.7, 51.5), workers=2)
     assert s1.equals(s2)
+
+
+def test_sparse_frequency_solves_are_identical_on_every_executor():
+    """SparsePlant spreads its solves with map_ordered(threads=True); the values are those of
+    the serial run, bit for bit, and so are the Gramian-based scores built on them."""
+    import numpy as np
+    from morbench_cases.scale import heat_rod, mass_spring_chain
+
+    from morbench.plants import SparsePlant
+
+    s = 1j * np.geomspace(1e-3, 1e3, 37)
+    e, a, b, c, d = mass_spring_chain(50)
+    for args in (heat_rod(400), (a, b, c, d, e)):
+        serial = SparsePlant(*args)(s)
+        for k in (2, 3, 8):
+            np.testing.assert_array_equal(SparsePlant(*args, workers=k)(s), serial)
+    assert map_ordered(_square, range(5), workers=3, threads=True) == [0, 1, 4, 9, 16]
