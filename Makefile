@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: results test bench lint clean
+.PHONY: results results-peers test bench lint clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -30,3 +30,10 @@ lint: $(STAMP)
 
 clean:
 	rm -rf $(VENV)
+
+## the scale tables with pyMOR's peers (results/scale_pymor.*), in a second venv with the extra
+results-peers: $(STAMP)
+	test -f .venv-peers/.installed || { $(PYTHON) -m venv .venv-peers && \
+	  .venv-peers/bin/python -m pip install --quiet --upgrade pip && \
+	  .venv-peers/bin/python -m pip install --quiet -e '.[test,peers]' && touch .venv-peers/.installed; }
+	OMP_NUM_THREADS=1 MPLBACKEND=Agg .venv-peers/bin/python -m morbench.scale_results results

@@ -1,6 +1,7 @@
 """The scale family in the results tables (issue 12): every reducer on large sparse plants.
 
-``results/scale.md`` and ``results/scale.csv`` (written by ``morbench results``): the heat rod
+``results/scale.md`` and ``results/scale.csv`` (written by ``morbench results``; with pyMOR
+installed ``results/scale_pymor.*``, see :func:`table_stem`): the heat rod
 of :mod:`morbench_cases.scale` at 2,000, 10,000 and 50,000 states and the damped mass-spring
 chain (a second-order descriptor plant, 2,000 states), each reduced by every registered
 reducer through the public API (:func:`morbench.reduce`) and by pyMOR's own ``BTReductor``
@@ -196,7 +197,9 @@ def _scores(plant: SparsePlant, model: Any, w: np.ndarray, h_band: np.ndarray,
 
 def _pymor_version() -> str:
     if not PYMOR_AVAILABLE:
-        return PYMOR_MISSING
+        return (f"{PYMOR_MISSING}: the pyMOR rows are empty here; the same table with pyMOR's "
+                "BT and IRKA rows (and the pyMOR-backed `bt`, `irka`, `vf`, `loewner`) is "
+                "`scale_pymor.md`, written by `make results-peers`")
     from importlib.metadata import version
 
     return f"Run with pyMOR {version('pymor')} (the peer rows, and `bt`, `irka`, `vf`, `loewner`)"
@@ -239,6 +242,17 @@ def _markdown(df: pd.DataFrame, members: list[ScalePlant]) -> str:
     return "".join(out)
 
 
+def table_stem() -> str:
+    """``"scale"`` without pyMOR, ``"scale_pymor"`` with it.
+
+    The two environments give different rows (pyMOR's peers, and the reducers that hand the plant
+    to pyMOR), so each writes its own files and the same command in the same environment writes
+    byte-identical tables: ``make results`` (no pyMOR) writes ``scale.*``, ``make results-peers``
+    (the ``peers`` extra in ``.venv-peers``) writes ``scale_pymor.*``.
+    """
+    return "scale_pymor" if PYMOR_AVAILABLE else "scale"
+
+
 def write_scale(out: str | Path, *, members: list[ScalePlant] | None = None,
                 reducers: Iterable[str] | None = None, peers: bool = True) -> list[Path]:
     """Write ``scale.csv``, ``scale.md`` and ``scale_timings.csv`` under ``out``."""
@@ -250,8 +264,16 @@ def write_scale(out: str | Path, *, members: list[ScalePlant] | None = None,
     names = sorted(available()) if reducers is None else list(reducers)
     rows, timings = scale_rows(members, names, peers=peers)
     df = pd.DataFrame(rows)
-    paths = [out / "scale.csv", out / "scale.md", out / "scale_timings.csv"]
+    stem = table_stem()
+    paths = [out / f"{stem}.csv", out / f"{stem}.md", out / f"{stem}_timings.csv"]
     df.to_csv(paths[0], index=False, float_format="%.6g")
     paths[1].write_text(_markdown(df, members), encoding="utf-8")
     pd.DataFrame(timings).to_csv(paths[2], index=False, float_format="%.3g")
     return paths
+
+
+if __name__ == "__main__":  # ``python -m morbench.scale_results OUT`` (``make results-peers``)
+    import sys
+
+    for written in write_scale(sys.argv[1] if len(sys.argv) > 1 else "results"):
+        print(f"wrote {written}")

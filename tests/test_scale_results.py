@@ -12,7 +12,9 @@ import morbench
 from morbench.bands import Band
 from morbench.plants import SparsePlant
 from morbench.pymor_bridge import PYMOR_AVAILABLE
-from morbench.scale_results import PYMOR_MISSING, ScalePlant, family, write_scale
+from morbench.scale_results import PYMOR_MISSING, ScalePlant, family, table_stem, write_scale
+
+STEM = table_stem()  # scale.* without pyMOR, scale_pymor.* with it
 from morbench.score import frequency_grid, ser_f
 
 REDUCERS = ["awls", "flbt", "hankel", "bt", "loewner", "timefit"]
@@ -39,7 +41,7 @@ def tables(tmp_path_factory):
 
 
 def test_every_reducer_and_peer_has_a_row_per_plant(tables):
-    df = pd.read_csv(tables[0] / "scale.csv")
+    df = pd.read_csv(tables[0] / f"{STEM}.csv")
     assert len(df) == 2 * (len(REDUCERS) + 2)
     for plant in ("rod-300", "chain-120"):
         sub = df[df["plant"] == plant]
@@ -48,7 +50,7 @@ def test_every_reducer_and_peer_has_a_row_per_plant(tables):
 
 
 def test_densifying_methods_are_refused_with_the_reason(tables):
-    df = pd.read_csv(tables[0] / "scale.csv").set_index(["plant", "model"])
+    df = pd.read_csv(tables[0] / f"{STEM}.csv").set_index(["plant", "model"])
     for m in ("hankel", "timefit"):
         note = df.loc[("rod-300", m), "note"]
         assert note.startswith("failed:") and "MB limit" in note and "dense" in note
@@ -62,7 +64,7 @@ def test_densifying_methods_are_refused_with_the_reason(tables):
 def test_scores_are_those_of_the_dense_tools(tables):
     """SER_f and the Hankel bound in the table against the dense plant's (python-control,
     SLICOT), recomputed here on a plant small enough to densify."""
-    df = pd.read_csv(tables[0] / "scale.csv").set_index(["plant", "model"])
+    df = pd.read_csv(tables[0] / f"{STEM}.csv").set_index(["plant", "model"])
     rod = SparsePlant(*heat_rod(300))
     model = morbench.reduce(rod, 6, "flbt", band=(0.01, 1.0))
     dense = rod.to_statespace()
@@ -77,12 +79,12 @@ def test_scores_are_those_of_the_dense_tools(tables):
 
 def test_tables_are_byte_identical_and_times_are_apart(tables):
     a, b = tables
-    for name in ("scale.csv", "scale.md"):
+    for name in (f"{STEM}.csv", f"{STEM}.md"):
         assert (a / name).read_bytes() == (b / name).read_bytes(), name
-    assert "time" not in pd.read_csv(a / "scale.csv").columns
-    t = pd.read_csv(a / "scale_timings.csv")
+    assert "time" not in pd.read_csv(a / f"{STEM}.csv").columns
+    t = pd.read_csv(a / f"{STEM}_timings.csv")
     assert len(t) == 2 * (len(REDUCERS) + 2) and (t["time_s"] >= 0).all()
-    md = (a / "scale.md").read_text()
+    md = (a / f"{STEM}.md").read_text()
     assert "## rod-300" in md and "## chain-120" in md
 
 
@@ -94,7 +96,7 @@ def test_a_plugin_that_raises_anything_is_a_failed_row(tmp_path, monkeypatch):
 
     monkeypatch.setattr(awls.AWLSReducer, "reduce", boom)
     write_scale(tmp_path, members=_small()[:1], reducers=["awls", "flbt"], peers=False)
-    df = pd.read_csv(tmp_path / "scale.csv").set_index("model")
+    df = pd.read_csv(tmp_path / f"{STEM}.csv").set_index("model")
     assert df.loc["awls", "note"] == "failed: KeyError: 'a bug in the plugin'"
     assert df.loc["flbt", "stable"]
 
@@ -104,3 +106,7 @@ def test_the_family_is_the_issue_s():
     assert [m.name for m in f] == ["heat-rod-2000", "heat-rod-10000", "heat-rod-50000",
                                    "mass-spring-2000"]
     assert all(m.build is not None and m.order > 0 for m in f)
+
+
+def test_each_environment_writes_its_own_files():
+    assert STEM == ("scale_pymor" if PYMOR_AVAILABLE else "scale")
