@@ -227,7 +227,7 @@ def parse_bands(text: str | None, u: np.ndarray, dt: float) -> list[tuple[float,
 
 def _estimate_x0(model: Model, u: np.ndarray, y: np.ndarray, dt: float, hold: str = "zoh"):
     """Forced + free response with x0 by least squares; returns yhat (N x p) and x0."""
-    if model.siso and model.effect("cubic_stiffness") is not None:
+    if model.siso and model.nonlinear_state:
         y1 = y[:, 0]
         x0g = np.array([y1[0], (y1[1] - y1[0]) / dt])
         ym = float(np.max(np.abs(y1)))

@@ -38,7 +38,7 @@ from .compare import (
     pick_hold,
 )
 from .data import Data, load_csv
-from .effects import CATALOGUE, parse_add
+from .effects import CATALOGUE, parse_adds
 from .model import Model, load_model, require_stable
 from .oefit import FitResult, fit
 
@@ -172,89 +172,13 @@ class _Evidence:
         r = float(z @ e) / (nz * float(np.linalg.norm(e)))
         return r, float(z @ e) / nz**2
 
-    # one method per effect: (evidence sentence, list of starting values)
-    def delay(self):
-        starts = [0.5 * self.dt, 2 * self.dt, 0.3 / self.w_hi, 1.0 / self.w_hi, 3.0 / self.w_hi]
-        text = "no usable frequency response estimate (low coherence)"
-        if self.ratio.size >= 3:
-            ph = np.unwrap(np.angle(self.ratio))
-            ph = ph - 2 * math.pi * round(ph[0] / (2 * math.pi))
-            wts = np.abs(self.ratio)
-            slope = float(np.sum(wts * self.w * ph) / np.sum(wts * self.w**2))
-            pred = slope * self.w
-            ss = float(np.sum(wts * (ph - ph.mean()) ** 2)) or 1e-300
-            r2 = 1 - float(np.sum(wts * (ph - pred) ** 2)) / ss
-            tau = -slope
-            if tau > 0:
-                starts.insert(0, tau)
-                text = (f"phase error grows linearly with frequency, {_fmt(tau)} s "
-                        f"(linear-phase fit R^2 = {r2:.2f} over {_fmt(self.w_lo)}-"
-                        f"{_fmt(self.w_hi)} rad/s)")
-            else:
-                text = f"no phase lag growing with frequency (slope {_fmt(slope)} s)"
-        return text, [{"delay": {"tau": max(0.0, t)}} for t in starts]
+    @property
+    def welch_n(self) -> int:
+        return _welch_n(self.N)
 
-    def lag(self):
-        grid = np.geomspace(self.w_lo / 2, 20 * self.w_hi, 60)
-        starts = [self.w_hi / 2, self.w_hi, 3 * self.w_hi, math.sqrt(self.w_lo * self.w_hi)]
-        text = "no usable frequency response estimate (low coherence)"
-        if self.ratio.size >= 3:
-            errs = [float(np.sum(np.abs(self.ratio - 1 / (1 + 1j * self.w / a)) ** 2))
-                    for a in grid]
-            a = float(grid[int(np.argmin(errs))])
-            e0 = float(np.sum(np.abs(self.ratio - 1) ** 2))
-            starts.insert(0, a)
-            text = (f"measured/model frequency response falls off and lags like a real pole at "
-                    f"{_fmt(a)} rad/s (time constant {_fmt(1 / a)} s; misfit "
-                    f"{100 * min(errs) / max(e0, 1e-300):.0f} % of the unmodelled one)")
-        return text, [{"lag": {"pole": a}} for a in starts]
-
-    def resonance(self):
-        w, pr, pn = self.spec["w"], self.spec["residual_psd"], self.spec["noise_psd"]
-        e = self.e
-        f, Pe = signal.welch(e, fs=1 / self.dt, nperseg=_welch_n(self.N))
-        ww = 2 * math.pi * f
-        sel = (ww >= self.w_lo) & (ww <= self.w_hi)
-        if sel.sum() < 3:
-            sel = ww > 0
-        idx = np.flatnonzero(sel)
-        med = float(np.median(Pe[idx]))
-        k = int(idx[np.argmax(Pe[idx])])
-        wp = float(ww[k])
-        # second peak away from the first
-        far = idx[np.abs(ww[idx] - wp) > 0.2 * wp]
-        w2 = float(ww[far[np.argmax(Pe[far])]]) if far.size else wp * 1.5
-        height = 10 * math.log10(Pe[k] / max(med, 1e-300))
-        half = Pe[k] / 2
-        lo = k
-        while lo > 0 and Pe[lo] > half:
-            lo -= 1
-        hi = k
-        while hi < Pe.size - 1 and Pe[hi] > half:
-            hi += 1
-        zeta = float(np.clip((ww[hi] - ww[lo]) / (2 * wp), 0.005, 0.3))
-        text = (f"narrow residual peak at {_fmt(wp)} rad/s, {height:.0f} dB above the median "
-                f"residual spectrum" if height > 10 else
-                f"no narrow residual peak (largest {height:.0f} dB above the median, at "
-                f"{_fmt(wp)} rad/s)")
-        del w, pr, pn
-        starts = []
-        for om in (wp, w2):
-            for z in (zeta, 0.02, 0.1):
-                starts.append({"resonance": {"omega": om, "zeta": z}})
-        return text, starts
-
-    def offset(self):
-        e = self.e_given
-        m = float(e.mean())
-        r = np.correlate(e - m, e - m, "full")[self.N - 1:self.N + 50] / float((e - m) @ (e - m))
-        neff = self.N / max(1.0, 1 + 2 * float(np.sum(r[1:])))
-        t = m / (float(np.std(e)) / math.sqrt(max(neff, 1.0)))
-        text = (f"constant output offset of {_fmt(m)} (t = {t:.1f} with {neff:.0f} effective "
-                "samples)" if abs(t) > 3 else f"no constant offset in the residual (t = {t:.1f})")
-        return text, [{}]
-
-    def _static(self, kind, f, grid, label):
+    def static_scan(self, f, grid, label):
+        """The grid value of a static input map whose departure from u, filtered by the linear
+        model, correlates best with the residual (text and value)."""
         best = None
         for g in grid:
             z = self.filt(f(g) - self.u)
@@ -266,39 +190,13 @@ class _Evidence:
                 f"{_fmt(best[0])}) and with u^3 (r = {r3:.2f})")
         return text, best[0]
 
-    def saturation(self):
-        grid = [q * self.umax for q in (0.4, 0.55, 0.7, 0.85, 0.95)]
-        text, g = self._static("saturation", lambda lv: np.clip(self.u, -lv, lv), grid,
-                               "part of u beyond the saturation level")
-        return text, [{"saturation": {"level": v}} for v in [g] + grid]
 
-    def deadzone(self):
-        grid = [q * self.umax for q in (0.02, 0.05, 0.1, 0.2, 0.35)]
-        text, g = self._static(
-            "deadzone", lambda w: np.sign(self.u) * np.maximum(np.abs(self.u) - w, 0), grid,
-            "part of u inside the deadzone")
-        return text, [{"deadzone": {"width": v}} for v in [g] + grid]
-
-    def cubic_stiffness(self):
-        y = self.y - self.y.mean()
-        y3 = y**3 - (float(y @ y**3) / float(y @ y)) * y  # the part of y^3 not linear in y
-        z = self.filt(y3)
-        r, c = self.corr(z)
-        b0 = float(self.lin.num[-1])
-        k3 = -c * b0
-        text = f"residual correlates with the filtered y^3 (r = {r:.2f}): a cubic restoring force"
-        return text, [{"cubic_stiffness": {"k3": k3}}, {"cubic_stiffness": {"k3": 0.0}}]
+Evidence = _Evidence  # the public name effects see (their ``evidence(ev)``)
 
 
 def _applicable(kind: str, model: Model) -> str | None:
-    if kind == "cubic_stiffness":
-        if model.order != 2 or np.trim_zeros(model.num, "f").size != 1:
-            return "needs a second-order mechanical model b0/(s^2 + a1 s + a0)"
-        if set(model.kinds) & {"delay", "lag", "resonance"}:
-            return "cannot be combined with delay, lag or resonance"
-    if kind in ("delay", "lag", "resonance") and "cubic_stiffness" in model.kinds:
-        return "cannot be combined with cubic_stiffness"
-    return None
+    """The effect class's applicability rule on ``model`` (None: it applies)."""
+    return CATALOGUE[kind].applies(model)
 
 
 def _existing_starts(model: Model) -> dict[str, dict[str, float]]:
@@ -323,6 +221,33 @@ def _fit_summary(res: FitResult, y, dt, bands, ref_ser: float | None) -> dict[st
         "n_params": res.n_params,
         "bands": _band_sers(y, res.residual, dt, bands),
     }
+
+
+class _Probe:
+    """What an applicability rule reads of a model (order, numerator, effects' kinds and
+    places) for a set of effect classes not yet fitted."""
+
+    def __init__(self, model: Model, kinds: list[str]):
+        self.num, self.den, self.order = model.num, model.den, model.order
+        self.effects = [CATALOGUE[k] for k in kinds]
+        self.kinds = list(kinds)
+
+    def describe(self) -> str:
+        return f"order {self.order} (numerator degree {self.num.size - 1})"
+
+
+def check_adds(given: Model, adds: list[tuple[str, dict[str, float]]]) -> None:
+    """Refuse, before any fit, an ``--add`` kind the model has already or that does not apply to
+    the model with the other effects (each effect's applicability rule)."""
+    for k, _ in adds:
+        if k in given.kinds:
+            raise MorbenchError(f"the model already has effect '{k}'; add another kind")
+    kinds = given.kinds + [k for k, _ in adds]
+    probe = _Probe(given, kinds)
+    for k, _ in adds:
+        why = CATALOGUE[k].applies(probe)
+        if why is not None:
+            raise MorbenchError(f"--add {k}: {why}; the model is {given.describe()}")
 
 
 class Diagnosis(dict):
@@ -383,10 +308,8 @@ def diagnose(
     for k in kinds:
         if k not in CATALOGUE:
             raise MorbenchError(f"unknown effect kind '{k}'; choose from {sorted(CATALOGUE)}")
-    adds = [parse_add(a) for a in (add or [])]
-    for k, _ in adds:
-        if k in given.kinds:
-            raise MorbenchError(f"the model already has effect '{k}'; add another kind")
+    adds = parse_adds(list(add or []))
+    check_adds(given, adds)
     if save is not None and not adds:
         raise MorbenchError("--save writes the model after --add; give at least one --add")
     req = check_intersample(data.intersample if intersample is None else intersample)
@@ -432,7 +355,7 @@ def decide_hold(data: Data, given: Model, max_nfev: int = 120) -> tuple[str, dic
     u, y = data.siso()
     dt = data.dt
     _, _, block = choose_hold(given, data.u, data.y, dt, "auto")
-    if _applicable("delay", given) is not None:
+    if given.nonlinear_state:
         return block["chosen"], block
     w_lo, w_hi = excited_range(u, dt)
     st0 = _existing_starts(given)
@@ -461,9 +384,8 @@ def _best_fit(out: Diagnosis) -> FitResult:
 def _refit_under(best: FitResult, u, y, dt, hold: str, max_nfev: int) -> FitResult:
     """``best`` refitted under another hold (delay started from tau and tau -/+ dt/2)."""
     m = best.model
-    if m.effect("cubic_stiffness") is not None:
-        st = [{"cubic_stiffness": dict(m.effect("cubic_stiffness").params),
-               "x0": (float(y[0]), float((y[1] - y[0]) / dt))}]
+    if m.nonlinear_state:
+        st = [{**_existing_starts(m), "x0": best.x0 or (float(y[0]), float((y[1] - y[0]) / dt))}]
         return fit(u, y, dt, m.with_effects([]), m.kinds, starts=st, max_nfev=max_nfev,
                    label=best.model.label, hold=hold)
     st = _existing_starts(m)
@@ -494,7 +416,7 @@ def _diagnose_under(hold: str | None, data, given, u, y, dt, blist, kinds, adds,
                 label="linear refit", hold=hold)
     w_lo, w_hi = excited_range(u, dt)
     up = None
-    if "cubic_stiffness" not in ex_kinds:
+    if not given.nonlinear_state:
         for p in (w_hi, math.sqrt(w_lo * w_hi), 3 * w_hi):
             r = fit(u, y, dt, given, ex_kinds, starts=[ex_starts], extra_poles=[p],
                     max_nfev=max_nfev, label="linear refit, one order higher", hold=hold)
@@ -518,23 +440,15 @@ def _diagnose_under(hold: str | None, data, given, u, y, dt, blist, kinds, adds,
         if why is not None:
             cands.append({"kind": kind, "applicable": False, "reason": why})
             continue
-        text, starts = getattr(ev, kind)()
+        text, starts = CATALOGUE[kind].evidence(ev)
         starts = [_merge(ex_starts, s) for s in starts]
-        if kind == "cubic_stiffness":
+        if CATALOGUE[kind].place == "restoring":
             starts = [{**s, "x0": (float(y[0]), float((y[1] - y[0]) / dt))} for s in starts]
         res = fit(u, y, dt, refit.model.with_effects(given.effects), ex_kinds + [kind],
                   starts=starts, max_nfev=max_nfev, label=f"+{kind}", alt_bases=[given],
                   hold=hold)
         eff = res.model.effect(kind)
-        params = {k: v for k, v in eff.params.items()
-                  if not (kind == "offset" and k == "input")}
-        if kind == "offset":
-            g0 = complex(res.model.with_effects([]).linear_system()(0j))
-            if abs(g0) > 1e-12 and math.isfinite(abs(g0)):
-                params["input_equivalent"] = float(params["output"] / g0.real) \
-                    if abs(g0.imag) < 1e-9 else None
-        if kind == "lag":
-            params["time_constant"] = 1.0 / params["pole"]
+        params = eff.reported(res.model)
         if kind == "offset":  # the residual of the given model hides a bias its free
             # initial state absorbed; the fitted bias and its standard error do not
             sd = res.uncertainty.get("offset.output")
@@ -656,14 +570,6 @@ def _do_add(out, data, given, refit, ev, adds, blist, windows, save, plot, max_n
     u, y = data.siso()
     dt = data.dt
     kinds = given.kinds + [k for k, _ in adds]
-    probe = given.with_effects([])
-    for k, _ in adds:
-        why = _applicable(k, probe.with_effects(
-            [CATALOGUE[kk](**CATALOGUE[kk].defaults) for kk in []]))
-        if why is None and k == "cubic_stiffness" and set(kinds) & {"delay", "lag", "resonance"}:
-            why = "cannot be combined with delay, lag or resonance"
-        if why is not None:
-            raise MorbenchError(f"--add {k}: {why}")
     # starting values: the best start of each effect's own candidate fit, then the user's values
     starts = _existing_starts(given)
     for k, given_params in adds:
@@ -671,10 +577,10 @@ def _do_add(out, data, given, refit, ev, adds, blist, windows, save, plot, max_n
         if f is not None and f.model.effect(k) is not None:
             starts[k] = dict(f.model.effect(k).params)
         else:
-            starts[k] = dict(getattr(ev, k)()[1][0].get(k, {}))
+            starts[k] = dict(CATALOGUE[k].evidence(ev)[1][0].get(k, {}))
         starts[k].update(given_params)
     st_list = [starts]
-    if "cubic_stiffness" in kinds:
+    if any(CATALOGUE[k].place == "restoring" for k in kinds):
         st_list = [{**starts, "x0": (float(y[0]), float((y[1] - y[0]) / dt))}]
     bases = [refit.model.with_effects(given.effects), given]
     for k, _ in adds:

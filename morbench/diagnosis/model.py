@@ -18,8 +18,8 @@ import numpy as np
 from ..errors import MorbenchError
 from ..modelspec import resolve_model
 from ..systems import check_spec_keys, coefficients, poles, system_from_spec
-from .effects import PATH_ORDER, Effect, effect_from_spec
-from .simulate import check_hold, duffing, linear_response, realize
+from .effects import Effect, effect_from_spec, path_key
+from .simulate import check_hold, linear_response, realize, restoring_response
 
 __all__ = ["Model", "load_model", "model_from_spec"]
 
@@ -58,22 +58,14 @@ class Model:
         for k in set(kinds):
             if kinds.count(k) > 1:
                 raise MorbenchError(f"the model lists effect '{k}' twice; give each effect once")
-        self.effects.sort(key=lambda e: PATH_ORDER.index(e.kind))
+        self.effects.sort(key=path_key)
         if self.num is not None and self.num.size > self.den.size:
             raise MorbenchError("the model is improper (numerator degree above denominator); "
                                 "give a proper transfer function")
-        if "cubic_stiffness" in kinds:
-            if self.order != 2 or np.trim_zeros(self.num, "f").size != 1:
-                raise MorbenchError(
-                    "cubic_stiffness needs a second-order mechanical model b0/(s^2 + a1 s + a0); "
-                    f"this model is {self.describe()}"
-                )
-            bad = {"delay", "lag", "resonance"} & set(kinds)
-            if bad:
-                raise MorbenchError(
-                    f"cubic_stiffness cannot be combined with {sorted(bad)} in this version; "
-                    "add one of them at a time"
-                )
+        for e in self.effects:  # each effect's applicability rule, on the model it sits in
+            why = type(e).applies(self)
+            if why is not None:
+                raise MorbenchError(f"{e.kind} {why}; this model is {self.describe()}")
 
     # --- queries ----------------------------------------------------------------------------
     @property
@@ -88,6 +80,18 @@ class Model:
 
     def effect(self, kind: str) -> Effect | None:
         return next((e for e in self.effects if e.kind == kind), None)
+
+    @property
+    def nonlinear_state(self) -> bool:
+        """True when an effect acts inside the dynamics (a restoring force): the model is then
+        simulated by :meth:`simulate_nonlinear`, its initial state fitted by iteration."""
+        return any(e.place == "restoring" for e in self.effects)
+
+    def restoring(self) -> tuple[float, float]:
+        """(r2, r3) of the restoring force rho(y) = r2 y^2 + r3 y^3 (summed over effects)."""
+        r2 = sum(e.restoring()[0] for e in self.effects)
+        r3 = sum(e.restoring()[1] for e in self.effects)
+        return float(r2), float(r3)
 
     @property
     def kinds(self) -> list[str]:
@@ -196,9 +200,8 @@ class Model:
             raise MorbenchError(f"the model has 1 input, the data {u.shape[1]}")
         off = self.effect("offset")
         yoff = off.params["output"] if off else 0.0
-        cub = self.effect("cubic_stiffness")
-        if cub is not None:
-            raise MorbenchError("internal: use simulate_duffing for cubic_stiffness models")
+        if self.nonlinear_state:
+            raise MorbenchError("internal: use simulate_nonlinear for a restoring-force model")
         delay = self.effect("delay")
         tau = delay.params["tau"] if delay else 0.0
         c, dfeed, R = self.output_row()
@@ -211,17 +214,30 @@ class Model:
         Ob = _free_matrix(Phi, c[None, :], N)
         return y[:, None], Ob
 
-    def simulate_duffing(self, u: np.ndarray, dt: float, x0=(0.0, 0.0),
-                         hold: str = "zoh", ymax: float = 0.0) -> np.ndarray:
-        """The cubic-stiffness model's output from the initial (position, velocity) ``x0``."""
+    def simulate_nonlinear(self, u: np.ndarray, dt: float, x0=(0.0, 0.0),
+                           hold: str = "zoh", ymax: float = 0.0) -> np.ndarray:
+        """A restoring-force model's output from the initial (position, velocity) ``x0``:
+        ``y'' + a1 y' + a0 y + rho(y) = b0 f(u(t - tau))`` plus the output offset."""
         a1, a0 = float(self.den[1]), float(self.den[2])
         b0 = float(self.num[-1])
-        k3 = self.effect("cubic_stiffness").params["k3"]
         off = self.effect("offset")
-        y = duffing(a1, a0, b0, k3, np.asarray(u, dtype=float).reshape(-1), dt, x0, hold=hold,
-                    input_map=self.input_path, breakpoints=self.input_breakpoints(),
-                    ymax=ymax)
-        return y + (off.params["output"] if off else 0.0)
+        delay = self.effect("delay")
+        A = np.array([[0.0, 1.0], [-a0, -a1]])
+        B = np.array([[0.0], [1.0]])
+        c = np.array([1.0, 0.0])
+        f = self.input_path
+
+        def fmap(z: np.ndarray) -> np.ndarray:
+            return b0 * f(z)
+
+        X, _ = restoring_response(A, B, c, self.restoring(),
+                                  np.asarray(u, dtype=float).reshape(-1), dt, x0,
+                                  tau=delay.params["tau"] if delay else 0.0, hold=hold,
+                                  input_map=fmap, breakpoints=self.input_breakpoints(),
+                                  ymax=ymax)
+        return X[:, 0] + (off.params["output"] if off else 0.0)
+
+    simulate_duffing = simulate_nonlinear  # the name of the cubic-only version
 
 
 def _free_matrix(Phi: np.ndarray, C: np.ndarray, N: int) -> np.ndarray:

@@ -20,9 +20,9 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from ..errors import MorbenchError
-from .effects import CATALOGUE, Effect
+from .effects import CATALOGUE, Effect, mechanical, path_key
 from .model import Model
-from .simulate import check_hold, duffing, linear_response, mode_basis, realize
+from .simulate import check_hold, linear_response, mode_basis, realize
 
 __all__ = ["FitResult", "fit"]
 
@@ -42,6 +42,7 @@ class FitResult:
     note: str = ""
     converged: bool = True
     hold: str = "zoh"
+    x0: tuple[float, ...] | None = None  # fitted (position, velocity) of a restoring-force model
 
     @property
     def sigma(self) -> float:
@@ -125,31 +126,21 @@ def _den_from(theta: np.ndarray, kinds: list[str], fixed: list[np.ndarray]) -> n
     return den
 
 
-# --- effect nonlinear parameters: transform to/from the fitted coordinates ----------------------
-_LOG = {("lag", "pole"), ("resonance", "omega"), ("resonance", "zeta")}
-
-
+# --- effect nonlinear parameters: each effect class owns its coordinates and bounds ----------
 def _to_t(kind: str, name: str, v: float) -> float:
-    return math.log(v) if (kind, name) in _LOG else v
+    return CATALOGUE[kind].to_fitted(name, v)
 
 
 def _from_t(kind: str, name: str, t: float) -> float:
-    return math.exp(t) if (kind, name) in _LOG else t
+    return CATALOGUE[kind].from_fitted(name, t)
 
 
 def _bounds(kind: str, name: str, ctx: dict[str, float]) -> tuple[float, float]:
-    umax, dt, T = ctx["umax"], ctx["dt"], ctx["T"]
-    wn = math.pi / dt
-    table = {
-        ("delay", "tau"): (0.0, 0.25 * T),
-        ("lag", "pole"): (math.log(1e-3 * wn), math.log(20 * wn)),
-        ("resonance", "omega"): (math.log(2 * math.pi / T), math.log(0.95 * wn)),
-        ("resonance", "zeta"): (math.log(1e-4), math.log(0.5)),
-        ("saturation", "level"): (0.01 * umax, 1.5 * umax),
-        ("deadzone", "width"): (0.0, 0.95 * umax),
-        ("cubic_stiffness", "k3"): (-np.inf, np.inf),
-    }
-    return table[(kind, name)]
+    return CATALOGUE[kind].bounds(name, ctx)
+
+
+def _is_log(kind: str, name: str) -> bool:
+    return name in CATALOGUE[kind].log_params
 
 
 class _Problem:
@@ -177,7 +168,8 @@ class _Problem:
         self.t_den0 = np.array(t0)
         self.kinds = [k for k in kinds if k in CATALOGUE]
         self.nl = [(k, nm) for k in self.kinds for nm in CATALOGUE[k].nl]
-        self.ctx = {"umax": float(np.max(np.abs(u))), "dt": dt, "T": self.N * dt}
+        self.ctx = {"umax": float(np.max(np.abs(u))), "ymax": float(np.max(np.abs(y))),
+                    "dt": dt, "T": self.N * dt}
         self.k_const = 1 if "offset" in self.kinds else 0
         self.best: tuple[float, np.ndarray] | None = None
 
@@ -211,7 +203,8 @@ class _Problem:
     def design(self, theta: np.ndarray):
         den, eff = self.unpack(theta)
         # the static input path in signal-path order (deadzone before saturation)
-        fx = [CATALOGUE[k](**eff[k]) for k in ("deadzone", "saturation") if k in eff]
+        fx = sorted((CATALOGUE[k](**eff[k]) for k in self.kinds
+                     if CATALOGUE[k].place == "input" and CATALOGUE[k].nl), key=path_key)
         bps: list[float] = []
         for i, e in enumerate(fx):
             for b in e.breakpoints():
@@ -304,7 +297,7 @@ class _Problem:
             for j, (kind, nm) in enumerate(self.nl):
                 sd = math.sqrt(max(cov_nl[self.n_den_t + j, self.n_den_t + j], 0.0))
                 v = eff[kind][nm]
-                unc[f"{kind}.{nm}"] = float(abs(v) * sd if (kind, nm) in _LOG else sd)
+                unc[f"{kind}.{nm}"] = float(abs(v) * sd if _is_log(kind, nm) else sd)
         num = np.trim_zeros(num, "f")
         if num.size == 0:
             num = np.array([0.0])
@@ -362,8 +355,8 @@ def fit(
     """
     kinds = list(kinds)
     hold = check_hold(hold)
-    if "cubic_stiffness" in kinds:
-        return _fit_duffing(u, y, dt, base, kinds, starts or [{}], max_nfev, label, hold)
+    if any(CATALOGUE[k].place == "restoring" for k in kinds if k in CATALOGUE):
+        return _fit_nonlinear(u, y, dt, base, kinds, starts or [{}], max_nfev, label, hold)
     if n_num is None:
         n_num = base.num.size + len(extra_poles or [])
     starts = starts or [{}]
@@ -391,63 +384,132 @@ def fit(
     return out
 
 
-def _fit_duffing(u, y, dt, base: Model, kinds, starts, max_nfev, label,
-                 hold: str = "zoh") -> FitResult:
-    if base.order != 2 or np.trim_zeros(base.num, "f").size != 1:
-        raise MorbenchError(
-            "cubic_stiffness needs a second-order mechanical model b0/(s^2 + a1 s + a0); "
-            f"the model is {base.describe()}"
-        )
-    other = [k for k in kinds if k not in ("cubic_stiffness", "offset")]
-    if other:
-        raise MorbenchError(f"cubic_stiffness cannot be combined with {other} in this version")
+class _Nonlinear:
+    """The full output-error problem of a restoring-force model: every parameter iterated.
+
+    theta = [log a1, log a0, b0, restoring coefficients (k2, k3 as present), x0 (position,
+    velocity), output offset (if present), the other effects' nonlinear parameters (delay,
+    static input maps)].  A restoring force makes the output nonlinear in b0 and x0, so variable
+    projection does not apply.
+    """
+
+    def __init__(self, u, y, dt, base: Model, kinds, hold):
+        self.u, self.y, self.dt, self.hold = u, y, dt, hold
+        self.kinds = [k for k in kinds if k in CATALOGUE]
+        self.rest = sorted((k for k in self.kinds if CATALOGUE[k].place == "restoring"),
+                           key=lambda k: path_key(CATALOGUE[k]))
+        self.with_off = "offset" in self.kinds
+        self.other = [(k, nm) for k in self.kinds if CATALOGUE[k].place != "restoring"
+                      for nm in CATALOGUE[k].nl]
+        unsupported = [k for k in self.kinds
+                       if CATALOGUE[k].place not in ("restoring", "input", "delay", "output")]
+        if unsupported:
+            raise MorbenchError(f"a restoring force cannot be combined with {unsupported} in "
+                                "this version")
+        self.ctx = {"umax": float(np.max(np.abs(u))), "ymax": float(np.max(np.abs(y))),
+                    "dt": dt, "T": y.size * dt}
+        self.names = (["a1", "a0", "b0"] + [f"{k}.{CATALOGUE[k].nl[0]}" for k in self.rest]
+                      + ["x0.position", "x0.velocity"] + (["offset.output"] if self.with_off
+                                                          else [])
+                      + [f"{k}.{nm}" for k, nm in self.other])
+        self.i_other = len(self.names) - len(self.other)
+
+    def theta0(self, base: Model, st: dict) -> np.ndarray:
+        a1, a0 = float(base.den[1]), float(base.den[2])
+        b0 = float(base.num[-1])
+        rest = [float(st.get(k, {}).get(CATALOGUE[k].nl[0], 0.0)) for k in self.rest]
+        x0 = st.get("x0", (float(self.y[0]), float((self.y[1] - self.y[0]) / self.dt)))
+        off = [float(st.get("offset", {}).get("output", 0.0))] if self.with_off else []
+        oth = [_to_t(k, nm, float(st[k][nm])) for k, nm in self.other]
+        return np.r_[math.log(a1), math.log(a0), b0, rest, x0[0], x0[1], off, oth]
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        lo = np.full(len(self.names), -np.inf)
+        hi = np.full(len(self.names), np.inf)
+        for j, (k, nm) in enumerate(self.other):
+            lo[self.i_other + j], hi[self.i_other + j] = _bounds(k, nm, self.ctx)
+        return lo, hi
+
+    def model(self, th: np.ndarray, label: str) -> Model:
+        effects: list[Effect] = []
+        for j, k in enumerate(self.rest):
+            effects.append(CATALOGUE[k](**{CATALOGUE[k].nl[0]: float(th[3 + j])}))
+        i = 5 + len(self.rest)
+        if self.with_off:
+            effects.append(CATALOGUE["offset"](output=float(th[i])))
+        eff: dict[str, dict[str, float]] = {}
+        for j, (k, nm) in enumerate(self.other):
+            eff.setdefault(k, {})[nm] = _from_t(k, nm, float(th[self.i_other + j]))
+        effects += [CATALOGUE[k](**p) for k, p in eff.items()]
+        m = Model(num=np.array([float(th[2])]),
+                  den=np.array([1.0, math.exp(th[0]), math.exp(th[1])]), effects=effects,
+                  label=label)
+        m._check()
+        return m
+
+    def x0(self, th: np.ndarray) -> tuple[float, float]:
+        i = 3 + len(self.rest)
+        return float(th[i]), float(th[i + 1])
+
+    def residual(self, th: np.ndarray) -> np.ndarray:
+        try:
+            m = self.model(th, "fit")
+            yh = m.simulate_nonlinear(self.u, self.dt, self.x0(th), hold=self.hold,
+                                      ymax=self.ctx["ymax"])
+        except (MorbenchError, OverflowError, ValueError, np.linalg.LinAlgError):
+            return np.full(self.y.size, 1e6)
+        r = self.y - yh
+        if not np.all(np.isfinite(r)):
+            return np.full(self.y.size, 1e6)
+        return r
+
+
+def _fit_nonlinear(u, y, dt, base: Model, kinds, starts, max_nfev, label,
+                   hold: str = "zoh") -> FitResult:
+    """Output-error fit of a restoring-force model (:class:`_Nonlinear`), started from the best
+    of ``starts`` (``{kind: {param: value}, "x0": (position, velocity)}``)."""
+    why = mechanical(base)
+    if why is not None:
+        names = " + ".join(k for k in kinds if CATALOGUE[k].place == "restoring")
+        raise MorbenchError(f"{names} {why}; the model is {base.describe()}")
     a1, a0 = float(base.den[1]), float(base.den[2])
-    b0 = float(base.num[-1])
     if a1 <= 0 or a0 <= 0:
-        raise MorbenchError("cubic_stiffness needs a stable second-order model (a1, a0 > 0)")
-    with_off = "offset" in kinds
+        raise MorbenchError("a restoring force needs a stable second-order model (a1, a0 > 0)")
+    prob = _Nonlinear(u, y, dt, base, kinds, hold)
+    lo, hi = prob.bounds()
     N = y.size
     best = None
     for st in starts:
-        k3 = float(st.get("cubic_stiffness", {}).get("k3", 0.0))
-        x0 = st.get("x0", (float(y[0]), float((y[1] - y[0]) / dt)))
-        th = np.r_[math.log(a1), math.log(a0), b0, k3, x0[0], x0[1], [0.0] if with_off else []]
-        r = _duffing_res(th, u, y, dt, with_off, hold)
+        full = {k: dict(st.get(k, {})) for k in prob.kinds}
+        for k, nm in prob.other:
+            if nm not in full[k]:
+                raise MorbenchError(f"internal: no starting value for {k}.{nm}")
+        th = _inside(prob.theta0(base, {**st, **full}), lo, hi)
+        r = prob.residual(th)
         c = float(r @ r)
         if best is None or c < best[0]:
             best = (c, th)
-    sol = least_squares(_duffing_res, best[1], args=(u, y, dt, with_off, hold), x_scale="jac",
+    sol = least_squares(prob.residual, best[1], bounds=(lo, hi), x_scale="jac",
                         max_nfev=max_nfev, method="trf")
     th = sol.x
-    r = _duffing_res(th, u, y, dt, with_off, hold)
+    r = prob.residual(th)
     rss = float(r @ r)
     k = th.size
     s2 = rss / max(1, N - k)
     unc: dict[str, float] = {}
     try:
         cov = s2 * np.linalg.pinv(sol.jac.T @ sol.jac)
-        unc["cubic_stiffness.k3"] = float(math.sqrt(max(cov[3, 3], 0.0)))
-        if with_off:
-            unc["offset.output"] = float(math.sqrt(max(cov[6, 6], 0.0)))
+        for j, nm in enumerate(prob.names):
+            if "." in nm and not nm.startswith("x0."):
+                sd = math.sqrt(max(cov[j, j], 0.0))
+                kind, pn = nm.split(".", 1)
+                v = float(th[j])
+                unc[nm] = float(abs(_from_t(kind, pn, v)) * sd if _is_log(kind, pn) else sd)
     except np.linalg.LinAlgError:
         pass
-    effects: list[Effect] = [CATALOGUE["cubic_stiffness"](k3=float(th[3]))]
-    if with_off:
-        effects.append(CATALOGUE["offset"](output=float(th[6])))
-    model = Model(num=np.array([float(th[2])]),
-                  den=np.array([1.0, math.exp(th[0]), math.exp(th[1])]), effects=effects,
-                  label=label)
-    model._check()
-    return FitResult(model, y - r, r, rss, k, _bic(rss, N, k), unc, int(sol.nfev),
-                     note=f"x0 = [{th[4]:.4g}, {th[5]:.4g}] (position, velocity)", hold=hold)
-
-
-def _duffing_res(th, u, y, dt, with_off, hold="zoh"):
-    yh = duffing(math.exp(th[0]), math.exp(th[1]), th[2], th[3], u, dt, (th[4], th[5]),
-                 hold=hold, ymax=float(np.max(np.abs(y))))
-    if with_off:
-        yh = yh + th[6]
-    r = y - yh
-    if not np.all(np.isfinite(r)):
-        return np.full(y.size, 1e6)
-    return r
+    model = prob.model(th, label)
+    x0 = prob.x0(th)
+    out = FitResult(model, y - r, r, rss, k, _bic(rss, N, k), unc, int(sol.nfev),
+                    note=f"x0 = [{x0[0]:.4g}, {x0[1]:.4g}] (position, velocity)", hold=hold)
+    out.x0 = x0
+    return out

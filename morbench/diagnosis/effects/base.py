@@ -1,0 +1,167 @@
+"""The base class every effect derives from, and the places an effect can take in a model.
+
+An effect owns its behaviour: its parameters (physical units) and their bounds, the fitted
+coordinates of its nonlinear parameters, where it sits in the signal path (:attr:`Effect.place`),
+how it acts there (a static map, a restoring force, ...), its evidence test (what in a linear
+model's residual points to it, and where to start its fit) and its applicability rule (which
+models it can be added to).  Writing a new effect: derive from :class:`Effect`, fill in the class
+attributes and the methods of its place, add one line to the registry in
+:mod:`morbench.diagnosis.effects` (or, from another package, an entry point in the group
+``morbench.effects``).  ``docs/diagnosis.md`` shows one end to end.
+
+Signal path of a model with effects (each part optional), in :data:`PLACES` order::
+
+    u -> input (bias, static maps) -> delay -> actuator lag
+      -> linear dynamics G(s) with a restoring force rho(y) inside (mechanical models)
+      -> + parallel mode -> sensor lag -> + output offset -> y
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import numpy as np
+
+from ...errors import MorbenchError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..model import Model
+
+__all__ = ["PLACES", "Effect", "positive"]
+
+#: where an effect may sit, input side first (the model sorts its effects by this order)
+PLACES = ("input", "delay", "actuator", "restoring", "parallel", "sensor", "output")
+
+
+class Effect:
+    """Base class: ``params`` is a dict of floats (physical units).
+
+    Class attributes
+    ----------------
+    kind : the name used in specs, ``--add`` and the JSON.
+    summary : one line of physics.
+    place : one of :data:`PLACES`.
+    rank : order among effects of the same place (a smaller rank acts first).
+    names : every parameter.  ``nl``: the ones iterated by nonlinear least squares (the others
+        are linear in the output and solved inside the fit).  ``log_params``: the ones fitted
+        as ``log(value)`` (positive scale parameters).
+    defaults, units : per parameter.
+    """
+
+    kind: ClassVar[str] = ""
+    summary: ClassVar[str] = ""
+    place: ClassVar[str] = "input"
+    rank: ClassVar[int] = 0
+    names: ClassVar[tuple[str, ...]] = ()
+    nl: ClassVar[tuple[str, ...]] = ()
+    log_params: ClassVar[tuple[str, ...]] = ()
+    defaults: ClassVar[dict[str, float]] = {}
+    units: ClassVar[dict[str, str]] = {}
+
+    def __init__(self, **params: Any) -> None:
+        unknown = set(params) - set(self.names)
+        if unknown:
+            raise MorbenchError(
+                f"effect '{self.kind}' has no parameter(s) {sorted(unknown)}; "
+                f"its parameters are {list(self.names)}"
+            )
+        p: dict[str, float] = {}
+        for k in self.names:
+            v = params.get(k, self.defaults.get(k))
+            if v is None:
+                raise MorbenchError(f"effect '{self.kind}' needs parameter '{k}'")
+            try:
+                fv = float(v)
+            except (TypeError, ValueError):
+                raise MorbenchError(
+                    f"effect '{self.kind}' parameter '{k}' must be a number") from None
+            if not math.isfinite(fv):
+                raise MorbenchError(f"effect '{self.kind}' parameter '{k}' must be finite")
+            p[k] = fv
+        self.params = p
+        self.check()
+
+    # --- parameters -------------------------------------------------------------------------
+    def check(self) -> None:
+        """Raise :class:`MorbenchError` for physically meaningless values."""
+
+    @classmethod
+    def bounds(cls, name: str, ctx: dict[str, float]) -> tuple[float, float]:
+        """Bounds of the fitted coordinate of nonlinear parameter ``name``.
+
+        ``ctx`` holds ``umax`` (largest |u|), ``ymax`` (largest |y|), ``dt`` and ``T`` (record
+        length, s).  Default: unbounded.
+        """
+        return (-math.inf, math.inf)
+
+    @classmethod
+    def to_fitted(cls, name: str, value: float) -> float:
+        """A parameter value in the coordinate the fit iterates (log for ``log_params``)."""
+        return math.log(value) if name in cls.log_params else value
+
+    @classmethod
+    def from_fitted(cls, name: str, t: float) -> float:
+        return math.exp(t) if name in cls.log_params else t
+
+    # --- the diagnosis side -----------------------------------------------------------------
+    @classmethod
+    def applies(cls, model: Model) -> str | None:
+        """None if the effect can be added to ``model``; else why not (one clause)."""
+        return None
+
+    @classmethod
+    def evidence(cls, ev: Any) -> tuple[str, list[dict[str, dict[str, float]]]]:
+        """What the linear refit's residual says about this effect.
+
+        ``ev`` is a :class:`morbench.diagnosis.diagnose.Evidence` (data, residual, frequency
+        response ratio, helpers).  Returns a sentence and a list of starting values
+        ``[{kind: {param: value}}, ...]`` for the fit (best guess first).
+        """
+        return "no evidence test", [{cls.kind: {k: cls.defaults.get(k, 0.0) for k in cls.nl}}]
+
+    def reported(self, model: Model) -> dict[str, float | None]:
+        """The parameters as the diagnosis reports them (derived quantities may be added)."""
+        return dict(self.params)
+
+    # --- the simulation side (each place uses its own hooks) --------------------------------
+    def input_map(self, u: np.ndarray) -> np.ndarray:
+        """place ``input``: the static map applied to the input samples."""
+        return u
+
+    def breakpoints(self) -> tuple[float, ...]:
+        """Inputs at which :meth:`input_map` bends (a static map is piecewise linear)."""
+        return ()
+
+    def preimage(self, v: float) -> float:
+        """An input that :meth:`input_map` sends to ``v`` (to carry breakpoints upstream)."""
+        return v
+
+    def restoring(self) -> tuple[float, float]:
+        """place ``restoring``: this effect's (r2, r3) in rho(y) = r2 y^2 + r3 y^3."""
+        return (0.0, 0.0)
+
+    # --- specs ------------------------------------------------------------------------------
+    def to_spec(self) -> dict[str, Any]:
+        return {"kind": self.kind, "params": dict(self.params)}
+
+    def copy(self, **changes: float) -> Effect:
+        return type(self)(**{**self.params, **changes})
+
+    def __repr__(self) -> str:
+        inner = ", ".join(f"{k}={v:.4g}" for k, v in self.params.items())
+        return f"{self.kind}({inner})"
+
+
+def positive(e: Effect, *keys: str) -> None:
+    """Refuse zero or negative values of ``keys``."""
+    for k in keys:
+        if e.params[k] <= 0:
+            raise MorbenchError(f"effect '{e.kind}' parameter '{k}' must be > 0")
+
+
+def mechanical(model: Model) -> str | None:
+    """None for a second-order model b0/(s^2 + a1 s + a0); else why not."""
+    if model.order != 2 or np.trim_zeros(model.num, "f").size != 1:
+        return "needs a second-order mechanical model b0/(s^2 + a1 s + a0)"
+    return None

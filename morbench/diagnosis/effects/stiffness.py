@@ -1,0 +1,101 @@
+"""Restoring-force effects: a polynomial spring in a second-order mechanical model.
+
+``y'' + a1 y' + a0 y + k2 y^2 + k3 y^3 = b0 v(t)``: ``a0 y`` is the linear spring (per unit
+mass), ``k3 y^3`` hardens (k3 > 0) or softens (k3 < 0) it symmetrically (Duffing), ``k2 y^2``
+makes it asymmetric (a spring stiffer on one side, a pendulum about a tilted rest).  The
+simulator integrates the force inside the dynamics (:func:`~morbench.diagnosis.simulate.
+restoring_response`, RK4 on the input's knot intervals, within 1e-6 of the peak of solve_ivp).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .base import Effect, mechanical
+
+__all__ = ["CubicStiffness", "QuadraticStiffness"]
+
+
+def _applies(model) -> str | None:
+    why = mechanical(model)
+    if why is not None:
+        return why
+    bad = sorted({"lag", "resonance"} & set(model.kinds))
+    if bad:
+        return f"cannot be combined with {' or '.join(bad)} in this version"
+    return None
+
+
+def _scan(ev: Any, power: int) -> tuple[float, float]:
+    """(r, coefficient) of the residual against the linear model's response to the part of
+    (y - mean)^power not linear in y (nor constant)."""
+    y = ev.y - ev.y.mean()
+    if power == 3:  # the part of y^3 not linear in y
+        z = y**3 - (float(y @ y**3) / float(y @ y)) * y
+    else:  # the part of y^2 neither constant nor linear in y
+        basis = np.column_stack([np.ones_like(y), y])
+        z = y**2 - basis @ np.linalg.lstsq(basis, y**2, rcond=None)[0]
+    r, c = ev.corr(ev.filt(z))
+    return r, -c * float(ev.lin.num[-1])
+
+
+class CubicStiffness(Effect):
+    """A symmetric cubic spring ``k3 y^3`` (Duffing): hardening (k3 > 0) or softening.
+
+    Evidence: the residual correlates with the linear model's response to y^3 (its part not
+    linear in y).
+    """
+
+    kind = "cubic_stiffness"
+    summary = "Duffing restoring force: y'' + a1 y' + a0 y + k3 y^3 = b0 u (2nd-order model)"
+    place = "restoring"
+    rank = 1
+    names = ("k3",)
+    nl = ("k3",)
+    units = {"k3": "1/(s^2 y^2)"}
+
+    @classmethod
+    def applies(cls, model):
+        return _applies(model)
+
+    @classmethod
+    def evidence(cls, ev: Any):
+        r, k3 = _scan(ev, 3)
+        text = f"residual correlates with the filtered y^3 (r = {r:.2f}): a cubic restoring force"
+        return text, [{"cubic_stiffness": {"k3": k3}}, {"cubic_stiffness": {"k3": 0.0}}]
+
+    def restoring(self) -> tuple[float, float]:
+        return (0.0, self.params["k3"])
+
+
+class QuadraticStiffness(Effect):
+    """An asymmetric spring ``k2 y^2``: stiffer on one side of the rest position.
+
+    Evidence: the residual correlates with the linear model's response to y^2 (its part not
+    constant nor linear in y); the sign says which side is stiffer.
+    """
+
+    kind = "quadratic_stiffness"
+    summary = "asymmetric restoring force: y'' + a1 y' + a0 y + k2 y^2 = b0 u (2nd-order model)"
+    place = "restoring"
+    rank = 0
+    names = ("k2",)
+    nl = ("k2",)
+    units = {"k2": "1/(s^2 y)"}
+
+    @classmethod
+    def applies(cls, model):
+        return _applies(model)
+
+    @classmethod
+    def evidence(cls, ev: Any):
+        r, k2 = _scan(ev, 2)
+        text = (f"residual correlates with the filtered y^2 (r = {r:.2f}): an asymmetric "
+                "restoring force")
+        return text, [{"quadratic_stiffness": {"k2": k2}},
+                      {"quadratic_stiffness": {"k2": 0.0}}]
+
+    def restoring(self) -> tuple[float, float]:
+        return (self.params["k2"], 0.0)
