@@ -122,6 +122,10 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
         args.plot = args.plot or str(report_folder(report_folder(args.report) / "figures"))
     if args.plot is not None and Path(args.plot).exists() and not Path(args.plot).is_dir():
         raise MorbenchError(f"--plot {args.plot} is a file; give a folder for the figures")
+    if args.iterate:
+        from .iterate_cli import run_iterate
+
+        return run_iterate(args, data, intersample)
     res = diagnose(data, args.model, add=args.add, bands=args.bands, windows=args.windows,
                    save=args.save, plot=args.plot, intersample=intersample)
     b = res.get("intersample")
@@ -189,14 +193,19 @@ def register(sub: Any) -> None:
     d.add_argument("--windows", type=int, default=4, metavar="N",
                    help="time windows for the per-window SER of each compare (default 4)")
     d.add_argument("--add", action="append", default=None, metavar="KIND[=k:v,...]",
-                   help="refit with this effect added, values start the fit, e.g. lag=pole:4 "
-                        f"(repeatable; kinds: {', '.join(CATALOGUE)})")
+                   help="refit with these effects added, values start the fit, e.g. lag=pole:4 "
+                        "or offset,cubic_stiffness (repeatable; kinds: "
+                        f"{', '.join(CATALOGUE)})")
     d.add_argument("--report", default=None, metavar="DIR",
                    help="write an HTML page of this diagnosis (DIR/index.html and its figures)")
-    d.add_argument("--save", default=None, metavar="OUT.json", help="write the model after --add")
+    d.add_argument("--save", default=None, metavar="OUT.json",
+                   help="write the model after --add (or the final model of --iterate)")
     d.add_argument("--force", action="store_true", help="let --save replace an existing file")
     d.add_argument("--plot", default=None, metavar="DIR", help="write compare figures into DIR")
     d.add_argument("--intersample", default=None, metavar="zoh|foh|auto", help=_HOLD_HELP)
     d.add_argument("--json", action="store_true",
                    help="print the full result as JSON (candidates, refits, before/after table)")
+    from .iterate_cli import add_arguments as add_iterate_arguments
+
+    add_iterate_arguments(d)
     d.set_defaults(func=_cmd_diagnose)

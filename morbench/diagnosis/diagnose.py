@@ -269,6 +269,8 @@ def diagnose(
     plot: str | Path | None = None,
     max_nfev: int = 120,
     intersample: str | None = None,
+    iterate: bool = False,
+    max_steps: int = 6,
 ) -> Diagnosis:
     """Compare, refit, try every catalogue effect, rank them; with ``add``, refit with them.
 
@@ -287,6 +289,11 @@ def diagnose(
         best model (lowest BIC) is then refitted under the other hold, weighed by the same rule,
         and if the other hold wins the diagnosis runs again under it.
         ``out["intersample"]`` says what was chosen and why, with the SERs under both holds.
+    iterate : run the whole loop instead (:func:`morbench.diagnosis.iterate.iterate`: add the
+        best significant effect, refit, rank again, until nothing is significant or the residual
+        is at the noise ceiling); returns its :class:`~morbench.diagnosis.iterate.Iteration`.
+        Refused together with ``add``.
+    max_steps : with ``iterate``, at most this many effects are added.
     """
     if data is None:
         if model is not None:
@@ -294,6 +301,15 @@ def diagnose(
         data, model, _ = load_demo()
     if model is None:
         raise MorbenchError("give a model with --model (JSON spec, file or CASE:published:NAME)")
+    if iterate:
+        if add:
+            raise MorbenchError("--iterate chooses the effects itself; drop --add (or drop "
+                                "--iterate to add effects by hand)")
+        from .iterate import iterate as run_loop
+
+        return run_loop(data, model, kinds=kinds, bands=bands, windows=windows,
+                        max_steps=max_steps, save=save, intersample=intersample,
+                        max_nfev=max_nfev)
     if isinstance(data, str | Path):
         data = load_csv(data)
     given = load_model(model)

@@ -1,0 +1,213 @@
+"""diagnose --iterate: add the best significant effect, refit everything, rank again, repeat.
+
+The loop (:func:`iterate`)::
+
+    model_0 = the model as given
+    step k: diagnose(model_{k-1})  -> candidates ranked by BIC (every parameter refitted jointly:
+            linear part, the effects already in, the new one, free initial state)
+            the best *significant* candidate (:data:`~morbench.diagnosis.diagnose.
+            SIGNIFICANCE_RULE`, plausible: :func:`~morbench.diagnosis.diagnose.plausibility`)
+            becomes model_k; compare(model_k) scores it (SER overall and per band, against the
+            noise ceiling of compare's three levels)
+    stop:   nothing significant ("nothing significant"), or the residual at the noise ceiling
+            (SER within :data:`AT_CEILING_DB` of it: "at the noise ceiling"), or ``max_steps``.
+
+JSON of the result (``Iteration``, a dict; ``morbench diagnose --iterate --json``)::
+
+    {"data": {...}, "intersample": "zoh",
+     "start": {"model": str, "spec": {...}, "ser_db": float, "bands": [BAND, ...],
+               "noise_ceiling_db": float | None},
+     "steps": [{"step": 1, "kind": "offset",
+                "params": {name: value}, "uncertainty": {name: standard error},
+                "evidence": str, "delta_bic": float (vs the step's same-order linear refit),
+                "bic": float, "n_params": int,
+                "ser_db": float, "bands": [BAND, ...], "noise_ceiling_db": float | None,
+                "model": str, "spec": {...} (accepted by --model),
+                "rejected": [{"kind": str, "reason": str}, ...]}, ...],
+     "stopped": "nothing significant" | "at the noise ceiling" | "max_steps",
+     "stop_reason": str (a sentence), "advice": str | None (e.g. a refit command),
+     "model": {...} (the final spec), "saved": path (with save=)}
+
+    BAND = {"band": [w1, w2], "ser_db": float | None, "noise_ceiling_db": float | None}
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from ..errors import MorbenchError
+from ._threads import single_threaded_blas
+from .compare import check_intersample, compare, parse_bands
+from .data import Data, load_csv
+from .diagnose import _diagnose_under, decide_hold
+from .effects import CATALOGUE
+from .model import Model, load_model, require_stable
+
+__all__ = ["AT_CEILING_DB", "Iteration", "iterate"]
+
+#: the residual is "noise" when the SER is within this many dB of the noise ceiling
+AT_CEILING_DB = 0.5
+
+
+class Iteration(dict):
+    """The iterate result: a dict (JSON form); ``.models`` the model after each step (0: given),
+    ``.compares`` their compare results, ``.diagnoses`` each step's diagnosis."""
+
+    models: list[Model]
+    compares: list[Any]
+    diagnoses: list[Any]
+
+
+def _bands(summary: dict[str, Any]) -> list[dict[str, Any]]:
+    return [{"band": b["band"], "ser_db": b["ser_db"],
+             "noise_ceiling_db": b.get("noise_ceiling_db")} for b in summary["bands"]]
+
+
+def _at_ceiling(summary: dict[str, Any]) -> bool:
+    c = summary.get("noise_ceiling_db")
+    return c is not None and summary["ser_db"] is not None and \
+        summary["ser_db"] >= c - AT_CEILING_DB
+
+
+def iterate(
+    data: Data | str | Path,
+    model: Any,
+    *,
+    kinds: list[str] | None = None,
+    bands: str | None = None,
+    windows: int = 4,
+    max_steps: int = 6,
+    save: str | Path | None = None,
+    intersample: str | None = None,
+    max_nfev: int = 120,
+) -> Iteration:
+    """Run the modelling loop until what is left is noise (see the module docstring).
+
+    Parameters
+    ----------
+    data, model : the measurements and the model to start from (any ``--model`` form; it may
+        already hold effects).
+    kinds : the catalogue to draw from (default: every registered effect).
+    bands : bands of every per-band table (default: octaves over the excited range).
+    max_steps : at most this many effects are added.
+    save : write the final model's spec (accepted by ``--model``) to this JSON file.
+    intersample : ``"zoh"``, ``"foh"``, ``"auto"`` or None (the data's own); the hold is chosen
+        once, on the model as given, and kept for every step.
+
+    Returns
+    -------
+    Iteration
+        The JSON-able dict described in the module docstring.
+    """
+    if isinstance(data, str | Path):
+        data = load_csv(data)
+    given = load_model(model)
+    require_stable(given, "diagnose")
+    if not given.siso:
+        raise MorbenchError("diagnose needs a SISO model; give num/den or a one-input state space")
+    u, y = data.siso("diagnose")
+    dt = data.dt
+    blist = parse_bands(bands, data.u, dt)
+    kinds = list(CATALOGUE) if kinds is None else list(kinds)
+    for k in kinds:
+        if k not in CATALOGUE:
+            raise MorbenchError(f"unknown effect kind '{k}'; choose from {sorted(CATALOGUE)}")
+    if not isinstance(max_steps, int) or max_steps < 1:
+        raise MorbenchError(f"max_steps must be a positive integer, got {max_steps!r}")
+    if save is not None:
+        p = Path(save)
+        if p.parent and not p.parent.exists():
+            raise MorbenchError(f"--save: folder '{p.parent}' does not exist; create it first")
+    req = check_intersample(data.intersample if intersample is None else intersample)
+    out = Iteration()
+    with single_threaded_blas():
+        hold = decide_hold(data, given, max_nfev)[0] if req == "auto" else req
+        start = compare(data, given, bands=blist, windows=windows, intersample=hold)
+        out.models, out.compares, out.diagnoses = [given], [start], []
+        s0 = start.summary
+        out["data"] = {"source": data.source, "n_samples": data.n, "dt": dt}
+        out["intersample"] = hold
+        out["start"] = {"model": given.describe(), "spec": given.to_spec(),
+                        "ser_db": s0["ser_db"], "bands": _bands(s0),
+                        "noise_ceiling_db": s0.get("noise_ceiling_db")}
+        steps: list[dict[str, Any]] = []
+        current = given
+        stopped, reason, advice = "max_steps", f"{max_steps} effects added (max_steps)", None
+        for k in range(1, max_steps + 1):
+            d = _diagnose_under(hold, data, current, u, y, dt, blist,
+                                [kk for kk in kinds if kk not in current.kinds], [], windows,
+                                None, None, max_nfev)
+            out.diagnoses.append(d)
+            cands = d["candidates"]
+            sig = [c for c in cands if c.get("applicable") and c["significant"]]
+            if not sig:
+                stopped = "nothing significant"
+                reason = f"step {k}: no effect meets the significance rule: {d['verdict']}"
+                advice = d.get("advice")
+                break
+            best = sig[0]
+            new = d.fits[best["kind"]].model
+            new.label = f"step {k}: +{best['kind']}"
+            cmp_new = compare(data, new, bands=blist, windows=windows, intersample=hold)
+            s = cmp_new.summary
+            rejected = []
+            for c in cands:
+                if c is best:
+                    continue
+                if not c.get("applicable"):
+                    why = f"not applicable: {c['reason']}"
+                elif c["significant"]:
+                    why = (f"significant but weaker (BIC {c['bic'] - best['bic']:.0f} above "
+                           f"{best['kind']})")
+                elif c.get("not_significant"):
+                    why = c["not_significant"]
+                elif c["delta_bic"] >= 10:
+                    why = (f"not significant: BIC {c['delta_bic']:.1f} below the linear refit "
+                           "but a linear model one order higher fits better")
+                else:
+                    why = (f"not significant: BIC only {c['delta_bic']:.1f} below the linear "
+                           "refit (the rule asks for 10)")
+                rejected.append({"kind": c["kind"], "reason": why})
+            steps.append({
+                "step": k, "kind": best["kind"], "params": best["params"],
+                "uncertainty": best["uncertainty"], "evidence": best["evidence"],
+                "delta_bic": best["delta_bic"], "bic": best["bic"],
+                "n_params": int(d.fits[best["kind"]].n_params),
+                "ser_db": s["ser_db"], "bands": _bands(s),
+                "noise_ceiling_db": s.get("noise_ceiling_db"),
+                "model": new.describe(), "spec": new.to_spec(), "rejected": rejected,
+            })
+            out.models.append(new)
+            out.compares.append(cmp_new)
+            current = new
+            if _at_ceiling(s):
+                stopped = "at the noise ceiling"
+                reason = (f"step {k}: SER {s['ser_db']:.2f} dB is within {AT_CEILING_DB:g} dB "
+                          f"of the noise ceiling {s['noise_ceiling_db']:.2f} dB: what is left "
+                          "is noise")
+                break
+        out["steps"] = steps
+        out["stopped"] = stopped
+        out["stop_reason"] = reason
+        out["advice"] = advice
+        out["model"] = current.to_spec()
+        if save is not None:
+            Path(save).write_text(json.dumps(current.to_spec(), indent=2) + "\n",
+                                  encoding="utf-8")
+            out["saved"] = str(save)
+    return out
+
+
+def steps_table(res: dict[str, Any]) -> list[dict[str, Any]]:
+    """One row per step (0: the model as given): kind, SER, noise ceiling, gap to it."""
+    rows = [{"step": 0, "kind": "(as given)", "ser_db": res["start"]["ser_db"],
+             "noise_ceiling_db": res["start"]["noise_ceiling_db"]}]
+    rows += [{"step": s["step"], "kind": s["kind"], "ser_db": s["ser_db"],
+              "noise_ceiling_db": s["noise_ceiling_db"]} for s in res["steps"]]
+    for r in rows:
+        c, v = r["noise_ceiling_db"], r["ser_db"]
+        r["gap_db"] = None if c is None or v is None or not math.isfinite(v) else c - v
+    return rows

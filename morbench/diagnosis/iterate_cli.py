@@ -1,0 +1,70 @@
+"""``morbench diagnose --iterate``: the options, the text output and the report of the loop."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from ..errors import MorbenchError
+from .iterate import iterate, steps_table
+
+__all__ = ["add_arguments", "iterate_text", "run_iterate"]
+
+
+def add_arguments(d: argparse.ArgumentParser) -> None:
+    """The ``--iterate`` options of the ``diagnose`` subparser."""
+    d.add_argument("--iterate", action="store_true",
+                   help="run the loop: add the best significant effect, refit everything, "
+                        "rank again, until nothing is significant or the residual is at the "
+                        "noise ceiling (JSON steps[]; --save writes the final model)")
+    d.add_argument("--max-steps", type=int, default=6, metavar="K",
+                   help="with --iterate: add at most K effects (default 6)")
+
+
+def _f(v: Any) -> str:
+    return "n/a" if v is None else f"{v:.2f}"
+
+
+def iterate_text(res: dict[str, Any]) -> str:
+    lines = [f"start: {res['start']['model']}   SER {_f(res['start']['ser_db'])} dB   noise "
+             f"ceiling {_f(res['start']['noise_ceiling_db'])} dB   intersample "
+             f"{res['intersample']}"]
+    for s in res["steps"]:
+        bits = ", ".join(
+            f"{k} = {v:.4g}" + (f" +/- {s['uncertainty'][k]:.2g}" if s["uncertainty"].get(k)
+                                else "")
+            for k, v in s["params"].items() if v is not None and k not in ("r0", "r1", "input"))
+        lines.append(f"step {s['step']}: +{s['kind']} ({bits})   SER {_f(s['ser_db'])} dB   "
+                     f"noise ceiling {_f(s['noise_ceiling_db'])} dB   BIC {s['delta_bic']:.0f} "
+                     "below the linear refit")
+    lines.append(f"stopped: {res['stop_reason']}")
+    if res.get("advice"):
+        lines.append(f"advice: {res['advice']}")
+    if res.get("saved"):
+        lines.append(f"saved {res['saved']}")
+    return "\n".join(lines)
+
+
+def run_iterate(args: argparse.Namespace, data, intersample: str | None) -> int:
+    """The ``--iterate`` branch of ``diagnose`` (arguments checked by the caller)."""
+    from .cli import _emit
+
+    if args.add:
+        raise MorbenchError("--iterate chooses the effects itself; drop --add (or drop "
+                            "--iterate to add effects by hand)")
+    if args.max_steps < 1:
+        raise MorbenchError(f"--max-steps must be at least 1, got {args.max_steps}")
+    res = iterate(data, args.model, bands=args.bands, windows=args.windows,
+                  max_steps=args.max_steps, save=args.save, intersample=intersample)
+    text = iterate_text(res)
+    if args.plot is not None or args.report is not None:
+        from .iterate_plots import iterate_figures, write_iterate_page
+
+        figs = iterate_figures(res, args.plot)
+        res["figures"] = [str(p) for p in figs]
+        if args.report is not None:
+            text += f"\nreport {write_iterate_page(dict(res), args.report, figs)}"
+    _emit(dict(res), args.json, text + "\n" + "\n".join(
+        f"  step {r['step']} {r['kind']:<20} SER {_f(r['ser_db'])} dB  gap to the noise "
+        f"ceiling {_f(r['gap_db'])} dB" for r in steps_table(res)))
+    return 0
