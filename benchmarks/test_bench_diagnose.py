@@ -57,3 +57,36 @@ def test_bench_foh_simulation_100k(benchmark, impl):
     y = benchmark(f, u, dt)
     ref = _lsim(u, dt) if impl == "morbench" else _ours(u, dt)
     assert np.max(np.abs(y - ref)) < 1e-8 * np.max(np.abs(ref))
+
+
+def _two_hidden(n: int):
+    """The F-18 pitch channel behind a 0.1 s delay (5 samples) with an output offset 0.3, by
+    ``scipy.signal.lsim`` (FOH), 3 % noise."""
+    rng = np.random.default_rng(20_000)
+    dt = 0.02
+    b, a = signal.butter(4, 12.0 * dt / np.pi)
+    u = signal.lfilter(b, a, rng.standard_normal(n + 200))[200:]
+    u /= np.std(u)
+    t = np.arange(n) * dt
+    ud = np.r_[np.zeros(5), u[:-5]]
+    y = signal.lsim(signal.lti(NUM, DEN), ud, t)[1] + 0.3
+    y = y + 0.03 * np.std(y) * rng.standard_normal(n)
+    return from_arrays(u, y, dt=dt, intersample="foh")
+
+
+@pytest.mark.filterwarnings("ignore::scipy.signal.BadCoefficients")
+def test_bench_iterate_40k(benchmark):
+    """diagnose --iterate with the full catalogue on 4e4 samples (target: under 60 s)."""
+    from morbench.diagnosis import iterate
+
+    n = 40_000 // (50 if benchmark.disabled else 1)
+    data = _two_hidden(n)
+    res = benchmark.pedantic(iterate, args=(data, {"num": NUM, "den": DEN}),
+                             rounds=1, iterations=1)
+    kinds = [s["kind"] for s in res["steps"]]
+    assert "delay" in kinds
+    if not benchmark.disabled:
+        assert sorted(kinds) == ["delay", "offset"]
+        final = {e["kind"]: e["params"] for e in res["model"]["effects"]}
+        assert abs(final["delay"]["tau"] - 0.1) < 0.005
+        assert abs(final["offset"]["output"] - 0.3) < 0.015

@@ -11,6 +11,7 @@ from morbench.diagnosis import demo_names, diagnose, load_csv, load_demo
 
 DOCS = Path(__file__).parent
 FIG = DOCS / "figures"
+ROOT = DOCS.parent
 ARM = DOCS.parent.parent / "shared" / "data" / "daisy-robot-arm.csv"
 
 
@@ -38,7 +39,8 @@ How the noise is estimated (`noise_ceiling_method`, `morbench.diagnosis.distorti
   and Schoukens, *System Identification: A Frequency Domain Approach*, ch. 2-3), the first
   period dropped as a transient when there are three or more. Several records of one multisine:
   `morbench compare A.csv B.csv ... --model M --periods P` (Python:
-  `morbench.diagnosis.distortion.realizations_levels`, `apply_realizations`) is Pintelon and Schoukens' robust BLA: noise from the period variance, distortion from the
+  `morbench.diagnosis.distortion.realizations_levels`, `apply_realizations`) is Pintelon and
+  Schoukens' robust BLA: noise from the period variance, distortion from the
   realization-to-realization spread of G_BLA, with its standard deviation per line. On one
   periodic record the BLA is the FIR floor below, which is optimistic: its N/8 taps can follow
   one realization's distortion on the excited lines (a multisine through a static cubic, 6
@@ -77,6 +79,78 @@ the basis: its noise ceiling comes out 16.5 dB for a true 34 dB (the distortion 
 overflow) no polynomial term generalizes from one half to the other (the halves cover different
 levels and cubic terms extrapolate badly): the verdict is "No nonlinear distortion found", with
 the lower-bound caveat.
+"""
+
+
+LOOP_SECTION = """## The loop end to end: diagnose --iterate
+
+```sh
+morbench diagnose DATA.csv --model M.json --iterate --save final.json --report DIR --json
+```
+
+Each step runs diagnose on the current model: every catalogue effect that applies is fitted
+as an augmentation with *all* parameters free (linear part, the effects already in, the new
+one, free initial state), ranked by BIC; the best significant one (the rule above, and
+plausible: an output offset that trades off against the initial state, R^2 >= 0.999 of its
+column on the free response, or that exceeds the data's range is not significant, and the
+evidence says so) is added, the new model is compared with the data (SER overall and per band
+against compare's noise ceiling), and the loop repeats. It stops when nothing is significant
+or the SER is within 0.5 dB of the noise ceiling. When only a linear model one order higher
+beats the best effect (an anonymous pole can stand in for two effects at once: lag and
+saturation), the effect is added *tentatively* and kept only if the next step finds a
+significant effect on top of it. When the answer is the order-higher model, `advice` is the
+`morbench fit` command that works (`--stable` when the plain AWLS fit is unstable). JSON:
+`steps[]` with kind, params +/- standard errors, evidence, BIC, SER overall and per band with
+the noise ceiling, the model spec and what was rejected and why; `stopped`, `stop_reason`,
+`advice`, the final `model` (`--save`). `--plot`/`--report` add the figures (SER per band at
+each step against the noise ceiling; residual spectrum before and after). Several effects by
+hand: `--add offset,cubic_stiffness` (one joint fit). Python: `morbench.diagnosis.iterate`
+(or `diagnose(..., iterate=True)`).
+
+Measured (`morbench results` -> `results/diagnosis_iterate.md`; records made by scipy, not by
+morbench's simulator):
+"""
+
+EFFECT_SECTION = """## Writing an effect
+
+An effect is one class (`morbench.diagnosis.effects.base.Effect`) and one registry line
+(`morbench/diagnosis/effects/__init__.py`), or, from another package, an entry point in the
+group `morbench.effects`. The class holds its parameters (`names`, `nl`: those iterated,
+`log_params`, `bounds`), its place in the signal path (`place`: input, delay, actuator,
+restoring, parallel, sensor, output; the simulator's hook for it: `input_map` for a static input
+map, `restoring` for a restoring force), its evidence test (`evidence(ev)`: a sentence and
+starting values, from the linear refit's residual `ev.e`, the data `ev.u`, `ev.y`, the
+measured/modelled frequency response ratio `ev.ratio` at `ev.w`, `ev.filt` (the linear model's
+response to a signal) and `ev.corr`) and its applicability (`applies(model)`: None or why not).
+The external example, tested like the external reducer (tests/fixtures/thirdparty_effect,
+tests/diagnosis/test_diag_effect_plugin.py):
+
+```python
+from morbench.diagnosis.effects.base import Effect
+
+class InputCubic(Effect):
+    \"\"\"Static input map u + c3 u^3; evidence: the residual against the filtered u^3.\"\"\"
+    kind = "input_cubic"
+    summary = "cubic input characteristic u + c3 u^3"
+    place = "input"
+    rank = 5
+    names = ("c3",)
+    nl = ("c3",)
+
+    def input_map(self, u):
+        return u + self.params["c3"] * u**3
+
+    @classmethod
+    def evidence(cls, ev):
+        r, c = ev.corr(ev.filt(ev.u**3))
+        return (f"residual correlates with the filtered u^3 (r = {r:.2f})",
+                [{"input_cubic": {"c3": c}}, {"input_cubic": {"c3": 0.0}}])
+```
+
+```toml
+[project.entry-points."morbench.effects"]
+input_cubic = "mb_effect:InputCubic"
+```
 """
 
 
@@ -196,6 +270,15 @@ def main() -> None:
     else:
         lines.append("(the shared data folder was absent when this page was generated)")
     lines += ["", *DISTORTION_SECTION.splitlines(), ""]
+    lines += [*LOOP_SECTION.splitlines(), ""]
+    it = ROOT / "results" / "diagnosis_iterate.md"
+    if it.exists():  # written by `morbench results`
+        body = it.read_text(encoding="utf-8").splitlines()
+        lines += [ln.replace("# ", "### ", 1) if ln.startswith("## ") else ln
+                  for ln in body[4:] if not ln.startswith("![")]
+        lines += ["![iterate bands](../results/figures/iterate_bands.png)",
+                  "![iterate spectrum](../results/figures/iterate_spectrum.png)", ""]
+    lines += [*EFFECT_SECTION.splitlines(), ""]
     lines += ["## Limits", "",
               "- The best-linear floor is the smaller residual of an N/8-tap FIR fit of u -> y "
               "and of "
@@ -209,8 +292,13 @@ def main() -> None:
               "- An input bias and an output bias are indistinguishable with a free initial "
               "state (stable model); `offset` is fitted as an output bias and reports the "
               "equivalent input bias.",
-              "- `cubic_stiffness` needs a model b0/(s^2 + a1 s + a0) and cannot be combined "
-              "with delay, lag or resonance.",
+              "- The restoring-force effects (`quadratic_stiffness`, `cubic_stiffness`) need a "
+              "model b0/(s^2 + a1 s + a0); they combine with offset, delay and the static input "
+              "maps, not yet with lag or resonance (each effect's `applies` says so).",
+              "- Not yet in the catalogue (issue 11 item 3): Coulomb friction, backlash, a "
+              "sensor lag distinct from the actuator lag (on a linear model the two give the "
+              "same output, so `lag` stands for both), Hammerstein/Wiener piecewise-linear "
+              "maps.",
               "- Intersample behaviour, exact simulation and what issue 10 left open: "
               "[intersample.md](intersample.md).", ""]
     (DOCS / "diagnosis.md").write_text("\n".join(lines), encoding="utf-8")

@@ -353,6 +353,9 @@ def write_results(
         from .diagnosis.distortion_cases import write_distortion  # issue 10: noise/distortion
 
         written.append(write_distortion(out / "diagnosis_distortion.md"))
+        from .diagnosis.iterate_cases import write_iterate  # issue 11: diagnose --iterate
+
+        written.append(write_iterate(out / "diagnosis_iterate.md", out / "figures"))
     head = _headline(df, chosen)
     head_md = markdown_table(
         head,

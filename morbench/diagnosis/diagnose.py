@@ -223,6 +223,33 @@ def _fit_summary(res: FitResult, y, dt, bands, ref_ser: float | None) -> dict[st
     }
 
 
+#: an offset whose column the initial-state columns reproduce this well trades off against x0
+X0_TRADEOFF_R2 = 0.999
+
+
+def plausibility(kind: str, res: FitResult, y: np.ndarray) -> str | None:
+    """Why a fitted effect is not believable although it lowers the BIC, or None.
+
+    An output offset is refused when it trades off against the initial state (its column in the
+    fit is reproduced by the free-response columns with R^2 >= :data:`X0_TRADEOFF_R2`: a slow
+    or integrating mode's free response can be a constant) or when it is implausible against the
+    data (larger than the measured output's whole range).
+    """
+    if kind != "offset":
+        return None
+    off = res.model.effect("offset").params["output"]
+    r2 = res.x0_tradeoff.get("offset.output", 0.0)
+    span = float(np.ptp(y))
+    bits = []
+    if r2 >= X0_TRADEOFF_R2:
+        bits.append(f"the offset trades off against the initial state (R^2 = {r2:.5f} of its "
+                    "column on the free response)")
+    if abs(off) > span:
+        bits.append(f"an output offset of {_fmt(off)} is implausible on data whose range is "
+                    f"{_fmt(span)} ({abs(off) / max(span, 1e-300):.3g} times it)")
+    return "; ".join(bits) or None
+
+
 class _Probe:
     """What an applicability rule reads of a model (order, numerator, effects' kinds and
     places) for a set of effect classes not yet fitted."""
@@ -475,6 +502,12 @@ def _diagnose_under(hold: str | None, data, given, u, y, dt, blist, kinds, adds,
                         f"(t = {params['output'] / sd:.0f}); the given model's residual "
                         f"hides it ({text})")
         summ = _fit_summary(res, y, dt, blist, ref_ser)
+        note = eff.fitted_note()
+        if note:
+            text = f"{text}; {note}"
+        implausible = plausibility(kind, res, y)
+        if implausible:
+            text = f"{text}; not significant: {implausible}"
         cands.append({
             "kind": kind,
             "applicable": True,
@@ -486,7 +519,8 @@ def _diagnose_under(hold: str | None, data, given, u, y, dt, blist, kinds, adds,
             "bands": summ["bands"],
             "bic": res.bic,
             "delta_bic": refit.bic - res.bic,
-            "significant": beats_linear(res.bic, res.rss, res.n_params, refit.bic, up, y.size),
+            "significant": implausible is None and beats_linear(res.bic, res.rss, res.n_params,
+                                                                refit.bic, up, y.size),
             "evidence": text,
             "spec": summ["spec"],
         })
@@ -495,7 +529,12 @@ def _diagnose_under(hold: str | None, data, given, u, y, dt, blist, kinds, adds,
     out["criterion"] = "BIC = N ln(RSS/N) + k ln N (output error, k = all estimated numbers)"
     out["significance_rule"] = SIGNIFICANCE_RULE
     out["candidates"] = ok + [c for c in cands if not c["applicable"]]
-    out["verdict"] = _verdict(ok, refit, up, ref_ser, base_cmp, y)
+    advice = None
+    if (up is not None and refit.bic - up.bic >= SIGNIFICANT_DBIC
+            and not any(c["significant"] for c in ok)):
+        advice = refit_command(data, up.model.order)
+    out["advice"] = advice
+    out["verdict"] = _verdict(ok, refit, up, ref_ser, base_cmp, y, advice)
     if adds:
         _do_add(out, data, given, refit, ev, adds, blist, windows, save, plot, max_nfev, hold)
     return out
@@ -541,7 +580,42 @@ def _params_text(c: dict[str, Any]) -> str:
     return ", ".join(bits)
 
 
-def _verdict(ok, refit, up, ref_ser, base_cmp, y=None) -> str:
+def refit_command(data: Data, order: int) -> str:
+    """The ``morbench fit`` command that refits ``data`` with ``order`` and works: the plain
+    AWLS fit is tried, and when it is unstable (or fails) ``--stable`` (Shen's Algorithm 3,
+    unstable poles mirrored) is added and checked to give a stable model."""
+    import control as ct
+
+    from ..fit import fit as mft
+
+    src = data.source if data.source and Path(data.source).is_file() else "DATA.csv"
+    cmd = f"morbench fit {src} --order {order}"
+    try:
+        with open(src, encoding="utf-8") as f:
+            header = next((ln for ln in f if ln.strip() and not ln.startswith("#")), "")
+        if "t" not in [h.strip() for h in header.split(",")]:
+            cmd += f" --dt {data.dt:g}"
+    except OSError:
+        pass
+    if data.intersample in ("zoh", "foh") and src == "DATA.csv":
+        cmd += f" --intersample {data.intersample}"
+    t, (u, y) = data.t, data.siso()
+
+    def stable(**kw) -> bool:
+        try:
+            m = mft(t, u, y, order, "awls", **kw)
+            return bool(np.all(np.real(ct.poles(m)) < 0))
+        except Exception:  # any failure of the plain fit means: not this command
+            return False
+
+    if stable():
+        return cmd
+    if stable(stable=True):
+        return cmd + " --stable"
+    return cmd + " --method oe"
+
+
+def _verdict(ok, refit, up, ref_ser, base_cmp, y=None, advice=None) -> str:
     sig = [c for c in ok if c["significant"]]
     base_ser = base_cmp.summary["ser_db"]
     wh = base_cmp.summary["whiteness"]
@@ -557,7 +631,8 @@ def _verdict(ok, refit, up, ref_ser, base_cmp, y=None) -> str:
             c = better[0]
             txt += (f"; the best effect, {c['kind']}, reaches {c['ser_db']:.1f} dB but its BIC "
                     f"is {c['bic'] - up.bic:.0f} above the higher-order refit")
-        txt += f". Refit with order {up.model.order} (morbench fit DATA --order {up.model.order})"
+        txt += (f". Refit with order {up.model.order}: "
+                f"{advice or f'morbench fit DATA --order {up.model.order}'}")
         return txt + "."
     if not sig:
         txt = ("no missing effect detected: the residual is consistent with noise "

@@ -9,6 +9,9 @@ The loop (:func:`iterate`)::
             SIGNIFICANCE_RULE`, plausible: :func:`~morbench.diagnosis.diagnose.plausibility`)
             becomes model_k; compare(model_k) scores it (SER overall and per band, against the
             noise ceiling of compare's three levels)
+            when only a linear model one order higher beats the best effect (an anonymous
+            pole can stand in for two effects at once), that effect is added *tentatively*
+            and kept only if the next step finds a significant effect on top of it
     stop:   nothing significant ("nothing significant"), or the residual at the noise ceiling
             (SER within :data:`AT_CEILING_DB` of it: "at the noise ceiling"), or ``max_steps``.
 
@@ -23,7 +26,9 @@ JSON of the result (``Iteration``, a dict; ``morbench diagnose --iterate --json`
                 "bic": float, "n_params": int,
                 "ser_db": float, "bands": [BAND, ...], "noise_ceiling_db": float | None,
                 "model": str, "spec": {...} (accepted by --model),
-                "rejected": [{"kind": str, "reason": str}, ...]}, ...],
+                "rejected": [{"kind": str, "reason": str}, ...],
+                "tentative": str (only on a step added although a linear model one order
+                higher fit better: why, and which next step confirmed it)}, ...],
      "stopped": "nothing significant" | "at the noise ceiling" | "max_steps",
      "stop_reason": str (a sentence), "advice": str | None (e.g. a refit command),
      "model": {...} (the final spec), "saved": path (with save=)}
@@ -70,6 +75,12 @@ def _at_ceiling(summary: dict[str, Any]) -> bool:
     c = summary.get("noise_ceiling_db")
     return c is not None and summary["ser_db"] is not None and \
         summary["ser_db"] >= c - AT_CEILING_DB
+
+
+def _order_blocks(d: dict[str, Any]) -> bool:
+    """True when the one-order-higher linear refit is what makes the effects not significant."""
+    up = d["linear_refit"].get("order_plus_one")
+    return up is not None and d["linear_refit"]["same_order"]["bic"] - up["bic"] >= 10
 
 
 def iterate(
@@ -136,6 +147,7 @@ def iterate(
         steps: list[dict[str, Any]] = []
         current = given
         stopped, reason, advice = "max_steps", f"{max_steps} effects added (max_steps)", None
+        pending: tuple[Model, str, Any] | None = None  # (model before, verdict, advice)
         for k in range(1, max_steps + 1):
             d = _diagnose_under(hold, data, current, u, y, dt, blist,
                                 [kk for kk in kinds if kk not in current.kinds], [], windows,
@@ -143,11 +155,31 @@ def iterate(
             out.diagnoses.append(d)
             cands = d["candidates"]
             sig = [c for c in cands if c.get("applicable") and c["significant"]]
-            if not sig:
+            tentative = False
+            if not sig and pending is not None:  # the tentative step is not confirmed: undo it
+                undone = steps.pop()
+                out.models.pop()
+                out.compares.pop()
+                current = pending[0]
                 stopped = "nothing significant"
-                reason = f"step {k}: no effect meets the significance rule: {d['verdict']}"
-                advice = d.get("advice")
+                reason = (f"step {k}: nothing significant after the tentative "
+                          f"+{undone['kind']}, which is undone; {pending[1]}")
+                advice = pending[2]
                 break
+            if not sig:
+                ok = [c for c in cands if c.get("applicable") and c["delta_bic"] >= 10]
+                if not ok or not _order_blocks(d):
+                    stopped = "nothing significant"
+                    reason = f"step {k}: no effect meets the significance rule: {d['verdict']}"
+                    advice = d.get("advice")
+                    break
+                # a linear model one order higher beats every effect: that extra pole may be
+                # standing in for two effects at once; add the best effect tentatively and keep
+                # it only if the next step finds a significant effect on top of it
+                sig, tentative = ok, True
+            elif pending is not None:
+                steps[-1]["tentative"] = f"confirmed by step {k} (+{sig[0]['kind']})"
+                pending = None
             best = sig[0]
             new = d.fits[best["kind"]].model
             new.label = f"step {k}: +{best['kind']}"
@@ -180,10 +212,16 @@ def iterate(
                 "noise_ceiling_db": s.get("noise_ceiling_db"),
                 "model": new.describe(), "spec": new.to_spec(), "rejected": rejected,
             })
+            if tentative:
+                steps[-1]["tentative"] = (
+                    "added although a linear model one order higher fits better (BIC "
+                    f"{d['linear_refit']['order_plus_one']['bic'] - best['bic']:.0f} against "
+                    "it); kept only if the next step finds a significant effect")
+                pending = (current, d["verdict"], d.get("advice"))
             out.models.append(new)
             out.compares.append(cmp_new)
             current = new
-            if _at_ceiling(s):
+            if _at_ceiling(s) and not tentative:
                 stopped = "at the noise ceiling"
                 reason = (f"step {k}: SER {s['ser_db']:.2f} dB is within {AT_CEILING_DB:g} dB "
                           f"of the noise ceiling {s['noise_ceiling_db']:.2f} dB: what is left "

@@ -43,6 +43,8 @@ class FitResult:
     converged: bool = True
     hold: str = "zoh"
     x0: tuple[float, ...] | None = None  # fitted (position, velocity) of a restoring-force model
+    #: R^2 of a parameter's column regressed on the initial-state columns (1: fully traded off)
+    x0_tradeoff: dict[str, float] = field(default_factory=dict)
 
     @property
     def sigma(self) -> float:
@@ -64,6 +66,15 @@ def lsq(M: np.ndarray, y: np.ndarray) -> np.ndarray:
     keep = w > 1e-13 * w.max()
     c = V[:, keep] @ ((V[:, keep].T @ b) / w[keep])
     return c / d
+
+
+def _r2(z: np.ndarray, X: np.ndarray) -> float:
+    """Uncentred R^2 of ``z`` regressed on the columns of ``X`` (how well X can stand in for z)."""
+    zz = float(z @ z)
+    if zz == 0 or X.shape[1] == 0:
+        return 0.0
+    e = z - X @ lsq(X, z)
+    return float(max(0.0, 1.0 - float(e @ e) / zz))
 
 
 def _bic(rss: float, N: int, k: int) -> float:
@@ -172,6 +183,7 @@ class _Problem:
                     "dt": dt, "T": self.N * dt}
         self.k_const = 1 if "offset" in self.kinds else 0
         self.best: tuple[float, np.ndarray] | None = None
+        self.held: dict[str, dict[str, float]] = {}  # the effects' fixed parameters
 
     def theta0(self, eff: dict[str, dict[str, float]]) -> np.ndarray:
         return np.r_[self.t_den0, [_to_t(k, nm, eff[k][nm]) for k, nm in self.nl]]
@@ -195,7 +207,7 @@ class _Problem:
 
     def unpack(self, theta: np.ndarray) -> tuple[np.ndarray, dict[str, dict[str, float]]]:
         den = _den_from(theta, self.fkinds, self.fixed)
-        eff: dict[str, dict[str, float]] = {k: {} for k in self.kinds}
+        eff: dict[str, dict[str, float]] = {k: dict(self.held.get(k, {})) for k in self.kinds}
         for (k, nm), t in zip(self.nl, theta[self.n_den_t:], strict=True):
             eff[k][nm] = _from_t(k, nm, float(t))
         return den, eff
@@ -303,8 +315,25 @@ class _Problem:
             num = np.array([0.0])
         model = Model(num=num, den=den, effects=effects, label=label)
         model._check()
-        return FitResult(model, self.y - r, r, rss, k, _bic(rss, self.N, k), unc, nfev,
-                         hold=self.hold)
+        out = FitResult(model, self.y - r, r, rss, k, _bic(rss, self.N, k), unc, nfev,
+                        hold=self.hold)
+        if self.k_const and nf:
+            ci = self.n_num + (2 if "resonance" in self.kinds else 0)
+            out.x0_tradeoff["offset.output"] = _r2(M[:, ci], M[:, M.shape[1] - nf:])
+        return out
+
+
+def _held(kinds, start: dict[str, dict[str, float]]) -> dict[str, dict[str, float]]:
+    """The effects' fixed parameters (class attribute ``fixed``) from a start."""
+    out: dict[str, dict[str, float]] = {}
+    for k in kinds:
+        names = CATALOGUE[k].fixed
+        if names:
+            missing = [nm for nm in names if nm not in start.get(k, {})]
+            if missing:
+                raise MorbenchError(f"internal: no value for the fixed {k}.{missing[0]}")
+            out[k] = {nm: float(start[k][nm]) for nm in names}
+    return out
 
 
 def _inside(t: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -369,12 +398,13 @@ def fit(
             for k, nm in prob.nl:
                 if nm not in full[k]:
                     raise MorbenchError(f"internal: no starting value for {k}.{nm}")
+            prob.held = _held(prob.kinds, full)
             t0 = _inside(prob.theta0(full), lo, hi)
             r = prob.residual(t0)
             c = float(r @ r)
             if best is None or c < best[0]:
-                best = (c, prob, t0, lo, hi)
-    _, prob, best_t, lo, hi = best
+                best = (c, prob, t0, lo, hi, prob.held)
+    _, prob, best_t, lo, hi, prob.held = best
     if best_t.size == 0:
         return prob.result(best_t, None, 1, label)
     sol = least_squares(prob.residual, best_t, bounds=(lo, hi), x_scale="jac", max_nfev=max_nfev,
@@ -413,6 +443,7 @@ class _Nonlinear:
                                                           else [])
                       + [f"{k}.{nm}" for k, nm in self.other])
         self.i_other = len(self.names) - len(self.other)
+        self.held: dict[str, dict[str, float]] = {}
 
     def theta0(self, base: Model, st: dict) -> np.ndarray:
         a1, a0 = float(base.den[1]), float(base.den[2])
@@ -437,7 +468,7 @@ class _Nonlinear:
         i = 5 + len(self.rest)
         if self.with_off:
             effects.append(CATALOGUE["offset"](output=float(th[i])))
-        eff: dict[str, dict[str, float]] = {}
+        eff: dict[str, dict[str, float]] = {k: dict(v) for k, v in self.held.items()}
         for j, (k, nm) in enumerate(self.other):
             eff.setdefault(k, {})[nm] = _from_t(k, nm, float(th[self.i_other + j]))
         effects += [CATALOGUE[k](**p) for k, p in eff.items()]
@@ -484,11 +515,13 @@ def _fit_nonlinear(u, y, dt, base: Model, kinds, starts, max_nfev, label,
         for k, nm in prob.other:
             if nm not in full[k]:
                 raise MorbenchError(f"internal: no starting value for {k}.{nm}")
+        prob.held = _held(prob.kinds, full)
         th = _inside(prob.theta0(base, {**st, **full}), lo, hi)
         r = prob.residual(th)
         c = float(r @ r)
         if best is None or c < best[0]:
-            best = (c, th)
+            best = (c, th, prob.held)
+    prob.held = best[2]
     sol = least_squares(prob.residual, best[1], bounds=(lo, hi), x_scale="jac",
                         max_nfev=max_nfev, method="trf")
     th = sol.x
@@ -512,4 +545,7 @@ def _fit_nonlinear(u, y, dt, base: Model, kinds, starts, max_nfev, label,
     out = FitResult(model, y - r, r, rss, k, _bic(rss, N, k), unc, int(sol.nfev),
                     note=f"x0 = [{x0[0]:.4g}, {x0[1]:.4g}] (position, velocity)", hold=hold)
     out.x0 = x0
+    if prob.with_off:
+        io = 5 + len(prob.rest)
+        out.x0_tradeoff["offset.output"] = _r2(sol.jac[:, io], sol.jac[:, io - 2:io])
     return out

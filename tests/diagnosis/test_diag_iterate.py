@@ -1,15 +1,15 @@
 """diagnose --iterate on records with several hidden effects (made by scipy, not morbench's
-simulator: tests/diagnosis/diag_hidden_data.py), on clean data, and its refusals."""
+simulator: morbench/diagnosis/iterate_cases.py), on clean data, and its refusals."""
 
 import json
 
 import numpy as np
 import pytest
-from diag_hidden_data import DT, delay_offset
 from scipy import signal
 
 from morbench.diagnosis import from_arrays, iterate
 from morbench.diagnosis.diagnose import demo_dir
+from morbench.diagnosis.iterate_cases import DT, delay_offset
 
 MODEL = str(demo_dir() / "f18_actuator.model.json")
 DEMO = str(demo_dir() / "f18_actuator.csv")
@@ -106,7 +106,7 @@ def test_add_two_kinds_at_once(cli, tmp_path, two_hidden):
 def test_oscillator_three_hidden_effects():
     """The issue's oscillator: quadratic + cubic stiffness + output offset (solve_ivp); the loop
     finds all three, in any order, and ends within 1 dB of the noise ceiling."""
-    from diag_hidden_data import oscillator
+    from morbench.diagnosis.iterate_cases import oscillator
 
     data, model, truth = oscillator()
     res = iterate(data, model)
@@ -118,3 +118,19 @@ def test_oscillator_three_hidden_effects():
     last = res["steps"][-1]
     assert last["ser_db"] >= last["noise_ceiling_db"] - 1.0
     assert last["ser_db"] > 35.0  # one-at-a-time fits reached 11.4 dB on the issue's record
+
+
+def test_saturation_and_lag():
+    """clip -> plant -> sensor lag (lsim on a fine grid).  A linear model one order higher beats
+    each effect alone; the loop adds the lag tentatively, confirms it by the saturation next."""
+    from morbench.diagnosis.iterate_cases import saturation_lag
+
+    data, model, truth = saturation_lag()
+    res = iterate(data, model)
+    assert sorted(s["kind"] for s in res["steps"]) == sorted(truth), res["steps"]
+    assert "confirmed" in res["steps"][0].get("tentative", "")
+    final = {e["kind"]: e["params"] for e in res["model"]["effects"]}
+    assert final["saturation"]["level"] == pytest.approx(0.7, rel=0.05)
+    assert final["lag"]["pole"] == pytest.approx(3.0, rel=0.05)
+    last = res["steps"][-1]
+    assert last["ser_db"] >= last["noise_ceiling_db"] - 1.0

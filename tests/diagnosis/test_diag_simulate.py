@@ -35,6 +35,15 @@ EFFECTS = {
     "cubic+deadzone+offset": [{"kind": "cubic_stiffness", "params": {"k3": 2.0}},
                               {"kind": "deadzone", "params": {"width": 0.3}},
                               {"kind": "offset", "params": {"output": 0.1, "input": 0.1}}],
+    "hammerstein": [{"kind": "hammerstein", "params": {"u_lo": -2.0, "u_hi": 1.5, "t1": -0.7,
+                                                       "t2": 0.5, "t3": 0.4}}],
+    "cubic+quadratic+delay+hammerstein+offset": [
+        {"kind": "cubic_stiffness", "params": {"k3": 2.0}},
+        {"kind": "quadratic_stiffness", "params": {"k2": -1.2}},
+        {"kind": "delay", "params": {"tau": 0.23}},
+        {"kind": "hammerstein", "params": {"u_lo": -2.0, "u_hi": 1.5, "t1": 0.6, "t2": -0.2,
+                                           "t3": -0.5}},
+        {"kind": "offset", "params": {"output": 0.1, "input": -0.1}}],
 }
 
 
@@ -49,7 +58,29 @@ def _linear_reference_system(spec):
     return ct.ss(G), p
 
 
+def _pwl(q):
+    """The Hammerstein map written out: knots over [u_lo, u_hi], slopes exp(t), exp(-sum t),
+    through the centre knot, end slopes continued."""
+    t = [q["t1"], q["t2"], q["t3"]]
+    s = [math.exp(v) for v in t] + [math.exp(-sum(t))]
+    h = (q["u_hi"] - q["u_lo"]) / 4
+    xs = [q["u_lo"] + i * h for i in range(5)]
+    c = xs[2]
+    vs = [c - (s[1] + s[0]) * h, c - s[1] * h, c, c + s[2] * h, c + (s[2] + s[3]) * h]
+
+    def g(v):
+        if v <= xs[0]:
+            return vs[0] + s[0] * (v - xs[0])
+        for i in range(4):
+            if v <= xs[i + 1]:
+                return vs[i] + s[i] * (v - xs[i])
+        return vs[4] + s[3] * (v - xs[4])
+    return g
+
+
 def _input_map(p):
+    g = _pwl(p["hammerstein"]) if "hammerstein" in p else None
+
     def f(v):
         if "offset" in p:
             v = v + p["offset"]["input"]
@@ -59,6 +90,8 @@ def _input_map(p):
         if "saturation" in p:
             lv = p["saturation"]["level"]
             v = min(max(v, -lv), lv)
+        if g is not None:
+            v = g(v)
         return v
     return f
 
@@ -69,10 +102,12 @@ def _reference(spec, u, dt, hold):
         p = {e["kind"]: e["params"] for e in spec["effects"]}
         a1, a0 = spec["den"][1], spec["den"][2]
         b0, k3 = spec["num"][-1], p["cubic_stiffness"]["k3"]
+        k2 = p.get("quadratic_stiffness", {}).get("k2", 0.0)
         A = np.array([[0.0, 1.0], [-a0, -a1]])
 
         def rhs_state(x, v):
-            return np.array([x[1], -a1 * x[1] - a0 * x[0] - k3 * x[0] ** 3 + b0 * v])
+            return np.array([x[1], -a1 * x[1] - a0 * x[0] - k2 * x[0] ** 2 - k3 * x[0] ** 3
+                             + b0 * v])
         C, D = np.array([1.0, 0.0]), 0.0
         n = 2
     else:
@@ -123,8 +158,8 @@ def _fastest(spec):
 
 def _simulate(spec, u, dt, hold):
     m = model_from_spec(spec)
-    if m.effect("cubic_stiffness") is not None:
-        return m.simulate_duffing(u, dt, (0.0, 0.0), hold=hold)
+    if m.nonlinear_state:
+        return m.simulate_nonlinear(u, dt, (0.0, 0.0), hold=hold)
     return m.simulate(u, dt, hold)[0][:, 0]
 
 

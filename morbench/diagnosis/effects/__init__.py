@@ -4,9 +4,10 @@ Each effect owns its behaviour (:class:`~morbench.diagnosis.effects.base.Effect`
 and bounds, its place in the signal path, how it acts there, its evidence test and its
 applicability rule.  The built-in effects live one family per module (``dynamics``: delay, lag,
 resonance; ``static``: offset, saturation, deadzone; ``stiffness``: quadratic and cubic
-restoring force); the registry below is one line per effect.  Effects from other packages plug
-in through the entry-point group ``morbench.effects`` (``name = "package.module:Class"``; the
-class's ``kind`` must equal the entry-point name); a plugin that fails to load is skipped with a
+restoring force; ``maps``: a monotone piecewise-linear input map of unknown shape); the
+registry below is one line per effect.  Effects from other packages plug in through the
+entry-point group ``morbench.effects`` (``name = "package.module:Class"``; the class's
+``kind`` must equal the entry-point name); a plugin that fails to load is skipped with a
 :class:`~morbench.errors.MorbenchWarning`.
 """
 
@@ -20,6 +21,7 @@ from typing import Any
 from ...errors import MorbenchError, MorbenchWarning
 from .base import PLACES, Effect, mechanical, positive
 from .dynamics import Delay, Lag, Resonance
+from .maps import Hammerstein
 from .static import Deadzone, Offset, Saturation
 from .stiffness import CubicStiffness, QuadraticStiffness
 
@@ -53,6 +55,7 @@ register(Saturation)
 register(Deadzone)
 register(CubicStiffness)
 register(QuadraticStiffness)
+register(Hammerstein)
 
 
 def _load_plugins() -> None:

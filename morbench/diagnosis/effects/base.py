@@ -45,7 +45,8 @@ class Effect:
     rank : order among effects of the same place (a smaller rank acts first).
     names : every parameter.  ``nl``: the ones iterated by nonlinear least squares (the others
         are linear in the output and solved inside the fit).  ``log_params``: the ones fitted
-        as ``log(value)`` (positive scale parameters).
+        as ``log(value)`` (positive scale parameters).  ``fixed``: set by the starting values
+        (e.g. from the data's range) and kept through the fit.
     defaults, units : per parameter.
     """
 
@@ -56,6 +57,7 @@ class Effect:
     names: ClassVar[tuple[str, ...]] = ()
     nl: ClassVar[tuple[str, ...]] = ()
     log_params: ClassVar[tuple[str, ...]] = ()
+    fixed: ClassVar[tuple[str, ...]] = ()  # set at the start (e.g. from the data), not fitted
     defaults: ClassVar[dict[str, float]] = {}
     units: ClassVar[dict[str, str]] = {}
 
@@ -119,6 +121,10 @@ class Effect:
         ``[{kind: {param: value}}, ...]`` for the fit (best guess first).
         """
         return "no evidence test", [{cls.kind: {k: cls.defaults.get(k, 0.0) for k in cls.nl}}]
+
+    def fitted_note(self) -> str | None:
+        """A clause the evidence gains once the effect is fitted (e.g. a map's shape), or None."""
+        return None
 
     def reported(self, model: Model) -> dict[str, float | None]:
         """The parameters as the diagnosis reports them (derived quantities may be added)."""
