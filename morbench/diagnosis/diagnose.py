@@ -347,7 +347,8 @@ def diagnose(
     check_output_varies(data)
     dt = data.dt
     blist = parse_bands(bands, data.u, dt)
-    kinds = list(CATALOGUE) if kinds is None else list(kinds)
+    kinds = ([k for k, c in CATALOGUE.items() if c.default] if kinds is None
+             else list(kinds))
     for k in kinds:
         if k not in CATALOGUE:
             raise MorbenchError(f"unknown effect kind '{k}'; choose from {sorted(CATALOGUE)}")

@@ -12,6 +12,8 @@ The loop (:func:`iterate`)::
             when only a linear model one order higher beats the best effect (an anonymous
             pole can stand in for two effects at once), that effect is added *tentatively*
             and kept only if the next step finds a significant effect on top of it
+    prune:  at the end, each added effect is dropped in turn and the rest refitted; an effect
+            whose removal costs less than 10 in BIC goes (made redundant by later ones)
     stop:   nothing significant ("nothing significant"), or the residual at the noise ceiling
             (SER within :data:`AT_CEILING_DB` of it: "at the noise ceiling"), or ``max_steps``.
 
@@ -31,6 +33,9 @@ JSON of the result (``Iteration``, a dict; ``morbench diagnose --iterate --json`
                 higher fit better: why, and which next step confirmed it)}, ...],
      "stopped": "nothing significant" | "at the noise ceiling" | "max_steps",
      "stop_reason": str (a sentence), "advice": str | None (e.g. a refit command),
+     "pruned": [{"kind", "kept": bool, "reason"}] (the backward check: each added effect
+               dropped in turn, the rest refitted; it goes when that costs < 10 in BIC),
+     "final": {model, spec, ser_db, bands, noise_ceiling_db} (only when something was pruned),
      "model": {...} (the final spec), "saved": path (with save=)}
 
     BAND = {"band": [w1, w2], "ser_db": float | None, "noise_ceiling_db": float | None}
@@ -75,6 +80,53 @@ def _at_ceiling(summary: dict[str, Any]) -> bool:
     c = summary.get("noise_ceiling_db")
     return c is not None and summary["ser_db"] is not None and \
         summary["ser_db"] >= c - AT_CEILING_DB
+
+
+def _prune(model: Model, steps: list[dict[str, Any]], data, u, y, dt, hold: str,
+           max_nfev: int) -> tuple[Model, list[dict[str, str]]]:
+    """Backward check of the final model: an effect added early may be made redundant by those
+    added after it (a static map standing in for an asymmetric spring and an offset).  Each
+    added effect, last added first, is dropped and everything else refitted; when that costs
+    less than the significance margin in BIC the effect goes."""
+    from .diagnose import SIGNIFICANT_DBIC, _existing_starts
+    from .oefit import fit
+
+    added = [s["kind"] for s in steps]
+    if len(added) < 2:
+        return model, []
+
+    def refit(m: Model, kinds: list[str]):
+        st = {k: v for k, v in _existing_starts(m).items() if k in kinds}
+        if any(CATALOGUE[k].place == "restoring" for k in kinds):
+            st["x0"] = (float(y[0]), float((y[1] - y[0]) / dt))
+        base = m.with_effects([e for e in m.effects if e.kind in kinds])
+        return fit(u, y, dt, base, kinds, starts=[st], max_nfev=max_nfev, label="prune",
+                   hold=hold)
+
+    pruned = []
+    cur_model, cur_bic = model, float(steps[-1]["bic"])  # the last step's joint fit
+    for kind in reversed(added[:-1]):  # the last one was just shown significant
+        if kind not in cur_model.kinds:
+            continue
+        keep = [k for k in cur_model.kinds if k != kind]
+        try:
+            without = refit(cur_model, keep)
+        except Exception as e:  # a refit that fails keeps the effect
+            pruned.append({"kind": kind, "kept": True, "reason": f"refit without it failed: {e}"})
+            continue
+        cost = without.bic - cur_bic
+        if cost < SIGNIFICANT_DBIC:
+            pruned.append({"kind": kind, "kept": False, "reason": (
+                f"dropped: without it, the other effects refitted, the BIC rises only by "
+                f"{cost:.1f} (less than {SIGNIFICANT_DBIC:g}); the effects added after it "
+                "explain what it did")})
+            cur_model, cur_bic = without.model, without.bic
+        else:
+            pruned.append({"kind": kind, "kept": True,
+                           "reason": f"kept: without it the BIC rises by {cost:.0f}"})
+    if any(not p["kept"] for p in pruned):
+        cur_model.label = "final (pruned)"
+    return cur_model, pruned
 
 
 def _order_blocks(d: dict[str, Any]) -> bool:
@@ -122,7 +174,8 @@ def iterate(
     u, y = data.siso("diagnose")
     dt = data.dt
     blist = parse_bands(bands, data.u, dt)
-    kinds = list(CATALOGUE) if kinds is None else list(kinds)
+    kinds = ([k for k, c in CATALOGUE.items() if c.default] if kinds is None
+             else list(kinds))
     for k in kinds:
         if k not in CATALOGUE:
             raise MorbenchError(f"unknown effect kind '{k}'; choose from {sorted(CATALOGUE)}")
@@ -227,6 +280,16 @@ def iterate(
                           f"of the noise ceiling {s['noise_ceiling_db']:.2f} dB: what is left "
                           "is noise")
                 break
+        current, pruned = _prune(current, steps, data, u, y, dt, hold, max_nfev)
+        if any(not p["kept"] for p in pruned):
+            cmp_final = compare(data, current, bands=blist, windows=windows, intersample=hold)
+            out.models.append(current)
+            out.compares.append(cmp_final)
+            fs = cmp_final.summary
+            out["final"] = {"model": current.describe(), "spec": current.to_spec(),
+                            "ser_db": fs["ser_db"], "bands": _bands(fs),
+                            "noise_ceiling_db": fs.get("noise_ceiling_db")}
+        out["pruned"] = pruned
         out["steps"] = steps
         out["stopped"] = stopped
         out["stop_reason"] = reason

@@ -137,6 +137,13 @@ def write_iterate(path: str | Path, figures: str | Path | None = None) -> Path:
             lines.append(f"| {s['step']} | {k} | {par} | {tr} | {_fmt(s['ser_db'])} | "
                          f"{_fmt(s['noise_ceiling_db'])} | {s.get('tentative', '')} |")
         lines += ["", f"Stopped: {res['stop_reason']}", ""]
+        for pr in res.get("pruned", []):
+            lines.append(f"- backward check, {pr['kind']}: {pr['reason']}")
+        if res.get("final"):
+            lines.append(f"- final model after the backward check: {res['final']['model']}; "
+                         f"SER {_fmt(res['final']['ser_db'])} dB, noise ceiling "
+                         f"{_fmt(res['final']['noise_ceiling_db'])} dB")
+        lines.append("")
         if figures is not None and name.startswith("oscillator"):
             figs = iterate_figures(res, figures)
             lines += [f"![{p.stem}](figures/{p.name})" for p in figs] + [""]

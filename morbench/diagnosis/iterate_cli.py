@@ -38,6 +38,10 @@ def iterate_text(res: dict[str, Any]) -> str:
                      f"noise ceiling {_f(s['noise_ceiling_db'])} dB   BIC {s['delta_bic']:.0f} "
                      "below the linear refit")
     lines.append(f"stopped: {res['stop_reason']}")
+    for pr in res.get("pruned", []):
+        lines.append(f"backward check, {pr['kind']}: {pr['reason']}")
+    if res.get("final"):
+        lines.append(f"final: {res['final']['model']}   SER {_f(res['final']['ser_db'])} dB")
     if res.get("advice"):
         lines.append(f"advice: {res['advice']}")
     if res.get("saved"):

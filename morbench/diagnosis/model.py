@@ -222,9 +222,17 @@ class Model:
         b0 = float(self.num[-1])
         off = self.effect("offset")
         delay = self.effect("delay")
+        sensor = self.effect("sensor_lag")
         A = np.array([[0.0, 1.0], [-a0, -a1]])
         B = np.array([[0.0], [1.0]])
         c = np.array([1.0, 0.0])
+        x0 = tuple(float(v) for v in x0)
+        if sensor is not None:  # a third state, the sensor's, starting at the position
+            p = sensor.params["pole"]
+            A = np.array([[0.0, 1.0, 0.0], [-a0, -a1, 0.0], [p, 0.0, -p]])
+            B = np.array([[0.0], [1.0], [0.0]])
+            c = np.array([1.0, 0.0, 0.0])
+            x0 = (x0[0], x0[1], x0[0])
         f = self.input_path
 
         def fmap(z: np.ndarray) -> np.ndarray:
@@ -235,7 +243,7 @@ class Model:
                                   tau=delay.params["tau"] if delay else 0.0, hold=hold,
                                   input_map=fmap, breakpoints=self.input_breakpoints(),
                                   ymax=ymax)
-        return X[:, 0] + (off.params["output"] if off else 0.0)
+        return X[:, -1 if sensor is not None else 0] + (off.params["output"] if off else 0.0)
 
     simulate_duffing = simulate_nonlinear  # the name of the cubic-only version
 

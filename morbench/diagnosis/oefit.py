@@ -432,7 +432,8 @@ class _Nonlinear:
         self.other = [(k, nm) for k in self.kinds if CATALOGUE[k].place != "restoring"
                       for nm in CATALOGUE[k].nl]
         unsupported = [k for k in self.kinds
-                       if CATALOGUE[k].place not in ("restoring", "input", "delay", "output")]
+                       if CATALOGUE[k].place not in ("restoring", "input", "delay", "sensor",
+                                                     "output")]
         if unsupported:
             raise MorbenchError(f"a restoring force cannot be combined with {unsupported} in "
                                 "this version")

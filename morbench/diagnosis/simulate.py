@@ -598,6 +598,8 @@ def _rk4(A, b, c, rho, knots, va, vb, dt, m, x0, N) -> np.ndarray:
 
     if n == 2:  # the mechanical case, unrolled (about 4x faster than the general loop)
         return _rk4_2(Al, bl, cl, rho, kn, val, vbl, ln, steps, dt, x, X)
+    if n == 3:  # the mechanical case behind a sensor lag, unrolled likewise
+        return _rk4_3(Al, bl, cl, rho, kn, val, vbl, ln, steps, dt, x, X)
     r2, r3 = rho
 
     def f(x, v):
@@ -666,6 +668,44 @@ def _rk4_2(Al, bl, cl, rho, kn, val, vbl, ln, steps, dt, x, X) -> np.ndarray:
         if abs(t_end - r) < 1e-9:
             X[int(r), 0] = x1
             X[int(r), 1] = x2
+    return X
+
+
+def _rk4_3(Al, bl, cl, rho, kn, val, vbl, ln, steps, dt, x, X) -> np.ndarray:
+    """:func:`_rk4` for three states in scalar arithmetic."""
+    (a11, a12, a13), (a21, a22, a23), (a31, a32, a33) = Al
+    b1, b2, b3 = bl
+    c1, c2, c3 = cl
+    x1, x2, x3 = x
+    r2, r3 = rho
+
+    def f(z1, z2, z3, v):
+        y = c1 * z1 + c2 * z2 + c3 * z3
+        g = v - (r2 + r3 * y) * y * y
+        return (a11 * z1 + a12 * z2 + a13 * z3 + b1 * g, a21 * z1 + a22 * z2 + a23 * z3 + b2 * g,
+                a31 * z1 + a32 * z2 + a33 * z3 + b3 * g)
+
+    for q in range(len(ln)):
+        ns = steps[q]
+        h = ln[q] * dt / ns
+        h2, h6 = 0.5 * h, h / 6.0
+        v0, dv = val[q], (vbl[q] - val[q]) / ns
+        for s in range(ns):
+            a0 = v0 + dv * s
+            am = a0 + 0.5 * dv
+            k11, k12, k13 = f(x1, x2, x3, a0)
+            k21, k22, k23 = f(x1 + h2 * k11, x2 + h2 * k12, x3 + h2 * k13, am)
+            k31, k32, k33 = f(x1 + h2 * k21, x2 + h2 * k22, x3 + h2 * k23, am)
+            k41, k42, k43 = f(x1 + h * k31, x2 + h * k32, x3 + h * k33, a0 + dv)
+            x1 += h6 * (k11 + 2 * k21 + 2 * k31 + k41)
+            x2 += h6 * (k12 + 2 * k22 + 2 * k32 + k42)
+            x3 += h6 * (k13 + 2 * k23 + 2 * k33 + k43)
+        if not (-1e150 < x1 < 1e150 and -1e150 < x2 < 1e150 and -1e150 < x3 < 1e150):
+            return X
+        t_end = kn[q + 1]
+        r = round(t_end)
+        if abs(t_end - r) < 1e-9:
+            X[int(r)] = (x1, x2, x3)
     return X
 
 

@@ -70,3 +70,35 @@ def test_quadratic_stiffness_first():
     assert best["kind"] == "quadratic_stiffness" and best["significant"]
     assert best["params"]["k2"] == pytest.approx(k2, rel=0.05)
     assert math.isfinite(best["uncertainty"]["k2"])
+
+
+def test_sensor_lag_first_on_a_restoring_force_model():
+    """A Duffing oscillator read through a first-order sensor (solve_ivp, 3 states): the model
+    with its cubic spring misses the sensor; sensor_lag is ranked first, its pole within 5 %."""
+    u, rng = _u(9)
+    n = 1500  # (a three-state Runge-Kutta in every evaluation: kept short)
+    u = u[:n]
+    t = np.arange(n) * DT
+    k3, pole = 2.0, 6.0
+
+    def f(tt, x):
+        k = min(int(tt / DT + 1e-9), n - 1)
+        return [x[1], 4.0 * u[k] - 0.8 * x[1] - 4.0 * x[0] - k3 * x[0] ** 3,
+                pole * (x[0] - x[2])]
+
+    y = np.zeros(n)
+    x = np.zeros(3)
+    for k in range(n - 1):
+        x = solve_ivp(f, (t[k], t[k + 1] - 1e-12), x, method="DOP853", rtol=1e-10,
+                      atol=1e-12).y[:, -1]
+        y[k + 1] = x[2]
+    y = y + 0.01 * np.std(y) * rng.standard_normal(n)
+    model = {"num": [4.0], "den": [1.0, 0.8, 4.0],
+             "effects": [{"kind": "cubic_stiffness", "params": {"k3": k3}}]}
+    d = diagnose(from_arrays(u, y, dt=DT, intersample="zoh"), model,
+                 kinds=["sensor_lag", "lag", "offset", "quadratic_stiffness", "saturation"])
+    best = d["candidates"][0]
+    assert best["kind"] == "sensor_lag" and best["significant"], d["candidates"][:3]
+    assert best["params"]["pole"] == pytest.approx(pole, rel=0.05)
+    lag = next(c for c in d["candidates"] if c["kind"] == "lag")
+    assert lag["applicable"] is False  # an actuator lag is not offered with the spring (yet)

@@ -110,12 +110,12 @@ def test_oscillator_three_hidden_effects():
 
     data, model, truth = oscillator()
     res = iterate(data, model)
-    assert sorted(s["kind"] for s in res["steps"]) == sorted(truth), res["steps"]
     final = {e["kind"]: e["params"] for e in res["model"]["effects"]}
+    assert sorted(final) == sorted(truth), (res["steps"], res["pruned"])
     for kind, params in truth.items():
         for name, value in params.items():
             assert final[kind][name] == pytest.approx(value, rel=0.05), (kind, final)
-    last = res["steps"][-1]
+    last = res.get("final") or res["steps"][-1]
     assert last["ser_db"] >= last["noise_ceiling_db"] - 1.0
     assert last["ser_db"] > 35.0  # one-at-a-time fits reached 11.4 dB on the record
 

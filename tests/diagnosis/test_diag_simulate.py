@@ -35,14 +35,17 @@ EFFECTS = {
     "cubic+deadzone+offset": [{"kind": "cubic_stiffness", "params": {"k3": 2.0}},
                               {"kind": "deadzone", "params": {"width": 0.3}},
                               {"kind": "offset", "params": {"output": 0.1, "input": 0.1}}],
+    "cubic+sensor_lag+saturation": [{"kind": "cubic_stiffness", "params": {"k3": 2.0}},
+                                    {"kind": "sensor_lag", "params": {"pole": 4.0}},
+                                    {"kind": "saturation", "params": {"level": 0.9}}],
     "hammerstein": [{"kind": "hammerstein", "params": {"u_lo": -2.0, "u_hi": 1.5, "t1": -0.7,
                                                        "t2": 0.5, "t3": 0.4}}],
-    "cubic+quadratic+delay+hammerstein+offset": [
+    "cubic+quadratic+delay+deadzone+saturation+offset": [
         {"kind": "cubic_stiffness", "params": {"k3": 2.0}},
         {"kind": "quadratic_stiffness", "params": {"k2": -1.2}},
         {"kind": "delay", "params": {"tau": 0.23}},
-        {"kind": "hammerstein", "params": {"u_lo": -2.0, "u_hi": 1.5, "t1": 0.6, "t2": -0.2,
-                                           "t3": -0.5}},
+        {"kind": "deadzone", "params": {"width": 0.2}},
+        {"kind": "saturation", "params": {"level": 1.1}},
         {"kind": "offset", "params": {"output": 0.1, "input": -0.1}}],
 }
 
@@ -105,11 +108,15 @@ def _reference(spec, u, dt, hold):
         k2 = p.get("quadratic_stiffness", {}).get("k2", 0.0)
         A = np.array([[0.0, 1.0], [-a0, -a1]])
 
+        ps = p.get("sensor_lag", {}).get("pole")
+
         def rhs_state(x, v):
-            return np.array([x[1], -a1 * x[1] - a0 * x[0] - k2 * x[0] ** 2 - k3 * x[0] ** 3
-                             + b0 * v])
-        C, D = np.array([1.0, 0.0]), 0.0
-        n = 2
+            acc = -a1 * x[1] - a0 * x[0] - k2 * x[0] ** 2 - k3 * x[0] ** 3 + b0 * v
+            if ps is None:
+                return np.array([x[1], acc])
+            return np.array([x[1], acc, ps * (x[0] - x[2])])  # the sensor's state
+        C, D = (np.array([1.0, 0.0]), 0.0) if ps is None else (np.array([0.0, 0.0, 1.0]), 0.0)
+        n = 2 if ps is None else 3
     else:
         S, p = _linear_reference_system(spec)
         A, B = np.asarray(S.A), np.asarray(S.B)[:, 0]

@@ -20,7 +20,7 @@ from typing import Any
 
 from ...errors import MorbenchError, MorbenchWarning
 from .base import PLACES, Effect, mechanical, positive
-from .dynamics import Delay, Lag, Resonance
+from .dynamics import Delay, Lag, Resonance, SensorLag
 from .maps import Hammerstein
 from .static import Deadzone, Offset, Saturation
 from .stiffness import CubicStiffness, QuadraticStiffness
@@ -56,6 +56,7 @@ register(Deadzone)
 register(CubicStiffness)
 register(QuadraticStiffness)
 register(Hammerstein)
+register(SensorLag)
 
 
 def _load_plugins() -> None:

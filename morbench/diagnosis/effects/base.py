@@ -58,6 +58,8 @@ class Effect:
     nl: ClassVar[tuple[str, ...]] = ()
     log_params: ClassVar[tuple[str, ...]] = ()
     fixed: ClassVar[tuple[str, ...]] = ()  # set at the start (e.g. from the data), not fitted
+    #: tried by diagnose/iterate unless ``kinds`` says otherwise (False: only when asked)
+    default: ClassVar[bool] = True
     defaults: ClassVar[dict[str, float]] = {}
     units: ClassVar[dict[str, str]] = {}
 

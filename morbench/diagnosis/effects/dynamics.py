@@ -16,7 +16,7 @@ from scipy import signal
 from ...errors import MorbenchError
 from .base import Effect, positive
 
-__all__ = ["Delay", "Lag", "Resonance"]
+__all__ = ["Delay", "Lag", "Resonance", "SensorLag"]
 
 
 def _fmt(v: float) -> str:
@@ -187,3 +187,37 @@ class Resonance(Effect):
             for z in (zeta, 0.02, 0.1):
                 starts.append({"resonance": {"omega": om, "zeta": z}})
         return text, starts
+
+
+class SensorLag(Lag):
+    """A first-order sensor, ``y_measured' = pole (y - y_measured)``, after a restoring-force
+    model (a position sensor's or filter's lag).  Around a nonlinearity inside the dynamics it
+    differs from an actuator lag (which filters the force, not the measurement); on a linear
+    model the two give the same output, so it is offered only with a restoring force and
+    ``lag`` stands for both otherwise.  The sensor starts at the output's initial value.
+    Parameters and the evidence test are the actuator lag's; the pole is bounded by half the
+    Nyquist frequency, and the effect is tried only when named (``kinds``, ``--add``): its
+    fit is the slowest of the catalogue.
+    """
+
+    kind = "sensor_lag"
+    summary = "first-order sensor pole/(s + pole) on the output of a restoring-force model"
+    place = "sensor"
+    default = False  # a fast sensor pole makes every Runge-Kutta simulation slow: asked only
+
+    @classmethod
+    def bounds(cls, name, ctx):
+        wn = math.pi / ctx["dt"]  # up to half the Nyquist frequency (keeps the substeps few)
+        return (math.log(1e-3 * wn), math.log(0.5 * wn))
+
+    @classmethod
+    def applies(cls, model):
+        if not _restoring_in(model):
+            return ("is told from an actuator lag only around a restoring force; on this "
+                    "linear model the two give the same output: use lag")
+        return None
+
+    @classmethod
+    def evidence(cls, ev: Any):
+        text, starts = Lag.evidence(ev)
+        return text, [{"sensor_lag": st["lag"]} for st in starts]

@@ -86,7 +86,14 @@ class Hammerstein(Effect):
 
     @classmethod
     def bounds(cls, name, ctx):
-        return (-3.0, 3.0)  # each slope within a factor 20 of the geometric mean
+        return (-3.0, 3.0)
+
+    @classmethod
+    def applies(cls, model):
+        if any(e.place == "restoring" for e in model.effects):
+            return ("is not combined with a restoring force in this version (the joint fit "
+                    "is too slow)")
+        return None  # each slope within a factor 20 of the geometric mean
 
     @property
     def slopes(self) -> np.ndarray:
