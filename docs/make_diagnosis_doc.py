@@ -274,7 +274,7 @@ def main() -> None:
     it = ROOT / "results" / "diagnosis_iterate.md"
     if it.exists():  # written by `morbench results`
         body = it.read_text(encoding="utf-8").splitlines()
-        lines += [ln.replace("# ", "### ", 1) if ln.startswith("## ") else ln
+        lines += ["### " + ln[3:] if ln.startswith("## ") else ln
                   for ln in body[4:] if not ln.startswith("![")]
         lines += ["![iterate bands](../results/figures/iterate_bands.png)",
                   "![iterate spectrum](../results/figures/iterate_spectrum.png)", ""]
@@ -295,10 +295,13 @@ def main() -> None:
               "- The restoring-force effects (`quadratic_stiffness`, `cubic_stiffness`) need a "
               "model b0/(s^2 + a1 s + a0); they combine with offset, delay and the static input "
               "maps, not yet with lag or resonance (each effect's `applies` says so).",
-              "- Not yet in the catalogue (issue 11 item 3): Coulomb friction, backlash, a "
-              "sensor lag distinct from the actuator lag (on a linear model the two give the "
-              "same output, so `lag` stands for both), Hammerstein/Wiener piecewise-linear "
-              "maps.",
+              "- `sensor_lag` exists only beside a restoring force (on a linear model a sensor "
+              "and an actuator lag give the same output: `lag` stands for both) and is tried "
+              "only when named (`kinds`, `--add`): its fit is the slowest. `hammerstein` (a "
+              "monotone piecewise-linear input map, five knots over the input range) is not "
+              "combined with a restoring force.",
+              "- Not yet in the catalogue (issue 11 item 3): Coulomb friction, backlash and a "
+              "Wiener (output) map.",
               "- Intersample behaviour, exact simulation and what issue 10 left open: "
               "[intersample.md](intersample.md).", ""]
     (DOCS / "diagnosis.md").write_text("\n".join(lines), encoding="utf-8")
