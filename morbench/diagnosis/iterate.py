@@ -15,7 +15,9 @@ The loop (:func:`iterate`)::
     prune:  at the end, each added effect is dropped in turn and the rest refitted; an effect
             whose removal costs less than 10 in BIC goes (made redundant by later ones)
     stop:   nothing significant ("nothing significant"), or the residual at the noise ceiling
-            (SER within :data:`AT_CEILING_DB` of it: "at the noise ceiling"), or ``max_steps``.
+            (SER within :data:`AT_CEILING_DB` of it, either side: "at the noise ceiling"; a model
+            well above the estimate shows it was no ceiling, and significance alone decides),
+            or ``max_steps``.
 
 JSON of the result (``Iteration``, a dict; ``morbench diagnose --iterate --json``)::
 
@@ -77,9 +79,17 @@ def _bands(summary: dict[str, Any]) -> list[dict[str, Any]]:
 
 
 def _at_ceiling(summary: dict[str, Any]) -> bool:
+    """SER within :data:`AT_CEILING_DB` of the noise ceiling, on either side.
+
+    A model well *above* the ceiling (more than ``AT_CEILING_DB``) shows that the estimate was
+    not a ceiling for this record (the FIR floor of :func:`~morbench.diagnosis.compare.
+    noise_floor` missed structure the model has: a lower bound, as on the real cascaded tanks,
+    where it read 11.7 dB under a 21.5 dB model); the loop then goes on by significance alone
+    instead of calling the residual noise.
+    """
     c = summary.get("noise_ceiling_db")
     return c is not None and summary["ser_db"] is not None and \
-        summary["ser_db"] >= c - AT_CEILING_DB
+        abs(summary["ser_db"] - c) <= AT_CEILING_DB
 
 
 def _prune(model: Model, steps: list[dict[str, Any]], data, u, y, dt, hold: str,
