@@ -13,10 +13,9 @@ from morbench.bands import Band
 from morbench.plants import SparsePlant
 from morbench.pymor_bridge import PYMOR_AVAILABLE
 from morbench.scale_results import PYMOR_MISSING, ScalePlant, family, table_stem, write_scale
-
-STEM = table_stem()  # scale.* without pyMOR, scale_pymor.* with it
 from morbench.score import frequency_grid, ser_f
 
+STEM = table_stem()  # scale.* without pyMOR, scale_pymor.* with it
 REDUCERS = ["awls", "flbt", "hankel", "bt", "loewner", "timefit"]
 
 
