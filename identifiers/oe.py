@@ -12,7 +12,6 @@ Covariance: Gauss-Newton, the initial state projected out.
 
 from __future__ import annotations
 
-from typing import Any
 
 import numpy as np
 
@@ -33,7 +32,7 @@ class OutputError(IdentifierBase):
 
     def identify(self, t: np.ndarray, u: np.ndarray, y: np.ndarray, order: int, *,
                  num_degree: int | None = None, intersample: str = "zoh",
-                 max_nfev: int = 200, **options: Any) -> IdentificationResult:
+                 max_nfev: int = 200) -> IdentificationResult:
         nb = order - 1 if num_degree is None else int(num_degree)
         start = start_model(t, u, y, order, nb)
         res = output_error_fit(t, u, y, order, nb, start.model, intersample=intersample,

@@ -40,6 +40,8 @@ def _record(n: int = 600):
     ({"order": 0}, r"order must be a whole number >= 1, got 0"),
     ({"order": 2, "num_degree": "1"}, r"num_degree must be a whole number >= 0"),
     ({"order": 2, "bogus": 3}, r"identifier 'awls' takes no option 'bogus'; its options: M, "),
+    ({"order": 2, "method": "oe", "bogus": 3},
+     r"identifier 'oe' takes no option 'bogus'; its options: intersample, max_nfev"),
 ])
 def test_fit_arguments(kwargs, match):
     t, u, y = _record()
