@@ -147,15 +147,36 @@ def simulate(
         g = float(np.max(np.abs(num))) if num.size else 0.0
         if g > 0 and math.isfinite(g) and x0 is None:
             gain, sys = g, ct.tf(num / g, den)
-            scaled = _unit_time(num / g, den, dt)
-            if scaled is not None:  # simulated on t / dt: the output does not depend on it
-                sys, dt = scaled, 1.0
+            w0 = _natural_scale(den)
+            if w0 is not None and not 1e-3 <= w0 <= 1e3:
+                scaled = _unit_time(num / g, den, 1.0 / w0)
+                if scaled is not None:  # simulated on t w0: the output does not depend on it
+                    sys, dt = scaled, dt * w0
     d = ct.c2d(as_ss(sys), dt, method)
     n = d.nstates
     x0 = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
     if x0.size != n:
         raise MorbenchError(f"x0 must have {n} entries (one per state), got {x0.size}")
     return gain * discrete_recursion(d.A, d.B, d.C, d.D, u, x0)
+
+
+def _natural_scale(den: np.ndarray) -> float | None:
+    """The geometric mean of the pole magnitudes, ``|a_0 / a_n|^(1/n)`` (poles at the origin
+    left out): the time unit in which the denominator's coefficients are balanced.
+
+    Rescaling time by it (not by the sample interval) keeps a well-scaled high-order plant as
+    it is (Shen's H6, order 12, at dt 7.9e-5 s: rescaling by dt spread its coefficients over 43
+    decades and moved the simulated output by 1.3 % of its peak) and balances the dt = 1e6 s
+    model of issue #16 (``s^2 + 1e-8 s + 1.4e-16`` becomes ``s^2 + 0.85 s + 1``).
+    """
+    d = np.trim_zeros(np.asarray(den, float), "f")
+    d = np.trim_zeros(d, "b")
+    n = d.size - 1
+    if n < 1 or not np.all(np.isfinite(d)):
+        return None
+    with np.errstate(all="ignore"):
+        w0 = math.exp((math.log(abs(d[-1])) - math.log(abs(d[0]))) / n)
+    return w0 if math.isfinite(w0) and w0 > 0 else None
 
 
 def _unit_time(num: np.ndarray, den: np.ndarray, dt: float) -> ct.TransferFunction | None:
@@ -168,7 +189,7 @@ def _unit_time(num: np.ndarray, den: np.ndarray, dt: float) -> ct.TransferFuncti
     ``s^2 + 0.01 s + 1.4e-4``.  Coefficient ``i`` (descending) of a degree-``n`` denominator is
     multiplied by ``dt^i``, of a degree-``m`` numerator by ``dt^(n - m + j)``.
     """
-    if not (math.isfinite(dt) and dt > 0) or 1e-3 <= dt <= 1e3:
+    if not (math.isfinite(dt) and dt > 0) or dt == 1.0:
         return None
     den = np.trim_zeros(np.asarray(den, float), "f")
     num = np.trim_zeros(np.asarray(num, float), "f")
