@@ -242,7 +242,8 @@ class Model:
                                   np.asarray(u, dtype=float).reshape(-1), dt, x0,
                                   tau=delay.params["tau"] if delay else 0.0, hold=hold,
                                   input_map=fmap, breakpoints=self.input_breakpoints(),
-                                  ymax=ymax)
+                                  ymax=ymax,
+                                  coulomb=sum(e.coulomb() for e in self.effects))
         return X[:, -1 if sensor is not None else 0] + (off.params["output"] if off else 0.0)
 
     simulate_duffing = simulate_nonlinear  # the name of the cubic-only version

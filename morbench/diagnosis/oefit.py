@@ -458,6 +458,8 @@ class _Nonlinear:
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         lo = np.full(len(self.names), -np.inf)
         hi = np.full(len(self.names), np.inf)
+        for j, k in enumerate(self.rest):  # a restoring effect's own bounds (friction >= 0)
+            lo[3 + j], hi[3 + j] = _bounds(k, CATALOGUE[k].nl[0], self.ctx)
         for j, (k, nm) in enumerate(self.other):
             lo[self.i_other + j], hi[self.i_other + j] = _bounds(k, nm, self.ctx)
         return lo, hi

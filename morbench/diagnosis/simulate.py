@@ -46,6 +46,7 @@ import scipy.linalg as sla
 from scipy.signal import lfilter
 
 from ..errors import MorbenchError
+from .stickslip import rk4_friction
 
 __all__ = ["HOLDS", "Realization", "check_hold", "companion", "discretize", "duffing",
            "forced_states", "hold_taps", "kink_injections", "linear_response", "mode_basis",
@@ -528,13 +529,17 @@ def restoring_response(A: np.ndarray, B: np.ndarray, c: np.ndarray,
                        tau: float = 0.0, hold: str = "zoh",
                        input_map: Callable[[np.ndarray], np.ndarray] | None = None,
                        breakpoints: Sequence[float] = (), ymax: float = 0.0,
-                       max_substeps: int = 2000) -> tuple[np.ndarray, np.ndarray]:
+                       max_substeps: int = 2000,
+                       coulomb: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """``x' = A x + B (v(t) - rho(c x))`` by RK4 on knot intervals; returns (X, w).
 
     ``rho = (r2, r3)``: ``rho(y) = r2 y^2 + r3 y^3``.  The substep: the fastest eigenvalue of
     ``A - rho'(y) B c`` at the largest |y| reached, times h, stays below :data:`RK4_STEP`.
     ``ymax`` is a guess of the largest |y| (e.g. the measured output's), which saves the re-run.
     A diverging trajectory gives NaN from the sample where it leaves 1e150.
+    ``coulomb``: a friction force ``coulomb * sign(x[1])`` on the velocity state of the
+    two-state mechanical realization, integrated event-aware (:mod:`~morbench.diagnosis.
+    stickslip`).
     """
     hold = check_hold(hold)
     u = np.asarray(u, dtype=float)
@@ -563,7 +568,10 @@ def restoring_response(A: np.ndarray, B: np.ndarray, c: np.ndarray,
 
     for _ in range(4):
         m = _substeps(A, bvec, c, drho, ymax, dt, max_substeps)
-        X = _rk4(A, bvec, c, (r2, r3), knots, va, vb, dt, m, x_start, N)
+        if coulomb and n == 2:
+            X = rk4_friction(A, bvec, (r2, r3), coulomb, knots, va, vb, dt, m, x_start, N)
+        else:
+            X = _rk4(A, bvec, c, (r2, r3), knots, va, vb, dt, m, x_start, N)
         yk = X @ c
         reached = float(np.nanmax(np.abs(yk))) if np.any(np.isfinite(yk)) else math.inf
         if not math.isfinite(reached) or _substeps(A, bvec, c, drho, reached, dt,

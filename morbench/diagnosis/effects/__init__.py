@@ -21,6 +21,7 @@ from typing import Any
 from ...errors import MorbenchError, MorbenchWarning
 from .base import PLACES, Effect, mechanical, positive
 from .dynamics import Delay, Lag, Resonance, SensorLag
+from .friction import CoulombFriction
 from .maps import Hammerstein
 from .static import Deadzone, Offset, Saturation
 from .stiffness import CubicStiffness, QuadraticStiffness
@@ -57,6 +58,7 @@ register(CubicStiffness)
 register(QuadraticStiffness)
 register(Hammerstein)
 register(SensorLag)
+register(CoulombFriction)
 
 
 def _load_plugins() -> None:

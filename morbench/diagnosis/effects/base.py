@@ -149,6 +149,10 @@ class Effect:
         """place ``restoring``: this effect's (r2, r3) in rho(y) = r2 y^2 + r3 y^3."""
         return (0.0, 0.0)
 
+    def coulomb(self) -> float:
+        """place ``restoring``: this effect's Coulomb friction level fc in fc sign(y')."""
+        return 0.0
+
     # --- specs ------------------------------------------------------------------------------
     def to_spec(self) -> dict[str, Any]:
         return {"kind": self.kind, "params": dict(self.params)}
