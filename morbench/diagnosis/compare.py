@@ -244,6 +244,9 @@ def _estimate_x0(model: Model, u: np.ndarray, y: np.ndarray, dt: float, hold: st
         return model.simulate_duffing(u[:, 0], dt, tuple(sol.x), hold=hold,
                                       ymax=ym)[:, None], sol.x
     yf, Ob = model.simulate(u, dt, hold)
+    if model.siso and model.output_mapped:  # Wiener: x0 on the inverse-mapped output
+        x0 = lsq(Ob, model.invert_output(y[:, 0]) - yf[:, 0]) if Ob.shape[1] else np.zeros(0)
+        return model.apply_output(yf[:, 0] + Ob @ x0)[:, None], x0
     if Ob.shape[1] == 0:
         return yf, np.zeros(0)
     x0 = lsq(Ob, (y - yf).reshape(-1, order="C") if y.shape[1] > 1 else y[:, 0] - yf[:, 0])

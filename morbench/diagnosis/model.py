@@ -94,6 +94,22 @@ class Model:
         return float(r2), float(r3)
 
     @property
+    def output_mapped(self) -> bool:
+        """True when a static map acts on the linear part's output (Wiener): :meth:`simulate`
+        returns the linear part's response, :meth:`apply_output` maps it."""
+        return any(type(e).output_map is not Effect.output_map for e in self.effects)
+
+    def apply_output(self, y: np.ndarray) -> np.ndarray:
+        for e in self.effects:
+            y = e.output_map(y)
+        return y
+
+    def invert_output(self, y: np.ndarray) -> np.ndarray:
+        for e in reversed(self.effects):
+            y = e.output_inverse(y)
+        return y
+
+    @property
     def kinds(self) -> list[str]:
         return [e.kind for e in self.effects]
 

@@ -182,6 +182,8 @@ class _Problem:
         self.ctx = {"umax": float(np.max(np.abs(u))), "ymax": float(np.max(np.abs(y))),
                     "dt": dt, "T": self.N * dt}
         self.k_const = 1 if "offset" in self.kinds else 0
+        #: an output map (Wiener): the inner problem becomes y = g(M coef) + shift
+        self.out_kind = next((k for k in self.kinds if CATALOGUE[k].place == "output"), None)
         self.best: tuple[float, np.ndarray] | None = None
         self.held: dict[str, dict[str, float]] = {}  # the effects' fixed parameters
 
@@ -254,9 +256,26 @@ class _Problem:
 
     def solve(self, theta: np.ndarray):
         M, den, eff, nf = self.design(theta)
+        if self.out_kind is not None:
+            return self._solve_mapped(M, den, eff, nf)
         coef = lsq(M, self.y)
         r = self.y - np.einsum("ij,j->i", M, coef)
         return r, coef, M, den, eff, nf
+
+    def _solve_mapped(self, M, den, eff, nf, gn_steps: int = 3):
+        """``y = g(M c) + shift`` for an output map g: c from the inverse-mapped output, then
+        Gauss-Newton on the output error (c and the shift); returns the Jacobian as ``M``."""
+        g = CATALOGUE[self.out_kind](**{**eff[self.out_kind], "shift": 0.0})
+        c = np.r_[lsq(M, g.output_inverse(self.y)), 0.0]
+        J = np.column_stack([M, np.ones(self.N)])
+        for _ in range(gn_steps + 1):
+            z = np.einsum("ij,j->i", M, c[:-1])
+            r = self.y - g.shape_map(z) - c[-1]
+            J = np.column_stack([g.output_slope(z)[:, None] * M, np.ones(self.N)])
+            if _ == gn_steps:
+                break
+            c = c + lsq(J, r)
+        return r, c, J, den, eff, nf
 
     def residual(self, theta: np.ndarray) -> np.ndarray:
         try:
@@ -270,7 +289,8 @@ class _Problem:
     @property
     def n_linear(self) -> int:
         return self.n_num + (2 if "resonance" in self.kinds else 0) + self.k_const + \
-            self.n + (1 if "lag" in self.kinds else 0) + (2 if "resonance" in self.kinds else 0)
+            self.n + (1 if "lag" in self.kinds else 0) + (2 if "resonance" in self.kinds else 0) \
+            + (1 if self.out_kind else 0)
 
     def result(self, theta: np.ndarray, jac: np.ndarray | None, nfev: int, label: str) -> FitResult:
         r, coef, M, den, eff, nf = self.solve(theta)
@@ -298,6 +318,10 @@ class _Problem:
             if kind == "resonance":
                 params["r0"], params["r1"] = float(coef[i]), float(coef[i + 1])
                 i += 2
+            if kind == self.out_kind:  # its shift: the last inner coefficient
+                params["shift"] = float(coef[-1])
+                if cov_lin is not None:
+                    unc[f"{kind}.shift"] = float(math.sqrt(max(cov_lin[-1, -1], 0.0)))
             if kind == "offset":
                 ci = self.n_num + (2 if "resonance" in self.kinds else 0)
                 params["output"] = float(coef[ci])

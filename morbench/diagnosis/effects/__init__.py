@@ -22,7 +22,7 @@ from ...errors import MorbenchError, MorbenchWarning
 from .base import PLACES, Effect, mechanical, positive
 from .dynamics import Delay, Lag, Resonance, SensorLag
 from .friction import CoulombFriction
-from .maps import Hammerstein
+from .maps import Hammerstein, Wiener
 from .static import Deadzone, Offset, Saturation
 from .stiffness import CubicStiffness, QuadraticStiffness
 
@@ -59,6 +59,7 @@ register(QuadraticStiffness)
 register(Hammerstein)
 register(SensorLag)
 register(CoulombFriction)
+register(Wiener)
 
 
 def _load_plugins() -> None:

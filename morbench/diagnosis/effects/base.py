@@ -149,6 +149,14 @@ class Effect:
         """place ``restoring``: this effect's (r2, r3) in rho(y) = r2 y^2 + r3 y^3."""
         return (0.0, 0.0)
 
+    def output_map(self, y: np.ndarray) -> np.ndarray:
+        """place ``output``: a static map on the linear part's output (identity here)."""
+        return y
+
+    def output_inverse(self, y: np.ndarray) -> np.ndarray:
+        """The inverse of :meth:`output_map` (to estimate the initial state)."""
+        return y
+
     def coulomb(self) -> float:
         """place ``restoring``: this effect's Coulomb friction level fc in fc sign(y')."""
         return 0.0

@@ -20,7 +20,7 @@ import numpy as np
 
 from .base import Effect
 
-__all__ = ["Hammerstein", "pwl_shape"]
+__all__ = ["Hammerstein", "Wiener", "pwl_eval", "pwl_inverse", "pwl_shape"]
 
 
 def _knots(lo: float, hi: float) -> np.ndarray:
@@ -38,6 +38,38 @@ def pwl_values(lo: float, hi: float, slopes: np.ndarray) -> tuple[np.ndarray, np
     v[1] = v[2] - slopes[1] * h[1]
     v[0] = v[1] - slopes[0] * h[0]
     return x, v
+
+
+def pwl_eval(lo: float, hi: float, slopes: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """The map at ``z``: through the knots, the end slopes continued outside the range."""
+    x, v = pwl_values(lo, hi, slopes)
+    z = np.asarray(z, dtype=float)
+    out = np.interp(z, x, v)
+    out = np.where(z < x[0], v[0] + slopes[0] * (z - x[0]), out)
+    return np.where(z > x[-1], v[-1] + slopes[-1] * (z - x[-1]), out)
+
+
+def pwl_inverse(lo: float, hi: float, slopes: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """The inverse map at ``w`` (the map is strictly increasing)."""
+    x, v = pwl_values(lo, hi, slopes)
+    w = np.asarray(w, dtype=float)
+    out = np.interp(w, v, x)
+    out = np.where(w < v[0], x[0] + (w - v[0]) / slopes[0], out)
+    return np.where(w > v[-1], x[-1] + (w - v[-1]) / slopes[-1], out)
+
+
+def pwl_slope(lo: float, hi: float, slopes: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """The map's slope at ``z`` (the right-hand one at a knot)."""
+    x = _knots(lo, hi)
+    i = np.clip(np.searchsorted(x, np.asarray(z, dtype=float), side="right") - 1, 0, 3)
+    return np.asarray(slopes)[i]
+
+
+def _shape_starts() -> list[tuple[float, float, float]]:
+    """Starting log-slopes (t1, t2, t3): linear, saturating, deadzone-like, concave, convex,
+    and two asymmetric ones."""
+    return [(0, 0, 0), (-0.6, 0.6, 0.6), (0.6, -0.6, -0.6), (0.9, 0.3, -0.3),
+            (-0.9, -0.3, 0.3), (-0.3, 0.3, 0.6), (0.3, -0.3, -0.6)]
 
 
 def pwl_shape(slopes) -> str:
@@ -101,12 +133,7 @@ class Hammerstein(Effect):
         return np.exp(np.r_[t, -sum(t)])
 
     def input_map(self, u: np.ndarray) -> np.ndarray:
-        x, v = pwl_values(self.params["u_lo"], self.params["u_hi"], self.slopes)
-        s = self.slopes
-        u = np.asarray(u, dtype=float)
-        out = np.interp(u, x, v)
-        out = np.where(u < x[0], v[0] + s[0] * (u - x[0]), out)
-        return np.where(u > x[-1], v[-1] + s[-1] * (u - x[-1]), out)
+        return pwl_eval(self.params["u_lo"], self.params["u_hi"], self.slopes, u)
 
     def breakpoints(self) -> tuple[float, ...]:
         return tuple(float(b) for b in _knots(self.params["u_lo"], self.params["u_hi"])[1:-1])
@@ -130,10 +157,8 @@ class Hammerstein(Effect):
         r3, _ = ev.corr(z3)
         text = (f"residual correlates with the filtered input curvature, (u - {c:.3g})^2 "
                 f"(r = {r2:.2f}) and (u - {c:.3g})^3 (r = {r3:.2f})")
-        shapes = [(0, 0, 0), (-0.6, 0.6, 0.6), (0.6, -0.6, -0.6), (0.9, 0.3, -0.3),
-                  (-0.9, -0.3, 0.3), (-0.3, 0.3, 0.6), (0.3, -0.3, -0.6)]
         return text, [{"hammerstein": {"u_lo": lo, "u_hi": hi, "t1": a, "t2": b, "t3": d}}
-                      for a, b, d in shapes]
+                      for a, b, d in _shape_starts()]
 
     def reported(self, model):
         s = self.slopes
@@ -146,3 +171,101 @@ class Hammerstein(Effect):
     def fitted_note(self) -> str:
         sl = ", ".join(f"{v:.3g}" for v in self.slopes)
         return f"fitted shape: {self.shape()} (segment slopes {sl}, left to right)"
+
+
+class Wiener(Effect):
+    """A static output nonlinearity of unknown shape (Wiener): ``y = g(y_lin) + shift``, a
+    sensor's characteristic, a level read through a nonlinear gauge, an output that saturates.
+
+    ``g`` is the monotone piecewise-linear map of :class:`Hammerstein` (five knots over the
+    measured output range ``[y_lo, y_hi]``, fixed from the data; four positive slopes with
+    geometric mean 1; through the centre knot), acting on the linear model's output (its free
+    initial state included); ``shift`` is the output's constant (linear, solved inside every
+    fit; so ``offset`` is not combined with it).  The fit's inner problem (the linear part's
+    numerator, initial state and shift, for given poles and shape) is solved by least squares
+    on the inverse-mapped output and three Gauss-Newton steps on the output error.  Exact
+    simulation: the map is static, applied to the exact sampled linear output.
+
+    Evidence: the residual correlates with the linear refit's output curvature,
+    (yhat - c)^2 and (yhat - c)^3 (their parts not linear in yhat); the fitted shape is named.
+    """
+
+    kind = "wiener"
+    summary = "monotone piecewise-linear output map, 5 knots over the output range"
+    place = "output"
+    rank = 1
+    names = ("y_lo", "y_hi", "t1", "t2", "t3", "shift")
+    nl = ("t1", "t2", "t3")
+    fixed = ("y_lo", "y_hi")
+    default = False  # tried only when named (kinds, --add): leaves the default catalogue as is
+    defaults = {"t1": 0.0, "t2": 0.0, "t3": 0.0, "shift": 0.0}
+    units = {"y_lo": "output units", "y_hi": "output units", "t1": "", "t2": "", "t3": "",
+             "shift": "output units"}
+
+    def check(self) -> None:
+        from ...errors import MorbenchError
+
+        if not self.params["y_hi"] > self.params["y_lo"]:
+            raise MorbenchError("effect 'wiener' needs y_hi > y_lo (the output range)")
+
+    @classmethod
+    def bounds(cls, name, ctx):
+        return (-3.0, 3.0)  # each slope within a factor 20 of the geometric mean
+
+    @classmethod
+    def applies(cls, model):
+        if model.nonlinear_state:
+            return "is not combined with a restoring force in this version"
+        if "offset" in model.kinds:
+            return "holds the output's constant itself (its shift): drop offset"
+        return None
+
+    @property
+    def slopes(self) -> np.ndarray:
+        t = [self.params["t1"], self.params["t2"], self.params["t3"]]
+        return np.exp(np.r_[t, -sum(t)])
+
+    def output_map(self, z: np.ndarray) -> np.ndarray:
+        return self.shape_map(z) + self.params["shift"]
+
+    def shape_map(self, z: np.ndarray) -> np.ndarray:
+        """``g`` without the shift."""
+        return pwl_eval(self.params["y_lo"], self.params["y_hi"], self.slopes, z)
+
+    def output_inverse(self, y: np.ndarray) -> np.ndarray:
+        return pwl_inverse(self.params["y_lo"], self.params["y_hi"], self.slopes,
+                           np.asarray(y, dtype=float) - self.params["shift"])
+
+    def output_slope(self, z: np.ndarray) -> np.ndarray:
+        return pwl_slope(self.params["y_lo"], self.params["y_hi"], self.slopes, z)
+
+    @classmethod
+    def evidence(cls, ev: Any):
+        yh = ev.y - ev.e  # the linear refit's output
+        lo, hi = float(np.min(yh)), float(np.max(yh))
+        c = 0.5 * (lo + hi)
+        basis = np.column_stack([np.ones_like(yh), yh])
+        rs = []
+        for p in (2, 3):
+            z = (yh - c) ** p
+            z = z - basis @ np.linalg.lstsq(basis, z, rcond=None)[0]
+            rs.append(ev.corr(z)[0])
+        text = (f"residual correlates with the linear model's output curvature, "
+                f"(yhat - {c:.3g})^2 (r = {rs[0]:.2f}) and (yhat - {c:.3g})^3 (r = {rs[1]:.2f})")
+        # the knots span the linear refit's output range or the measured one (the map's
+        # input is the linear part's output; the lower-cost start is iterated)
+        ranges = [(lo, hi), (float(np.min(ev.y)), float(np.max(ev.y)))]
+        return text, [{"wiener": {"y_lo": a0, "y_hi": a1, "t1": a, "t2": b, "t3": d}}
+                      for a0, a1 in ranges for a, b, d in _shape_starts()]
+
+    def reported(self, model):
+        s = self.slopes
+        return {**self.params, "slope1": float(s[0]), "slope2": float(s[1]),
+                "slope3": float(s[2]), "slope4": float(s[3])}
+
+    def shape(self) -> str:
+        return pwl_shape(self.slopes)
+
+    def fitted_note(self) -> str:
+        sl = ", ".join(f"{v:.3g}" for v in self.slopes)
+        return f"fitted output shape: {self.shape()} (segment slopes {sl}, left to right)"
