@@ -300,8 +300,8 @@ def main() -> None:
               "only when named (`kinds`, `--add`): its fit is the slowest. `hammerstein` (a "
               "monotone piecewise-linear input map, five knots over the input range) is not "
               "combined with a restoring force.",
-              "- Not yet in the catalogue (issue 11 item 3): Coulomb friction, backlash and a "
-              "Wiener (output) map.",
+              "- Not yet in the catalogue (issue 11 item 3): backlash (play) in the input "
+              "path. `coulomb_friction` and `wiener` are tried only when named.",
               "- Intersample behaviour, exact simulation and what issue 10 left open: "
               "[intersample.md](intersample.md).", ""]
     (DOCS / "diagnosis.md").write_text("\n".join(lines), encoding="utf-8")
