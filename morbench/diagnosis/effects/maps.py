@@ -92,7 +92,32 @@ def pwl_shape(slopes) -> str:
     return ", ".join(names) or "irregular"
 
 
-class Hammerstein(Effect):
+class _SlopeMap:
+    """What the two piecewise-linear maps share: slopes from (t1, t2, t3), their report, the
+    named shape (``note``: how the evidence calls it)."""
+
+    note = "fitted shape"
+    params: dict[str, float]
+
+    @property
+    def slopes(self) -> np.ndarray:
+        t = [self.params["t1"], self.params["t2"], self.params["t3"]]
+        return np.exp(np.r_[t, -sum(t)])
+
+    def reported(self, model):
+        s = self.slopes
+        return {**self.params, "slope1": float(s[0]), "slope2": float(s[1]),
+                "slope3": float(s[2]), "slope4": float(s[3])}
+
+    def shape(self) -> str:
+        return pwl_shape(self.slopes)
+
+    def fitted_note(self) -> str:
+        sl = ", ".join(f"{v:.3g}" for v in self.slopes)
+        return f"{self.note}: {self.shape()} (segment slopes {sl}, left to right)"
+
+
+class Hammerstein(_SlopeMap, Effect):
     """A static input nonlinearity of unknown shape (see the module docstring): an actuator's
     characteristic, a valve's flow curve, a pump's voltage-to-flow map.
 
@@ -127,11 +152,6 @@ class Hammerstein(Effect):
                     "is too slow)")
         return None  # each slope within a factor 20 of the geometric mean
 
-    @property
-    def slopes(self) -> np.ndarray:
-        t = [self.params["t1"], self.params["t2"], self.params["t3"]]
-        return np.exp(np.r_[t, -sum(t)])
-
     def input_map(self, u: np.ndarray) -> np.ndarray:
         return pwl_eval(self.params["u_lo"], self.params["u_hi"], self.slopes, u)
 
@@ -160,20 +180,9 @@ class Hammerstein(Effect):
         return text, [{"hammerstein": {"u_lo": lo, "u_hi": hi, "t1": a, "t2": b, "t3": d}}
                       for a, b, d in _shape_starts()]
 
-    def reported(self, model):
-        s = self.slopes
-        return {**self.params, "slope1": float(s[0]), "slope2": float(s[1]),
-                "slope3": float(s[2]), "slope4": float(s[3])}
-
-    def shape(self) -> str:
-        return pwl_shape(self.slopes)
-
-    def fitted_note(self) -> str:
-        sl = ", ".join(f"{v:.3g}" for v in self.slopes)
-        return f"fitted shape: {self.shape()} (segment slopes {sl}, left to right)"
 
 
-class Wiener(Effect):
+class Wiener(_SlopeMap, Effect):
     """A static output nonlinearity of unknown shape (Wiener): ``y = g(y_lin) + shift``, a
     sensor's characteristic, a level read through a nonlinear gauge, an output that saturates.
 
@@ -191,6 +200,7 @@ class Wiener(Effect):
     """
 
     kind = "wiener"
+    note = "fitted output shape"
     summary = "monotone piecewise-linear output map, 5 knots over the output range"
     place = "output"
     rank = 1
@@ -219,11 +229,6 @@ class Wiener(Effect):
         if "offset" in model.kinds:
             return "holds the output's constant itself (its shift): drop offset"
         return None
-
-    @property
-    def slopes(self) -> np.ndarray:
-        t = [self.params["t1"], self.params["t2"], self.params["t3"]]
-        return np.exp(np.r_[t, -sum(t)])
 
     def output_map(self, z: np.ndarray) -> np.ndarray:
         return self.shape_map(z) + self.params["shift"]
@@ -258,14 +263,3 @@ class Wiener(Effect):
         return text, [{"wiener": {"y_lo": a0, "y_hi": a1, "t1": a, "t2": b, "t3": d}}
                       for a0, a1 in ranges for a, b, d in _shape_starts()]
 
-    def reported(self, model):
-        s = self.slopes
-        return {**self.params, "slope1": float(s[0]), "slope2": float(s[1]),
-                "slope3": float(s[2]), "slope4": float(s[3])}
-
-    def shape(self) -> str:
-        return pwl_shape(self.slopes)
-
-    def fitted_note(self) -> str:
-        sl = ", ".join(f"{v:.3g}" for v in self.slopes)
-        return f"fitted output shape: {self.shape()} (segment slopes {sl}, left to right)"
