@@ -150,6 +150,21 @@ class Model:
             v = e.input_map(v)
         return v
 
+    def input_kinks(self):
+        """The kinks function of an input map with memory (backlash, the last input effect;
+        its applicability rule keeps static maps out), or None."""
+        mem = [e for e in self.effects if e.input_kinks(np.zeros(1)) is not None]
+        if not mem:
+            return None
+        before = [e for e in self.effects if e.place == "input" and e is not mem[0]]
+
+        def kinks(u):
+            v = u
+            for e in before:  # an input bias (offset) before the play
+                v = e.input_map(v)
+            return mem[0].input_kinks(v)
+        return kinks
+
     def input_breakpoints(self) -> list[float]:
         """Inputs u at which the static input path bends (each effect's breakpoints carried
         back through the effects before it)."""
@@ -223,7 +238,8 @@ class Model:
         c, dfeed, R = self.output_row()
         X, w, Phi = linear_response(R.A, R.B, u[:, 0], dt, tau=tau, hold=hold,
                                     input_map=self.input_path,
-                                    breakpoints=self.input_breakpoints())
+                                    breakpoints=self.input_breakpoints(),
+                                    input_kinks=self.input_kinks())
         y = X @ c + yoff
         if dfeed:
             y = y + dfeed * w

@@ -235,8 +235,10 @@ class _Problem:
         lag = eff["lag"]["pole"] if "lag" in eff else None
         res = (eff["resonance"]["omega"], eff["resonance"]["zeta"]) if "resonance" in eff else None
         R = realize(den, lag, res)
+        mem = [e for e in fx if e.input_kinks(np.zeros(1)) is not None]  # backlash
         X, w, Phi = linear_response(R.A, R.B, self.u, self.dt, tau=tau, hold=self.hold,
-                                    input_map=fmap if fx else None, breakpoints=bps)
+                                    input_map=fmap if fx else None, breakpoints=bps,
+                                    input_kinks=mem[0].input_kinks if mem else None)
         Xb = X[:, R.base]
         cols = []
         n = self.n

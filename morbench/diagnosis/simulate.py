@@ -341,11 +341,15 @@ def _kink_at_samples(kinks: Kinks, tau: float, dt: float, N: int) -> np.ndarray:
 def linear_response(A: np.ndarray, B: np.ndarray, u: np.ndarray, dt: float, *,
                     tau: float = 0.0, hold: str = "zoh",
                     input_map: Callable[[np.ndarray], np.ndarray] | None = None,
-                    breakpoints: Sequence[float] = ()) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                    breakpoints: Sequence[float] = (),
+                    input_kinks: Callable[[np.ndarray], Kinks] | None = None
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Zero-state response of ``x' = A x + B f(u(t - tau))`` under a hold, exact.
 
     Returns ``X`` (N x n, states at the sample times), ``w`` (N, the signal entering the linear
-    part at the sample times, ``f(u(t_k - tau))``) and ``Phi = expm(A dt)``.
+    part at the sample times, ``f(u(t_k - tau))``) and ``Phi = expm(A dt)``.  ``input_kinks``
+    (FOH): for an input map with memory (backlash), the :class:`Kinks` of ``f(u(t))`` given by
+    the map itself instead of :func:`find_kinks` on static breakpoints.
     """
     hold = check_hold(hold)
     u = np.asarray(u, dtype=float)
@@ -355,10 +359,12 @@ def linear_response(A: np.ndarray, B: np.ndarray, u: np.ndarray, dt: float, *,
     Phi, taps, ftaps = hold_taps(A, B, dt, tau, hold)
     w = sum(c * _shift(v, j) for j, c in ftaps.items())
     kinks = None
-    if hold == "foh" and input_map is not None and len(breakpoints):
+    if hold == "foh" and input_kinks is not None:  # a map with memory says where it bends
+        kinks = input_kinks(u)
+    elif hold == "foh" and input_map is not None and len(breakpoints):
         kinks = find_kinks(u, input_map, breakpoints)
-        if not kinks.empty:
-            w = w + _kink_at_samples(kinks, tau, dt, N)
+    if kinks is not None and not kinks.empty:
+        w = w + _kink_at_samples(kinks, tau, dt, N)
     if n == 0:
         return np.zeros((N, 0)), w, Phi
     s0, T = _tap_filter(taps, v)

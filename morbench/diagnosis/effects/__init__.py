@@ -19,6 +19,7 @@ from importlib.metadata import entry_points
 from typing import Any
 
 from ...errors import MorbenchError, MorbenchWarning
+from .backlash import Backlash
 from .base import PLACES, Effect, mechanical, positive
 from .dynamics import Delay, Lag, Resonance, SensorLag
 from .friction import CoulombFriction
@@ -60,6 +61,7 @@ register(Hammerstein)
 register(SensorLag)
 register(CoulombFriction)
 register(Wiener)
+register(Backlash)
 
 
 def _load_plugins() -> None:

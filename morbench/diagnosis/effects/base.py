@@ -145,6 +145,12 @@ class Effect:
         """An input that :meth:`input_map` sends to ``v`` (to carry breakpoints upstream)."""
         return v
 
+    def input_kinks(self, v: np.ndarray) -> Any:
+        """place ``input``, a map with memory (backlash): the kinks of its output for an input
+        linear between the samples ``v`` (a :class:`~morbench.diagnosis.simulate.Kinks`), or
+        None for a static map (its :meth:`breakpoints` say where it bends)."""
+        return None
+
     def restoring(self) -> tuple[float, float]:
         """place ``restoring``: this effect's (r2, r3) in rho(y) = r2 y^2 + r3 y^3."""
         return (0.0, 0.0)
