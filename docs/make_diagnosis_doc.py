@@ -300,8 +300,9 @@ def main() -> None:
               "only when named (`kinds`, `--add`): its fit is the slowest. `hammerstein` (a "
               "monotone piecewise-linear input map, five knots over the input range) is not "
               "combined with a restoring force.",
-              "- Not yet in the catalogue (issue 11 item 3): backlash (play) in the input "
-              "path. `coulomb_friction` and `wiener` are tried only when named.",
+              "- `coulomb_friction`, `wiener` and `backlash` (issue 11 item 3) are tried only "
+              "when named (`kinds`, `--kinds`, `--add`); each says in its `applies` what it is "
+              "not yet combined with.",
               "- Intersample behaviour, exact simulation and what issue 10 left open: "
               "[intersample.md](intersample.md).", ""]
     (DOCS / "diagnosis.md").write_text("\n".join(lines), encoding="utf-8")
