@@ -118,8 +118,9 @@ An effect is one class (`morbench.diagnosis.effects.base.Effect`) and one regist
 group `morbench.effects`. The class holds its parameters (`names`, `nl`: those iterated,
 `log_params`, `bounds`), its place in the signal path (`place`: input, delay, actuator,
 restoring, parallel, sensor, output; the simulator's hook for it: `input_map` for a static input
-map, `restoring` for a restoring force), its evidence test (`evidence(ev)`: a sentence and
-starting values, from the linear refit's residual `ev.e`, the data `ev.u`, `ev.y`, the
+map, `input_kinks` for an input map with memory (backlash), `restoring` and `coulomb` for
+a restoring or friction force, `output_map`/`output_inverse` for an output map), its
+evidence test (`evidence(ev)`: a sentence and starting values, from the linear refit's residual `ev.e`, the data `ev.u`, `ev.y`, the
 measured/modelled frequency response ratio `ev.ratio` at `ev.w`, `ev.filt` (the linear model's
 response to a signal) and `ev.corr`) and its applicability (`applies(model)`: None or why not).
 The external example, tested like the external reducer (tests/fixtures/thirdparty_effect,
@@ -301,8 +302,8 @@ def main() -> None:
               "monotone piecewise-linear input map, five knots over the input range) is not "
               "combined with a restoring force.",
               "- `coulomb_friction`, `wiener` and `backlash` (issue 11 item 3) are tried only "
-              "when named (`kinds`, `--kinds`, `--add`); each says in its `applies` what it is "
-              "not yet combined with.",
+              "when named (`kinds=` in Python, `--add` on the command line); each says in its "
+              "`applies` what it is not yet combined with.",
               "- Intersample behaviour, exact simulation and what issue 10 left open: "
               "[intersample.md](intersample.md).", ""]
     (DOCS / "diagnosis.md").write_text("\n".join(lines), encoding="utf-8")
