@@ -120,9 +120,9 @@ group `morbench.effects`. The class holds its parameters (`names`, `nl`: those i
 restoring, parallel, sensor, output; the simulator's hook for it: `input_map` for a static input
 map, `input_kinks` for an input map with memory (backlash), `restoring` and `coulomb` for
 a restoring or friction force, `output_map`/`output_inverse` for an output map), its
-evidence test (`evidence(ev)`: a sentence and starting values, from the linear refit's residual `ev.e`, the data `ev.u`, `ev.y`, the
-measured/modelled frequency response ratio `ev.ratio` at `ev.w`, `ev.filt` (the linear model's
-response to a signal) and `ev.corr`) and its applicability (`applies(model)`: None or why not).
+evidence test (`evidence(ev)`: a sentence and starting values, from the linear refit's
+residual `ev.e`, the data `ev.u`, `ev.y`, the measured/modelled frequency response ratio
+`ev.ratio` at `ev.w`, `ev.filt` (the linear model's response to a signal) and `ev.corr`) and its applicability (`applies(model)`: None or why not).
 The external example, tested like the external reducer (tests/fixtures/thirdparty_effect,
 tests/diagnosis/test_diag_effect_plugin.py):
 
