@@ -122,7 +122,8 @@ map, `input_kinks` for an input map with memory (backlash), `restoring` and `cou
 a restoring or friction force, `output_map`/`output_inverse` for an output map), its
 evidence test (`evidence(ev)`: a sentence and starting values, from the linear refit's
 residual `ev.e`, the data `ev.u`, `ev.y`, the measured/modelled frequency response ratio
-`ev.ratio` at `ev.w`, `ev.filt` (the linear model's response to a signal) and `ev.corr`) and its applicability (`applies(model)`: None or why not).
+`ev.ratio` at `ev.w`, `ev.filt` (the linear model's response to a signal) and `ev.corr`)
+and its applicability (`applies(model)`: None or why not).
 The external example, tested like the external reducer (tests/fixtures/thirdparty_effect,
 tests/diagnosis/test_diag_effect_plugin.py):
 
