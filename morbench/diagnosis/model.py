@@ -94,6 +94,22 @@ class Model:
         return float(r2), float(r3)
 
     @property
+    def output_mapped(self) -> bool:
+        """True when a static map acts on the linear part's output (Wiener): :meth:`simulate`
+        returns the linear part's response, :meth:`apply_output` maps it."""
+        return any(type(e).output_map is not Effect.output_map for e in self.effects)
+
+    def apply_output(self, y: np.ndarray) -> np.ndarray:
+        for e in self.effects:
+            y = e.output_map(y)
+        return y
+
+    def invert_output(self, y: np.ndarray) -> np.ndarray:
+        for e in reversed(self.effects):
+            y = e.output_inverse(y)
+        return y
+
+    @property
     def kinds(self) -> list[str]:
         return [e.kind for e in self.effects]
 
@@ -133,6 +149,21 @@ class Model:
         for e in self.effects:
             v = e.input_map(v)
         return v
+
+    def input_kinks(self):
+        """The kinks function of an input map with memory (backlash, the last input effect;
+        its applicability rule keeps static maps out), or None."""
+        mem = [e for e in self.effects if e.input_kinks(np.zeros(1)) is not None]
+        if not mem:
+            return None
+        before = [e for e in self.effects if e.place == "input" and e is not mem[0]]
+
+        def kinks(u):
+            v = u
+            for e in before:  # an input bias (offset) before the play
+                v = e.input_map(v)
+            return mem[0].input_kinks(v)
+        return kinks
 
     def input_breakpoints(self) -> list[float]:
         """Inputs u at which the static input path bends (each effect's breakpoints carried
@@ -207,7 +238,8 @@ class Model:
         c, dfeed, R = self.output_row()
         X, w, Phi = linear_response(R.A, R.B, u[:, 0], dt, tau=tau, hold=hold,
                                     input_map=self.input_path,
-                                    breakpoints=self.input_breakpoints())
+                                    breakpoints=self.input_breakpoints(),
+                                    input_kinks=self.input_kinks())
         y = X @ c + yoff
         if dfeed:
             y = y + dfeed * w
@@ -242,7 +274,8 @@ class Model:
                                   np.asarray(u, dtype=float).reshape(-1), dt, x0,
                                   tau=delay.params["tau"] if delay else 0.0, hold=hold,
                                   input_map=fmap, breakpoints=self.input_breakpoints(),
-                                  ymax=ymax)
+                                  ymax=ymax,
+                                  coulomb=sum(e.coulomb() for e in self.effects))
         return X[:, -1 if sensor is not None else 0] + (off.params["output"] if off else 0.0)
 
     simulate_duffing = simulate_nonlinear  # the name of the cubic-only version

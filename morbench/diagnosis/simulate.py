@@ -46,6 +46,7 @@ import scipy.linalg as sla
 from scipy.signal import lfilter
 
 from ..errors import MorbenchError
+from .stickslip import rk4_friction
 
 __all__ = ["HOLDS", "Realization", "check_hold", "companion", "discretize", "duffing",
            "forced_states", "hold_taps", "kink_injections", "linear_response", "mode_basis",
@@ -340,11 +341,15 @@ def _kink_at_samples(kinks: Kinks, tau: float, dt: float, N: int) -> np.ndarray:
 def linear_response(A: np.ndarray, B: np.ndarray, u: np.ndarray, dt: float, *,
                     tau: float = 0.0, hold: str = "zoh",
                     input_map: Callable[[np.ndarray], np.ndarray] | None = None,
-                    breakpoints: Sequence[float] = ()) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                    breakpoints: Sequence[float] = (),
+                    input_kinks: Callable[[np.ndarray], Kinks] | None = None
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Zero-state response of ``x' = A x + B f(u(t - tau))`` under a hold, exact.
 
     Returns ``X`` (N x n, states at the sample times), ``w`` (N, the signal entering the linear
-    part at the sample times, ``f(u(t_k - tau))``) and ``Phi = expm(A dt)``.
+    part at the sample times, ``f(u(t_k - tau))``) and ``Phi = expm(A dt)``.  ``input_kinks``
+    (FOH): for an input map with memory (backlash), the :class:`Kinks` of ``f(u(t))`` given by
+    the map itself instead of :func:`find_kinks` on static breakpoints.
     """
     hold = check_hold(hold)
     u = np.asarray(u, dtype=float)
@@ -354,10 +359,12 @@ def linear_response(A: np.ndarray, B: np.ndarray, u: np.ndarray, dt: float, *,
     Phi, taps, ftaps = hold_taps(A, B, dt, tau, hold)
     w = sum(c * _shift(v, j) for j, c in ftaps.items())
     kinks = None
-    if hold == "foh" and input_map is not None and len(breakpoints):
+    if hold == "foh" and input_kinks is not None:  # a map with memory says where it bends
+        kinks = input_kinks(u)
+    elif hold == "foh" and input_map is not None and len(breakpoints):
         kinks = find_kinks(u, input_map, breakpoints)
-        if not kinks.empty:
-            w = w + _kink_at_samples(kinks, tau, dt, N)
+    if kinks is not None and not kinks.empty:
+        w = w + _kink_at_samples(kinks, tau, dt, N)
     if n == 0:
         return np.zeros((N, 0)), w, Phi
     s0, T = _tap_filter(taps, v)
@@ -528,13 +535,17 @@ def restoring_response(A: np.ndarray, B: np.ndarray, c: np.ndarray,
                        tau: float = 0.0, hold: str = "zoh",
                        input_map: Callable[[np.ndarray], np.ndarray] | None = None,
                        breakpoints: Sequence[float] = (), ymax: float = 0.0,
-                       max_substeps: int = 2000) -> tuple[np.ndarray, np.ndarray]:
+                       max_substeps: int = 2000,
+                       coulomb: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """``x' = A x + B (v(t) - rho(c x))`` by RK4 on knot intervals; returns (X, w).
 
     ``rho = (r2, r3)``: ``rho(y) = r2 y^2 + r3 y^3``.  The substep: the fastest eigenvalue of
     ``A - rho'(y) B c`` at the largest |y| reached, times h, stays below :data:`RK4_STEP`.
     ``ymax`` is a guess of the largest |y| (e.g. the measured output's), which saves the re-run.
     A diverging trajectory gives NaN from the sample where it leaves 1e150.
+    ``coulomb``: a friction force ``coulomb * sign(x[1])`` on the velocity state of the
+    two-state mechanical realization, integrated event-aware (:mod:`~morbench.diagnosis.
+    stickslip`).
     """
     hold = check_hold(hold)
     u = np.asarray(u, dtype=float)
@@ -563,7 +574,10 @@ def restoring_response(A: np.ndarray, B: np.ndarray, c: np.ndarray,
 
     for _ in range(4):
         m = _substeps(A, bvec, c, drho, ymax, dt, max_substeps)
-        X = _rk4(A, bvec, c, (r2, r3), knots, va, vb, dt, m, x_start, N)
+        if coulomb and n == 2:
+            X = rk4_friction(A, bvec, (r2, r3), coulomb, knots, va, vb, dt, m, x_start, N)
+        else:
+            X = _rk4(A, bvec, c, (r2, r3), knots, va, vb, dt, m, x_start, N)
         yk = X @ c
         reached = float(np.nanmax(np.abs(yk))) if np.any(np.isfinite(yk)) else math.inf
         if not math.isfinite(reached) or _substeps(A, bvec, c, drho, reached, dt,

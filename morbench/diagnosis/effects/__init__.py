@@ -19,9 +19,11 @@ from importlib.metadata import entry_points
 from typing import Any
 
 from ...errors import MorbenchError, MorbenchWarning
+from .backlash import Backlash
 from .base import PLACES, Effect, mechanical, positive
 from .dynamics import Delay, Lag, Resonance, SensorLag
-from .maps import Hammerstein
+from .friction import CoulombFriction
+from .maps import Hammerstein, Wiener
 from .static import Deadzone, Offset, Saturation
 from .stiffness import CubicStiffness, QuadraticStiffness
 
@@ -57,6 +59,9 @@ register(CubicStiffness)
 register(QuadraticStiffness)
 register(Hammerstein)
 register(SensorLag)
+register(CoulombFriction)
+register(Wiener)
+register(Backlash)
 
 
 def _load_plugins() -> None:

@@ -145,9 +145,27 @@ class Effect:
         """An input that :meth:`input_map` sends to ``v`` (to carry breakpoints upstream)."""
         return v
 
+    def input_kinks(self, v: np.ndarray) -> Any:
+        """place ``input``, a map with memory (backlash): the kinks of its output for an input
+        linear between the samples ``v`` (a :class:`~morbench.diagnosis.simulate.Kinks`), or
+        None for a static map (its :meth:`breakpoints` say where it bends)."""
+        return None
+
     def restoring(self) -> tuple[float, float]:
         """place ``restoring``: this effect's (r2, r3) in rho(y) = r2 y^2 + r3 y^3."""
         return (0.0, 0.0)
+
+    def output_map(self, y: np.ndarray) -> np.ndarray:
+        """place ``output``: a static map on the linear part's output (identity here)."""
+        return y
+
+    def output_inverse(self, y: np.ndarray) -> np.ndarray:
+        """The inverse of :meth:`output_map` (to estimate the initial state)."""
+        return y
+
+    def coulomb(self) -> float:
+        """place ``restoring``: this effect's Coulomb friction level fc in fc sign(y')."""
+        return 0.0
 
     # --- specs ------------------------------------------------------------------------------
     def to_spec(self) -> dict[str, Any]:
