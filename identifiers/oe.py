@@ -12,7 +12,6 @@ Covariance: Gauss-Newton, the initial state projected out.
 
 from __future__ import annotations
 
-
 import numpy as np
 
 from morbench.fit import start_model
