@@ -10,7 +10,6 @@ output's standard deviation.
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 from typing import Any
 
@@ -112,17 +111,16 @@ def write_iterate(path: str | Path, figures: str | Path | None = None) -> Path:
              "Each record is made by scipy (lsim, solve_ivp), not by morbench's simulator, with "
              "1 % white noise (seeded); the loop starts from the true linear part. Parameters "
              "are the final model's (all refitted jointly), +/- the standard error of the step "
-             "that added them.", ""]
+             "that added them. (Run times are in `benchmarks/test_bench_diagnose.py`; the table "
+             "carries none, so the same command writes the same bytes.)", ""]
     for name, make in CASES.items():
         data, model, truth = make()
-        t0 = time.perf_counter()
         res = iterate(data, model)
-        secs = time.perf_counter() - t0
         final = {e["kind"]: e["params"] for e in res["model"]["effects"]}
         lines += [f"## {name}", "",
                   f"{data.n} samples, dt = {data.dt:g} s, truth: " + ", ".join(
                       f"{k} ({', '.join(f'{p} = {v:g}' for p, v in ps.items())})"
-                      for k, ps in truth.items()) + f"; {secs:.0f} s.", "",
+                      for k, ps in truth.items()) + ".", "",
                   "| step | added | parameters (final model) | truth | SER dB | noise ceiling dB "
                   "| note |", "|---|---|---|---|---|---|---|",
                   f"| 0 | (as given) | | | {_fmt(res['start']['ser_db'])} | "
