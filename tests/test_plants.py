@@ -120,12 +120,13 @@ def test_pymor_round_trip_and_pymor_methods_on_the_sparse_model():
     assert err <= bt.bounds["hinf_upper"] * (1 + 1e-6)
 
 
-def test_the_readme_scale_snippet_runs_as_written():
+def test_the_guide_scale_snippet_runs_as_written():
     from pathlib import Path
 
-    text = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    guide = Path(__file__).resolve().parents[1] / "docs" / "reduction-bench.md"
+    text = guide.read_text(encoding="utf-8")
     block = text.split("## Scale: large sparse plants", 1)[1].split("```python\n", 1)[1]
     code = block.split("```", 1)[0].replace("50_000", "300")  # small, same code
     ns = {"morbench": morbench}
-    exec(compile(code, "README.md", "exec"), ns)
+    exec(compile(code, "docs/reduction-bench.md", "exec"), ns)
     assert morbench.ser_f(ns["plant"], ns["red"], BAND) > 115

@@ -1,5 +1,5 @@
 """The sealed reducer seam: reduce(plant, order, band, settings), settings resolved once by the
-core, the case never passed; the README's minimal plugin runs as printed."""
+core, the case never passed; the reduction guide's minimal plugin runs as printed."""
 
 import re
 from pathlib import Path
@@ -14,15 +14,15 @@ from morbench.errors import MorbenchError
 from morbench.harness import computed_rows
 from morbench.plugins import Option, ReducerBase, call_reducer, resolve_settings
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+GUIDE = Path(__file__).resolve().parents[1] / "docs" / "reduction-bench.md"
 
 
 def readme_plugin():
-    text = README.read_text(encoding="utf-8")
+    text = GUIDE.read_text(encoding="utf-8")
     block = re.search(r"A complete minimal plugin:\n\n```python\n(.*?)```", text, re.S).group(1)
     assert len(block.strip().splitlines()) < 15
     ns: dict = {}
-    exec(compile(block, "README.md", "exec"), ns)
+    exec(compile(block, "docs/reduction-bench.md", "exec"), ns)
     return ns["Truncate"]()
 
 
