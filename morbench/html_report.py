@@ -25,8 +25,10 @@ from typing import Any
 import markdown
 import pandas as pd
 
+from . import cases as cases_mod
 from .cases import Case
 from .errors import MorbenchError
+from .front_page import diagnosis_headline, identification_headline, reduction_headline
 from .paths import atomic_write_text
 
 __all__ = ["page", "report_folder", "table_html", "write_diagnosis_page", "write_site"]
@@ -41,7 +43,7 @@ th{background:#f2f2f2}td:first-child,th:first-child{text-align:left}
 table.sortable th{cursor:pointer}table.sortable th:after{content:" \\2195";color:#999}
 tr:nth-child(even) td{background:#fafafa}table.text td{text-align:left}
 img{max-width:100%;height:auto;border:1px solid #eee}
-nav{font-size:.9em;margin-bottom:1em}nav a{margin-right:.8em}
+nav{font-size:.9em;margin-bottom:1em;display:flex;flex-wrap:wrap;gap:.2em .8em}
 code{background:#f4f4f4;padding:0 .2em}.note{color:#555;font-size:.9em}
 """
 
@@ -138,6 +140,13 @@ def _nav(links: Sequence[tuple[str, str]]) -> str:
                              for t, h in links) + "</nav>\n"
 
 
+#: the navigation bar of every page: the three benches and the notes, as sections of the front
+#: page (the cases and every note are listed there), so that it fits one line of any page
+_SITE_NAV = [("morbench results", "index.html"), ("reduction", "index.html#reduction"),
+             ("identification", "index.html#identification"),
+             ("diagnosis", "index.html#diagnosis"), ("notes", "index.html#notes")]
+
+
 def _case_page(case: Case, rows: pd.DataFrame, out: Path, nav: str) -> str:
     body = [
         f"<p>Source: {html.escape(case.source)}. Reduction order r = {case.order}; time score "
@@ -174,19 +183,15 @@ def write_site(out: str | Path) -> list[Path]:
     recomputed from it as :mod:`morbench.report` does), the figures and every ``*.md`` note
     (whichever bench wrote it).  Run it after everything else (``morbench results`` does).
     """
-    from . import cases as cases_mod
-    from .report import _headline
-
     out = Path(out)
     if not (out / "all.csv").is_file():
         raise MorbenchError(f"{out} has no all.csv; run morbench results --out {out} first")
     rows = pd.read_csv(out / "all.csv")
     cases = [cases_mod.get(n) for n in dict.fromkeys(rows["case"])]
-    headline = _headline(rows, cases)
+    headline = reduction_headline(rows, cases)
     notes = sorted(p for p in out.glob("*.md")
                    if p.name not in _NOT_NOTES and p.stem not in {c.name for c in cases})
-    nav = _nav([("headline", "index.html")] + [(c.name, f"{c.name}.html") for c in cases]
-               + [(p.stem, f"{p.stem}.html") for p in notes])
+    nav = _nav(_SITE_NAV)
     written = []
     for case in cases:
         p = out / f"{case.name}.html"
@@ -197,25 +202,66 @@ def write_site(out: str | Path) -> list[Path]:
         atomic_write_text(p, page(note.stem, _markdown_html(note.read_text(encoding="utf-8")),
                                   nav=nav))
         written.append(p)
+    body = _reduction_section(headline, cases) + _identification_section(out)
+    body += _diagnosis_section(out) + _notes_section(notes)
+    p = out / "index.html"
+    atomic_write_text(p, page("morbench results", "\n".join(body), nav=nav))
+    written.append(p)
+    return written
+
+
+def _reduction_section(headline: pd.DataFrame, cases: Sequence[Case]) -> list[str]:
     links = {"case": {c.name: f"{c.name}.html" for c in cases}}
-    body = [
+    return [
+        '<h2 id="reduction">Reduction: the best reducer per case and band</h2>',
         "<p>Every case-band: the best live reducer by SER_f in dB (eq. 3.2), how far it is "
         "short of the <code>oracle</code> (the stable order-r band optimum, a reference), its "
         "SER_t and H-inf error over the Hankel bound, beside the published AWLS and B-R "
         "models. Click a case for its figures and every model; click a header to sort.</p>",
         table_html(headline, _HEAD_FMT, table_id="headline", links=links),
-        "<h2>Cases</h2><ul>" + "".join(
-            f'<li><a href="{c.name}.html">{c.name}</a>: {html.escape(c.title)}</li>'
-            for c in cases) + "</ul>",
+        "<p>Cases: " + ", ".join(
+            f'<a href="{c.name}.html">{c.name}</a> ({html.escape(c.title)})'
+            for c in cases) + "</p>",
     ]
-    if notes:
-        body.append("<h2>Notes and other tables</h2><ul>" + "".join(
-            f'<li><a href="{p.stem}.html">{html.escape(p.stem)}</a> (from {p.name})</li>'
-            for p in notes) + "</ul>")
-    p = out / "index.html"
-    atomic_write_text(p, page("morbench results", "\n".join(body), nav=nav))
-    written.append(p)
-    return written
+
+
+def _identification_section(out: Path) -> list[str]:
+    table = identification_headline(out)
+    if table is None:
+        return []
+    links = {"case": {c: f"ident_{c}.html" for c in table["case"]
+                      if (out / f"ident_{c}.md").is_file()}}
+    return [
+        '<h2 id="identification">Identification: MSE over the Cramér–Rao bound</h2>',
+        "<p>Per identification case and identifier: the median over the parameters of the "
+        "Monte Carlo MSE over the Cramér–Rao bound of the experiment, at the case's lowest "
+        "noise level (1 is the best any unbiased identifier can do; failed fits are counted, "
+        "never scored). Click a case for every level and parameter.</p>",
+        table_html(table, table_id="identification", links=links),
+    ]
+
+
+def _diagnosis_section(out: Path) -> list[str]:
+    table = diagnosis_headline(out)
+    if table is None:
+        return []
+    return [
+        '<h2 id="diagnosis">Diagnosis: the loop from the linear part</h2>',
+        "<p>Each record: the effects the loop found by itself and kept, the SER before and "
+        "after, and the reference: the true noise ceiling of a synthetic record (the SER of the "
+        "true model on it), the best published model on a measured validation record. Details: "
+        '<a href="diagnosis_iterate.html">diagnosis_iterate</a>, '
+        '<a href="realdata.html">realdata</a>.</p>',
+        table_html(table, table_id="diagnosis", text=True),
+    ]
+
+
+def _notes_section(notes: Sequence[Path]) -> list[str]:
+    if not notes:
+        return []
+    return ['<h2 id="notes">Notes and other tables</h2><ul>' + "".join(
+        f'<li><a href="{p.stem}.html">{html.escape(p.stem)}</a> (from {p.name})</li>'
+        for p in notes) + "</ul>"]
 
 
 def _num(v: Any, fmt: str = ".2f") -> str:

@@ -19,6 +19,7 @@ import pandas as pd
 from . import cases as cases_mod
 from .evidence import br_reproduction
 from .figures import figures_from_rows
+from .front_page import reduction_headline
 from .harness import ROW_FIELDS, run_grid
 from .plugins import grid_reducers
 
@@ -161,43 +162,6 @@ def _add_oracle_gap(df: pd.DataFrame) -> pd.DataFrame:
         oracle.get(k, math.nan) - v for k, v in zip(keys, df["ser_f_db"], strict=True)
     ]
     return df
-
-
-def _headline(df: pd.DataFrame, all_cases: Sequence[cases_mod.Case]) -> pd.DataFrame:
-    """Per case-band (the thesis bands, then `full`): the best live reducer by SER_f, its
-    distance to the oracle, and the published AWLS (of that band) and B-R rows."""
-    out = []
-    for case in all_cases:
-        for band_name in case.band_names:
-            band = case.band(band_name)
-            sub = df[(df["case"] == case.name) & (df["band_name"] == band.name)]
-            live = sub[(sub["kind"] == "computed") & sub["ser_f_db"].notna()
-                       & (sub["model"] != "oracle")]
-            orc = sub[sub["model"] == "oracle"]
-            best = live.sort_values("ser_f_db", ascending=False).iloc[0] if len(live) else None
-            pub = {r["model"]: r for _, r in sub[sub["kind"] == "published"].iterrows()}
-            awls = next((pub[k] for k, m in case.published.items()
-                         if k.startswith("AWLS") and m.band in (None, band_name)
-                         and k in pub), None)
-            br = pub.get("BR")
-
-            def pick(row: Any, col: str) -> float:
-                return row[col] if row is not None else math.nan
-
-            out.append({
-                "case": case.name,
-                "band [rad/s]": f"{band.name} [{band.w1:.3g}, {band.w2:.3g}]",
-                "r": case.order,
-                "best live": best["model"] if best is not None else "—",
-                "live SER_f": pick(best, "ser_f_db"),
-                "short of oracle": pick(best, "oracle_gap_db"),
-                "live SER_t": pick(best, "ser_t_db"),
-                "live hinf/sigma": pick(best, "hinf_over_bound"),
-                "published AWLS SER_f": pick(awls, "ser_f_db"),
-                "published BR SER_f": pick(br, "ser_f_db"),
-                "oracle SER_f": orc["ser_f_db"].iloc[0] if len(orc) else math.nan,
-            })
-    return pd.DataFrame(out)
 
 
 def _write_mft_tables(out: Path) -> list[Path]:
@@ -359,7 +323,7 @@ def write_results(
         from .diagnosis.iterate_cases import write_iterate  # issue 11: diagnose --iterate
 
         written.append(write_iterate(out / "diagnosis_iterate.md", out / "figures"))
-    head = _headline(df, chosen)
+    head = reduction_headline(df, chosen)
     head_md = markdown_table(
         head,
         {c: ".2f" for c in head.columns if "SER" in c or "oracle" in c}

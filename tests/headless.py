@@ -89,3 +89,23 @@ def column_after_clicks(page: Path, table_id: str, column: int, clicks: int,
     m = re.search(r'<pre id="out">([^<]*)</pre>', proc.stdout)
     assert m is not None and m.group(1) != "pending", proc.stderr[-2000:]
     return json.loads(m.group(1).replace("&quot;", '"'))
+
+
+def evaluate(page: Path, expression: str, workdir: Path, width: int = 800) -> object:
+    """The JSON value of a JavaScript ``expression`` evaluated on ``page`` once it has loaded,
+    with ``d`` its document, the page shown in an iframe ``width`` pixels wide (in a harness
+    page in ``workdir``, as :func:`column_after_clicks` does)."""
+    import json
+
+    harness = workdir / "eval-harness.html"
+    harness.write_text(
+        '<!DOCTYPE html><html><body style="margin:0"><pre id="out">pending</pre>'
+        f'<iframe id="f" style="width:{width}px;height:900px;border:0" '
+        f'src="{page.resolve().as_uri()}"></iframe><script>'
+        "document.getElementById('f').addEventListener('load',function(){"
+        "var d=this.contentDocument;document.getElementById('out').textContent="
+        f"JSON.stringify({expression});}});</script></body></html>", encoding="utf-8")
+    proc = _run(harness, "--allow-file-access-from-files", "--dump-dom")
+    m = re.search(r'<pre id="out">([^<]*)</pre>', proc.stdout)
+    assert m is not None and m.group(1) != "pending", proc.stderr[-2000:]
+    return json.loads(m.group(1).replace("&quot;", '"'))

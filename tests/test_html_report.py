@@ -11,7 +11,15 @@ from urllib.parse import urlparse
 
 import pandas as pd
 import pytest
-from headless import SKIP_REASON, broken_images, chromium, column_after_clicks, dom, screenshot
+from headless import (
+    SKIP_REASON,
+    broken_images,
+    chromium,
+    column_after_clicks,
+    dom,
+    evaluate,
+    screenshot,
+)
 
 from morbench.html_report import write_site
 from morbench.report import write_results
@@ -169,3 +177,57 @@ def test_morbench_results_writes_the_report_last(tmp_path, capsys, monkeypatch):
     note = (tmp_path / "ident_table.html").read_text(encoding="utf-8")
     assert '<table class="sortable">' in note and "<td>2</td>" in note
     assert 'href="ident_table.html"' in (tmp_path / "index.html").read_text(encoding="utf-8")
+
+
+@pytest.fixture(scope="module")
+def committed_site(tmp_path_factory):
+    """The site rebuilt from a copy of the committed results/ (every bench's files)."""
+    import shutil
+
+    if not (RESULTS / "all.csv").exists():
+        pytest.skip("results/ not generated yet")
+    out = tmp_path_factory.mktemp("committed") / "results"
+    shutil.copytree(RESULTS, out)
+    write_site(out)
+    return out
+
+
+def _table_rows(html_text: str, table_id: str) -> list[list[str]]:
+    table = re.search(rf'<table[^>]*id="{table_id}".*?</table>', html_text, re.S)
+    assert table is not None, f"no {table_id} table"
+    body = re.search(r"<tbody>(.*?)</tbody>", table.group(0), re.S).group(1)
+    return [[re.sub(r"<[^>]+>", "", c).strip() for c in re.findall(r"<td[^>]*>(.*?)</td>", r, re.S)]
+            for r in re.findall(r"<tr>(.*?)</tr>", body, re.S)]
+
+
+def test_the_front_page_shows_the_three_benches(committed_site):
+    text = (committed_site / "index.html").read_text(encoding="utf-8")
+    for section in ("reduction", "identification", "diagnosis", "notes"):
+        assert f'id="{section}"' in text, section
+    ident_cases = {pd.read_csv(p)["case"].iloc[0] for p in RESULTS.glob("ident_*.csv")
+                   if "mse_over_crlb" in pd.read_csv(p, nrows=1).columns}
+    ident = _table_rows(text, "identification")
+    assert {r[0] for r in ident} == ident_cases and len(ident) == len(ident_cases)
+    shen = next(r for r in ident if r[0] == "shen24-x0zero")
+    assert shen[1] == "12.7"  # the lowest noise level of the case
+    records = (RESULTS / "diagnosis_iterate.md").read_text(encoding="utf-8").count("Ends at SER")
+    real = (RESULTS / "realdata.md").read_text(encoding="utf-8").count("\n## ")
+    diag = _table_rows(text, "diagnosis")
+    assert len(diag) == records + real
+    tanks = next(r for r in diag if r[0] == "cascaded-tanks")
+    assert "NLSS2" in tanks[-1]  # the published anchor beside the loop's validation SER
+    delay = next(r for r in diag if r[0] == "delay + offset")
+    assert set(delay[3].split(", ")) == {"delay", "offset"}
+
+
+@needs_chromium
+def test_the_navigation_fits_one_line_of_a_narrow_page(committed_site, tmp_path):
+    for name in ("index.html", "H3.html", "evidence.html"):
+        got = evaluate(committed_site / name,
+                       "(function(){var n=d.querySelector('nav');return [n.scrollWidth,"
+                       "n.clientWidth,n.getBoundingClientRect().height,"
+                       "parseFloat(getComputedStyle(n).lineHeight)||20];})()",
+                       tmp_path, width=800)
+        scroll, client, height, line = got
+        assert scroll <= client, f"{name}: the navigation runs off the page ({got})"
+        assert height < 2 * line, f"{name}: the navigation takes more than one line ({got})"
