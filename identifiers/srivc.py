@@ -81,6 +81,7 @@ from scipy import signal
 
 from morbench.errors import MorbenchError, MorbenchWarning
 from morbench.fit import start_model
+from morbench.hold import check_hold
 from morbench.identification.mftspec import INTERSAMPLE
 from morbench.identifiers import IdentificationResult, IdentifierBase, param_names
 from morbench.plugins import Option
@@ -209,8 +210,7 @@ class SRIVC(IdentifierBase):
 
         n = int(order)
         nb = n - 1 if num_degree is None else int(num_degree)
-        if intersample not in ("foh", "zoh"):
-            raise MorbenchError(f"intersample must be 'foh' or 'zoh', got {intersample!r}")
+        intersample = check_hold(intersample, auto=False)
         if x0 not in ("estimate", "zero", "regression"):
             raise MorbenchError(f"x0 must be 'estimate', 'zero' or 'regression', got {x0!r}")
         start = start_model(t, u, y, n, nb)

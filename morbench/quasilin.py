@@ -34,7 +34,11 @@ import numpy as np
 
 from .canonical import CanonicalStructure, ss_theta
 from .errors import MorbenchError
+from .hold import check_hold
 from .sensitivity import READINGS, exact_f_sensitivities, simulate, unit_responses
+
+#: Denery's readings of the input besides the holds (how the input is read between samples)
+EXTRA_READINGS = tuple(r for r in READINGS if r not in ("zoh", "foh"))
 
 __all__ = [
     "SCHEDULES", "QuasilinResult", "StateModel", "default_structure", "fit", "identify",
@@ -212,9 +216,7 @@ def _free_vector(model: StateModel, structure: CanonicalStructure, g_free) -> np
 def _check_inputs(u, y, structure, dt, switch, reading, schedule):
     if schedule not in SCHEDULES:
         raise MorbenchError(f"unknown schedule '{schedule}'; choose one of {', '.join(SCHEDULES)}")
-    if reading not in READINGS:
-        raise MorbenchError(
-            f"unknown input reading '{reading}'; choose one of {', '.join(READINGS)}")
+    reading = check_hold(reading, auto=False, what="input reading", extra=EXTRA_READINGS)
     if not (isinstance(switch, int | np.integer) and not isinstance(switch, bool)) or switch < 0:
         raise MorbenchError(
             f"the switch iteration must be a whole number >= 0 (equation-error passes before "
@@ -443,10 +445,7 @@ def identify(t, u, y, order: int, *, schedule: str, num_degree: int | None = Non
         raise MorbenchError(f"the canonical structure {list(p)} sums to {sum(p)}, not the "
                             f"order {order}")
     st = denery_structure(p)
-    if intersample not in READINGS:
-        raise MorbenchError(
-            f"intersample '{intersample}' is not one of {', '.join(READINGS)} (how the input is "
-            "read between samples)")
+    intersample = check_hold(intersample, auto=False, extra=EXTRA_READINGS)
     g_free = np.ones((order, u2.shape[1]), dtype=bool)
     siso = m == 1 and u2.shape[1] == 1
     if num_degree is not None and not siso and num_degree != order - 1:

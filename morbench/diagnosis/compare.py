@@ -21,6 +21,8 @@ from scipy.optimize import least_squares
 
 from ..bands import parse_band
 from ..errors import MorbenchError
+from ..hold import RULE, check_hold, judge_hold
+from ..hold import INTERSAMPLE as HOLD_INTERSAMPLE
 from ..initial_state import OBSERVER_X0_METHOD, check_x0_method, observer_estimate
 from ..score import ser_db
 from ..validate import check_signal_scale
@@ -45,69 +47,34 @@ CEILING_DEFINITION = (
 )
 NO_LEVELS = levels(0.0, None, None)
 X0_METHOD = "least squares on the free response (all initial states free)"
-INTERSAMPLE = ("auto", "zoh", "foh")
-HOLD_TIE = 10.0  # |N ln(RSS_zoh / RSS_foh)| below this: the data cannot tell the holds apart
-INTERSAMPLE_RULE = (
-    "auto: the model is simulated exactly under both holds (zoh: input held between samples; "
-    "foh: linear between samples), each with its least-squares initial state; the hold with "
-    "the higher output-error likelihood is used when N |ln(RSS_zoh/RSS_foh)| >= 10 (both have "
-    "the same parameters). Closer than that the data cannot tell them apart (an input with "
-    "little power near Nyquist: the holds then differ by a half-sample delay only) and the "
-    "input decides: held (zoh) when more than 20 % of its samples repeat the previous one, "
-    "smooth (foh) when less than 1 % of its power lies above half the Nyquist frequency, "
-    "otherwise the likelihood"
-)
+INTERSAMPLE = HOLD_INTERSAMPLE
+INTERSAMPLE_RULE = RULE  # the one rule for auto (morbench.hold)
 
 
-def input_character(u: np.ndarray) -> str | None:
-    """``"zoh"`` for a staircase input, ``"foh"`` for a sampled smooth one, else None."""
-    u = np.asarray(u, dtype=float).reshape(u.shape[0], -1)
-    if float(np.mean(np.all(u[1:] == u[:-1], axis=1))) > 0.2:
-        return "zoh"
-    P = np.sum(np.abs(np.fft.rfft(u - u.mean(axis=0), axis=0)) ** 2, axis=1)
-    tot = float(P[1:].sum())
-    if tot > 0 and float(P[P.size // 2:].sum()) < 0.01 * tot:
-        return "foh"
-    return None
-
-
-def pick_hold(rss: dict[str, float], N: int, u: np.ndarray) -> tuple[str, str]:
-    """(hold, reason) by :data:`INTERSAMPLE_RULE` from the residual sums of squares."""
-    rz, rf = rss["zoh"], rss["foh"]
-    if not (math.isfinite(rz) and math.isfinite(rf)) or min(rz, rf) <= 0:
-        h = "zoh" if rz <= rf else "foh"
-        return h, "likelihood"
-    lr = N * math.log(rz / rf)  # > 0: foh fits better
-    if abs(lr) >= HOLD_TIE:
-        return ("foh" if lr > 0 else "zoh"), f"likelihood (N ln(RSS_zoh/RSS_foh) = {lr:.1f})"
-    ch = input_character(u)
-    if ch is not None:
-        what = "a staircase (held samples)" if ch == "zoh" else "smooth (little power near " \
-            "Nyquist)"
-        return ch, (f"the holds fit alike (N ln(RSS_zoh/RSS_foh) = {lr:.1f}); the input is "
-                    f"{what}")
-    return ("foh" if lr > 0 else "zoh"), f"likelihood, weak (N ln(RSS_zoh/RSS_foh) = {lr:.1f})"
+def pick_hold(rss: dict[str, float], N: int, u: np.ndarray,
+              declared: str | None = None) -> tuple[str, str]:
+    """(hold, reason) by :data:`morbench.hold.RULE` (:func:`morbench.hold.judge_hold`)."""
+    c = judge_hold(rss, N, u, declared)
+    return c.hold, c.reason
 
 
 def check_intersample(value: str | None) -> str:
-    """``auto`` (also for None), ``zoh`` or ``foh``; anything else: one clear error."""
-    v = "auto" if value is None else str(value).strip().lower()
-    if v == "data":
-        v = "auto"
-    if v not in INTERSAMPLE:
-        raise MorbenchError(
-            f"--intersample '{value}': choose zoh (input held between samples), foh (linear "
-            "between samples) or auto (the better of the two on the model)")
-    return v
+    """``auto`` (also for None and the old ``data``), ``zoh`` or ``foh``
+    (:func:`morbench.hold.check_hold`)."""
+    if isinstance(value, str) and value.strip().lower() == "data":
+        return "auto"
+    return check_hold(value)
 
 
 def choose_hold(model: Model, u: np.ndarray, y: np.ndarray, dt: float,
                 intersample: str = "auto",
-                x0_method: str = "lstsq") -> tuple[str, dict[str, Any], dict[str, Any]]:
+                x0_method: str = "lstsq", *,
+                declared: str | None = None) -> tuple[str, dict[str, Any], dict[str, Any]]:
     """The hold to use, the simulations by hold {hold: (yhat, x0)} and the JSON block.
 
     ``intersample`` ``zoh``/``foh`` is taken as given (the other hold is still simulated and its
-    SER reported); ``auto`` picks by :data:`INTERSAMPLE_RULE`.
+    SER reported); ``auto`` picks by :data:`morbench.hold.RULE` (``declared``: the data's own
+    hold, kept where the holds fit alike).
     """
     req = check_intersample(intersample)
     sims: dict[str, Any] = {}
@@ -120,13 +87,16 @@ def choose_hold(model: Model, u: np.ndarray, y: np.ndarray, dt: float,
         ok = bool(np.all(np.isfinite(yhat)))
         ser[h] = safe_ser_db(y, y - yhat) if ok else -math.inf
         rss[h] = float(np.sum((y - yhat) ** 2)) if ok else math.inf
+    alike = False
     if req == "auto":
-        chosen, why = pick_hold(rss, y.shape[0], u)
+        c = judge_hold(rss, y.shape[0], u, declared)
+        chosen, why, alike = c.hold, c.reason, c.alike
     else:
         chosen, why = req, "as given (the data's intersample or --intersample)"
     block = {"requested": req, "chosen": chosen, "ser_db": ser,
              "basis": "model as given" if req == "auto" else "given",
-             "reason": why, "rule": INTERSAMPLE_RULE if req == "auto" else None}
+             "reason": why, "alike": alike,
+             "rule": INTERSAMPLE_RULE if req == "auto" else None}
     return chosen, sims, block
 
 
@@ -640,7 +610,8 @@ def compare(
         blist = [(float(a), float(b)) for a, b in bands]
     with single_threaded_blas():
         hold, sims, hold_block = choose_hold(
-            model, u, y, dt, data.intersample if intersample is None else intersample, x0_method)
+            model, u, y, dt, data.intersample if intersample is None else intersample, x0_method,
+            declared=data.intersample)
     yhat, x0 = sims[hold]
     e = y - yhat
     if not np.all(np.isfinite(yhat)):

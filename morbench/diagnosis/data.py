@@ -17,6 +17,7 @@ import numpy as np
 
 from ..csvfast import numeric_rows
 from ..errors import MorbenchError
+from ..hold import check_hold
 
 __all__ = ["Data", "MIN_SAMPLES", "from_arrays", "has_time_column", "load_csv"]
 
@@ -161,12 +162,7 @@ _HOLD_LINE = re.compile(r"^#\s*intersample\s*[:=]\s*(\S+)\s*$", re.IGNORECASE)
 
 
 def _check_intersample(value: str) -> str:
-    v = str(value).strip().lower()
-    if v not in ("auto", "zoh", "foh"):
-        raise MorbenchError(
-            f"intersample '{value}': choose zoh (input held between samples), foh (linear "
-            "between samples) or auto (the better of the two on the model)")
-    return v
+    return check_hold(value)
 
 
 def has_time_column(path: str | Path) -> bool:

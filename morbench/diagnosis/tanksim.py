@@ -34,6 +34,7 @@ import math
 import numpy as np
 
 from ..errors import MorbenchError
+from ..hold import check_hold
 
 __all__ = ["RATE_STEP", "cascade_states", "substeps"]
 
@@ -131,8 +132,7 @@ def cascade_states(u: np.ndarray, dt: float, k, b: float, x0, *, hold: str = "zo
     x0 = [max(0.0, float(v)) for v in np.atleast_1d(x0)]
     if len(k) != len(x0) or not k:
         raise MorbenchError("a cascade needs one outflow coefficient and one level per store")
-    if hold not in ("zoh", "foh"):
-        raise MorbenchError(f"hold must be 'zoh' or 'foh', not {hold!r}")
+    hold = check_hold(hold, auto=False, what="hold")
     uu = np.asarray(u, dtype=float).reshape(-1).tolist()
     floor = min(x0)
     fixed = nsub is not None

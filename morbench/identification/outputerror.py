@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import MorbenchError
+from ..hold import check_hold
 from ..identifiers import IdentificationResult, param_names
 from ..outputerror import design_matrix, fit_linear
 
@@ -30,8 +31,7 @@ def held_input(u: np.ndarray, intersample: str) -> np.ndarray:
     """The piecewise-constant input the ZOH fitter sees (see the module docstring)."""
     if intersample == "zoh":
         return u
-    if intersample != "foh":
-        raise MorbenchError(f"intersample must be 'zoh' or 'foh', got {intersample!r}")
+    check_hold(intersample, auto=False)
     nxt = np.r_[u[1:], 2 * u[-1] - u[-2]]
     return 0.5 * (u + nxt)
 

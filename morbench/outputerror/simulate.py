@@ -43,20 +43,17 @@ import scipy.linalg as sla
 from scipy.signal import lfilter
 
 from ..errors import MorbenchError
+from ..hold import HOLDS
+from ..hold import check_hold as _one_check
 
 __all__ = ["HOLDS", "Kinks", "basis_responses", "check_hold", "companion", "discretize",
            "find_kinks", "forced_states", "hold_taps", "kink_injections", "linear_response",
            "mode_basis"]
 
-HOLDS = ("zoh", "foh")
-
-
 def check_hold(hold: str) -> str:
-    """``"zoh"`` or ``"foh"`` (any case); anything else is refused."""
-    h = str(hold).lower()
-    if h not in HOLDS:
-        raise MorbenchError(f"intersample '{hold}': choose zoh, foh or auto")
-    return h
+    """``"zoh"`` or ``"foh"`` (any case); anything else is refused
+    (:func:`morbench.hold.check_hold`, without ``auto``: a simulation needs a hold)."""
+    return _one_check(hold, auto=False)
 
 
 def companion(den: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
