@@ -15,6 +15,7 @@ from .bands import Band, parse_band
 from .diagnosis import Model, compare, diagnose, load_csv, model_from_spec
 from .errors import MorbenchError, MorbenchWarning
 from .fit import fit
+from .record import Record
 from .score import dc_gain_error, hankel_bound, hinf_error, score_model, ser_f, ser_t
 
 __version__ = "0.1.0"
@@ -28,6 +29,7 @@ __all__ = [
     "model_from_spec",
     "MorbenchError",
     "MorbenchWarning",
+    "Record",
     "cases",
     "dc_gain_error",
     "fit",

@@ -179,14 +179,14 @@ def _free_x0_rss(model: Any, t: Any, u: Any, y: Any, hold: str) -> float:
     _, yf, _ = dlsim((A, B, C, D, dt), uu, t=np.arange(tt.size) * dt)
     yf = np.asarray(yf, dtype=float).reshape(tt.size, -1)
     n = A.shape[0]
-    O = np.empty((tt.size, yy.shape[1], n))
+    free = np.empty((tt.size, yy.shape[1], n))
     P = C.copy()
     for k in range(tt.size):  # the free responses C Phi^k (hold-independent)
-        O[k] = P
+        free[k] = P
         P = P @ A
     r = (yy - yf).reshape(-1)
     if n:
-        M = O.reshape(-1, n)
+        M = free.reshape(-1, n)
         r = r - M @ np.linalg.lstsq(M, r, rcond=None)[0]
     return float(r @ r) if np.all(np.isfinite(r)) else math.inf
 

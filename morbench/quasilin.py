@@ -35,6 +35,7 @@ import numpy as np
 from .canonical import CanonicalStructure, ss_theta
 from .errors import MorbenchError
 from .hold import check_hold
+from .record import sample_interval
 from .sensitivity import READINGS, exact_f_sensitivities, simulate, unit_responses
 
 #: Denery's readings of the input besides the holds (how the input is read between samples)
@@ -402,11 +403,7 @@ def uniform_dt(t: np.ndarray) -> float:
     t = np.asarray(t, dtype=float).ravel()
     if t.size < 3:
         raise MorbenchError(f"a record needs at least 3 samples, got {t.size}")
-    d = np.diff(t)
-    dt = float(np.mean(d))
-    if not dt > 0 or np.max(np.abs(d - dt)) > 1e-6 * dt:
-        raise MorbenchError("the samples are not uniformly spaced in t; resample the record")
-    return dt
+    return sample_interval(t)  # the one time rule (morbench.record)
 
 
 def default_structure(order: int, n_outputs: int) -> tuple[int, ...]:

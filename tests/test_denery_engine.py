@@ -172,7 +172,7 @@ def test_refusals():
         get_identifier("combined").identify(t, u, y, 2, structure=[2])
     with pytest.raises(MorbenchError, match="switch iteration must be a whole number >= 0"):
         get_identifier("combined").identify(t, u, u, 2, switch=-1)
-    with pytest.raises(MorbenchError, match="not uniformly spaced"):
+    with pytest.raises(MorbenchError, match="not uniformly sampled"):
         get_identifier("output-error").identify(t ** 1.1, u, u, 2)
     with pytest.raises(MorbenchError, match="intersample 'bl'"):
         get_identifier("equation-error").identify(t, u, u, 2, intersample="bl")

@@ -21,8 +21,8 @@ from scipy.optimize import least_squares
 
 from ..bands import parse_band
 from ..errors import MorbenchError
-from ..hold import RULE, check_hold, judge_hold
 from ..hold import INTERSAMPLE as HOLD_INTERSAMPLE
+from ..hold import RULE, check_hold, judge_hold
 from ..initial_state import OBSERVER_X0_METHOD, check_x0_method, observer_estimate
 from ..score import ser_db
 from ..validate import check_signal_scale
@@ -63,7 +63,7 @@ def check_intersample(value: str | None) -> str:
     (:func:`morbench.hold.check_hold`)."""
     if isinstance(value, str) and value.strip().lower() == "data":
         return "auto"
-    return check_hold(value)
+    return check_hold(value, what="--intersample")
 
 
 def choose_hold(model: Model, u: np.ndarray, y: np.ndarray, dt: float,

@@ -18,6 +18,7 @@ import numpy as np
 from ..csvfast import numeric_rows
 from ..errors import MorbenchError
 from ..hold import check_hold
+from ..record import Record
 
 __all__ = ["Data", "MIN_SAMPLES", "from_arrays", "has_time_column", "load_csv"]
 
@@ -61,6 +62,12 @@ class Data:
                 f"and {self.noutputs} output(s); keep one u and one y column"
             )
         return self.u[:, 0], self.y[:, 0]
+
+    def to_record(self) -> Record:
+        """The data as a :class:`morbench.Record` (the core's record type)."""
+        return Record(self.u, self.y, dt=self.dt, t=self.t, intersample=self.intersample,
+                      input_names=self.input_names, output_names=self.output_names,
+                      source=self.source)
 
     def head(self, n: int) -> Data:
         """The first ``n`` samples (for quick looks and tests)."""
@@ -117,35 +124,21 @@ def from_arrays(
             raise MorbenchError(
                 f"the {what} has NaN or inf (first at row {row + 1}); remove or fill those samples"
             )
-    if t is None:
-        if dt is None:
-            raise MorbenchError("the data has no time column; give the sample interval with --dt")
-        if not (isinstance(dt, int | float) and math.isfinite(dt) and dt > 0):
-            raise MorbenchError(f"--dt must be a positive number of seconds, got {dt!r}")
-        tt = np.arange(n) * float(dt)
-    else:
+    if t is None and dt is None:
+        raise MorbenchError("the data has no time column; give the sample interval with --dt")
+    if dt is not None and not (isinstance(dt, int | float) and not isinstance(dt, bool)
+                               and math.isfinite(dt) and dt > 0):
+        raise MorbenchError(f"--dt must be a positive number of seconds, got {dt!r}")
+    if t is not None:
         tt = _as_2d(t, "the time t")
         if tt.shape[1] != 1 or tt.shape[0] != n:
             raise MorbenchError(f"the time column must have {n} entries like u and y")
-        tt = tt[:, 0]
         if not np.all(np.isfinite(tt)):
             raise MorbenchError("the time column has NaN or inf; give finite times")
-        if dt is not None:
-            raise MorbenchError("the data has a time column and --dt was given; give only one")
-        d = np.diff(tt)
-        if np.any(d <= 0):
-            k = int(np.argmax(d <= 0))
-            raise MorbenchError(
-                f"time is not strictly increasing at row {k + 2} (t = {tt[k + 1]:g}); "
-                "sort the rows or fix the time column"
-            )
-        step = (tt[-1] - tt[0]) / (n - 1)
-        if np.max(np.abs(d - step)) > 1e-3 * step:
-            k = int(np.argmax(np.abs(d - step)))
-            raise MorbenchError(
-                f"time is not uniformly sampled (step {d[k]:g} s at row {k + 2}, mean {step:g} s); "
-                "resample the data to a uniform grid"
-            )
+    # the one time rule (morbench.record): uniform to the printed precision and the jitter
+    # bound; --dt with a time column takes the samples as uniform at dt from the first time
+    rec = Record(uu, yy, t=None if t is None else tt[:, 0], dt=dt, intersample=intersample)
+    tt = rec.t
     for arr, what in ((uu, "input"), (yy, "output")):
         for j in range(arr.shape[1]):
             if np.ptp(arr[:, j]) == 0.0 and what == "input":
@@ -158,7 +151,40 @@ def from_arrays(
     return Data(tt, uu, yy, tuple(inames), tuple(onames), source, (), intersample)
 
 
-_HOLD_LINE = re.compile(r"^#\s*intersample\s*[:=]\s*(\S+)\s*$", re.IGNORECASE)
+#: a ``#`` line that means the hold: ``# intersample: foh``, spelled right or (refused) not
+_HOLD_LINE = re.compile(r"^#\s*(inter[\s_-]*samples?|hold)\s*[:=](.*)$", re.IGNORECASE)
+
+
+def _hold_line(text: str, path: str | Path) -> str:
+    """The hold the CSV's ``# intersample: zoh|foh|auto`` line declares (``auto`` without one).
+
+    A trailing ``# comment`` is dropped; a misspelled key (``# inter-sample:``) and a second
+    hold line are refused in one line naming the fix."""
+    if "#" not in text:  # (10^6 lines: no scan)
+        return "auto"
+    found: list[tuple[int, str]] = []
+    for k, ln in enumerate(text.splitlines(), start=1):
+        s = ln.strip()
+        if not s.startswith("#"):
+            continue
+        m = _HOLD_LINE.match(s)
+        if m is None:
+            continue
+        key = m.group(1)
+        if key.lower() != "intersample":
+            raise MorbenchError(
+                f"data file '{path}' line {k}: '# {key}:' is not read as the input's hold; "
+                "write it '# intersample: zoh|foh|auto'")
+        value = m.group(2).split("#", 1)[0].strip()
+        try:
+            found.append((k, check_hold(value)))
+        except MorbenchError as e:
+            raise MorbenchError(f"data file '{path}' line {k}: {e}") from None
+    if len(found) > 1:
+        raise MorbenchError(
+            f"data file '{path}' gives '# intersample:' {len(found)} times (lines "
+            f"{', '.join(str(k) for k, _ in found)}); keep one")
+    return found[0][1] if found else "auto"
 
 
 def _check_intersample(value: str) -> str:
@@ -197,14 +223,7 @@ def load_csv(path: str | Path, *, dt: float | None = None) -> Data:
         text = p.read_text(encoding="utf-8-sig")  # -sig: a byte-order mark (Excel) is dropped
     except UnicodeDecodeError:
         raise MorbenchError(f"data file '{path}' is not a text CSV file") from None
-    hold = "auto"
-    for ln in text.splitlines() if "#" in text else ():  # (10^6 lines: no scan)
-        m = _HOLD_LINE.match(ln.strip())
-        if m:
-            try:
-                hold = _check_intersample(m.group(1))
-            except MorbenchError as e:
-                raise MorbenchError(f"data file '{path}': {e}") from None
+    hold = _hold_line(text, path)
     lines = text.splitlines()
     if "#" in text or any(not ln.strip() for ln in lines):
         lines = [ln for ln in lines if ln.strip() and not ln.lstrip().startswith("#")]

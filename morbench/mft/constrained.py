@@ -45,6 +45,7 @@ from morbench.errors import MorbenchError
 from morbench.mft.banded import modulation_matrix
 from morbench.mft.modulation import binomial_coefficients, fourier_integrals, modulation_grid
 from morbench.mft.weights import SpectralFactor, measurement_noise_spectrum, whiteners
+from morbench.record import sample_interval
 
 __all__ = ["ConstrainedResult", "constrained_awls", "ser_db"]
 
@@ -317,11 +318,7 @@ def constrained_awls(
     t = np.asarray(t, dtype=float)
     if t.ndim != 1 or t.size < 8:
         raise MorbenchError("t must be a 1-D array of at least 8 samples.")
-    d = np.diff(t)
-    h = float((t[-1] - t[0]) / (t.size - 1))
-    if np.any(d <= 0) or np.max(np.abs(d - h)) > 1e-6 * h:
-        raise MorbenchError("t must be strictly increasing and uniformly sampled; resample the "
-                            "data onto a uniform grid.")
+    h = sample_interval(t)  # the one time rule (morbench.record)
     U = _as_matrix("U", U, t.size)
     Y = _as_matrix("Y", Y, t.size)
     m, p = U.shape[1], Y.shape[1]

@@ -45,6 +45,7 @@ from morbench.mft.modulation import (
     modulation_grid,
 )
 from morbench.mft.weights import BandedSPD, SpectralFactor, measurement_noise_spectrum, whiteners
+from morbench.record import sample_interval
 
 __all__ = ["MFTResult", "mft_estimate", "mirror_unstable"]
 
@@ -142,13 +143,7 @@ def _check_time(t: np.ndarray) -> float:
     d = np.diff(t)
     if np.any(d <= 0):
         raise MorbenchError("t must be strictly increasing; sort the samples and drop duplicates.")
-    h = (t[-1] - t[0]) / (t.size - 1)
-    if np.max(np.abs(d - h)) > 1e-6 * h:
-        raise MorbenchError(
-            "t must be uniformly sampled (relative tolerance 1e-6); "
-            "resample the data onto a uniform grid."
-        )
-    return float(h)
+    return sample_interval(t)  # the one time rule (morbench.record)
 
 
 # --------------------------------------------------------------------------- helpers
