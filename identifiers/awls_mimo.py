@@ -10,6 +10,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from morbench.identification.mftspec import MFT_HOLD_NOTE
 from morbench.identifiers import IdentificationResult, IdentifierBase
 from morbench.mimo_fit import fit_mimo
 from morbench.plugins import Option
@@ -24,6 +25,8 @@ class ConstrainedAWLS(IdentifierBase):
     description: ClassVar[str] = ("pole-constrained SIMO/MIMO AWLS/MFT (Shen Alg. 6-7): one "
                                   "common denominator for all outputs")
     mimo: ClassVar[bool] = True
+    holds: ClassVar[tuple[str, ...]] = ("foh",)
+    hold_note: ClassVar[str] = MFT_HOLD_NOTE
     option_spec: ClassVar[dict[str, Option]] = {
         "M": Option("int", lo=0, hi=100000, nullable=True, help="highest modulating index"),
         "fb": Option("float", lo=0, lo_strict=True, nullable=True, help="bandwidth [Hz]"),

@@ -11,13 +11,14 @@ from typing import Any
 import numpy as np
 
 from morbench.identifiers import IdentificationResult, IdentifierBase
-from morbench.quasilin import identify, option_spec
+from morbench.quasilin import EXTRA_READINGS, identify, option_spec
 
 
 class EquationError(IdentifierBase):
     name = "equation-error"
     description = "Denery's equations-of-motion method, error feedback of measured y (sec. 4.2)"
     mimo = True
+    extra_readings = EXTRA_READINGS
     option_spec = option_spec("equation-error")
 
     def identify(self, t: np.ndarray, u: np.ndarray, y: np.ndarray, order: int, *,

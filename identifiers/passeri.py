@@ -46,6 +46,8 @@ class Passeri(IdentifierBase):
     name = "passeri"
     description = "Passeri's bias-compensated least squares on the canonical form (eq. 3.38)"
     mimo = True
+    holds = ("zoh",)
+    hold_note = "its discrete model, F and G of eq. 3.38, assumes a held input"
     option_spec = {
         "output_noise_var": Option("any", help="output noise variance(s) R (default 0)"),
         "input_noise_var": Option("any", help="input noise variance(s) Q (default 0)"),

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from morbench.fit import mft_fit
-from morbench.identification.mftspec import MFT_OPTIONS
+from morbench.identification.mftspec import MFT_HOLD_NOTE, MFT_OPTIONS
 from morbench.identifiers import IdentificationResult, IdentifierBase
 
 
@@ -20,6 +20,8 @@ class WLSIdentifier(IdentifierBase):
     name = "wls"
     description = "weighted least squares MFT, Shen Algorithm 1 (Lemma 2 weights)"
     option_spec = MFT_OPTIONS
+    holds = ("foh",)
+    hold_note = MFT_HOLD_NOTE
 
     def identify(self, t: np.ndarray, u: np.ndarray, y: np.ndarray, order: int, *,
                  num_degree: int | None = None, intersample: str = "zoh",

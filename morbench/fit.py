@@ -23,9 +23,11 @@ import control as ct
 import numpy as np
 
 from .errors import MorbenchError
-from .identifiers import IdentificationResult, get_identifier, param_names
+from .hold import check_hold
+from .identifiers import IdentificationResult, get_identifier, identify_under_hold, param_names
 from .mft.estimate import MFTResult, mft_estimate
 from .mft.modulation import modulation_grid
+from .record import Record
 from .signals import energy_bandwidth
 from .threads import single_threaded_blas
 from .validate import check_order, check_record, unknown_option
@@ -47,20 +49,21 @@ def thesis_index(n_samples: int, dt: float, wb: float) -> int:
 
 def fit(
     t: Any,
-    u: Any,
-    y: Any,
-    order: int,
+    u: Any = None,
+    y: Any = None,
+    order: int | None = None,
     method: str = "awls",
     *,
     num_degree: int | None = None,
+    intersample: str | None = None,
     **options: Any,
 ) -> ct.TransferFunction:
     """Identify ``y^(n) + a_{n-1} y^(n-1) + ... + a_0 y = b_m u^(m) + ... + b_0 u`` from data.
 
     Parameters
     ----------
-    t, u, y : array_like
-        Uniformly sampled time (s), input and output.
+    t, u, y : array_like, or a :class:`morbench.Record` as ``t`` (then ``fit(record, order)``)
+        Time (s; uniform by the rule of :mod:`morbench.record`), input and output.
     order : int
         Denominator degree n.
     method : str
@@ -70,6 +73,12 @@ def fit(
         instrumental variable method), or a plugin's name.
     num_degree : int, optional
         Numerator degree m (default n - 1; n for a non-strictly-proper model).
+    intersample : {"zoh", "foh", "auto"}, optional
+        The input's hold, under which the model is estimated (:mod:`morbench.hold`); default
+        the record's (a :class:`~morbench.Record`'s ``intersample``; for arrays, the
+        identifier's own default).  ``"auto"``: by the one rule
+        (:func:`morbench.identifiers.identify_under_hold`).  An identifier that cannot
+        estimate under the hold refuses it.
     **options
         The identifier's options; for the MFT methods those of :func:`mft_fit` (``fb``, ``wb``,
         ``M``, ``stable``, ``exact_weights``, and any keyword of
@@ -80,21 +89,58 @@ def fit(
     control.TransferFunction
         With ``.info``, the :class:`~morbench.identifiers.IdentificationResult` (parameters,
         covariance when the method gives one, iterations, convergence; its ``info`` entries read
-        as attributes: ``model.info.M``, ``model.info.bandwidth_rule``...).
+        as attributes: ``model.info.M``, ``model.info.bandwidth_rule``, and
+        ``model.info.intersample``, the hold the estimate is under, when one was given).
     """
     from .mimo_fit import fit_mimo, is_multichannel  # (N, m) / (N, p) data: Algorithms 6-7
 
+    t, u, y, order, intersample, declared = _from_record(t, u, y, order, intersample)
     order = check_order(order)  # issue #16: arguments and scales before any solver runs
     num_degree = None if num_degree is None else check_order(num_degree, "num_degree", 0)
     check_record(t, u, y)
+    t = Record(u, y, t=t).t  # the one time rule (morbench.record): t uniform to its precision
+    hold = None if intersample is None else check_hold(intersample)
     if is_multichannel(u, y):
+        if hold == "zoh":
+            raise MorbenchError(f"several channels are fitted by awls (Algorithms 6-7), which "
+                                f"cannot estimate under intersample 'zoh' ({MFT_HOLD}); give "
+                                "intersample='foh', or fit each output with oe or srivc")
         return fit_mimo(t, u, y, order, method, num_degree=num_degree, **options)
     ident = get_identifier(method)
     with single_threaded_blas(), unknown_option(ident):
-        res = ident.identify(t, u, y, order, num_degree=num_degree, **options)
+        if hold is None:
+            res = ident.identify(t, u, y, order, num_degree=num_degree, **options)
+        else:
+            res = identify_under_hold(ident, t, u, y, order, hold, declared=declared,
+                                      num_degree=num_degree, **options)
+    if "intersample" not in res.info and len(getattr(ident, "holds", ())) == 1:
+        res.info["intersample"] = ident.holds[0]  # its only reading of the input
     model = res.model
     model.info = res
     return model
+
+
+#: why the MFT identifiers estimate under FOH only (see morbench.identification.mftspec)
+MFT_HOLD = ("the modulating-function integrals read the sampled input as smooth: nearest to "
+            "foh")
+
+
+def _from_record(t: Any, u: Any, y: Any, order: Any, intersample: str | None):
+    """``(t, u, y, order, intersample, declared)`` from arrays or a :class:`Record`."""
+    if not isinstance(t, Record):
+        return t, u, y, order, intersample, None
+    rec = t
+    if order is None and y is None and u is not None:  # fit(record, 2)
+        order, u = u, None
+    if u is not None or y is not None:
+        raise MorbenchError("fit(record, order): give the record alone, not u and y beside it")
+    if rec.nexperiments > 1:
+        raise MorbenchError("fit takes one experiment; fit record.experiment(i), or merge "
+                            "the experiments by another method")
+    uu = rec.u[:, 0] if rec.ninputs == 1 else rec.u
+    yy = rec.y[:, 0] if rec.noutputs == 1 else rec.y
+    declared = None if rec.hold == "auto" else rec.hold
+    return rec.t, uu, yy, order, rec.hold if intersample is None else intersample, declared
 
 
 def mft_fit(

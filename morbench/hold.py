@@ -40,7 +40,7 @@ import numpy as np
 from .errors import MorbenchError
 
 __all__ = ["HOLDS", "HOLD_TIE", "HoldChoice", "INTERSAMPLE", "RULE", "check_hold",
-           "input_character", "judge_hold", "log_ratio"]
+           "free_x0_rss", "input_character", "judge_hold", "judge_model", "log_ratio"]
 
 #: The holds a simulation can use.
 HOLDS = ("zoh", "foh")
@@ -164,7 +164,7 @@ def judge_hold(rss: dict[str, float], N: int, u: Any, declared: str | None = Non
     return HoldChoice(ch, f"{alike}; {why}", lr, True, dict(rss))
 
 
-def _free_x0_rss(model: Any, t: Any, u: Any, y: Any, hold: str) -> float:
+def free_x0_rss(model: Any, t: Any, u: Any, y: Any, hold: str) -> float:
     """The residual sum of squares of ``model`` simulated exactly under ``hold``
     (python-control ``c2d``) with its least-squares initial state (every state free)."""
     import control as ct
@@ -197,7 +197,7 @@ def judge_model(model: Any, t: Any, u: Any, y: Any, declared: str | None = None
     the choice and the SER (dB) under each hold, each with its least-squares initial state."""
     yy = np.asarray(y, dtype=float)
     power = float(np.sum(yy ** 2))
-    rss = {h: _free_x0_rss(model, t, u, y, h) for h in HOLDS}
+    rss = {h: free_x0_rss(model, t, u, y, h) for h in HOLDS}
     ser = {h: (10 * math.log10(power / v) if v > 0 and math.isfinite(v) and power > 0
                else (math.inf if v == 0 else -math.inf)) for h, v in rss.items()}
     N = int(np.asarray(t).size)

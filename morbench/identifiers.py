@@ -8,7 +8,21 @@ An identifier is a small object with
 * ``mimo`` (bool) — whether it takes several inputs/outputs (``u`` of shape (N, m), ``y`` of
   shape (N, p)); a SISO-only identifier gets 1-D arrays;
 * ``identify(t, u, y, order, *, num_degree=None, intersample="zoh", **options)`` returning an
-  :class:`IdentificationResult`.
+  :class:`IdentificationResult`;
+* ``holds`` (tuple, optional) — the holds (:mod:`morbench.hold`) it estimates under exactly
+  (default both); ``hold_note`` says why when it is fewer.
+
+The hold (``intersample``).  Every identifier estimates under the record's hold, and the SER it
+reports is under the same hold.  For a subclass of :class:`IdentifierBase` the contract is kept
+by :func:`identify_under_hold`, which wraps its ``identify``: ``"zoh"``/``"foh"`` is passed on
+when the identifier declares it and refused in one line otherwise (never silently replaced);
+``"auto"`` is decided by the one rule (:data:`morbench.hold.RULE`) on the *fitted* models: the
+identifier is run under each hold it declares, each estimate is simulated under its own hold
+with its least-squares initial state, and the likelihood ratio (1) of :mod:`morbench.hold`
+picks one (both have the same parameters); an identifier with one hold is run under it and its
+estimate judged under both holds as given, with a ``MorbenchWarning`` when the data clearly
+favour the hold it cannot honour.  ``info["intersample"]`` is the hold used and
+``info["intersample_choice"]`` how it was chosen.
 
 Identifiers are found through the entry-point group ``morbench.identifiers``; a third-party
 package registers the same way as a reducer::
@@ -28,6 +42,9 @@ several numerators (SIMO/MIMO) appends the numerators channel by channel, output
 
 from __future__ import annotations
 
+import functools
+import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cache
 from importlib.metadata import entry_points
@@ -36,12 +53,14 @@ from typing import Any, ClassVar, Protocol, runtime_checkable
 import control as ct
 import numpy as np
 
-from .errors import MorbenchError, UnknownNameError
+from .errors import MorbenchError, MorbenchWarning, UnknownNameError
+from .hold import HOLDS, check_hold, free_x0_rss, judge_hold, judge_model
 from .plugins import Option, check_options
 
 __all__ = [
     "ENTRY_POINT_GROUP", "IdentificationResult", "Identifier", "IdentifierBase",
-    "available_identifiers", "check_options", "get_identifier", "param_names", "tf_params",
+    "available_identifiers", "check_options", "get_identifier", "identify_under_hold",
+    "param_names", "tf_params",
 ]
 
 ENTRY_POINT_GROUP = "morbench.identifiers"
@@ -138,10 +157,19 @@ class IdentifierBase:
     #: The options: name -> :class:`~morbench.plugins.Option`.
     option_spec: ClassVar[dict[str, Option]] = {}
     option_names: ClassVar[tuple[str, ...]] = ()
+    #: The holds the identifier estimates under exactly (:mod:`morbench.hold`).
+    holds: ClassVar[tuple[str, ...]] = HOLDS
+    #: Why it is fewer than both (printed when a hold is refused).
+    hold_note: ClassVar[str] = ""
+    #: Readings of the input it understands besides the holds (passed on as they are).
+    extra_readings: ClassVar[tuple[str, ...]] = ()
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
         cls.option_names = tuple(sorted(cls.option_spec))
+        raw = cls.__dict__.get("identify")
+        if raw is not None and not hasattr(raw, "__wrapped__"):
+            cls.identify = _hold_guarded(raw)  # the hold contract (module docstring)
 
     def identify(
         self, t: np.ndarray, u: np.ndarray, y: np.ndarray, order: int, **options: Any
@@ -150,6 +178,120 @@ class IdentifierBase:
 
     def __repr__(self) -> str:
         return f"<identifier {self.name}: {self.description}>"
+
+
+def _hold_guarded(raw: Callable[..., IdentificationResult]) -> Callable[..., IdentificationResult]:
+    @functools.wraps(raw)
+    def identify(self: Any, t: Any, u: Any, y: Any, order: int,
+                 **options: Any) -> IdentificationResult:
+        if "intersample" not in options:  # the identifier's own default
+            return raw(self, t, u, y, order, **options)
+        hold = options.pop("intersample")
+        return identify_under_hold(self, t, u, y, order, hold,
+                                   call=lambda **kw: raw(self, t, u, y, order, **kw), **options)
+    return identify
+
+
+def _refuse(ident: Any, hold: str) -> MorbenchError:
+    name = getattr(ident, "name", "?")
+    holds = tuple(getattr(ident, "holds", HOLDS))
+    note = getattr(ident, "hold_note", "") or "it declares no other"
+    return MorbenchError(
+        f"identifier '{name}' cannot estimate under intersample '{hold}' ({note}); give "
+        f"intersample='{' or '.join(holds)}', or use one that estimates under both holds "
+        "(oe, srivc, output-error, combined, equation-error, subspace)")
+
+
+def identify_under_hold(ident: Any, t: Any, u: Any, y: Any, order: int, intersample: Any, *,
+                        declared: str | None = None,
+                        call: Callable[..., IdentificationResult] | None = None,
+                        **options: Any) -> IdentificationResult:
+    """``ident.identify(t, u, y, order, **options)`` under the hold ``intersample``, by the
+    contract of the module docstring (``"zoh"``, ``"foh"`` or ``"auto"``; ``declared``: the
+    record's own hold, kept by ``auto`` where the holds fit alike).  ``call`` runs the
+    identifier with keyword options (default: its ``identify``)."""
+    extra = tuple(getattr(ident, "extra_readings", ()))
+    hold = check_hold(intersample, extra=extra)
+    if call is None:
+        raw = getattr(type(ident).identify, "__wrapped__", None)
+        if raw is not None:
+            def call(**kw: Any) -> IdentificationResult:
+                return raw(ident, t, u, y, order, **kw)
+        else:
+            def call(**kw: Any) -> IdentificationResult:
+                return ident.identify(t, u, y, order, **kw)
+    if hold in extra:  # a reading that is not a hold (Denery's average, next)
+        return call(intersample=hold, **options)
+    holds = tuple(getattr(ident, "holds", HOLDS))
+    if hold != "auto":
+        if hold not in holds:
+            raise _refuse(ident, hold)
+        res = call(intersample=hold, **options)
+        res.info["intersample"] = hold
+        res.info["intersample_choice"] = {"requested": hold, "chosen": hold,
+                                          "reason": "as given"}
+        return res
+    return _auto(ident, t, u, y, order, holds, declared, call, options)
+
+
+def _data_hold(res: IdentificationResult, t: Any, u: Any, y: Any, order: int,
+               options: dict[str, Any], declared: str | None) -> tuple[Any, str]:
+    """The data's hold by the rule, for an identifier that estimates under one hold only: its
+    own estimate is biased under the other hold (and may well prefer the wrong one), so the
+    rule is applied to ``srivc``'s estimates under both holds (exact under each; SISO), and to
+    the identifier's estimate as given when that is not possible."""
+    N = int(np.asarray(t).size)
+    uu, yy = np.asarray(u, dtype=float), np.asarray(y, dtype=float)
+    if uu.ndim == 1 and yy.ndim == 1:
+        try:
+            ref = get_identifier("srivc")
+            nd = options.get("num_degree")
+            with warnings.catch_warnings():  # the reference's own iterations are not reported
+                warnings.simplefilter("ignore", MorbenchWarning)
+                rss = {h: free_x0_rss(ref.identify(t, uu, yy, order, num_degree=nd,
+                                                   intersample=h).model, t, u, y, h)
+                       for h in HOLDS}
+            return judge_hold(rss, N, u, declared), "srivc's estimates under both holds"
+        except (MorbenchError, ValueError, np.linalg.LinAlgError):
+            pass
+    choice, _ = judge_model(res.model, t, u, y, declared)
+    return choice, "its own estimate under both holds"
+
+
+def _auto(ident: Any, t: Any, u: Any, y: Any, order: int, holds: tuple[str, ...],
+          declared: str | None, call: Callable[..., IdentificationResult],
+          options: dict[str, Any]) -> IdentificationResult:
+    """``auto`` by :data:`morbench.hold.RULE` (the module docstring)."""
+    name = getattr(ident, "name", "?")
+    N = int(np.asarray(t).size)
+    fits = {h: call(intersample=h, **options) for h in holds}
+    if len(holds) == 2:
+        rss = {h: free_x0_rss(f.model, t, u, y, h) for h, f in fits.items()}
+        choice = judge_hold(rss, N, u, declared)
+        basis = "each hold's estimate simulated under its own hold"
+        res = fits[choice.hold]
+    else:
+        (only,) = holds
+        res = fits[only]
+        choice, basis = _data_hold(res, t, u, y, order, options, declared)
+        if choice.hold != only and not choice.alike:
+            msg = (f"{name} estimates under {only} only (" + (getattr(ident, "hold_note", "")
+                   or "its declared hold") + f"); the data favour {choice.hold} "
+                   f"({choice.reason}, {basis}): the estimate carries the hold's bias; for "
+                   f"an estimate under {choice.hold} use oe, srivc, output-error or combined")
+            res.warnings.append(msg)
+            warnings.warn(msg, MorbenchWarning, stacklevel=3)
+        basis = f"'{name}' estimates under {only} only; the data's hold judged by {basis}"
+        choice = type(choice)(only, f"the only hold of '{name}' (the rule: {choice.hold}, "
+                              f"{choice.reason})", choice.log_ratio, choice.alike, choice.rss)
+    if choice.alike and len(holds) == 2:
+        msg = f"{name}: intersample auto: {choice.reason}"
+        res.warnings.append(msg)
+        warnings.warn(msg, MorbenchWarning, stacklevel=3)
+    res.info["intersample"] = choice.hold
+    res.info["intersample_choice"] = {"requested": "auto", "basis": basis,
+                                      **choice.to_dict()}
+    return res
 
 
 @cache

@@ -6,7 +6,11 @@ from __future__ import annotations
 
 from ..plugins import Option
 
-__all__ = ["INTERSAMPLE", "MFT_OPTIONS"]
+__all__ = ["INTERSAMPLE", "MFT_HOLD_NOTE", "MFT_OPTIONS"]
+
+#: Why the modulating-function identifiers estimate under FOH only.
+MFT_HOLD_NOTE = ("the modulating-function integrals read the sampled input as a smooth "
+                 "signal (Gregory quadrature): nearest to foh, exact under neither hold")
 
 MFT_OPTIONS: dict[str, Option] = {
     "fb": Option("float", lo=0.0, lo_strict=True, nullable=True,
@@ -29,6 +33,7 @@ MFT_OPTIONS: dict[str, Option] = {
                         help="known per-sample output-noise variance (chi-square cost)"),
 }
 
-#: ``intersample``: how the input behaves between samples (``oe``, ``srivc``).
-INTERSAMPLE = Option("str", choices=("zoh", "foh"),
-                     help="the input between samples: held (zoh) or linear (foh)")
+#: ``intersample``: how the input behaves between samples (``oe``, ``srivc``); ``auto`` is
+#: decided by the one rule (:mod:`morbench.hold`, :func:`morbench.identifiers.identify_under_hold`)
+INTERSAMPLE = Option("any", help="the input between samples: zoh (held), foh (linear) or auto "
+                                  "(checked by morbench.hold.check_hold)")

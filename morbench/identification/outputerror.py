@@ -5,11 +5,12 @@ A front end to the suite's one output-error engine, :func:`morbench.outputerror.
 denominator iterated in a stable parameterization), plus what an identifier must report: the
 parameters in the :mod:`morbench.identifiers` convention and their Gauss-Newton covariance.
 
-The fitter holds the input constant between samples (ZOH).  For a smooth input sampled without
-a hold (``intersample="foh"``), the held value of interval ``k`` is the interval's mean of the
-first-order-hold signal, ``(u_k + u_{k+1}) / 2``: the simulated output then agrees with FOH to
-O(dt^2) instead of ZOH's O(dt) half-sample delay (measured on Shen §2.4: the bias of a0 falls
-from 0.5 % to below its Monte Carlo standard error).
+The fit is exact under the record's hold: the engine simulates the input held between samples
+(``intersample="zoh"``) or linear between them (``"foh"``, ``scipy.signal.lsim``'s
+interpolation) by its exact discretization (:func:`morbench.outputerror.simulate.hold_taps`).
+(Before, FOH was approximated by holding the interval's mean ``(u_k + u_{k+1}) / 2``, exact to
+O(dt^2) only: 1e-3 off on the noise-free C-8 record of issue 23.)  :func:`held_input` is that
+approximation, kept for callers that want it.
 """
 
 from __future__ import annotations
@@ -36,14 +37,15 @@ def held_input(u: np.ndarray, intersample: str) -> np.ndarray:
     return 0.5 * (u + nxt)
 
 
-def _design(v: np.ndarray, dt: float, den: np.ndarray, n_num: int) -> np.ndarray:
+def _design(v: np.ndarray, dt: float, den: np.ndarray, n_num: int,
+            hold: str = "zoh") -> np.ndarray:
     """Columns of the output linear in the numerator (ascending) and the free response (the
-    engine's design, :func:`morbench.outputerror.design_matrix`, under ZOH)."""
-    return design_matrix(v, dt, den, n_num, "zoh")[0]
+    engine's design, :func:`morbench.outputerror.design_matrix`, under the hold)."""
+    return design_matrix(v, dt, den, n_num, hold)[0]
 
 
 def _covariance(v: np.ndarray, y: np.ndarray, dt: float, theta: np.ndarray, n: int,
-                n_num: int) -> tuple[np.ndarray, float]:
+                n_num: int, hold: str = "zoh") -> tuple[np.ndarray, float]:
     """Gauss-Newton covariance ``s^2 (J^T P J)^-1`` of ``theta = [a, b]``, the initial state
     projected out (``P``, the projector off the free responses).  The output is linear in ``b``,
     so its columns of ``J`` are the design's; the ``a`` columns are forward differences of the
@@ -51,7 +53,7 @@ def _covariance(v: np.ndarray, y: np.ndarray, dt: float, theta: np.ndarray, n: i
     depends on the poles too; step 1e-6 relative: a relative error ~1e-6 of the covariance
     with n + 1 simulations instead of the 2 (n + m + 1) + 1 of central differences)."""
     def design(a: np.ndarray) -> np.ndarray:
-        return _design(v, dt, np.r_[1.0, a[::-1]], n_num)
+        return _design(v, dt, np.r_[1.0, a[::-1]], n_num, hold)
 
     a, b = theta[:n], theta[n:]
     D = design(a)
@@ -88,13 +90,14 @@ def output_error_fit(t: np.ndarray, u: np.ndarray, y: np.ndarray, order: int,
         raise MorbenchError("t, u and y must be 1-D arrays of one length, a few samples per "
                             "parameter")
     dt = float(t[1] - t[0])
-    v = held_input(u, intersample)
+    hold = check_hold(intersample, auto=False)
+    v = u
     _, den0 = coefficients(start)  # the numerator is solved, not iterated: no start needed
     if not np.all(np.real(np.roots(den0)) < 0):  # the fitter's parameterization is stable
         r = np.roots(den0)
         den0 = np.real(np.poly(np.where(r.real >= 0, -np.abs(r.real) - 1e-3, r.real)
                                + 1j * r.imag))
-    res = fit_linear(v, y, dt, den0, num_degree + 1, max_nfev=max_nfev)
+    res = fit_linear(v, y, dt, den0, num_degree + 1, hold=hold, max_nfev=max_nfev)
     den = np.asarray(res.den, dtype=float)
     den = den / den[0]
     num = np.asarray(res.num, dtype=float) / res.den[0]
@@ -104,7 +107,7 @@ def output_error_fit(t: np.ndarray, u: np.ndarray, y: np.ndarray, order: int,
     theta = np.r_[den[1:][::-1], b]
     cov, s2 = None, math.nan
     try:
-        cov, s2 = _covariance(v, y, dt, theta, order, num_degree + 1)
+        cov, s2 = _covariance(v, y, dt, theta, order, num_degree + 1, hold)
     except (np.linalg.LinAlgError, ValueError):
         pass
     import control as ct
