@@ -94,6 +94,9 @@ def fit(
     """
     from .mimo_fit import fit_mimo, is_multichannel  # (N, m) / (N, p) data: Algorithms 6-7
 
+    if isinstance(t, Record) and u is not None and y is None or isinstance(y, str):
+        # fit(record, order[, method]): the positions of u and y hold order and method
+        u, y, order, method = None, None, u, (y if isinstance(y, str) else method)
     t, u, y, order, intersample, declared = _from_record(t, u, y, order, intersample)
     order = check_order(order)  # issue #16: arguments and scales before any solver runs
     num_degree = None if num_degree is None else check_order(num_degree, "num_degree", 0)
@@ -130,8 +133,6 @@ def _from_record(t: Any, u: Any, y: Any, order: Any, intersample: str | None):
     if not isinstance(t, Record):
         return t, u, y, order, intersample, None
     rec = t
-    if order is None and y is None and u is not None:  # fit(record, 2)
-        order, u = u, None
     if u is not None or y is not None:
         raise MorbenchError("fit(record, order): give the record alone, not u and y beside it")
     if rec.nexperiments > 1:

@@ -52,28 +52,40 @@ def fit_report(path: str, order: int, method: str = "awls", *, dt: float | None 
                num_degree: int | None = None, intersample: str | None = None,
                loaded: Any = None, **options: Any) -> dict[str, Any]:
     """Fit ``method`` to the CSV ``path`` and return what ``morbench fit`` prints
-    (``loaded``: the file's :class:`~morbench.diagnosis.data.Data` when already read)."""
-    from ..diagnosis.compare import check_intersample, pick_hold  # issue 10: the data's hold
+    (``loaded``: the file's :class:`~morbench.diagnosis.data.Data` when already read).
+
+    The model is estimated under the hold ``intersample`` (default the file's
+    ``# intersample:`` line, else ``auto``, decided by the one rule of :mod:`morbench.hold`
+    through :func:`morbench.identifiers.identify_under_hold`), and every SER it reports is
+    under the hold the estimate used (``intersample.chosen``); the SER of the same model under
+    the other hold is reported beside it (``intersample.ser_db``)."""
     from ..diagnosis.data import load_csv
     from ..fit import fit
+    from ..hold import check_hold
     from ..score import ser_db
     from ..signals import simulate
     from ..systems import coefficients
 
     data = load_csv(path, dt=dt) if loaded is None else loaded
-    req = check_intersample(intersample if intersample else data.intersample)
+    if "intersample" in options:  # -o intersample=... is the same request as --intersample
+        if intersample:
+            raise MorbenchError("the hold is given twice (--intersample and -o intersample); "
+                                "give --intersample only")
+        intersample = options.pop("intersample")
+    req = check_hold(intersample if intersample else data.intersample, what="--intersample")
+    record = data.to_record()
     u, y = data.siso("fit")
-    model = fit(data.t, u, y, order, method, num_degree=num_degree, **options)
+    model = fit(record, order, method, num_degree=num_degree, intersample=req, **options)
     res = model.info
+    hold = str(res.info.get("intersample", req))
     num, den = coefficients(model)
-    sims = {h: simulate(model, data.t - data.t[0], u, method=h)
-            for h in (("zoh", "foh") if req == "auto" else (req,))}
-    hold = req if req != "auto" else pick_hold(
-        {h: float(np.sum((y - v) ** 2)) for h, v in sims.items()}, y.size, data.u)[0]
+    sims = {h: simulate(model, data.t - data.t[0], u, method=h) for h in ("zoh", "foh")}
     y_hat = sims[hold]
     stable = bool(np.all(np.real(np.roots(den)) < 0))
     spec = {"num": [float(v) for v in num], "den": [float(v) for v in den]}
-    free = free_x0_ser(data, spec, req) if stable else None
+    free = free_x0_ser(data, spec, hold) if stable else None
+    choice = dict(res.info.get("intersample_choice") or {})
+    choice.pop("rule", None)
     out = {
         "data": str(path), "method": method, "order": order, "stable": stable,
         **spec, "model": spec,
@@ -85,13 +97,17 @@ def fit_report(path: str, order: int, method: str = "awls", *, dt: float | None 
         "ser_from_rest_db": ser_db(y, y - y_hat),
         "ser_free_x0_db": None if free is None else free[0],
         "ser_free_x0_intersample": None if free is None else free[1],
-        "note": (f"ser_db = ser_from_rest_db: the model simulated from rest with the measured "
-                 f"input ({hold.upper()}); ser_free_x0_db: with the initial state fitted by "
-                 "least squares, as compare computes it (the same number compare prints"
-                 + (")" if stable else "; not computed: compare refuses an unstable model)")),
-        "intersample": {"requested": req, "chosen": hold,
+        "note": (f"estimated under {hold.upper()}; ser_db = ser_from_rest_db: the model "
+                 f"simulated from rest with the measured input ({hold.upper()}); "
+                 "ser_free_x0_db: with the initial state fitted by least squares, as compare "
+                 "computes it (the same number compare prints with --intersample "
+                 f"{hold}" + (")" if stable else
+                               "; not computed: compare refuses an unstable model)")),
+        "intersample": {**choice, "requested": req, "chosen": hold, "estimated_under": hold,
                         "ser_db": {h: ser_db(y, y - v) for h, v in sims.items()}},
     }
+    if res.warnings:
+        out["warnings"] = list(res.warnings)
     for k in ("M", "w0", "wb", "bandwidth_rule", "cost"):
         if k in res.info:
             out[k] = res.info[k]
@@ -111,7 +127,9 @@ def free_x0_ser(data: Any, spec: dict[str, Any], intersample: str) -> tuple[floa
     from ..diagnosis.compare import choose_hold, safe_ser_db
     from ..diagnosis.model import load_model
 
-    hold, sims, _ = choose_hold(load_model(spec), data.u, data.y, data.dt, intersample)
+    declared = None if data.intersample == "auto" else data.intersample
+    hold, sims, _ = choose_hold(load_model(spec), data.u, data.y, data.dt, intersample,
+                                declared=declared)
     return safe_ser_db(data.y, data.y - sims[hold][0]), hold
 
 
@@ -120,7 +138,8 @@ def _text(out: dict[str, Any]) -> str:
     den = " ".join(f"{v:.6g}" for v in out["den"])
     band = (f"  M {out['M']} (wB {out['wb']:.3g} rad/s, {out['bandwidth_rule']})"
             if "M" in out else "")
-    return (f"num [{num}]  den [{den}]  {out['iterations']} iterations{band}  "
+    return (f"num [{num}]  den [{den}]  under {out['intersample']['chosen'].upper()}  "
+            f"{out['iterations']} iterations{band}  "
             f"SER {out['ser_from_rest_db']:.2f} dB from rest, "
             + ("n/a" if out["ser_free_x0_db"] is None else f"{out['ser_free_x0_db']:.2f} dB")
             + " with a free initial state (as compare)"
@@ -142,8 +161,13 @@ def run(args: argparse.Namespace) -> int:
         if args.save is not None:
             raise MorbenchError("--save writes a SISO model; this data has several inputs or "
                                 "outputs: use --json and keep its num/den")
+        from ..hold import check_hold
         from ..mimo_fit import run_fit_cli
 
+        if check_hold(args.intersample or data.intersample, what="--intersample") == "zoh":
+            raise MorbenchError("several channels are fitted by awls (Algorithms 6-7), which "
+                                "cannot estimate under intersample 'zoh' (it reads the input as "
+                                "smooth); give --intersample foh, or fit each output with oe")
         return run_fit_cli(args, data)
     opts = _parse_options(args.option)
     for k, v in (("fb", args.fb), ("wb", args.wb), ("M", args.M)):
@@ -151,9 +175,14 @@ def run(args: argparse.Namespace) -> int:
             opts[k] = v
     if args.stable:
         opts["stable"] = True
+    intersample = args.intersample
+    if "intersample" in opts:  # -o intersample=... is the same request as --intersample
+        if intersample:
+            raise MorbenchError("the hold is given twice (--intersample and -o intersample); "
+                                "give --intersample only")
+        intersample = opts.pop("intersample")
     out = fit_report(args.data, args.order, args.method, dt=args.dt,
-                     num_degree=args.num_degree, intersample=args.intersample, loaded=data,
-                     **opts)
+                     num_degree=args.num_degree, intersample=intersample, loaded=data, **opts)
     _emit(out, args.json, _text(out))
     if "warning" in out:  # a warning, not an error: the fit and its output stand
         sys.stderr.write(f"morbench: warning: {out['warning']}\n")
@@ -188,8 +217,9 @@ def register(sub: Any) -> None:
     f.add_argument("--option", "-o", action="append", metavar="KEY=VALUE",
                    help="identifier option (value parsed as JSON when it can be); repeatable")
     f.add_argument("--intersample", default=None, metavar="zoh|foh|auto",
-                   help="the input between samples for the reported SER (default: the CSV's "
-                        "'# intersample:' line, else auto: the better of the two)")
+                   help="the input between samples, under which the model is estimated and "
+                        "its SER reported (default: the CSV's '# intersample:' line, else "
+                        "auto: by the one hold rule)")
     from ..mimo_fit import add_fit_arguments  # --nu (several outputs)
 
     add_fit_arguments(f)
