@@ -22,9 +22,11 @@ The rule for ``auto`` (:data:`RULE`):
    so (:attr:`HoldChoice.alike`, and a ``MorbenchWarning`` from the callers that print) and
    keeps the data's declared hold when there is one; with none, ZOH when the input is a
    staircase (more than 20 % of its samples repeat the previous one: a digitally generated
-   command), FOH when it is smooth (less than 1 % of its power above half the Nyquist
-   frequency: a sampled continuous signal), and otherwise ZOH (a digitally generated command,
-   the default of ``iddata`` and ``cont2discrete``).
+   command); then, where the model was refitted with a free delay under each hold, the hold
+   whose delay is a whole number of samples (the other's a half sample off: the signature of
+   the wrong hold); then FOH when the input is smooth (less than 1 % of its power above half
+   the Nyquist frequency: a sampled continuous signal), and otherwise ZOH (a digitally
+   generated command, the default of ``iddata`` and ``cont2discrete``).
 
 This module is core: it imports no bench and no plugin.
 """
@@ -56,8 +58,10 @@ RULE = (
     "have the same parameters). Closer than that the data cannot tell them apart (an input with "
     "little power near Nyquist: the holds then differ by a half-sample delay only); this is "
     "said, and the data's declared hold is kept; with none, zoh for a staircase input (more "
-    "than 20 % of its samples repeat the previous one: a digitally generated command), foh for "
-    "a smooth one (less than 1 % of its power above half the Nyquist frequency), else zoh"
+    "than 20 % of its samples repeat the previous one: a digitally generated command), then the "
+    "hold whose free-delay refit's delay is a whole number of samples when the other's is a "
+    "half sample off, then foh for a smooth input (less than 1 % of its power above half the "
+    "Nyquist frequency), else zoh"
 )
 
 
@@ -131,10 +135,17 @@ def log_ratio(rss: dict[str, float], N: int) -> float:
     return N * math.log(rz / rf)
 
 
-def judge_hold(rss: dict[str, float], N: int, u: Any, declared: str | None = None) -> HoldChoice:
+def judge_hold(rss: dict[str, float], N: int, u: Any, declared: str | None = None, *,
+               delays: dict[str, float] | None = None, dt: float | None = None) -> HoldChoice:
     """The hold by :data:`RULE` from the residual sums of squares of one model simulated under
     both holds (``rss = {"zoh": ..., "foh": ...}``, ``N`` samples per channel, ``u`` the input,
-    ``declared`` the data's own hold, ``"zoh"``/``"foh"``, or None/``"auto"`` for none)."""
+    ``declared`` the data's own hold, ``"zoh"``/``"foh"``, or None/``"auto"`` for none).
+
+    ``delays`` (with ``dt``): the input delay each hold's fit needed, when the model was refitted
+    with its delay free.  Where the holds fit alike and none is declared, the hold whose delay
+    is nearer a whole number of samples is taken (by more than a quarter sample): the holds
+    differ by a half-sample delay at low frequency, so a fractional half sample is the
+    signature of the wrong hold (a digital pipeline delays by whole samples)."""
     dec = None if declared is None else check_hold(declared)
     dec = None if dec == "auto" else dec
     rz, rf = float(rss["zoh"]), float(rss["foh"])
@@ -156,8 +167,17 @@ def judge_hold(rss: dict[str, float], N: int, u: Any, declared: str | None = Non
         return HoldChoice(dec, f"{alike}; the data's declared hold", lr, True, dict(rss))
     ch = input_character(u)
     if ch == "zoh":
-        why = "the input is a staircase (a digitally generated command)"
-    elif ch == "foh":
+        return HoldChoice("zoh", f"{alike}; the input is a staircase (a digitally generated "
+                          "command)", lr, True, dict(rss))
+    if delays is not None and dt is not None and dt > 0:
+        frac = {h: abs(delays[h] / dt - round(delays[h] / dt)) for h in HOLDS}
+        if abs(frac["zoh"] - frac["foh"]) > 0.25:
+            h = min(frac, key=frac.get)
+            return HoldChoice(h, f"{alike}; the {h} fit's delay ({delays[h]:.4g} s) is a whole "
+                              f"number of samples, the other's "
+                              f"({delays['foh' if h == 'zoh' else 'zoh']:.4g} s) a half sample "
+                              "off", lr, True, dict(rss))
+    if ch == "foh":
         why = "the input is smooth (little power near Nyquist)"
     else:
         ch, why = "zoh", "no declared hold: zoh, as for a digitally generated command"

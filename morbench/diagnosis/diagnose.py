@@ -25,6 +25,7 @@ import numpy as np
 from scipy import signal
 
 from ..errors import MorbenchError, MorbenchWarning
+from ..hold import judge_hold
 from ..paths import atomic_write_text
 from ..score import ser_db
 from ._threads import single_threaded_blas
@@ -37,7 +38,6 @@ from .compare import (
     compare,
     excited_range,
     parse_bands,
-    pick_hold,
 )
 from .data import Data, load_csv
 from .effects import CATALOGUE, parse_adds
@@ -498,7 +498,15 @@ def diagnose(
             label = best.model.label
             block["best_model"] = {"kind": label, hold: ser_db(y, best.residual),
                                    other: ser_db(y, alt.residual)}
-            pick, why = pick_hold({hold: best.rss, other: alt.rss}, y.size, data.u)
+            # the same rule on the best model: where it fits both holds alike, the declared
+            # hold, a staircase input, or (with a delay) the hold whose delay is whole samples
+            delays = ({hold: float(best.model.effect("delay").params["tau"]),
+                       other: float(alt.model.effect("delay").params["tau"])}
+                      if "delay" in best.model.kinds else None)
+            c = judge_hold({hold: best.rss, other: alt.rss}, y.size, data.u,
+                           None if data.intersample == "auto" else data.intersample,
+                           delays=delays, dt=dt)
+            pick, why = c.hold, c.reason
             if pick != hold:
                 out = _diagnose_under(other, *args)
                 block["chosen"] = other
@@ -515,15 +523,19 @@ def diagnose(
 def decide_hold(data: Data, given: Model, max_nfev: int = 120) -> tuple[str, dict[str, Any]]:
     """``auto`` for diagnose: the hold and its JSON block.
 
-    The model as given is simulated under both holds (reported), then refitted under both with
-    its delay free: a delay absorbs the half sample by which the holds differ at low frequency,
-    so a model that lacks one does not prefer ZOH on FOH data for the wrong reason.  The two
-    refits are weighed by :data:`~morbench.diagnosis.compare.INTERSAMPLE_RULE`.  Models that
+    The one rule (:data:`morbench.hold.RULE`): the model as given is judged under both holds
+    first, and where that tells them apart its choice stands (a hold that needs an extra effect,
+    a delay, to match the other is the less likely one: exact ZOH data of a smooth input no
+    longer refit under FOH with a half-sample delay).  Only where the holds fit the given model
+    alike is it refitted under both with its delay free: a delay absorbs the half sample by
+    which the holds differ at low frequency, so a model that lacks one does not prefer ZOH on
+    FOH data for the wrong reason; the two refits are weighed by the same rule.  Models that
     take no delay (cubic stiffness) are judged as given.
     """
     u, y = data.siso()
     dt = data.dt
-    _, _, block = choose_hold(given, data.u, data.y, dt, "auto")
+    declared = None if data.intersample == "auto" else data.intersample
+    _, _, block = choose_hold(given, data.u, data.y, dt, "auto", declared=declared)
     if given.nonlinear_state:
         return block["chosen"], block
     w_lo, w_hi = excited_range(u, dt)
@@ -534,13 +546,24 @@ def decide_hold(data: Data, given: Model, max_nfev: int = 120) -> tuple[str, dic
     fits = {h: fit(u, y, dt, given, kinds, starts=[_merge(st0, {"delay": {"tau": t}})
                                                    for t in taus],
                    max_nfev=max_nfev, label="hold test", hold=h) for h in ("zoh", "foh")}
-    pick, why = pick_hold({h: f.rss for h, f in fits.items()}, y.size, data.u)
+    tau = {h: float(f.model.effect("delay").params["tau"]) for h, f in fits.items()}
+    refit = {h: {"ser_db": ser_db(y, f.residual), "tau": tau[h]} for h, f in fits.items()}
+    first = block["chosen"]
+    if not block.get("alike") and abs(tau[first]) < 0.25 * dt:
+        # the model as given tells the holds apart and needs no delay under its hold: the
+        # other hold would need one (an extra effect) to match it, the less likely (the rule)
+        block.update(basis="the model as given under both holds; refitted with a free delay, "
+                           f"it needs none under {first} (tau = {tau[first]:.3g} s)",
+                     delay_refit=refit)
+        return first, block
+    c = judge_hold({h: f.rss for h, f in fits.items()}, y.size, data.u, declared,
+                   delays=tau, dt=dt)
+    pick, why = c.hold, c.reason
     block.update(
-        chosen=pick, reason=why,
+        chosen=pick, reason=why, alike=c.alike,
         basis="the model as given refitted with its delay free under both holds (a delay "
               "absorbs the half sample by which the holds differ)",
-        delay_refit={h: {"ser_db": ser_db(y, f.residual),
-                         "tau": f.model.effect("delay").params["tau"]} for h, f in fits.items()})
+        delay_refit=refit)
     return pick, block
 
 
