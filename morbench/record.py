@@ -134,8 +134,8 @@ def _as_2d(a: Any, what: str, n: int | None = None) -> np.ndarray:
     if arr.ndim != 2 or arr.size == 0:
         raise MorbenchError(f"{what} must be a non-empty vector or an N x channels array")
     if n is not None and arr.shape[0] != n:
-        raise MorbenchError(f"{what} has {arr.shape[0]} samples, the record {n}; give one "
-                            "sample of each per time step")
+        raise MorbenchError(f"{what} and the input u have different lengths ({arr.shape[0]} "
+                            f"and {n}); give one sample of each per time step")
     return arr
 
 
