@@ -198,7 +198,8 @@ def _refuse(ident: Any, hold: str) -> MorbenchError:
     note = getattr(ident, "hold_note", "") or "it declares no other"
     return MorbenchError(
         f"identifier '{name}' cannot estimate under intersample '{hold}' ({note}); give "
-        f"intersample='{' or '.join(holds)}', or use one that estimates under both holds "
+        f"intersample (--intersample) {' or '.join(holds)} if the data are so, or use one "
+        "that estimates under both holds "
         "(oe, srivc, output-error, combined, equation-error, subspace)")
 
 
