@@ -383,7 +383,17 @@ def _positive_int(option: str) -> Any:
 
 
 def _workers(text: str) -> int | None:
-    return _positive_int("--workers")(text)
+    """``--workers``: a whole number from 1 to the cores this process may use (more processes
+    than cores only add memory; the check comes before any process starts)."""
+    from .limits import available_cores
+
+    n = _positive_int("--workers")(text)
+    cores = available_cores()
+    if n > cores:
+        raise argparse.ArgumentTypeError(
+            f"--workers {n} is more than the {cores} core(s) this process may use; give at "
+            f"most {cores}, or leave it out")
+    return n
 
 
 def _executor_options(p: argparse.ArgumentParser, default_workers: int | None) -> None:

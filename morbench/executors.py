@@ -8,12 +8,12 @@ executor, so tables built from them are identical (tested byte for byte).
 
 from __future__ import annotations
 
-import os
 import sys
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any, TypeVar
 
 from .errors import MorbenchError
+from .limits import available_cores, worker_count
 
 __all__ = ["default_workers", "map_ordered"]
 
@@ -23,10 +23,7 @@ R = TypeVar("R")
 
 def default_workers() -> int:
     """The number of cores this process may use."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - not Linux
-        return max(1, os.cpu_count() or 1)
+    return available_cores()
 
 
 def _progress(total: int, desc: str, quiet: bool) -> Any:
@@ -72,7 +69,7 @@ def map_ordered(
         A module-level function (it is pickled for the workers).
     workers : int or None
         1 (default): in this process.  N > 1: a ``ProcessPoolExecutor`` of N processes
-        (``None``: one per core).
+        (``None``: one per core; more than the cores are capped at them).
     dask : str, optional
         A scheduler address, or ``"local"`` for a ``LocalCluster`` with one process per core.
     quiet : bool
@@ -97,9 +94,7 @@ def map_ordered(
                 client.close()
                 if cluster is not None:
                     cluster.close()
-        n = default_workers() if workers is None else int(workers)
-        if n < 1:
-            raise MorbenchError(f"--workers must be at least 1, got {n}")
+        n = worker_count(workers)  # capped at the cores (morbench.limits)
         if n == 1 or len(tasks) <= 1:
             out = []
             for t in tasks:

@@ -20,34 +20,23 @@ from .bands import Band
 from .errors import MorbenchError
 from .executors import map_ordered
 from .harness import computed_rows
+from .limits import DEFAULT_MAX_RUNS, check_max_runs, check_run_count
 from .plugins import get_reducer, is_available
 from .threads import single_threaded_blas
 
 __all__ = ["DEFAULT_MAX_RUNS", "check_reduction_sweep", "check_study", "check_sweep_size",
            "reduction_sweep", "refuse_repeats", "summarize"]
 
-#: Runs a sweep may have unless the user raises the limit (``morbench sweep --max-runs``):
-#: about an hour of the slowest reducers on two cores; the default study has 3000.
-DEFAULT_MAX_RUNS = 20_000
-
 
 def check_sweep_size(factors: dict[str, int], max_runs: int | None = None) -> int:
     """The number of runs of a sweep (the product of ``factors``, e.g. {"reducers": 3, "noise
-    levels": 2, "seeds": 10}); a :class:`MorbenchError` when it exceeds ``max_runs``.
+    levels": 2, "seeds": 10}); a :class:`MorbenchError` when it exceeds ``max_runs``
+    (:func:`morbench.limits.check_run_count`, the limit every Monte Carlo shares).
 
     Computed from the counts alone, before any list of seeds or task is built.  ``max_runs``
     None is :data:`DEFAULT_MAX_RUNS`.
     """
-    max_runs = DEFAULT_MAX_RUNS if max_runs is None else max_runs
-    runs = 1
-    for n in factors.values():
-        runs *= max(int(n), 0)
-    if runs > max_runs:
-        sizes = " x ".join(f"{n:,} {k}" for k, n in factors.items())
-        raise MorbenchError(
-            f"this sweep has {runs:,} runs ({sizes}), above the limit of {max_runs:,}; ask for "
-            f"fewer, or raise the limit with --max-runs {runs}")
-    return runs
+    return check_run_count(factors, max_runs)
 
 
 def refuse_repeats(vals: Sequence[Any], what: str) -> None:
@@ -78,6 +67,7 @@ def check_reduction_sweep(reducers: Sequence[str], nsr: Sequence[float], seeds: 
     refused by the size check at no cost); reducers x levels x seeds <= ``max_runs``
     (:func:`check_sweep_size`).
     """
+    max_runs = check_max_runs(max_runs)  # the ceiling of --max-runs itself, first
     if not reducers:
         raise MorbenchError("--reducer names no reducer; give e.g. awls,bt-matchdc")
     refuse_repeats(reducers, "--reducer")
@@ -103,6 +93,7 @@ def check_reduction_sweep(reducers: Sequence[str], nsr: Sequence[float], seeds: 
 def check_study(runs: int, seed: int, max_runs: int | None = None) -> int:
     """Refuse Shen's chapter-2 study (5 noise levels x 3 methods) before it runs: at least 2
     runs per level, a seed >= 0, and a size within ``max_runs``; the number of runs."""
+    max_runs = check_max_runs(max_runs)
     if runs < 2:
         raise MorbenchError(f"--runs must be at least 2 (runs per noise level), got {runs}")
     if seed < 0:

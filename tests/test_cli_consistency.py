@@ -16,6 +16,7 @@ from clirun import refused, run
 import morbench.cli as cli
 import morbench.sweep as sweep_mod
 from morbench.cli import build_parser
+from morbench.limits import available_cores
 from morbench.plugins import ReducerBase, get_reducer, is_available
 
 DEMOS = Path(cli.__file__).resolve().parents[1] / "cases" / "demos"
@@ -72,10 +73,12 @@ def test_results_passes_its_executor_options(capsys, monkeypatch, tmp_path):
         return []
 
     monkeypatch.setattr(report, "write_results", fake_write_results)
-    code, _, err = run(capsys, "results", "--out", tmp_path, "--workers", "3", "--no-readme",
+    cores = available_cores()  # --workers above the cores is refused (morbench.limits)
+    code, _, err = run(capsys, "results", "--out", tmp_path, "--workers", cores, "--no-readme",
                        "--quiet")
     assert code == 0, err
-    assert (seen["workers"], seen["dask"], seen["quiet"], seen["readme"]) == (3, None, True, None)
+    assert (seen["workers"], seen["dask"], seen["quiet"], seen["readme"]) == (cores, None, True,
+                                                                              None)
     assert Path(seen["out"]) == tmp_path  # an existing folder is regenerated, as before
 
 

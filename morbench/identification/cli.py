@@ -55,7 +55,8 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     frames = [
         run_case(c, idents, levels=_levels(args.nsr), runs=args.runs, settings=args.settings,
                  options=opts, order=args.order, num_degree=args.num_degree,
-                 workers=args.workers, dask=args.dask, quiet=args.quiet or args.json)
+                 workers=args.workers, dask=args.dask, quiet=args.quiet or args.json,
+                 max_runs=args.max_runs)
         for c in case_names
     ]
     df, timings = split_timings(pd.concat(frames, ignore_index=True))
@@ -91,7 +92,7 @@ def _cmd_identifiers(args: argparse.Namespace) -> int:
 
 def register(sub: Any) -> None:
     """Add ``identify`` and ``identifiers`` to the subcommands ``sub``."""
-    from ..cli import _executor_options
+    from ..cli import _executor_options, _positive_int
 
     p = sub.add_parser("identify", help="Monte Carlo of identifiers on identification cases: "
                                         "bias, variance, MSE over the Cramer-Rao bound")
@@ -104,6 +105,9 @@ def register(sub: Any) -> None:
                    help="noise levels, comma-separated (NSR %% or sigma as the case measures "
                         "them; default: the case's)")
     p.add_argument("--runs", type=int, default=None, help="runs per level (default: the case's)")
+    p.add_argument("--max-runs", type=_positive_int("--max-runs"), default=None, metavar="N",
+                   help="refuse a Monte Carlo of more fits (runs x levels x identifiers) than "
+                        "this (default 20000)")
     p.add_argument("--settings", default="source", choices=("source", "default"),
                    help="source: the case's settings per identifier (e.g. the thesis' Fb); "
                         "default: each identifier's own defaults")

@@ -26,6 +26,7 @@ from scipy import signal
 from ..errors import MorbenchError
 from ..executors import map_ordered
 from ..identifiers import available_identifiers, check_options, get_identifier
+from ..limits import check_max_runs, check_run_count
 from ..threads import single_threaded_blas
 from .cases import IdentCase
 from .cases import get as get_case
@@ -194,6 +195,21 @@ def not_applicable(case: IdentCase, name: str) -> str:
             f"{case.n_outputs} output(s))")
 
 
+def _check_option_names(options: dict[str, dict[str, Any]] | None,
+                        names: Sequence[str]) -> None:
+    """Refuse options for an identifier that is not registered or not in this run (a typo
+    such as ``awsl.fb`` would else be dropped without a word)."""
+    known = available_identifiers()
+    for ident in (options or {}):
+        if ident not in known:
+            raise MorbenchError(f"an option names identifier '{ident}', which is unknown; the "
+                                f"identifiers are {', '.join(sorted(known))}")
+        if ident not in names:
+            raise MorbenchError(f"options for identifier '{ident}' are given, but this run "
+                                f"does not include it (identifiers: {', '.join(names)}); add "
+                                "it to --identifier or drop its options")
+
+
 def _check_request(case: IdentCase, identifiers: Sequence[str], levels: Sequence[int],
                    runs: int) -> None:
     known = available_identifiers()
@@ -232,6 +248,7 @@ def run_case(
     dask: str | None = None,
     quiet: bool = True,
     estimates: dict[tuple[float, str], np.ndarray] | None = None,
+    max_runs: int | None = None,
 ) -> pd.DataFrame:
     """Monte Carlo of ``identifiers`` on ``case``; one row per identifier, level, parameter.
 
@@ -251,6 +268,8 @@ def run_case(
     estimates : dict, optional
         Filled with every run's estimate, ``{(level, identifier): (runs, n_theta) array}``
         (NaN rows for failed runs), for paired comparisons on the same records.
+    max_runs : the most fits (runs x levels x identifiers) allowed, checked before anything
+        is built (:func:`morbench.limits.check_run_count`; None: the default limit)
 
     Returns
     -------
@@ -258,8 +277,10 @@ def run_case(
         Columns :data:`TABLE_COLUMNS`; ``df.attrs`` holds the case name, ``||y0||``, the
         seconds taken and the failure reasons.
     """
+    max_runs = check_max_runs(max_runs)
     c = get_case(case)
     names = list(identifiers) if identifiers is not None else sorted(available_identifiers())
+    _check_option_names(options, names)
     if settings not in ("source", "default"):
         raise MorbenchError(f"settings must be 'source' or 'default', got {settings!r}")
     for what, asked, has in (("order", order, c.order), ("num_degree", num_degree,
@@ -271,6 +292,8 @@ def run_case(
     c, idx = _with_levels(c, levels)
     n_runs = c.runs if runs is None else runs
     _check_request(c, names, idx, n_runs)
+    check_run_count({"runs per level": n_runs, "noise levels": len(idx),
+                     "identifiers": len(names)}, max_runs, what="Monte Carlo")
     skipped = {name: why for name in names if (why := not_applicable(c, name))}
     run_names = [name for name in names if name not in skipped]
     checked = {}

@@ -6,6 +6,7 @@ import pytest
 
 from morbench.cli import main
 from morbench.identification.results import write_ident_results
+from morbench.limits import available_cores
 
 CASE = "shen24-x0random"  # random X0 and noise: every draw of the seeding is exercised
 
@@ -31,6 +32,8 @@ def test_results_files_are_byte_identical_across_runs_and_workers(tmp_path):
 
 @pytest.mark.parametrize("workers", ["1", "2"])
 def test_identify_cli_tables_are_byte_identical(capsys, tmp_path, workers):
+    if int(workers) > available_cores():  # --workers above the cores is refused
+        pytest.skip(f"--workers {workers} needs {workers} cores")
     argv = ["identify", "--case", CASE, "--identifier", "wls,awls", "--nsr", "25.7",
             "--runs", "4", "--quiet"]
     outs = []
