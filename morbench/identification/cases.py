@@ -92,6 +92,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import MorbenchError, UnknownNameError
+from .caseschema import check_fields
 
 __all__ = [
     "INPUT_LAWS", "IdentCase", "InputLaw", "NoiseLaw", "InitialStateLaw", "PrintedRow",
@@ -425,17 +426,31 @@ def _inputs(raw: Any, n_inputs: int, where: str, base: Path | None, n_samples: i
                 p = (base or Path(".")) / p
             if not p.is_file():
                 raise _err(where, f"input file {p} not found")
-            import pandas as pd
-
-            df = pd.read_csv(p)
-            if params["column"] not in df.columns:
-                raise _err(where, f"input file {p} has no column {params['column']!r}")
-            samples = df[params["column"]].to_numpy(dtype=float)
+            samples = _csv_column(p, params["column"], where)
             if samples.size != n_samples or not np.all(np.isfinite(samples)):
                 raise _err(where, f"input file {p}: {samples.size} finite samples needed "
                                   f"{n_samples}")
         out.append(InputLaw(law, params, samples))
     return out
+
+
+def _csv_column(p: Path, column: str, where: str) -> np.ndarray:
+    """Column ``column`` of the CSV file ``p`` as floats, or one line saying why not."""
+    import pandas as pd
+
+    try:
+        df = pd.read_csv(p)
+    except (UnicodeDecodeError, ValueError, pd.errors.ParserError, OSError) as e:
+        first = str(e).splitlines()[0] if str(e) else type(e).__name__
+        raise _err(where, f"input file {p} is not a readable CSV table ({first}); give a "
+                          "text file with a header line and one number per row") from None
+    if column not in df.columns:
+        raise _err(where, f"input file {p} has no column {column!r}")
+    try:
+        return df[column].to_numpy(dtype=float)
+    except (TypeError, ValueError):
+        raise _err(where, f"input file {p}: column {column!r} holds a value that is not a "
+                          "number") from None
 
 
 def _levels(raw: Mapping[str, Any], p: int, where: str) -> tuple[np.ndarray, str]:
@@ -498,6 +513,7 @@ def load(path: str | Path) -> IdentCase:
 def from_dict(raw: Mapping[str, Any], path: Path | None = None) -> IdentCase:
     """Check a case given as a dict (the parsed TOML); see the module docstring."""
     where = path.name if path is not None else str(raw.get("name", "?"))
+    check_fields(raw, where)  # every field's type, shape and range (caseschema.SCHEMA)
     _known(raw, {"name", "title", "source", "model", "input", "sampling", "initial_state",
                  "noise", "monte_carlo", "identifiers", "printed", "printed_norms", "note"},
            where, "top level")
