@@ -23,7 +23,7 @@ import control as ct
 import numpy as np
 
 from .errors import MorbenchError
-from .identifiers import IdentificationResult, get_identifier, param_names
+from .identifiers import IdentificationResult, check_declared, get_identifier, param_names
 from .mft.estimate import MFTResult, mft_estimate
 from .mft.modulation import modulation_grid
 from .signals import energy_bandwidth
@@ -90,6 +90,7 @@ def fit(
     if is_multichannel(u, y):
         return fit_mimo(t, u, y, order, method, num_degree=num_degree, **options)
     ident = get_identifier(method)
+    options = check_declared(ident, options)  # declared options: their type and range
     with single_threaded_blas(), unknown_option(ident):
         res = ident.identify(t, u, y, order, num_degree=num_degree, **options)
     model = res.model

@@ -41,7 +41,8 @@ from .plugins import Option, check_options
 
 __all__ = [
     "ENTRY_POINT_GROUP", "IdentificationResult", "Identifier", "IdentifierBase",
-    "available_identifiers", "check_options", "get_identifier", "param_names", "tf_params",
+    "available_identifiers", "check_declared", "check_options", "get_identifier", "param_names",
+    "tf_params",
 ]
 
 ENTRY_POINT_GROUP = "morbench.identifiers"
@@ -150,6 +151,18 @@ class IdentifierBase:
 
     def __repr__(self) -> str:
         return f"<identifier {self.name}: {self.description}>"
+
+
+def check_declared(identifier: Any, options: dict[str, Any]) -> dict[str, Any]:
+    """``options`` with every one ``identifier`` declares in ``option_spec`` checked against
+    its :class:`~morbench.plugins.Option` (type and range, e.g. ``oe``'s ``max_nfev`` in
+    1..100000), the rest passed on unchanged (an MFT identifier hands them to its estimator,
+    which refuses a name it does not know).  The caller's dict is not modified."""
+    spec = getattr(identifier, "option_spec", None) or {}
+    try:
+        return {k: spec[k].check(k, v) if k in spec else v for k, v in options.items()}
+    except MorbenchError as e:
+        raise MorbenchError(f"identifier '{getattr(identifier, 'name', '?')}': {e}") from None
 
 
 @cache

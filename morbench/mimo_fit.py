@@ -22,6 +22,7 @@ from .mft.constrained import constrained_awls, ser_db
 from .mft.modulation import modulation_grid
 from .signals import energy_bandwidth
 from .threads import single_threaded_blas
+from .validate import check_record
 
 __all__ = ["fit_mimo", "is_multichannel", "add_fit_arguments", "run_fit_cli"]
 
@@ -128,6 +129,7 @@ def run_fit_cli(args: argparse.Namespace, data: Any) -> int:
     """``morbench fit`` on data with several inputs or outputs (Algorithms 6-7)."""
     if args.stable:
         raise MorbenchError("--stable is not available with several outputs; drop it.")
+    check_record(data.t, data.u, data.y)  # the same scale checks as the single-output fit
     model = fit_mimo(data.t, data.u, data.y, args.order, args.method, fb=args.fb, wb=args.wb,
                      M=args.M, nu=_parse_nu(getattr(args, "nu", None)),
                      num_degree=args.num_degree, input_names=data.input_names,

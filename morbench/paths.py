@@ -16,7 +16,11 @@ from pathlib import Path
 
 from .errors import MorbenchError
 
-__all__ = ["atomic_output", "atomic_write_text", "check_output_path"]
+__all__ = ["DATA_SUFFIXES", "atomic_output", "atomic_write_text", "check_model_path",
+           "check_output_path"]
+
+#: Names of data files: a JSON model written under one of them would pass for a record.
+DATA_SUFFIXES = (".csv", ".tsv", ".txt", ".dat", ".mat", ".npy", ".npz", ".parquet", ".xlsx")
 
 
 def check_output_path(
@@ -43,6 +47,16 @@ def check_output_path(
             )
     if not overwrite and p.exists():
         raise MorbenchError(f"{option} {p} exists; choose another name or pass --force")
+    return p
+
+
+def check_model_path(path: str | Path, option: str = "--save") -> Path:
+    """Refuse a model file (JSON) named like a data file (``x.csv``): the next command that
+    reads it as data would fail on JSON, and a record could be overwritten by a model."""
+    p = Path(path)
+    if p.suffix.lower() in DATA_SUFFIXES:
+        raise MorbenchError(f"{option} {p}: the model is written as JSON, not as "
+                            f"{p.suffix.lower()[1:].upper()}; name it {p.with_suffix('.json')}")
     return p
 
 

@@ -151,7 +151,12 @@ def simulate(
             if w0 is not None and not 1e-3 <= w0 <= 1e3:
                 scaled = _unit_time(num / g, den, 1.0 / w0)
                 if scaled is not None:  # simulated on t w0: the output does not depend on it
-                    sys, dt = scaled, dt * w0
+                    # the time scaling multiplies the numerator by powers of 1/w0 (5e-25 at
+                    # dt = 1e-12 s): unit-scale it again, or the realization drops it
+                    b = np.asarray(scaled.num[0][0], float)
+                    g2 = float(np.max(np.abs(b)))
+                    gain *= g2
+                    sys, dt = ct.tf(b / g2, scaled.den[0][0]), dt * w0
     d = ct.c2d(as_ss(sys), dt, method)
     n = d.nstates
     x0 = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)

@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import MorbenchError
-from ..paths import check_output_path
+from ..paths import check_model_path, check_output_path
 from .compare import check_intersample, compare
 from .data import load_csv
 from .diagnose import add_warning, diagnose
@@ -123,6 +123,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_diagnose(args: argparse.Namespace) -> int:
+    if getattr(args, "max_steps", None) is not None and not args.iterate:
+        raise MorbenchError("--max-steps limits the steps of --iterate; add --iterate (or drop "
+                            "--max-steps)")
     if len(args.data) > 1:  # several records of one system: morbench.diagnosis.multirecord
         from .multirecord import run_cli
 
@@ -137,6 +140,7 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
     if args.save is not None:
         check_output_path(args.save, inputs=(args.data, args.model), overwrite=args.force,
                           option="--save")
+        check_model_path(args.save, "--save")
         _check_writable(args.save, "--save")
     if args.report is not None:  # the page's figures go beside it unless --plot says where
         from ..html_report import report_folder

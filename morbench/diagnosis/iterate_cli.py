@@ -8,7 +8,10 @@ from typing import Any
 from ..errors import MorbenchError
 from .iterate import iterate, steps_table
 
-__all__ = ["add_arguments", "iterate_text", "run_iterate"]
+__all__ = ["MAX_STEPS", "add_arguments", "iterate_text", "run_iterate"]
+
+#: ``--max-steps`` when not given: at most this many effects are added.
+MAX_STEPS = 6
 
 
 def add_arguments(d: argparse.ArgumentParser) -> None:
@@ -17,8 +20,8 @@ def add_arguments(d: argparse.ArgumentParser) -> None:
                    help="run the loop: add the best significant effect, refit everything, "
                         "rank again, until nothing is significant or the residual is at the "
                         "noise ceiling (JSON steps[]; --save writes the final model)")
-    d.add_argument("--max-steps", type=int, default=6, metavar="K",
-                   help="with --iterate: add at most K effects (default 6)")
+    d.add_argument("--max-steps", type=int, default=None, metavar="K",
+                   help=f"with --iterate: add at most K effects (default {MAX_STEPS})")
     d.add_argument("--validate", metavar="FILE.csv", default=None,
                    help="with --iterate: a validation record (same columns); every step is "
                         "scored on it and the loop stops when its SER there stops rising")
@@ -71,8 +74,9 @@ def run_iterate(args: argparse.Namespace, data, intersample: str | None) -> int:
     if args.add:
         raise MorbenchError("--iterate chooses the effects itself; drop --add (or drop "
                             "--iterate to add effects by hand)")
-    if args.max_steps < 1:
-        raise MorbenchError(f"--max-steps must be at least 1, got {args.max_steps}")
+    max_steps = MAX_STEPS if args.max_steps is None else args.max_steps
+    if max_steps < 1:
+        raise MorbenchError(f"--max-steps must be at least 1, got {max_steps}")
     validate = None
     if args.validate is not None:
         from .cli import _dt
@@ -83,7 +87,7 @@ def run_iterate(args: argparse.Namespace, data, intersample: str | None) -> int:
         dt = None if has_time_column(args.validate) else _dt(args.dt)
         validate = load_csv(args.validate, dt=dt)
     res = iterate(data, args.model, bands=args.bands, windows=args.windows,
-                  max_steps=args.max_steps, save=args.save, intersample=intersample,
+                  max_steps=max_steps, save=args.save, intersample=intersample,
                   validate=validate)
     text = iterate_text(res)
     if args.plot is not None or args.report is not None:

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..errors import MorbenchError
 from ..identifiers import available_identifiers
-from ..paths import atomic_write_text, check_output_path
+from ..paths import atomic_write_text, check_model_path, check_output_path
 
 __all__ = ["fit_report", "free_x0_ser", "register", "run"]
 
@@ -118,8 +118,9 @@ def free_x0_ser(data: Any, spec: dict[str, Any], intersample: str) -> tuple[floa
 def _text(out: dict[str, Any]) -> str:
     num = " ".join(f"{v:.6g}" for v in out["num"])
     den = " ".join(f"{v:.6g}" for v in out["den"])
-    band = (f"  M {out['M']} (wB {out['wb']:.3g} rad/s, {out['bandwidth_rule']})"
-            if "M" in out else "")
+    band = (f"  M {out['M']} (wB {out['wb']:.3g} rad/s"
+            + (f", {out['bandwidth_rule']})" if "bandwidth_rule" in out else ")")
+            if "M" in out and "wb" in out else "")
     return (f"num [{num}]  den [{den}]  {out['iterations']} iterations{band}  "
             f"SER {out['ser_from_rest_db']:.2f} dB from rest, "
             + ("n/a" if out["ser_free_x0_db"] is None else f"{out['ser_free_x0_db']:.2f} dB")
@@ -137,7 +138,11 @@ def run(args: argparse.Namespace) -> int:
 
     if args.save is not None:  # refused before any work, written atomically after it
         check_output_path(args.save, inputs=(args.data,), overwrite=args.force, option="--save")
+        check_model_path(args.save, "--save")
     data = load_csv(args.data, dt=args.dt)
+    if data.noutputs == 1 and getattr(args, "nu", None) is not None:
+        raise MorbenchError("--nu weighs the outputs of a multi-output fit; this data has one "
+                            "output: drop --nu")
     if data.ninputs > 1 or data.noutputs > 1:  # several channels: Shen's Algorithms 6-7
         if args.save is not None:
             raise MorbenchError("--save writes a SISO model; this data has several inputs or "
@@ -146,6 +151,14 @@ def run(args: argparse.Namespace) -> int:
 
         return run_fit_cli(args, data)
     opts = _parse_options(args.option)
+    if "intersample" in opts:  # the hold is one setting: --intersample or -o, the same thing
+        hold = opts.pop("intersample")
+        if args.intersample is not None and hold != args.intersample:
+            raise MorbenchError(f"-o intersample={hold} and --intersample {args.intersample} "
+                                "disagree; give the hold once (--intersample zoh|foh|auto)")
+        if not isinstance(hold, str):
+            raise MorbenchError(f"-o intersample must be zoh, foh or auto, got {hold!r}")
+        args.intersample = hold
     for k, v in (("fb", args.fb), ("wb", args.wb), ("M", args.M)):
         if v is not None:
             opts[k] = v

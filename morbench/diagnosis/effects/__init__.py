@@ -13,6 +13,7 @@ entry-point group ``morbench.effects`` (``name = "package.module:Class"``; the c
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Mapping
 from importlib.metadata import entry_points
@@ -128,18 +129,35 @@ def parse_add(text: str) -> tuple[str, dict[str, float]]:
                 f"--add '{text}': '{k.strip()}' is not a parameter of {kind}; "
                 f"use {list(CATALOGUE[kind].names)}"
             )
+        if k.strip() in params:
+            raise MorbenchError(f"--add '{text}': parameter '{k.strip()}' is given twice; "
+                                "give each parameter once")
         try:
             params[k.strip()] = float(v)
         except ValueError:
             raise MorbenchError(f"--add '{text}': '{v}' is not a number") from None
+        if not math.isfinite(params[k.strip()]):
+            raise MorbenchError(f"--add '{text}': '{v}' is not a finite number")
     if params:
-        try:  # the same checks as in a model spec (ranges such as pole > 0)
-            CATALOGUE[kind](**params)
-        except MorbenchError as e:
-            raise MorbenchError(f"--add '{text}': {e}") from None
-        except TypeError:  # an effect that needs all of its parameters at once
-            pass
+        _check_given(kind, params, text)
     return kind, params
+
+
+def _check_given(kind: str, params: dict[str, float], text: str) -> None:
+    """The checks of a model spec (ranges such as pole > 0) on the values given.  Values for
+    only some parameters start those (the rest start where the effect's evidence puts them):
+    the missing ones are set to 1 for the check, and only a complaint about a given one is
+    reported (the fit checks the whole set)."""
+    cls = CATALOGUE[kind]
+    full = {n: params.get(n, cls.defaults.get(n, 1.0)) for n in cls.names}
+    try:
+        cls(**full)
+    except MorbenchError as e:
+        if set(params) >= set(cls.names) - set(cls.defaults) \
+                or any(f"'{k}'" in str(e) for k in params):
+            raise MorbenchError(f"--add '{text}': {e}") from None
+    except TypeError:  # an effect that needs all of its parameters at once
+        pass
 
 
 def parse_adds(texts: list[str] | tuple[str, ...]) -> list[tuple[str, dict[str, float]]]:

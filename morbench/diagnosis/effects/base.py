@@ -80,6 +80,9 @@ class Effect:
             v = params.get(k, self.defaults.get(k))
             if v is None:
                 raise MorbenchError(f"effect '{self.kind}' needs parameter '{k}'")
+            if isinstance(v, bool | np.bool_):  # float(True) is 1.0: a typo, not a value
+                raise MorbenchError(
+                    f"effect '{self.kind}' parameter '{k}' must be a number, got {v!r}")
             try:
                 fv = float(v)
             except (TypeError, ValueError):
