@@ -37,7 +37,8 @@ import control as ct
 import numpy as np
 
 from .errors import MorbenchError, UnknownNameError
-from .plugins import Option, check_options
+from .plugins import Option
+from .plugins import check_options as _check_reducer_options
 
 __all__ = [
     "ENTRY_POINT_GROUP", "IdentificationResult", "Identifier", "IdentifierBase",
@@ -151,6 +152,23 @@ class IdentifierBase:
 
     def __repr__(self) -> str:
         return f"<identifier {self.name}: {self.description}>"
+
+
+def check_options(identifier: Any, options: dict[str, Any]) -> dict[str, Any]:
+    """``options`` checked against ``identifier.option_spec`` (the reducers' rule,
+    :func:`morbench.plugins.check_options`): an unknown name is refused with the identifier's
+    options, a wrong value with the option's type and range; a checked copy."""
+    spec = getattr(identifier, "option_spec", None) or {}
+    name = getattr(identifier, "name", "?")
+    unknown = sorted(set(options) - set(spec)) if spec else []
+    if unknown:
+        raise MorbenchError(f"identifier '{name}' takes no option(s) {', '.join(unknown)}; its "
+                            f"options: {', '.join(sorted(spec))} (`morbench identifiers` "
+                            "lists them)")
+    try:
+        return _check_reducer_options(identifier, options)
+    except MorbenchError as e:
+        raise MorbenchError(f"identifier '{name}': {e}") from None
 
 
 def check_declared(identifier: Any, options: dict[str, Any]) -> dict[str, Any]:
