@@ -90,6 +90,9 @@ def _parse_options(pairs: list[str] | None) -> dict[str, Any]:
         k, v = p.split("=", 1)
         if not k.strip():
             raise MorbenchError(f"option '{p}' has no name; write KEY=VALUE")
+        if k.strip() in out:
+            raise MorbenchError(f"option {k.strip()} is given twice (-o {p}); give each "
+                                "option once")
         try:
             out[k.strip()] = json.loads(v)
         except json.JSONDecodeError:

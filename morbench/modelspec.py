@@ -66,6 +66,17 @@ def _published(text: str, case: Any, qualifiers: list[str]) -> ModelSource:
     return ModelSource(label=text, system=m.printed_system if printed else m.system, eq=m.eq)
 
 
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """A JSON object, refusing a key given twice (``json`` keeps the last without a word)."""
+    out: dict[str, Any] = {}
+    for k, v in pairs:
+        if k in out:
+            raise MorbenchError(f"--model: key '{k}' is given twice in one object; give each "
+                                "key once")
+        out[k] = v
+    return out
+
+
 def resolve_model(text: str, default_case: str | Any | None = None) -> ModelSource:
     """Find the model a ``--model`` text names.
 
@@ -95,7 +106,7 @@ def resolve_model(text: str, default_case: str | Any | None = None) -> ModelSour
     s = text.strip()
     if s.startswith("{"):
         try:
-            spec = json.loads(s)
+            spec = json.loads(s, object_pairs_hook=_unique_keys)
         except json.JSONDecodeError as e:
             raise MorbenchError(f"--model is not valid JSON: {e.msg} at position {e.pos}") from None
         return ModelSource(label="inline", spec=_unwrap(spec))
@@ -108,7 +119,7 @@ def resolve_model(text: str, default_case: str | Any | None = None) -> ModelSour
     path = Path(s)
     if path.is_file():
         try:
-            spec = json.loads(path.read_text(encoding="utf-8"))
+            spec = json.loads(path.read_text(encoding="utf-8"), object_pairs_hook=_unique_keys)
         except json.JSONDecodeError as e:
             raise MorbenchError(
                 f"model file {path} is not valid JSON: {e.msg} (line {e.lineno})"

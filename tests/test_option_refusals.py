@@ -209,3 +209,17 @@ def test_add_with_some_values_runs_through_the_cli(capsys, tmp_path):
 def test_a_true_false_effect_parameter_is_refused(capsys, command):
     spec = '{"num":[1],"den":[1,1],"effects":[{"kind":"lag","params":{"pole":true}}]}'
     refused(capsys, command, ACT, "--model", spec, fragment="'pole' must be a number, got True")
+
+
+@pytest.mark.parametrize("argv, fragment", [
+    (["compare", ACT, "--model",
+      '{"num":[1],"den":[1,1],"effects":[{"kind":"lag","params":{"pole":4,"pole":5}}]}'],
+     "key 'pole' is given twice"),
+    (["compare", ACT, "--model", '{"num":[1],"den":[1,1],"den":[1,2]}'], "key 'den' is given"),
+    (["fit", CLEAN, "--order", 2, "-o", "fb=1", "-o", "fb=2"], "option fb is given twice"),
+    (["identify", "--case", CASE, "--identifier", "awls", "--runs", 2, "-o", "awls.fb=1",
+      "-o", "awls.fb=2"], "option awls.fb is given twice"),
+])
+def test_a_key_given_twice_is_refused(capsys, argv, fragment):
+    # json and the option parser kept the last value without a word
+    refused(capsys, *argv, fragment=fragment)
