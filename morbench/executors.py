@@ -69,7 +69,7 @@ def map_ordered(
         A module-level function (it is pickled for the workers).
     workers : int or None
         1 (default): in this process.  N > 1: a ``ProcessPoolExecutor`` of N processes
-        (``None``: one per core; more than the cores are capped at them).
+        (``None``: one per core; processes beyond the cores are capped at them).
     dask : str, optional
         A scheduler address, or ``"local"`` for a ``LocalCluster`` with one process per core.
     quiet : bool
@@ -94,7 +94,12 @@ def map_ordered(
                 client.close()
                 if cluster is not None:
                     cluster.close()
-        n = worker_count(workers)  # capped at the cores (morbench.limits)
+        # processes are capped at the cores (morbench.limits: each one imports the stack);
+        # threads share this process' memory
+        n = (worker_count(workers) if not threads else
+             default_workers() if workers is None else int(workers))
+        if n < 1:
+            raise MorbenchError(f"--workers must be at least 1, got {n}")
         if n == 1 or len(tasks) <= 1:
             out = []
             for t in tasks:

@@ -23,7 +23,8 @@ def test_a_billion_seeds_is_refused_at_once_with_the_limit_to_raise(capsys):
     t0 = time.perf_counter()
     err = refused(capsys, "sweep", "--case", "H3", "--reducer", "bt", "--seeds", "1000000000",
                   "--quiet", fragment="1,000,000,000 runs")
-    assert "--max-runs 1000000000" in err
+    # beyond the ceiling of --max-runs (morbench.limits) the limit cannot be raised that far
+    assert "ask for fewer (at most 1,000,000 runs in one command)" in err
     assert time.perf_counter() - t0 < 5  # no list of a billion seeds was built
     refused(capsys, "sweep", "--case", "H3", "--reducer", "bt", "--seeds", "5:1000000000",
             "--nsr", "0,1", "--quiet", fragment="1,999,999,990 runs")
