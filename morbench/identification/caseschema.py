@@ -142,7 +142,7 @@ def _is_number(v: Any) -> bool:
 
 def _numbers_ok(vals: Any, f: Field) -> bool:
     """A non-empty list of finite numbers within the field's range."""
-    return isinstance(vals, list) and bool(vals) and all(_number_ok(x, f) for x in vals)
+    return isinstance(vals, list | tuple) and bool(vals) and all(_number_ok(x, f) for x in vals)
 
 
 def _number_ok(v: Any, f: Field) -> bool:
@@ -197,24 +197,24 @@ def _valid(v: Any, f: Field) -> bool:  # noqa: PLR0911 - one return per kind
     if k == "number-or-numbers":
         return _number_ok(v, f) or _numbers_ok(v, f)
     if k == "matrix":
-        rows = v if isinstance(v, list) and v and isinstance(v[0], list) else [v]
+        rows = v if isinstance(v, list | tuple) and v and isinstance(v[0], list | tuple) else [v]
         return all(_numbers_ok(r, f) for r in rows) and len({len(r) for r in rows}) == 1
     if k == "num":
         if _numbers_ok(v, f):
             return True
-        return (isinstance(v, list) and bool(v)
-                and all(isinstance(r, list) and r and all(_numbers_ok(n, f) for n in r)
+        return (isinstance(v, list | tuple) and bool(v)
+                and all(isinstance(r, list | tuple) and r and all(_numbers_ok(n, f) for n in r)
                         for r in v))
     if k == "levels":
-        return isinstance(v, list) and bool(v) and all(
+        return isinstance(v, list | tuple) and bool(v) and all(
             _number_ok(x, f) or _numbers_ok(x, f) for x in v)
     if k == "table":
         return isinstance(v, Mapping)
     if k == "tables":
-        return isinstance(v, Mapping) or (isinstance(v, list) and bool(v)
+        return isinstance(v, Mapping) or (isinstance(v, list | tuple) and bool(v)
                                           and all(isinstance(x, Mapping) for x in v))
     if k == "table-list":
-        return isinstance(v, list) and all(isinstance(x, Mapping) for x in v)
+        return isinstance(v, list | tuple) and all(isinstance(x, Mapping) for x in v)
     if k == "number-table":
         return isinstance(v, Mapping) and all(_number_ok(x, f) for x in v.values())
     raise AssertionError(f"unknown field kind {k}")  # pragma: no cover
