@@ -90,6 +90,9 @@ def _parse_options(pairs: list[str] | None) -> dict[str, Any]:
         k, v = p.split("=", 1)
         if not k.strip():
             raise MorbenchError(f"option '{p}' has no name; write KEY=VALUE")
+        if k.strip() in out:
+            raise MorbenchError(f"option {k.strip()} is given twice (-o {p}); give each "
+                                "option once")
         try:
             out[k.strip()] = json.loads(v)
         except json.JSONDecodeError:
@@ -383,7 +386,17 @@ def _positive_int(option: str) -> Any:
 
 
 def _workers(text: str) -> int | None:
-    return _positive_int("--workers")(text)
+    """``--workers``: a whole number from 1 to the cores this process may use (more processes
+    than cores only add memory; the check comes before any process starts)."""
+    from .limits import available_cores
+
+    n = _positive_int("--workers")(text)
+    cores = available_cores()
+    if n > cores:
+        raise argparse.ArgumentTypeError(
+            f"--workers {n} is more than the {cores} core(s) this process may use; give at "
+            f"most {cores}, or leave it out")
+    return n
 
 
 def _executor_options(p: argparse.ArgumentParser, default_workers: int | None) -> None:

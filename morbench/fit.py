@@ -24,7 +24,13 @@ import numpy as np
 
 from .errors import MorbenchError
 from .hold import check_hold
-from .identifiers import IdentificationResult, get_identifier, identify_under_hold, param_names
+from .identifiers import (
+    IdentificationResult,
+    check_declared,
+    get_identifier,
+    identify_under_hold,
+    param_names,
+)
 from .mft.estimate import MFTResult, mft_estimate
 from .mft.modulation import modulation_grid
 from .record import Record
@@ -110,6 +116,7 @@ def fit(
                                 "intersample='foh', or fit each output with oe or srivc")
         return fit_mimo(t, u, y, order, method, num_degree=num_degree, **options)
     ident = get_identifier(method)
+    options = check_declared(ident, options)  # declared options: their type and range
     with single_threaded_blas(), unknown_option(ident):
         if hold is None:
             res = ident.identify(t, u, y, order, num_degree=num_degree, **options)

@@ -55,12 +55,13 @@ import numpy as np
 
 from .errors import MorbenchError, MorbenchWarning, UnknownNameError
 from .hold import HOLDS, check_hold, free_x0_rss, judge_hold, judge_model
-from .plugins import Option, check_options
+from .plugins import Option
+from .plugins import check_options as _check_reducer_options
 
 __all__ = [
     "ENTRY_POINT_GROUP", "IdentificationResult", "Identifier", "IdentifierBase",
-    "available_identifiers", "check_options", "get_identifier", "identify_under_hold",
-    "param_names", "tf_params",
+    "available_identifiers", "check_declared", "check_options", "get_identifier",
+    "identify_under_hold", "param_names", "tf_params",
 ]
 
 ENTRY_POINT_GROUP = "morbench.identifiers"
@@ -293,6 +294,35 @@ def _auto(ident: Any, t: Any, u: Any, y: Any, order: int, holds: tuple[str, ...]
     res.info["intersample_choice"] = {"requested": "auto", "basis": basis,
                                       **choice.to_dict()}
     return res
+
+
+def check_options(identifier: Any, options: dict[str, Any]) -> dict[str, Any]:
+    """``options`` checked against ``identifier.option_spec`` (the reducers' rule,
+    :func:`morbench.plugins.check_options`): an unknown name is refused with the identifier's
+    options, a wrong value with the option's type and range; a checked copy."""
+    spec = getattr(identifier, "option_spec", None) or {}
+    name = getattr(identifier, "name", "?")
+    unknown = sorted(set(options) - set(spec)) if spec else []
+    if unknown:
+        raise MorbenchError(f"identifier '{name}' takes no option(s) {', '.join(unknown)}; its "
+                            f"options: {', '.join(sorted(spec))} (`morbench identifiers` "
+                            "lists them)")
+    try:
+        return _check_reducer_options(identifier, options)
+    except MorbenchError as e:
+        raise MorbenchError(f"identifier '{name}': {e}") from None
+
+
+def check_declared(identifier: Any, options: dict[str, Any]) -> dict[str, Any]:
+    """``options`` with every one ``identifier`` declares in ``option_spec`` checked against
+    its :class:`~morbench.plugins.Option` (type and range, e.g. ``oe``'s ``max_nfev`` in
+    1..100000), the rest passed on unchanged (an MFT identifier hands them to its estimator,
+    which refuses a name it does not know).  The caller's dict is not modified."""
+    spec = getattr(identifier, "option_spec", None) or {}
+    try:
+        return {k: spec[k].check(k, v) if k in spec else v for k, v in options.items()}
+    except MorbenchError as e:
+        raise MorbenchError(f"identifier '{getattr(identifier, 'name', '?')}': {e}") from None
 
 
 @cache
