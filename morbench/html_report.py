@@ -27,6 +27,7 @@ import pandas as pd
 
 from .cases import Case
 from .errors import MorbenchError
+from .floors import floored_text
 from .paths import atomic_write_text
 
 __all__ = ["page", "report_folder", "table_html", "write_diagnosis_page", "write_site"]
@@ -99,10 +100,13 @@ def table_html(df: pd.DataFrame, formats: dict[str, str] | None = None, *,
     """A sortable HTML table of ``df`` (pandas ``to_html``), numbers formatted per column.
 
     ``links`` maps a column to {cell text: href}: those cells become links; ``text=True``
-    aligns every cell left (tables of sentences).
+    aligns every cell left (tables of sentences).  A column of
+    :data:`morbench.floors.FLOORED_COLUMNS` prints its values at the rounding floor as
+    ``"< 1e-10"``.
     """
     formats = formats or {}
-    shown = pd.DataFrame({c: [_cell(v, formats.get(c)) for v in df[c]] for c in df.columns},
+    shown = pd.DataFrame({c: [floored_text(c, v) or _cell(v, formats.get(c)) for v in df[c]]
+                          for c in df.columns},
                          columns=list(df.columns))
     escape = True
     if links:

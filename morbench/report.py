@@ -19,6 +19,7 @@ import pandas as pd
 from . import cases as cases_mod
 from .evidence import br_reproduction
 from .figures import figures_from_rows
+from .floors import floored_text
 from .harness import ROW_FIELDS, run_grid
 from .plugins import grid_reducers
 
@@ -47,6 +48,8 @@ def markdown_table(df: pd.DataFrame, formats: dict[str, str] | None = None) -> s
 
     Written here rather than with ``DataFrame.to_markdown`` to avoid a dependency on
     ``tabulate`` for ten lines of string joining, and to format dB values to a fixed 2 decimals.
+    A column of :data:`morbench.floors.FLOORED_COLUMNS` prints its values at the rounding
+    floor as ``"< 1e-10"``.
     """
     formats = formats or {}
     cols = list(df.columns)
@@ -56,7 +59,10 @@ def markdown_table(df: pd.DataFrame, formats: dict[str, str] | None = None) -> s
         for c in cols:
             v = row[c]
             f = formats.get(c)
-            if f and isinstance(v, float) and math.isfinite(v):
+            floored = floored_text(c, v)
+            if floored is not None:
+                cells.append(floored)
+            elif f and isinstance(v, float) and math.isfinite(v):
                 cells.append(format(v, f))
             else:
                 cells.append(_fmt(v))

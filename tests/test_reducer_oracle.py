@@ -3,11 +3,13 @@
 import control as ct
 import numpy as np
 import pytest
+from floor import SER_FLOOR_DB, ser_not_worse
 from morbench_reducers.ffpade import FFPade
 from morbench_reducers.oracle import DEFAULT_STARTS, Oracle
 
 import morbench
 from morbench.errors import MorbenchError
+from morbench.floors import clamp_ser
 from morbench.plugins import get_reducer
 from morbench.score import ser_f
 from morbench.systems import is_stable
@@ -51,14 +53,14 @@ def test_oracle_dominates_every_row(oracle_runs, run):
         rows[r] = get_reducer(r).reduce(c.plant, c.order)
     rows["ffpade"] = FFPade().reduce(c.plant, c.order, band=b, case=c)
     for k, sys in rows.items():
-        assert best >= ser_f(c.plant, sys, b) - 1e-6, k
+        assert ser_not_worse(best, ser_f(c.plant, sys, b)), k
     # timefit (and every start) as scored inside the run
     starts = {r["start"]: r for r in m.info["starts"]}
     assert set(DEFAULT_STARTS) | {f"published:{k}" for k in c.published} <= set(starts)
     assert all(starts[s]["ok"] for s in DEFAULT_STARTS)
     for s in starts.values():
         if s["ok"] and s["start_model_ser_f_db"] == s["start_model_ser_f_db"]:
-            assert best >= s["start_model_ser_f_db"] - 1e-6, s["start"]
+            assert ser_not_worse(best, s["start_model_ser_f_db"]), s["start"]
 
 
 def test_info_counts_and_time(oracle_runs):
@@ -66,7 +68,7 @@ def test_info_counts_and_time(oracle_runs):
         info = m.info
         assert info["n_starts"] == 4 + len(c.published) + 12
         assert info["time_s"] > 0 and info["converged"]
-        assert info["ser_f_db"] == pytest.approx(ser_f(c.plant, m, b))
+        assert clamp_ser(info["ser_f_db"]) == pytest.approx(clamp_ser(ser_f(c.plant, m, b)))
     assert "reference, not a competitor" in OR.description
     assert OR.uses_band
 
@@ -109,9 +111,12 @@ def test_errors():
 
 def test_a_start_outside_the_pole_bounds_is_kept_as_given():
     # H3's poles lie far below [1e4, 1e6] rad/s, outside the search bounds [1e-3 w1, 1e3 w2]:
-    # the bounded optimum from aaa's start falls short of aaa's own model (179.8 vs 307 dB),
-    # so the oracle must return that start as given, never a worse model
+    # the bounded optimum from aaa's start falls short of aaa's own model (179.8 dB against
+    # aaa's, which is at the rounding floor), so the oracle must return that start as given,
+    # never a worse model.  Both SERs are above 250 dB (299 and 308 dB here, other digits on
+    # another BLAS): the models are compared, not the noise.
     from morbench.bands import parse_band
+    from morbench.score import frequency_grid, frequency_response
 
     h3 = morbench.cases.get("H3")
     b = parse_band("1e4:1e6")
@@ -119,7 +124,11 @@ def test_a_start_outside_the_pole_bounds_is_kept_as_given():
     o = get_reducer("oracle").reduce(h3.plant, 3, band=b, starts=("aaa",), n_random=0,
                                      published=False)
     assert o.info["best_start"] == "aaa (as given)"
-    assert ser_f(h3.plant, o, b) >= ser_f(h3.plant, aaa, b) - 1e-6
+    w = frequency_grid(b)
+    g_aaa, g_o = frequency_response(aaa, w), frequency_response(o, w)
+    assert np.max(np.abs(g_o - g_aaa)) <= 1e-10 * np.max(np.abs(g_aaa))  # measured 1e-15
+    assert ser_not_worse(ser_f(h3.plant, o, b), ser_f(h3.plant, aaa, b))
+    assert ser_f(h3.plant, aaa, b) > SER_FLOOR_DB  # so the first check is about the floor
 
 
 def test_an_as_given_start_must_be_in_the_class_asked_for():
