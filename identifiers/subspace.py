@@ -20,6 +20,13 @@ Steps:
 No parameter covariance (the subspace step has none that is cheap and calibrated).  Options:
 ``num_block_rows`` (the Hankel depth; default ``max(2 n + 2, 10)``).
 
+The input must be persistently exciting of the order the projection uses (twice the block
+rows, past and future): the identifier refuses a record whose input block-Hankel matrix of that
+depth has a condition number above :data:`MAX_INPUT_CONDITION`, where the projection keeps no
+digit of the system and returns the noise (docs/identification.md: on the Shen 2.4 chirp,
+8.5e16 at the default depth, nfoursid's poles are garbage at every depth and so are
+python-control's ERA ones on the same records).
+
 References
 ----------
 P. Van Overschee and B. De Moor, "N4SID: Subspace algorithms for the identification of combined
@@ -41,6 +48,20 @@ from morbench.errors import MorbenchError
 from morbench.identification.mftspec import INTERSAMPLE
 from morbench.identifiers import IdentificationResult, IdentifierBase, param_names
 from morbench.plugins import Option
+
+#: Largest condition number of the input's block-Hankel matrix (depth 2 x block rows) the
+#: subspace projection is run on: 1/sqrt(eps), beyond it half the digits are gone.
+MAX_INPUT_CONDITION = 1e8
+
+
+def input_condition(u: np.ndarray, depth: int) -> float:
+    """Condition number of the ``depth``-row Hankel matrix of the input samples ``u`` (how
+    persistently exciting ``u`` is of order ``depth``; 1 for white noise, inf if rank
+    deficient)."""
+    from scipy.linalg import hankel
+
+    s = np.linalg.svd(hankel(u[:depth], u[depth - 1:]), compute_uv=False)
+    return float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
 
 
 def _nfoursid():
@@ -118,6 +139,13 @@ class Subspace(IdentifierBase):
         if rows < n or 2 * rows >= t.size // 2:
             raise MorbenchError(f"num_block_rows = {rows} must be at least the order {n} and "
                                 f"below a quarter of the record ({t.size} samples)")
+        cond = input_condition(u, 2 * rows)
+        if not cond <= MAX_INPUT_CONDITION:
+            raise MorbenchError(
+                f"the input is not persistently exciting of order {2 * rows} (twice the "
+                f"{rows} block rows): its Hankel matrix has a condition number above "
+                f"{MAX_INPUT_CONDITION:.0e}, the subspace projection would return the noise; "
+                "use a richer input or fewer block rows (num_block_rows)")
         NFourSID = _nfoursid()
         sid = NFourSID(pd.DataFrame({"u": u, "y": y}), output_columns=["y"],
                        input_columns=["u"], num_block_rows=rows)

@@ -71,6 +71,9 @@ class IdentificationResult:
         plain numbers, strings, lists or dicts so that the result serializes to JSON.
     warnings : list of str
         What went wrong without stopping the method (also issued as ``MorbenchWarning``).
+    failure : str
+        Why the estimate is not one ("" when it is), e.g. a diverged iteration: the
+        identification harness counts the run as failed with this reason.
     """
 
     model: ct.TransferFunction
@@ -81,6 +84,7 @@ class IdentificationResult:
     iterations: int = 0
     info: dict[str, Any] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
+    failure: str = ""
 
     def __getattr__(self, name: str) -> Any:
         # ``result.M`` for ``result.info["M"]``: what a method reports reads like an attribute

@@ -27,6 +27,7 @@ construction of chapter V (:func:`morbench.sensitivity.unit_responses`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -37,7 +38,9 @@ from .errors import MorbenchError
 from .sensitivity import READINGS, exact_f_sensitivities, simulate, unit_responses
 
 __all__ = [
-    "SCHEDULES", "QuasilinResult", "StateModel", "default_structure", "fit", "identify",
+    "DIVERGENCE_MARGIN", "SCHEDULES", "STALL_STEP", "QuasilinResult", "StateModel",
+    "default_structure",
+    "divergence", "fit", "identify",
     "nominal_model", "uniform_dt",
 ]
 
@@ -107,6 +110,9 @@ class QuasilinResult:
     residual_mse: np.ndarray
     y_model: np.ndarray
     warnings: list[str] = field(default_factory=list)
+    #: Why the estimate is not one ("" when it is): the iteration diverged, its output-error
+    #: cost ended above its start's (:func:`divergence`).
+    failure: str = ""
 
 
 def nominal_model(structure: CanonicalStructure, n_inputs: int, pole: float = 1.0) -> StateModel:
@@ -312,6 +318,8 @@ def fit(
     modes: list[str] = []
     prev = _free_vector(model, structure, g_free)
     cost0 = None
+    start_model = model.copy() if plan and plan[0] == "oe" else None  # what the iteration improves
+    step = math.inf
     for it, mode in enumerate(plan, start=1):
         with np.errstate(all="ignore"):
             yN, A = _jacobian(model, lay, u, y, dt, mode, reading, method, exact_sensitivity)
@@ -337,6 +345,8 @@ def fit(
                 gamma = gamma / 2
                 new = _apply(model, lay, gamma)
         modes.append(mode)
+        if start_model is None and plan[it:it + 1] == ["oe"]:
+            start_model = new.copy()  # the equation-error start of the output-error passes
         cur = _free_vector(new, structure, g_free)
         if not np.all(np.isfinite(cur)) or (np.isfinite(cost) and cost > 1e12 * max(cost0, 1e-300)):
             warn.append(f"diverged at iteration {it} ({mode})")
@@ -360,6 +370,12 @@ def fit(
         resid = y - yN
         mse = np.mean(resid ** 2, axis=0)
     theta, names = ss_theta(model.F, model.G, model.H) if finite else (np.full(1, np.nan), [])
+    failure = divergence(_oe_cost(start_model, u, y, dt, reading, sw) if start_model is not None
+                         else None, float(np.sum(mse * sw.ravel() ** 2)) * N,
+                         step if "oe" in modes and not converged else 0.0)
+    if failure:
+        converged = False
+        warn.append(failure)
     gamma_cov = theta_cov = None
     if finite and converged:
         _, A = _jacobian(model, lay, u, y, dt, "oe", reading, method, exact_sensitivity)
@@ -383,7 +399,39 @@ def fit(
             theta_cov = J @ gamma_cov @ J.T
     gnames = [f"{k}[{a},{b}]" if k in ("K", "L", "G") else f"{k}[{a}]" for k, (a, b) in lay]
     return QuasilinResult(model, structure, converged, len(modes), modes, history, gnames,
-                          gamma_cov, theta, names, theta_cov, mse, yN, warn)
+                          gamma_cov, theta, names, theta_cov, mse, yN, warn, failure)
+
+
+def _oe_cost(model: StateModel, u, y, dt, reading, sw) -> float:
+    with np.errstate(all="ignore"):
+        return float(np.sum(((y - model.response(u, dt, reading)) * sw) ** 2))
+
+
+#: Relative margin by which the final output-error cost may exceed its start's (rounding).
+DIVERGENCE_MARGIN = 1e-6
+#: The relative step above which an output-error iteration stopped by its limit is still
+#: moving (not converged, its digits not settled).  Measured on the F-18 and F-105B cases:
+#: iterations stalled at the rounding floor end with steps of 1e-10 to 6e-8, the ones that
+#: wander with steps of 1e-4 to 1.
+STALL_STEP = 1e-6
+
+
+def divergence(start_cost: float | None, final_cost: float, last_step: float = 0.0) -> str:
+    """Why an output-error fit failed ("" when it did not): its cost is not finite; or it
+    ended above the cost of the model it started from (the equation-error start, or the start
+    given) by more than :data:`DIVERGENCE_MARGIN` — the iteration made the model worse; or it
+    stopped at its iteration limit with a last relative step ``last_step`` above
+    :data:`STALL_STEP` — still moving, its estimate is wherever the limit caught it."""
+    if not math.isfinite(final_cost):
+        return "diverged: the model's output-error cost is not finite"
+    if start_cost is not None and math.isfinite(start_cost) and \
+            final_cost > start_cost * (1 + DIVERGENCE_MARGIN):
+        return ("diverged: the output-error cost ended above its start's (the iteration made "
+                "its start worse)")
+    if last_step > STALL_STEP:
+        return (f"did not converge: still moving at the iteration limit (relative step above "
+                f"{STALL_STEP:g})")
+    return ""
 
 
 def _fgh(model: StateModel):
@@ -483,4 +531,4 @@ def identify(t, u, y, order: int, *, schedule: str, num_degree: int | None = Non
         warnings.warn(f"{schedule}: {w}", MorbenchWarning, stacklevel=3)
     return IdentificationResult(model=model, params=theta, param_names=names, covariance=cov,
                                 converged=res.converged, iterations=res.iterations, info=info,
-                                warnings=list(res.warnings))
+                                warnings=list(res.warnings), failure=res.failure)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -43,13 +43,15 @@ def _fmt(v: Any, digits: int = 4) -> str:
     return str(v).replace("|", "\\|").replace("\n", " ")
 
 
-def markdown_table(df: pd.DataFrame, formats: dict[str, str] | None = None) -> str:
+def markdown_table(df: pd.DataFrame,
+                   formats: dict[str, str | Callable[[float], str]] | None = None) -> str:
     """A GitHub Markdown table of ``df``.
 
     Written here rather than with ``DataFrame.to_markdown`` to avoid a dependency on
     ``tabulate`` for ten lines of string joining, and to format dB values to a fixed 2 decimals.
-    A column of :data:`morbench.floors.FLOORED_COLUMNS` prints its values at the rounding
-    floor as ``"< 1e-10"``.
+    A format is a format spec or a function of the (finite) value.  A column of
+    :data:`morbench.floors.FLOORED_COLUMNS` prints its values at the rounding floor as
+    ``"< 1e-10"``.
     """
     formats = formats or {}
     cols = list(df.columns)
@@ -63,7 +65,7 @@ def markdown_table(df: pd.DataFrame, formats: dict[str, str] | None = None) -> s
             if floored is not None:
                 cells.append(floored)
             elif f and isinstance(v, float) and math.isfinite(v):
-                cells.append(format(v, f))
+                cells.append(f(v) if callable(f) else format(v, f))
             else:
                 cells.append(_fmt(v))
         lines.append("| " + " | ".join(cells) + " |")

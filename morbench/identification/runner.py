@@ -31,7 +31,8 @@ from .cases import IdentCase
 from .cases import get as get_case
 from .experiment import Experiment, crlb
 
-__all__ = ["RunSpec", "TABLE_COLUMNS", "not_applicable", "run_case", "run_rng", "summarize"]
+__all__ = ["RunSpec", "TABLE_COLUMNS", "failed_fit", "not_applicable", "run_case", "run_rng",
+           "summarize"]
 
 #: Runs per task: the unit of work given to a worker.
 CHUNK = 25
@@ -147,14 +148,37 @@ def _run_chunk_st(spec: RunSpec) -> dict[str, dict[str, Any]]:
                 o["failures"].append(f"{type(e).__name__}: {e}".splitlines()[0][:200])
                 continue
             o["sec"][i] = time.perf_counter() - t0
+            ser = _ser_db(yref, res.model, t, u)
+            why = failed_fit(res, ser)
+            if why:  # a diverged fit is a failed run, its digits are noise
+                o["failures"].append(why)
+                continue
             o["theta"][i] = th
             sd = res.std()
             if sd is not None and sd.shape == (npar,):
                 o["std"][i] = sd
             o["conv"][i] = bool(res.converged)
             o["iters"][i] = res.iterations
-            o["ser"][i] = _ser_db(yref, res.model, t, u)
+            o["ser"][i] = ser
     return out
+
+
+def failed_fit(res: Any, ser_db: float) -> str:
+    """Why a returned estimate counts as a failed run ("" when it does not).
+
+    * the identifier says so (``res.failure``: e.g. Denery's iteration ended above the cost of
+      its equation-error start, :func:`morbench.quasilin.divergence`);
+    * its response from rest is further from the true one than zero is (SER < 0 dB; -inf when
+      the response overflowed).  Such a model carries no information on the system, and its
+      digits are the iteration's noise: another machine's rounding gives others.
+    """
+    failure = getattr(res, "failure", "")
+    if failure:
+        return str(failure)
+    if ser_db < 0:
+        return ("diverged: the model's response from rest is further from the true one than "
+                "zero (SER below 0 dB)")
+    return ""
 
 
 def _with_levels(c: IdentCase, levels: Sequence[float] | None) -> tuple[IdentCase, list[int]]:

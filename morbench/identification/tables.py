@@ -11,12 +11,14 @@ tables.
 
 from __future__ import annotations
 
+import math
+
 import pandas as pd
 
 from ..report import markdown_table
 
-__all__ = ["FORMATS", "TIMING_COLUMNS", "efficiency_table", "reproduction_table", "split_timings",
-           "to_markdown"]
+__all__ = ["FORMATS", "TIMING_COLUMNS", "efficiency_table", "four_digits", "reproduction_table",
+           "split_timings", "to_markdown"]
 
 #: Columns of the timings table (:func:`split_timings`).
 TIMING_COLUMNS = ["case", "identifier", "settings", "level", "runs", "ms_per_fit"]
@@ -35,11 +37,12 @@ def reproduction_table(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def efficiency_table(df: pd.DataFrame) -> pd.DataFrame:
-    """Every identifier, level and parameter: bias, variance, MSE/CRLB and the rest (no
-    timings: they are in :func:`split_timings`' second table)."""
+    """Every identifier, level and parameter: bias, variance, MSE/CRLB and the rest, and the
+    commonest reason of its failed runs (no timings: they are in :func:`split_timings`' second
+    table)."""
     return df[["identifier", "settings", "level", "param", "bias", "var", "crlb",
                "mse_over_crlb", "mse_over_crlb_se", "coverage95", "ser_db_median", "runs",
-               "failed", "converged"]]
+               "failed", "converged", "failure"]]
 
 
 def split_timings(df: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -52,11 +55,24 @@ def split_timings(df: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
     return table, timings.reset_index(drop=True)
 
 
+def four_digits(v: float) -> str:
+    """At most four significant digits and three decimals (``1.678``, ``12.41``, ``164.6``,
+    ``4.897e+04``): a ratio such as MSE/CRLB is printed to the digits an iterative
+    identifier's estimates settle to (their stopping rules leave 1e-8 to 1e-6 of the
+    parameters to the rounding of the machine), not to fixed decimals of a large number."""
+    a = abs(v)
+    if a >= 1e4:
+        return format(v, ".4g")
+    decimals = 3 if a == 0 else int(min(3, max(0, 3 - math.floor(math.log10(a)))))
+    return format(v, f".{decimals}f")
+
+
 FORMATS = {
     "mean": ".4f", "mean_se": ".4f", "printed_mean": ".4f", "z_mean": ".1f", "var": ".4g",
     "var_se": ".2g", "printed_var": ".4g", "var_ratio": ".2f", "z_var": ".1f", "bias": ".4f",
-    "crlb": ".4g", "mse_over_crlb": ".3f", "mse_over_crlb_se": ".3f", "mse_over_oe": ".3f",
-    "mse_over_oe_se": ".3f", "first_order_over_crlb": ".3f", "mse_over_crlb_cv": ".3f",
+    "crlb": ".4g", "mse_over_crlb": four_digits, "mse_over_crlb_se": four_digits,
+    "mse_over_oe": ".3f", "mse_over_oe_se": ".3f", "first_order_over_crlb": ".3f",
+    "mse_over_crlb_cv": ".3f",
     "mse_over_crlb_cv_se": ".3f", "target": ".2f", "coverage95": ".3f",
     "ser_db_median": ".2f", "converged": ".3f", "ms_per_fit": ".1f", "true": "g", "level": "g",
 }
