@@ -32,12 +32,29 @@ def _kw(method):
 @pytest.mark.benchmark(group="identify-one-fit")
 @pytest.mark.parametrize("method", SISO)
 def test_bench_identify_one_fit(benchmark, record, method):
-    if method == "subspace":
-        pytest.importorskip("nfoursid")
     t, u, y = record
-    m = benchmark(morbench.fit, t, u, y, 2, method, num_degree=0, **_kw(method))
-    if method != "subspace":  # on this smooth fast-sampled record it fails (docs)
-        np.testing.assert_allclose(m.info.params, [8, 3, 5], rtol=0.1)
+    kw = _kw(method)
+    if method == "subspace":
+        # it refuses the smooth fast-sampled §2.4 chirp (not persistently exciting: docs); it is
+        # timed on a held white input of the same length and noise (scipy cont2discrete/dlsim)
+        pytest.importorskip("nfoursid")
+        with pytest.raises(morbench.MorbenchError, match="not persistently exciting"):
+            morbench.fit(t, u, y, 2, method, num_degree=0, **_kw(method))
+        t, u, y = _held_white_record(t[1] - t[0], t.size)
+        kw = {"intersample": "zoh"}
+    m = benchmark(morbench.fit, t, u, y, 2, method, num_degree=0, **kw)
+    np.testing.assert_allclose(m.info.params, [8, 3, 5], rtol=0.1)
+
+
+def _held_white_record(dt, n):
+    from scipy import signal
+
+    rng = np.random.default_rng(0)
+    u = rng.standard_normal(n)
+    A, B, C = np.array([[-3.0, -8.0], [1.0, 0.0]]), np.array([[1.0], [0.0]]), [[0.0, 5.0]]
+    _, y, _ = signal.dlsim(signal.cont2discrete((A, B, C, [[0.0]]), dt, method="zoh"), u)
+    y = y.ravel()
+    return np.arange(n) * dt, u, y + 0.127 * np.std(y) * rng.standard_normal(n)
 
 
 def _per_fit_over_oe(benchmark, record, name):
