@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 import scipy.signal as sig
 
-from .errors import MorbenchWarning
+from .errors import MorbenchError, MorbenchWarning
 from .threads import single_threaded_blas
 
 __all__ = ["C8_THETA", "crlb", "record", "run_experiment"]
@@ -70,7 +70,10 @@ def _identify(name: str, t, u, y, sigma):
     opts: dict = {"intersample": "zoh"}
     if name == "passeri":
         opts["output_noise_var"] = sigma ** 2
-    return get_identifier(name).identify(t, u, y, 2, **opts).params
+    res = get_identifier(name).identify(t, u, y, 2, **opts)
+    if res.failure:  # a diverged fit is a failed run (its digits are the iteration's noise)
+        raise MorbenchError(res.failure)
+    return res.params
 
 
 def run_experiment(runs: int = 30, sigma: float = 0.005, seed0: int = 1500, *,
