@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +19,7 @@ import pandas as pd
 from . import cases as cases_mod
 from .evidence import br_reproduction
 from .figures import figures_from_rows
+from .floors import floored_text
 from .front_page import reduction_headline
 from .harness import ROW_FIELDS, run_grid
 from .plugins import grid_reducers
@@ -43,11 +44,15 @@ def _fmt(v: Any, digits: int = 4) -> str:
     return str(v).replace("|", "\\|").replace("\n", " ")
 
 
-def markdown_table(df: pd.DataFrame, formats: dict[str, str] | None = None) -> str:
+def markdown_table(df: pd.DataFrame,
+                   formats: dict[str, str | Callable[[float], str]] | None = None) -> str:
     """A GitHub Markdown table of ``df``.
 
     Written here rather than with ``DataFrame.to_markdown`` to avoid a dependency on
     ``tabulate`` for ten lines of string joining, and to format dB values to a fixed 2 decimals.
+    A format is a format spec or a function of the (finite) value.  A column of
+    :data:`morbench.floors.FLOORED_COLUMNS` prints its values at the rounding floor as
+    ``"< 1e-10"``.
     """
     formats = formats or {}
     cols = list(df.columns)
@@ -57,8 +62,11 @@ def markdown_table(df: pd.DataFrame, formats: dict[str, str] | None = None) -> s
         for c in cols:
             v = row[c]
             f = formats.get(c)
-            if f and isinstance(v, float) and math.isfinite(v):
-                cells.append(format(v, f))
+            floored = floored_text(c, v)
+            if floored is not None:
+                cells.append(floored)
+            elif f and isinstance(v, float) and math.isfinite(v):
+                cells.append(f(v) if callable(f) else format(v, f))
             else:
                 cells.append(_fmt(v))
         lines.append("| " + " | ".join(cells) + " |")
