@@ -98,7 +98,8 @@ def test_fit_option_refusals(capsys, argv, fragment):
 
 
 def test_fit_awls_mimo_on_one_output_prints_its_model(capsys):
-    code, out, err = run(capsys, "fit", CLEAN, "--order", 2, "--method", "awls-mimo")
+    code, out, err = run(capsys, "fit", CLEAN, "--order", 2, "--method", "awls-mimo",
+                         "--intersample", "foh")  # awls reads the input as smooth: FOH only
     assert code == 0, err  # was KeyError 'wb' when printing
     assert out.startswith("num [") and "SER" in out
 
