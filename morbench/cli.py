@@ -158,8 +158,35 @@ def _cmd_cases(args: argparse.Namespace) -> int:
         lines.append(
             "    published: " + ", ".join(f"{m.name} ({m.eq})" for m in c.published.values())
         )
-    _emit(out, args.json, "\n".join(lines))
+    mout, mlines = _matrix_cases_listing()
+    _emit(out + mout, args.json, "\n".join(lines + mlines))
     return 0
+
+
+def _matrix_cases_listing() -> tuple[list[dict[str, Any]], list[str]]:
+    """The matrix-file cases (SLICOT collection): JSON entries and a text section."""
+    from .matrixcase import all_matrix_cases, data_folder
+
+    out: list[dict[str, Any]] = []
+    lines = ["", f"SLICOT collection (matrix files in {data_folder()}):"]
+    for c in all_matrix_cases().values():
+        ok = c.available
+        out.append({"name": c.name, "title": c.title, "source": c.source, "kind": "matrix",
+                    "files": [str(p) for p in c.paths], "available": ok, "states": c.states,
+                    "inputs": c.inputs, "outputs": c.outputs, "descriptor": c.descriptor,
+                    "orders": list(c.orders), "default_band": c.default_band,
+                    "bands": {k: list(v) for k, v in c.bands.items()},
+                    "references": list(c.references)})
+        ports = f"{c.outputs} x {c.inputs}" if c.inputs > 1 or c.outputs > 1 else "SISO"
+        lines.append(f"{c.name}  {c.states} states, {ports}"
+                     f"{', descriptor' if c.descriptor else ''}  orders "
+                     f"{', '.join(map(str, c.orders))}  {c.title}"
+                     + ("" if ok else "  [file absent]"))
+        lines.append("    bands: " + ", ".join(f"{k}=[{v[0]:.4g}, {v[1]:.4g}]"
+                                              for k, v in c.bands.items())
+                     + f"  (default: {c.default_band})  references: "
+                     + (", ".join(c.references) or "none"))
+    return out, lines
 
 
 def _row_text(r: dict[str, Any]) -> str:

@@ -1,4 +1,5 @@
-"""The files a command writes: checks made before any work is done, and atomic writes.
+"""The files a command writes (checks made before any work is done, and atomic writes), and
+where the shared data live.
 
 :func:`check_output_path` refuses an output before the work; :func:`atomic_output` and
 :func:`atomic_write_text` write through a temporary file renamed into place, so that a failure
@@ -16,7 +17,21 @@ from pathlib import Path
 
 from .errors import MorbenchError
 
-__all__ = ["atomic_output", "atomic_write_text", "check_output_path"]
+__all__ = ["DATA_ENV", "atomic_output", "atomic_write_text", "check_output_path",
+           "shared_data_dir"]
+
+#: the environment variable that points to another copy of the shared data folder
+DATA_ENV = "MORBENCH_SHARED_DATA"
+
+
+def shared_data_dir() -> Path:
+    """The shared data folder: ``$MORBENCH_SHARED_DATA``, else ``../shared/data`` beside the
+    repository (the data are never part of the project; a caller checks that what it needs
+    exists and names both places when it does not)."""
+    env = os.environ.get(DATA_ENV)
+    if env:
+        return Path(env)
+    return Path(__file__).resolve().parents[1].parent / "shared" / "data"
 
 
 def check_output_path(

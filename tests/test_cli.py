@@ -25,7 +25,10 @@ def test_cases_json(capsys):
     code, out, _ = run(capsys, "cases", "--json")
     assert code == 0
     data = json.loads(out)
-    assert [c["name"] for c in data] == ["H1", "H2", "H3", "H4", "H5", "H6"]
+    assert [c["name"] for c in data if c.get("kind") != "matrix"] == [
+        "H1", "H2", "H3", "H4", "H5", "H6"]
+    assert [c["name"] for c in data if c.get("kind") == "matrix"] == [
+        "building", "pde", "cdplayer", "heat", "iss", "beam", "mna1", "mna5"]
     h1 = data[0]
     assert set(h1["bands"]) == {"low", "high", "full"} and h1["default_band"] == "low"
     assert {m["eq"] for m in h1["published"]} == {"3.4", "3.5", "3.6", "3.7", "3.8"}
