@@ -57,6 +57,8 @@ __all__ = ["MatrixCase", "MatrixPlant", "all_matrix_cases", "data_folder", "get_
 #: the fields a matrix file may carry as reference data
 REFERENCES = ("hsv", "w", "mag")
 _OUTPUTS = ("C", "B^T")
+#: largest standard plant whose frequency response is computed dense (TB05AD)
+DENSE_STATES = 2000
 
 
 def data_folder() -> Path:
@@ -104,18 +106,24 @@ class MatrixPlant:
         return ct.ss(*self.dense())
 
     def frequency_response(self, w: np.ndarray) -> np.ndarray:
-        """``H(j w) = C (j w E - A)^-1 B + D``, shape ``(len(w), p, m)``, one sparse LU
-        (SuperLU) a frequency; ``w`` in rad/s."""
+        """``H(j w) = C (j w E - A)^-1 B + D``, shape ``(len(w), p, m)``, ``w`` in rad/s.
+
+        A standard plant of at most :data:`DENSE_STATES` states: SLICOT TB05AD through
+        python-control (one Hessenberg reduction, then O(n^2) a frequency); otherwise (a
+        descriptor plant, or a larger one) one sparse LU (SuperLU) a frequency."""
+        w = np.atleast_1d(np.asarray(w, dtype=float))
+        if self.E is None and self.nstates <= DENSE_STATES:
+            h = np.asarray(self.statespace()(1j * w, squeeze=False), dtype=complex)
+            return np.moveaxis(h.reshape(self.noutputs, self.ninputs, -1), -1, 0)
         n = self.nstates
         a = sp.csc_matrix(self.A, dtype=complex)
         e = sp.identity(n, format="csc") if self.E is None else sp.csc_matrix(self.E)
         b = _dense(self.B).astype(complex)
         c = sp.csr_matrix(self.C)
         d = _dense(self.D)
-        out = np.empty((len(np.atleast_1d(w)), self.noutputs, self.ninputs), dtype=complex)
-        for k, wk in enumerate(np.atleast_1d(np.asarray(w, dtype=float))):
-            x = spla.splu(sp.csc_matrix(1j * wk * e - a)).solve(b)
-            out[k] = c @ x + d
+        out = np.empty((len(w), self.noutputs, self.ninputs), dtype=complex)
+        for k, wk in enumerate(w):
+            out[k] = c @ spla.splu(sp.csc_matrix(1j * wk * e - a)).solve(b) + d
         return out
 
 

@@ -9,12 +9,14 @@ from __future__ import annotations
 
 import json
 
+import control as ct
 import numpy as np
 import pytest
 import scipy.io as sio
 import scipy.sparse as sp
 from clirun import refused, run
 
+from morbench.balanced import gramian_factors, project, square_root_projection
 from morbench.errors import MorbenchError
 from morbench.matrixcase import (
     all_matrix_cases,
@@ -22,6 +24,17 @@ from morbench.matrixcase import (
     get_matrix_case,
     load_matrix_case,
 )
+from morbench.mimo_score import (
+    h2_error,
+    hankel_bounds,
+    hankel_singular_values_mimo,
+    hinf_error_mimo,
+    hinf_peak,
+    mimo_response,
+    ser_f_channels,
+    ser_f_mimo,
+)
+from morbench.score import ser_f
 
 NAMES = ["building", "pde", "cdplayer", "heat", "iss", "beam", "mna1", "mna5"]
 #: the cases with A, B, C and the collection's references (the MNA circuits have neither C nor hsv)
@@ -78,6 +91,17 @@ def test_matrix_market_files_load_like_a_mat_file(monkeypatch, tmp_path):
     h = plant.frequency_response(np.array([0.5]))[0]
     ref = c @ np.linalg.solve(0.5j * np.eye(6) - a.toarray(), b)
     assert h.shape == (1, 2) and np.allclose(h, ref, rtol=1e-12, atol=0)
+    monkeypatch.setattr("morbench.matrixcase.DENSE_STATES", 0)  # the sparse-LU path
+    assert np.allclose(plant.frequency_response(np.array([0.5]))[0], ref, rtol=1e-12, atol=0)
+
+
+def test_a_descriptor_plant_has_a_response_but_no_dense_form():
+    plant = _case("mna1").load()
+    assert plant.E is not None and plant.noutputs == plant.ninputs == 9
+    h = plant.frequency_response(np.array([1e5]))[0]
+    assert np.all(np.isfinite(h)) and np.allclose(h, h.T, rtol=1e-8, atol=0)  # y = B^T x
+    with pytest.raises(MorbenchError, match="descriptor system"):
+        plant.dense()
 
 
 def test_a_case_file_that_contradicts_its_matrix_file_is_refused(monkeypatch, tmp_path):
@@ -98,3 +122,139 @@ def test_a_case_file_that_contradicts_its_matrix_file_is_refused(monkeypatch, tm
 def test_the_cli_still_refuses_cleanly(capsys, monkeypatch, tmp_path):
     monkeypatch.setenv("MORBENCH_CASES", str(tmp_path / "nowhere"))
     refused(capsys, "cases", fragment="MORBENCH_CASES entry")
+
+
+# --- the collection's own reference data -----------------------------------------------------
+#: Hankel singular values: 1e-8 relative above 1e-9 sigma_1; below (down to 1e-12 sigma_1) the
+#: file's digits are at the double-precision floor (docs/slicot.md: morbench's own values move
+#: by as much under a change of coordinates), so there 1e-15 sigma_1 absolute.
+HSV_RTOL, HSV_SPLIT, HSV_FLOOR = 1e-8, 1e-9, 1e-15
+
+
+@pytest.mark.parametrize("name", STANDARD)
+def test_hankel_singular_values_equal_the_files(name):
+    plant = _case(name).load()
+    ref = plant.references["hsv"].ravel()
+    got = hankel_singular_values_mimo(plant)
+    keep = ref > 1e-12 * ref[0]
+    top = ref > HSV_SPLIT * ref[0]
+    rel = np.abs(got[top] - ref[top]) / ref[top]
+    assert rel.max() <= HSV_RTOL, (name, rel.max())
+    tail = keep & ~top
+    assert np.all(np.abs(got[tail] - ref[tail]) <= HSV_FLOOR * ref[0]), name
+
+
+@pytest.mark.parametrize("name", STANDARD)
+def test_the_frequency_response_equals_the_files_magnitude(name):
+    """``w`` in rad/s, ``mag`` = |H_ij(jw)| column-major over the transfer matrix; 1e-6
+    relative where the magnitude is above 1e-10 of its peak (heat's curve falls to 2e-20: the
+    file's values there are rounding noise), 1e-10 of the peak absolute below."""
+    plant = _case(name).load()
+    w, mag = plant.references["w"].ravel(), plant.references["mag"]
+    h = np.abs(plant.frequency_response(w))  # (nw, p, m)
+    got = h.transpose(0, 2, 1).reshape(len(w), -1)  # column-major: k = i + p j
+    assert got.shape == mag.shape
+    big = mag > 1e-10 * mag.max()
+    assert np.max(np.abs(got[big] - mag[big]) / mag[big]) <= 1e-6
+    assert np.all(np.abs(got[~big] - mag[~big]) <= 1e-10 * mag.max())
+
+
+def test_the_magnitude_columns_are_column_major():
+    """cdplayer's off-diagonal channels differ by orders of magnitude, so the layout shows."""
+    plant = _case("cdplayer").load()
+    w, mag = plant.references["w"].ravel(), plant.references["mag"]
+    h = np.abs(plant.frequency_response(w))
+    assert np.allclose(mag[:, 1], h[:, 1, 0], rtol=1e-6, atol=0)  # column-major: (2, 1)
+    assert not np.allclose(mag[:, 1], h[:, 0, 1], rtol=1e-2, atol=0)
+
+
+# --- balanced truncation against the Hankel bounds, exact H-inf against a grid ---------------
+def _bt(a, b, c, d, order):
+    lc, lo = gramian_factors(a, b, c)
+    t, w, _ = square_root_projection(lc, lo, order, "Gramians")
+    return ct.ss(*project(a, b, c, d, t, w, residualize=False))
+
+
+@pytest.mark.parametrize("name", STANDARD)
+def test_bt_error_lies_between_the_hankel_bounds_and_matches_a_grid(name):
+    case = _case(name)
+    plant = case.load()
+    g = plant.statespace()
+    hsv = hankel_singular_values_mimo(g)
+    for r in case.orders:
+        red = _bt(*plant.dense(), r)
+        err, wpeak = hinf_peak(g - red)
+        lower, upper = hankel_bounds(hsv, r)
+        assert lower * (1 - 1e-9) <= err <= upper * (1 + 1e-9), (name, r, err, lower, upper)
+        # a dense grid around the peak (and w = 0) reaches the exact value within 1 %, and no
+        # grid point of the whole band exceeds it by more than 1e-5 relative (pde at r = 6: the
+        # error is 3.6e-8 of the plant's norm, and its evaluation's rounding is 2e-6 of it)
+        lo = max(wpeak / 3, 1e-6)
+        w = np.r_[0.0, np.geomspace(lo, max(3 * wpeak, 10 * lo), 300),
+                  wpeak * np.linspace(0.97, 1.03, 301)]
+        wide = np.geomspace(*case.bands["full"], 150)
+        e = g - red
+        smax = [np.linalg.svd(h, compute_uv=False)[0] for h in mimo_response(e, np.r_[w, wide])]
+        assert max(smax[: len(w)]) >= 0.99 * err, (name, r, max(smax), err)
+        assert max(smax) <= err * (1 + 1e-5), (name, r, max(smax), err)
+
+
+# --- each MIMO score against python-control on a random stable 2 x 3 system -------------------
+@pytest.fixture
+def random_pair():
+    np.random.seed(2024)  # noqa: NPY002 - control.rss draws from the global RNG
+    g = ct.rss(8, 2, 3)
+    gr = ct.balred(g, 3, method="truncate")
+    return g, gr
+
+
+def test_hinf_error_against_python_control(random_pair):
+    g, gr = random_pair
+    err = hinf_error_mimo(g, gr)
+    assert err == pytest.approx(ct.norm(g - gr, "inf"), rel=1e-9)
+    w = np.geomspace(1e-3, 1e3, 4001)
+    h = np.moveaxis(np.asarray((g - gr)(1j * w)), -1, 0)
+    grid = max(np.linalg.svd(x, compute_uv=False)[0] for x in h)
+    assert grid <= err * (1 + 1e-9) and grid >= 0.99 * err
+    unstable = ct.ss(np.array([[1.0]]), np.ones((1, 3)), np.ones((2, 1)), np.zeros((2, 3)))
+    assert hinf_error_mimo(g, unstable) == np.inf
+
+
+def test_h2_error_against_python_control(random_pair):
+    g, gr = random_pair
+    gr0 = ct.ss(gr.A, gr.B, gr.C, g.D)  # same feedthrough: the error is in H2
+    assert h2_error(g, gr0) == pytest.approx(ct.norm(g - gr0, 2), rel=1e-9)
+    if np.any(g.D != gr.D):
+        assert h2_error(g, gr) == np.inf
+
+
+def test_band_ser_against_python_control(random_pair):
+    g, gr = random_pair
+    band = (0.1, 100.0)
+    w = np.logspace(-1, 2, 100)
+    h0 = ct.frequency_response(g, w).complex  # (p, m, nw), python-control's own evaluation
+    hr = ct.frequency_response(gr, w).complex
+    expect = 20 * np.log10(np.linalg.norm(h0) / np.linalg.norm(h0 - hr))
+    assert ser_f_mimo(g, gr, band) == pytest.approx(expect, abs=1e-9)
+    per = ser_f_channels(g, gr, band)
+    assert per.shape == (2, 3)
+    for i in range(2):
+        for j in range(3):
+            siso = ser_f(ct.ss(g.A, g.B[:, [j]], g.C[[i]], g.D[i, j]),
+                         ct.ss(gr.A, gr.B[:, [j]], gr.C[[i]], gr.D[i, j]), band)
+            assert per[i, j] == pytest.approx(siso, abs=1e-9)
+            e = 20 * np.log10(np.linalg.norm(h0[i, j]) / np.linalg.norm(h0[i, j] - hr[i, j]))
+            assert per[i, j] == pytest.approx(e, abs=1e-9)
+
+
+def test_hankel_bounds_against_python_control(random_pair):
+    g, _ = random_pair
+    hsv = hankel_singular_values_mimo(g)
+    assert np.allclose(hsv, ct.hsvd(g), rtol=1e-8, atol=0)
+    for r in (1, 3, 5):
+        lower, upper = hankel_bounds(hsv, r)
+        assert lower == hsv[r] and upper == pytest.approx(2 * hsv[r:].sum(), rel=1e-15)
+        err = ct.norm(g - ct.balred(g, r, method="truncate"), "inf")
+        assert lower * (1 - 1e-9) <= err <= upper * (1 + 1e-9)
+    with pytest.raises(MorbenchError, match="order must be in"):
+        hankel_bounds(hsv, 8)
