@@ -36,8 +36,9 @@ from .bands import Band
 from .errors import MorbenchError
 from .score import frequency_grid, ser_db
 
-__all__ = ["as_dense_ss", "h2_error", "hankel_bounds", "hankel_singular_values_mimo",
-           "hinf_error_mimo", "hinf_peak", "mimo_response", "ser_f_channels", "ser_f_mimo"]
+__all__ = ["as_dense_ss", "check_mimo_plant", "h2_error", "hankel_bounds",
+           "hankel_singular_values_mimo", "hinf_error_mimo", "hinf_peak", "mimo_response",
+           "ser_f_channels", "ser_f_mimo"]
 
 
 def as_dense_ss(sys: Any) -> ct.StateSpace:
@@ -54,6 +55,18 @@ def as_dense_ss(sys: Any) -> ct.StateSpace:
                             "system or a matrix case's plant")
     if s.dt not in (0, None):
         raise MorbenchError("the system must be continuous-time (dt=0)")
+    return s
+
+
+def check_mimo_plant(sys: Any) -> ct.StateSpace:
+    """The dense form of a p x m plant a MIMO method can take: continuous time, finite
+    matrices, stable; else one :class:`MorbenchError` naming the problem."""
+    s = as_dense_ss(sys)
+    if not all(np.all(np.isfinite(np.asarray(m, dtype=float))) for m in (s.A, s.B, s.C, s.D)):
+        raise MorbenchError("the plant has NaN or inf in its state-space matrices")
+    if not _stable(s):
+        raise MorbenchError("the plant is unstable (poles with Re >= 0); this method needs a "
+                            "stable plant")
     return s
 
 

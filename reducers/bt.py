@@ -17,6 +17,7 @@ import numpy as np
 from morbench.balanced import hankel_singular_values
 from morbench.bands import Band
 from morbench.errors import MorbenchError
+from morbench.mimo_score import check_mimo_plant, hankel_singular_values_mimo
 from morbench.plants import is_large
 from morbench.plugins import Option, ReducerBase
 from morbench.pymor_bridge import (
@@ -53,6 +54,30 @@ def _balred(plant: ct.LTI, order: int, method: str, allow_unstable: bool) -> ct.
     return red
 
 
+def _is_mimo(plant: Any) -> bool:
+    return isinstance(plant, ct.LTI) and (plant.ninputs > 1 or plant.noutputs > 1)
+
+
+def _reduce_mimo(plant: ct.LTI, order: int, method: str) -> ReductionResult:
+    """A p x m plant: the same SLICOT routines (AB09AD / AB09ND take any p, m), stable plants
+    only, with the Hankel bounds of its MIMO Hankel singular values."""
+    sys = check_mimo_plant(plant)
+    n = sys.nstates
+    if isinstance(order, bool) or not isinstance(order, int | np.integer) or not 1 <= order < n:
+        raise MorbenchError(f"order must be between 1 and {n - 1} for this {n}-state plant, "
+                            f"got {order!r}")
+    try:
+        red = ct.balred(sys, int(order), method=method)
+    except ValueError as e:
+        raise MorbenchError(f"balanced reduction to order {order} failed: {e}") from None
+    if red.nstates != order:
+        raise MorbenchError(f"balanced reduction returned {red.nstates} states instead of "
+                            f"{order}: the Hankel singular values vanish beyond that order")
+    hsv = hankel_singular_values_mimo(sys)
+    return ReductionResult(red, bounds={"hinf_lower": float(hsv[order]),
+                                        "hinf_upper": float(2 * np.sum(hsv[order:]))})
+
+
 def _low_rank_bt(plant: Any, order: int) -> ReductionResult:
     """Balanced truncation of a sparse plant by pyMOR (low-rank ADI factors of the Gramians,
     never a dense n x n matrix), with pyMOR's error bounds."""
@@ -75,6 +100,8 @@ class _Balanced(ReducerBase):
 
     needs = "plant"
     option_spec = {"allow_unstable": Option("bool", help="reduce the stable part only")}
+    #: takes a p x m plant (a dense python-control system; stable)
+    mimo: ClassVar[bool] = True
     _method: ClassVar[str] = "truncate"
 
     def reduce(
@@ -85,6 +112,11 @@ class _Balanced(ReducerBase):
         settings: Mapping[str, Any] | None = None,
     ) -> ct.StateSpace:
         allow_unstable = bool((settings or {}).get("allow_unstable", False))
+        if _is_mimo(plant):
+            if allow_unstable:
+                raise MorbenchError(f"{self.name}: allow_unstable is for SISO plants; a MIMO "
+                                    "plant must be stable")
+            return _reduce_mimo(plant, order, self._method)
         if is_large(plant):
             if self._method == "truncate" and PYMOR_AVAILABLE:
                 return _low_rank_bt(plant, order)

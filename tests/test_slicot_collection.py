@@ -24,6 +24,7 @@ from morbench.matrixcase import (
     get_matrix_case,
     load_matrix_case,
 )
+from morbench.mimo_rows import mimo_rows
 from morbench.mimo_score import (
     h2_error,
     hankel_bounds,
@@ -34,6 +35,7 @@ from morbench.mimo_score import (
     ser_f_channels,
     ser_f_mimo,
 )
+from morbench.plugins import get_reducer
 from morbench.score import ser_f
 
 NAMES = ["building", "pde", "cdplayer", "heat", "iss", "beam", "mna1", "mna5"]
@@ -258,3 +260,34 @@ def test_hankel_bounds_against_python_control(random_pair):
         assert lower * (1 - 1e-9) <= err <= upper * (1 + 1e-9)
     with pytest.raises(MorbenchError, match="order must be in"):
         hankel_bounds(hsv, 8)
+
+
+# --- MIMO rows: every reducer gives one, the MIMO-capable ones reduce ------------------------
+@pytest.mark.parametrize("name, order", [("cdplayer", 10), ("iss", 20)])
+def test_every_reducer_gives_a_row_on_a_mimo_case(name, order):
+    case = _case(name)
+    rows = mimo_rows(case, reducers=["bt", "bt-matchdc", "awls", "hankel"], orders=[order])
+    by = {r["reducer"]: r for r in rows}
+    assert list(by) == ["bt", "bt-matchdc", "awls", "hankel"] and len(rows) == 4
+    for siso in ("awls", "hankel"):
+        assert by[siso]["note"].startswith("SISO only") and np.isnan(by[siso]["hinf_error"])
+    g = case.load().statespace()
+    direct = hinf_peak(g - _bt(*case.load().dense(), order))[0]  # the core's square-root BT
+    assert by["bt"]["hinf_error"] == pytest.approx(direct, rel=1e-6)  # python-control balred
+    for bal in ("bt", "bt-matchdc"):
+        r = by[bal]
+        assert r["hankel_lower"] * (1 - 1e-9) <= r["hinf_error"] <= r["bt_upper"] * (1 + 1e-9)
+        assert r["stable"] and r["ser_f_db"] > r["ser_f_worst_channel_db"] - 1e-9
+    assert by["bt"]["h2_error"] < np.inf and by["bt-matchdc"]["h2_error"] == np.inf  # D != 0
+
+
+def test_bt_takes_a_mimo_plant_and_reports_its_bounds(random_pair):
+    g, _ = random_pair
+    out = get_reducer("bt").reduce(g, 3, None, {})
+    assert (out.model.noutputs, out.model.ninputs, out.model.nstates) == (2, 3, 3)
+    hsv = ct.hsvd(g)
+    assert out.bounds["hinf_lower"] == pytest.approx(hsv[3], rel=1e-8)
+    with pytest.raises(MorbenchError, match="order must be between 1 and 7"):
+        get_reducer("bt").reduce(g, 8, None, {})
+    with pytest.raises(MorbenchError, match="allow_unstable is for SISO"):
+        get_reducer("bt").reduce(g, 3, None, {"allow_unstable": True})

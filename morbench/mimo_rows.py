@@ -1,0 +1,104 @@
+"""Rows for a matrix case with several ports (iss, cdplayer): every reducer gets a row.
+
+A reducer that declares ``mimo = True`` (``bt``, ``bt-matchdc``) reduces the plant and is
+scored by :mod:`morbench.mimo_score` (exact H-inf and H2 errors, band SER over all channels
+and of the worst channel, the Hankel bounds); every other registered reducer gets a row whose
+note says ``SISO only`` (or ``unavailable`` / ``failed``) with the reason, so a table of the
+collection always lists every method.  SISO matrix cases go through the same scores.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import numpy as np
+
+from .bands import Band
+from .errors import MorbenchError
+from .matrixcase import MatrixCase
+from .mimo_score import (
+    h2_error,
+    hankel_bounds,
+    hankel_singular_values_mimo,
+    hinf_error_mimo,
+    ser_f_channels,
+    ser_f_mimo,
+)
+from .plugins import available, call_reducer, get_reducer, is_available
+from .reduction import run_and_collect
+
+__all__ = ["MIMO_ROW_FIELDS", "mimo_rows"]
+
+#: column order of the rows
+MIMO_ROW_FIELDS = ["case", "reducer", "order", "band_name", "w1", "w2", "hinf_error",
+                   "h2_error", "ser_f_db", "ser_f_worst_channel_db", "hankel_lower",
+                   "bt_upper", "hinf_over_bound", "stable", "time_s", "note"]
+
+
+def _blank(case: MatrixCase, name: str, order: int, band: Band, note: str) -> dict[str, Any]:
+    row: dict[str, Any] = dict.fromkeys(MIMO_ROW_FIELDS, math.nan)
+    row.update(case=case.name, reducer=name, order=order, band_name=band.name, w1=band.w1,
+               w2=band.w2, stable=None, time_s=0.0, note=note)
+    return row
+
+
+def _refusal(name: str) -> str | None:
+    """Why ``name`` cannot reduce a MIMO plant, or None when it can."""
+    try:
+        reducer = get_reducer(name)
+    except MorbenchError as e:
+        return f"failed: {e}"
+    if not is_available(reducer):
+        return f"unavailable: {getattr(reducer, 'unavailable_reason', '') or 'not installed'}"
+    if not getattr(reducer, "mimo", False):
+        return (f"SISO only: {name} reduces single-input single-output plants (its plugin does "
+                "not declare mimo = True)")
+    return None
+
+
+def _scored(case: MatrixCase, name: str, plant: Any, model: Any, order: int, band: Band,
+            hsv: np.ndarray, elapsed: float, note: str) -> dict[str, Any]:
+    lower, upper = hankel_bounds(hsv, order)
+    hinf = hinf_error_mimo(plant, model)
+    row = _blank(case, name, order, band, note)
+    row.update(hinf_error=hinf, h2_error=h2_error(plant, model),
+               ser_f_db=ser_f_mimo(plant, model, band),
+               ser_f_worst_channel_db=float(np.min(ser_f_channels(plant, model, band))),
+               hankel_lower=lower, bt_upper=upper,
+               hinf_over_bound=hinf / lower if lower > 0 else math.inf,
+               stable=math.isfinite(hinf), time_s=elapsed)
+    return row
+
+
+def mimo_rows(case: MatrixCase, reducers: list[str] | None = None,
+              orders: list[int] | None = None, bands: list[str] | None = None
+              ) -> list[dict[str, Any]]:
+    """One row per reducer, order and band of ``case`` (default: every registered reducer,
+    the case's orders and its default band).  A reducer that fails is a row with the reason."""
+    plant = case.load().statespace()
+    hsv = hankel_singular_values_mimo(plant)
+    names = list(available()) if reducers is None else list(reducers)
+    chosen = [case.band(b) for b in (bands or [case.default_band])]
+    rows: list[dict[str, Any]] = []
+    for name in names:
+        why = _refusal(name)
+        for order in orders or case.orders:
+            if why is not None:
+                rows += [_blank(case, name, order, b, why) for b in chosen]
+                continue
+            t0 = time.perf_counter()
+            try:
+                reducer = get_reducer(name)
+                result = run_and_collect(
+                    lambda r=reducer, o=order: call_reducer(r, plant, o, chosen[0], {}), name)
+            except MorbenchError as e:
+                rows += [_blank(case, name, order, b, f"failed: {e}") for b in chosen]
+                continue
+            elapsed = time.perf_counter() - t0
+            said = "; ".join(dict.fromkeys(result.warnings))
+            note = f"warning: {said}" if said else ""
+            rows += [_scored(case, name, plant, result.model, order, b, hsv, elapsed, note)
+                     for b in chosen]
+    return rows
