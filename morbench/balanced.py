@@ -50,6 +50,9 @@ def gramian_factors(
 def _factor(a: np.ndarray, c: np.ndarray) -> np.ndarray:
     """``L`` with ``L L^T = X``, ``A^T X + X A + C^T C = 0`` (SB03OD, trans='N': X = U^T U)."""
     n, p = a.shape[0], c.shape[0]
+    if p > n:  # more outputs than states (MIMO): only C^T C = R^T R matters, R is n x n
+        c = np.linalg.qr(c, mode="r")
+        p = n
     cpad = np.zeros((max(p, n), n))  # SB03OD returns U in the same array: at least n x n
     cpad[:p] = c
     try:

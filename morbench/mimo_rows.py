@@ -1,6 +1,7 @@
 """Rows for a matrix case with several ports (iss, cdplayer): every reducer gets a row.
 
-A reducer that declares ``mimo = True`` (``bt``, ``bt-matchdc``) reduces the plant and is
+A reducer that declares ``mimo = True`` (``bt``, ``bt-matchdc``, ``flbt``, ``flbt-matchdc``,
+``hankel``) reduces the plant and is
 scored by :mod:`morbench.mimo_score` (exact H-inf and H2 errors, band SER over all channels
 and of the worst channel, the Hankel bounds); every other registered reducer gets a row whose
 note says ``SISO only`` (or ``unavailable`` / ``failed``) with the reason, so a table of the
@@ -88,17 +89,28 @@ def mimo_rows(case: MatrixCase, reducers: list[str] | None = None,
             if why is not None:
                 rows += [_blank(case, name, order, b, why) for b in chosen]
                 continue
-            t0 = time.perf_counter()
-            try:
-                reducer = get_reducer(name)
-                result = run_and_collect(
-                    lambda r=reducer, o=order: call_reducer(r, plant, o, chosen[0], {}), name)
-            except MorbenchError as e:
-                rows += [_blank(case, name, order, b, f"failed: {e}") for b in chosen]
-                continue
-            elapsed = time.perf_counter() - t0
-            said = "; ".join(dict.fromkeys(result.warnings))
-            note = f"warning: {said}" if said else ""
-            rows += [_scored(case, name, plant, result.model, order, b, hsv, elapsed, note)
-                     for b in chosen]
+            rows += _reduced_rows(case, name, plant, order, chosen, hsv)
+    return rows
+
+
+def _reduced_rows(case: MatrixCase, name: str, plant: Any, order: int, chosen: list[Band],
+                  hsv: np.ndarray) -> list[dict[str, Any]]:
+    """A band-aware reducer (``uses_band``) runs once per band, any other once for all."""
+    reducer = get_reducer(name)
+    runs = ([(b, [b]) for b in chosen] if getattr(reducer, "uses_band", False)
+            else [(chosen[0], chosen)])
+    rows: list[dict[str, Any]] = []
+    for run_band, score_bands in runs:
+        t0 = time.perf_counter()
+        try:
+            result = run_and_collect(
+                lambda b=run_band: call_reducer(reducer, plant, order, b, {}), name)
+        except MorbenchError as e:
+            rows += [_blank(case, name, order, b, f"failed: {e}") for b in score_bands]
+            continue
+        elapsed = time.perf_counter() - t0
+        said = "; ".join(dict.fromkeys(result.warnings))
+        note = f"warning: {said}" if said else ""
+        rows += [_scored(case, name, plant, result.model, order, b, hsv, elapsed, note)
+                 for b in score_bands]
     return rows

@@ -36,7 +36,7 @@ from .bands import Band
 from .errors import MorbenchError
 from .score import frequency_grid, ser_db
 
-__all__ = ["as_dense_ss", "check_mimo_plant", "h2_error", "hankel_bounds",
+__all__ = ["as_dense_ss", "check_mimo_plant", "h2_error", "is_mimo", "hankel_bounds",
            "hankel_singular_values_mimo", "hinf_error_mimo", "hinf_peak", "mimo_response",
            "ser_f_channels", "ser_f_mimo"]
 
@@ -56,6 +56,11 @@ def as_dense_ss(sys: Any) -> ct.StateSpace:
     if s.dt not in (0, None):
         raise MorbenchError("the system must be continuous-time (dt=0)")
     return s
+
+
+def is_mimo(sys: Any) -> bool:
+    """True for a python-control system with more than one input or output."""
+    return isinstance(sys, ct.LTI) and (sys.ninputs > 1 or sys.noutputs > 1)
 
 
 def check_mimo_plant(sys: Any) -> ct.StateSpace:

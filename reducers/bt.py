@@ -17,7 +17,7 @@ import numpy as np
 from morbench.balanced import hankel_singular_values
 from morbench.bands import Band
 from morbench.errors import MorbenchError
-from morbench.mimo_score import check_mimo_plant, hankel_singular_values_mimo
+from morbench.mimo_score import check_mimo_plant, hankel_singular_values_mimo, is_mimo
 from morbench.plants import is_large
 from morbench.plugins import Option, ReducerBase
 from morbench.pymor_bridge import (
@@ -52,10 +52,6 @@ def _balred(plant: ct.LTI, order: int, method: str, allow_unstable: bool) -> ct.
             "the plant's Hankel singular values vanish beyond that order (non-minimal plant)"
         )
     return red
-
-
-def _is_mimo(plant: Any) -> bool:
-    return isinstance(plant, ct.LTI) and (plant.ninputs > 1 or plant.noutputs > 1)
 
 
 def _reduce_mimo(plant: ct.LTI, order: int, method: str) -> ReductionResult:
@@ -112,7 +108,7 @@ class _Balanced(ReducerBase):
         settings: Mapping[str, Any] | None = None,
     ) -> ct.StateSpace:
         allow_unstable = bool((settings or {}).get("allow_unstable", False))
-        if _is_mimo(plant):
+        if is_mimo(plant):
             if allow_unstable:
                 raise MorbenchError(f"{self.name}: allow_unstable is for SISO plants; a MIMO "
                                     "plant must be stable")

@@ -103,6 +103,7 @@ from morbench.balanced import (
 from morbench.bands import Band, resolve_band
 from morbench.errors import MorbenchError
 from morbench.lowrank import lowrank_gramians, lowrank_truncation
+from morbench.mimo_score import check_mimo_plant, is_mimo
 from morbench.plants import SparsePlant, as_dense
 from morbench.plugins import Option, ReducerBase
 from morbench.reduction import ReductionResult
@@ -204,8 +205,12 @@ def flbt_reduce(
     """Frequency-limited balanced truncation (or residualization) of a stable plant.
 
     ``w1 = 0`` and ``w2 = math.inf`` are allowed (ordinary balanced truncation is ``(0, inf)``).
+    A p x m plant (dense, stable) is reduced by the same formulas.
     """
-    check_plant(plant)
+    if is_mimo(plant):
+        check_mimo_plant(plant)
+    else:
+        check_plant(plant)
     if gramians not in _GRAMIANS:
         raise MorbenchError(
             f"gramians must be one of {', '.join(_GRAMIANS)}, got {gramians!r}"
@@ -242,6 +247,8 @@ class FrequencyLimitedBT(ReducerBase):
     description = "frequency-limited balanced truncation in the band (Gawronski-Juang 1990)"
     needs = "plant"
     uses_band = True
+    #: takes a p x m plant (dense, stable): the band Gramians do not assume one port
+    mimo = True
     unstable_reason = (
         "Gawronski-Juang band Gramians do not guarantee a stable reduced model "
         "(use -o gramians=modified for a stability-preserving variant)"

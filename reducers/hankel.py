@@ -54,6 +54,7 @@ import scipy.linalg as sla
 from morbench.balanced import balanced_realization
 from morbench.bands import Band
 from morbench.errors import MorbenchError, MorbenchWarning
+from morbench.mimo_score import check_mimo_plant, is_mimo
 from morbench.plants import as_dense
 from morbench.plugins import Option, ReducerBase
 from morbench.reduction import ReductionResult
@@ -177,9 +178,16 @@ def hankel_reduce(
 
     With ``full_output=True`` returns ``(model, info)`` where ``info`` has the Hankel singular
     values ``hsv``, ``multiplicity`` of sigma_{r+1}, the dilation ``dilation`` (a StateSpace
-    ``G^`` with ``G - G^`` all-pass) and ``d0``.
+    ``G^`` with ``G - G^`` all-pass) and ``d0``.  A MIMO plant must be square (p = m: the
+    unitary ``U`` of step 2 is p x m) and stable.
     """
-    check_plant(plant)
+    if is_mimo(plant):
+        check_mimo_plant(plant)
+        if plant.ninputs != plant.noutputs:
+            raise MorbenchError(f"hankel takes square MIMO plants (p = m); this one is "
+                                f"{plant.noutputs} x {plant.ninputs}")
+    else:
+        check_plant(plant)
     if feedthrough not in _FEEDTHROUGH:
         raise MorbenchError(
             f"feedthrough must be one of {', '.join(_FEEDTHROUGH)}, got {feedthrough!r}"
@@ -232,6 +240,8 @@ class HankelNormApproximation(ReducerBase):
     }
     description = "optimal Hankel-norm approximation (Glover 1984 all-pass dilation, D-term)"
     needs = "plant"
+    #: takes a square p x p plant (dense, stable)
+    mimo = True
 
     def reduce(
         self,

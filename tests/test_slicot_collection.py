@@ -263,22 +263,32 @@ def test_hankel_bounds_against_python_control(random_pair):
 
 
 # --- MIMO rows: every reducer gives one, the MIMO-capable ones reduce ------------------------
-@pytest.mark.parametrize("name, order", [("cdplayer", 10), ("iss", 20)])
-def test_every_reducer_gives_a_row_on_a_mimo_case(name, order):
+MIMO_REDUCERS = ["bt", "bt-matchdc", "flbt", "hankel"]
+
+
+@pytest.mark.parametrize("name, order, reducers", [
+    ("cdplayer", 10, MIMO_REDUCERS + ["awls"]), ("iss", 20, ["bt", "bt-matchdc", "awls"])])
+def test_every_reducer_gives_a_row_on_a_mimo_case(name, order, reducers):
     case = _case(name)
-    rows = mimo_rows(case, reducers=["bt", "bt-matchdc", "awls", "hankel"], orders=[order])
-    by = {r["reducer"]: r for r in rows}
-    assert list(by) == ["bt", "bt-matchdc", "awls", "hankel"] and len(rows) == 4
-    for siso in ("awls", "hankel"):
-        assert by[siso]["note"].startswith("SISO only") and np.isnan(by[siso]["hinf_error"])
+    rows = mimo_rows(case, reducers=reducers, orders=[order], bands=["full", "dominant"])
+    by = {(r["reducer"], r["band_name"]): r for r in rows}
+    assert len(rows) == 2 * len(reducers)
+    for band in ("full", "dominant"):
+        assert by[("awls", band)]["note"].startswith("SISO only")
+        assert np.isnan(by[("awls", band)]["hinf_error"])
     g = case.load().statespace()
     direct = hinf_peak(g - _bt(*case.load().dense(), order))[0]  # the core's square-root BT
-    assert by["bt"]["hinf_error"] == pytest.approx(direct, rel=1e-6)  # python-control balred
-    for bal in ("bt", "bt-matchdc"):
-        r = by[bal]
-        assert r["hankel_lower"] * (1 - 1e-9) <= r["hinf_error"] <= r["bt_upper"] * (1 + 1e-9)
-        assert r["stable"] and r["ser_f_db"] > r["ser_f_worst_channel_db"] - 1e-9
-    assert by["bt"]["h2_error"] < np.inf and by["bt-matchdc"]["h2_error"] == np.inf  # D != 0
+    assert by[("bt", "full")]["hinf_error"] == pytest.approx(direct, rel=1e-6)  # balred
+    for red in (x for x in reducers if x != "awls"):
+        r = by[(red, "full")]
+        assert r["stable"] and r["ser_f_db"] > r["ser_f_worst_channel_db"] - 1e-9, red
+        upper = r["bt_upper"] / 2 if red == "hankel" else r["bt_upper"]  # Glover: half
+        assert r["hankel_lower"] * (1 - 1e-9) <= r["hinf_error"] <= upper * (1 + 1e-9), red
+        assert not r["note"], r["note"]
+    assert by[("bt", "full")]["h2_error"] < np.inf
+    assert by[("bt-matchdc", "full")]["h2_error"] == np.inf  # its D != 0: not in H2
+    if "flbt" in reducers:  # band-aware: one run per band, not the same model twice
+        assert by[("flbt", "full")]["hinf_error"] != by[("flbt", "dominant")]["hinf_error"]
 
 
 def test_bt_takes_a_mimo_plant_and_reports_its_bounds(random_pair):
