@@ -9,6 +9,7 @@ import numpy as np
 
 from .bands import Band
 from .errors import MorbenchError
+from .mimo_score import check_mimo_plant, is_mimo
 from .plants import as_plant
 from .plugins import Reducer, band_for, call_reducer, get_reducer, resolve_settings
 from .reduction import ReductionResult, run_and_collect
@@ -32,7 +33,8 @@ def reduce(
     Parameters
     ----------
     plant : control system, SparsePlant, pyMOR LTIModel, (A, B, C[, D[, E]]) or callable
-        Stable, proper, SISO, continuous-time plant: dense (python-control), sparse
+        Stable, proper, continuous-time plant: dense (python-control; p x m for a reducer
+        that declares ``mimo = True``), sparse
         (:class:`morbench.plants.SparsePlant`, a pyMOR ``LTIModel`` or a tuple of
         ``scipy.sparse`` matrices; reducers that sample the frequency response never
         densify it) or a frequency-response callable ``H(w)``.
@@ -61,7 +63,15 @@ def reduce(
     1.0
     """
     plant = as_plant(plant)
-    check_plant(plant, need_stable=False)
+    if is_mimo(plant):  # the reducers with ``mimo = True`` take it; the others refuse
+        reducer0 = get_reducer(method)
+        if not getattr(reducer0, "mimo", False):
+            raise MorbenchError(
+                f"{reducer0.name} reduces SISO plants only; this plant is {plant.noutputs} x "
+                f"{plant.ninputs}: use bt, bt-matchdc, flbt, flbt-matchdc or hankel")
+        check_mimo_plant(plant)
+    else:
+        check_plant(plant, need_stable=False)
     n = system_order(plant)
     if isinstance(order, bool) or not isinstance(order, int | np.integer) or not 1 <= order < n:
         raise MorbenchError(

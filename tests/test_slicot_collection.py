@@ -16,6 +16,7 @@ import scipy.io as sio
 import scipy.sparse as sp
 from clirun import refused, run
 
+import morbench
 from morbench.balanced import gramian_factors, project, square_root_projection
 from morbench.errors import MorbenchError
 from morbench.matrixcase import (
@@ -301,3 +302,15 @@ def test_bt_takes_a_mimo_plant_and_reports_its_bounds(random_pair):
         get_reducer("bt").reduce(g, 8, None, {})
     with pytest.raises(MorbenchError, match="allow_unstable is for SISO"):
         get_reducer("bt").reduce(g, 3, None, {"allow_unstable": True})
+
+
+def test_morbench_reduce_takes_a_mimo_plant_with_a_mimo_reducer(random_pair):
+    g, _ = random_pair
+    red = morbench.reduce(g, 3, "bt")
+    assert (red.noutputs, red.ninputs, red.nstates) == (2, 3, 3)
+    assert hinf_error_mimo(g, red) == pytest.approx(
+        ct.norm(g - ct.balred(g, 3, method="truncate"), "inf"), rel=1e-9)
+    with pytest.raises(MorbenchError, match="awls reduces SISO plants only"):
+        morbench.reduce(g, 3, "awls")
+    with pytest.raises(MorbenchError, match="hankel takes square MIMO plants"):
+        morbench.reduce(g, 3, "hankel")
