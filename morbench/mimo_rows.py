@@ -18,6 +18,7 @@ import numpy as np
 
 from .bands import Band
 from .errors import MorbenchError
+from .harness import instability_note
 from .matrixcase import MatrixCase
 from .mimo_score import (
     h2_error,
@@ -110,7 +111,8 @@ def _reduced_rows(case: MatrixCase, name: str, plant: Any, order: int, chosen: l
             continue
         elapsed = time.perf_counter() - t0
         said = "; ".join(dict.fromkeys(result.warnings))
-        note = f"warning: {said}" if said else ""
+        note = "; ".join(x for x in (instability_note(result.model, reducer),
+                                     f"warning: {said}" if said else "") if x)
         rows += [_scored(case, name, plant, result.model, order, b, hsv, elapsed, note)
                  for b in score_bands]
     return rows
