@@ -14,9 +14,11 @@
   order-r model does better in H-inf, Glover 1984) and ``2 sum_{k>r} sigma_k`` (what balanced
   truncation is guaranteed to meet, Enns 1984, Glover 1984).
 
-Everything is dense: the plants this module is for (the SLICOT collection up to mna1's 578
-states) fit in memory, and AB13DD, SB03OD and the frequency response (SLICOT TB05AD through
-python-control) are O(n^3) once, a few seconds at n = 600.  A sparse plant is densified by
+Everything is dense: the plants this module is for (the SLICOT collection's standard plants,
+at most 348 states; error systems up to 368) fit in memory, and AB13DD, SB03OD and the
+frequency response (SLICOT TB05AD through python-control) are O(n^3): measured on one thread,
+AB13DD takes about 2 s on beam's 368-state error systems and 11 s at n = 696, the Gramian
+factors 4 s at n = 696.  A sparse plant is densified by
 :func:`as_dense_ss` under the memory limit of :mod:`morbench.plants`; a descriptor plant with a
 singular ``E`` (mna1, mna5) is refused, since none of these formulas holds for its polynomial
 part.  An unstable model has an infinite H-inf and H2 error.
