@@ -68,7 +68,7 @@ def reduce(
         if not getattr(reducer0, "mimo", False):
             raise MorbenchError(
                 f"{reducer0.name} reduces SISO plants only; this plant is {plant.noutputs} x "
-                f"{plant.ninputs}: use bt, bt-matchdc, flbt, flbt-matchdc or hankel")
+                f"{plant.ninputs}: use bt, bt-matchdc, flbt, flbt-matchdc, hankel or irka (pyMOR)")
         check_mimo_plant(plant)
     else:
         check_plant(plant, need_stable=False)

@@ -3,6 +3,9 @@
 * ``irka`` — H2-optimal reduction by IRKA (Gugercin, Antoulas and Beattie 2008),
   :class:`pymor.reductors.h2.IRKAReductor`, started from the balanced truncation of the same
   order (deterministic; option ``init="random"`` uses pyMOR's seeded random start).  Band-blind.
+  Takes a stable p x m plant too (``mimo = True``): pyMOR's IRKA interpolates tangentially, the
+  directions ``b_i``, ``c_i`` being the residue directions of the current model's poles, so the
+  start (the balanced truncation) fixes the first directions.
 * ``vf`` — vector fitting (Gustavsen and Semlyen 1999, the barycentric form of Drmac, Gugercin
   and Beattie 2015), :class:`pymor.reductors.h2.VectorFittingReductor`, on the band's
   ``frequency_grid`` samples (and their conjugates).  Band-aware.  pyMOR's VF flips unstable
@@ -27,6 +30,7 @@ import numpy as np
 
 from morbench.bands import Band, resolve_band
 from morbench.errors import MorbenchError
+from morbench.mimo_score import check_mimo_plant, is_mimo
 from morbench.plants import is_large
 from morbench.plugins import Option, ReducerBase
 from morbench.pymor_bridge import (
@@ -45,8 +49,12 @@ from morbench.systems import as_ss, check_plant, system_order
 __all__ = ["IRKAReducer", "LoewnerReducer", "VectorFittingReducer", "PYMOR_AVAILABLE"]
 
 
-def _check(plant: ct.LTI, order: int) -> int:
-    check_plant(plant)
+def _check(plant: ct.LTI, order: int, mimo: bool = False) -> int:
+    """The plant's order after the plant and ``order`` checks (a p x m plant where ``mimo``)."""
+    if mimo and is_mimo(plant):
+        check_mimo_plant(plant)
+    else:
+        check_plant(plant)
     n = system_order(plant)
     if not isinstance(order, int | np.integer) or not 1 <= order < n:
         raise MorbenchError(
@@ -85,6 +93,8 @@ class IRKAReducer(_PyMORPeer):
     description = "H2-optimal IRKA (pyMOR IRKAReductor; optional extra morbench[peers])"
     uses_band = False
     unstable_reason = "IRKA does not guarantee a stable reduced model"
+    #: takes a stable p x m plant (tangential interpolation)
+    mimo: ClassVar[bool] = True
 
     def reduce(
         self,
@@ -95,11 +105,11 @@ class IRKAReducer(_PyMORPeer):
     ) -> ct.StateSpace:
         s = settings or {}
         tol, maxit, init = float(s.get("tol", 1e-6)), int(s.get("maxit", 100)), s.get("init", "bt")
-        _check(plant, order)
+        _check(plant, order, mimo=True)
         with pymor_warnings(self.name):
             reductor, rom = self._irka(plant, order, tol, maxit, init)
         out = to_statespace(rom)
-        # IRKA interpolates the strictly proper part; keep the plant's feedthrough
+        # IRKA interpolates the strictly proper part; keep the plant's feedthrough (p x m)
         d = np.array([[plant.D]]) if is_large(plant) else np.asarray(as_ss(plant).D)
         converged, its, conv = irka_convergence(reductor, tol, self.name,
                                                 "raise maxit or try init='random'")
