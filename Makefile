@@ -31,9 +31,11 @@ lint: $(STAMP)
 clean:
 	rm -rf $(VENV)
 
-## the scale tables with pyMOR's peers (results/scale_pymor.*), in a second venv with the extra
+## the scale tables with pyMOR's peers (results/scale_pymor.*), in a second venv with the extra,
+## and the SLICOT collection's tables (results/slicot.*; minutes, so not in `make results`)
 results-peers: $(STAMP)
 	test -f .venv-peers/.installed || { $(PYTHON) -m venv .venv-peers && \
 	  .venv-peers/bin/python -m pip install --quiet --upgrade pip && \
 	  .venv-peers/bin/python -m pip install --quiet -e '.[test,peers]' && touch .venv-peers/.installed; }
 	OMP_NUM_THREADS=1 MPLBACKEND=Agg .venv-peers/bin/python -m morbench.scale_results results
+	OMP_NUM_THREADS=1 MPLBACKEND=Agg .venv-peers/bin/python -m morbench.slicot_results results
