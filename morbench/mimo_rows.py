@@ -31,7 +31,13 @@ from .mimo_score import (
 from .plugins import available, call_reducer, get_reducer, is_available
 from .reduction import run_and_collect
 
-__all__ = ["MIMO_ROW_FIELDS", "mimo_rows"]
+__all__ = ["DESCRIPTOR_REFUSAL", "MIMO_ROW_FIELDS", "mimo_rows"]
+
+#: the note of every row of a descriptor case (singular E: mna1, mna5)
+DESCRIPTOR_REFUSAL = (
+    "refused: a descriptor plant with a singular E (a DAE); morbench's reducers and scores need "
+    "a standard (A, B, C, D) form. Of pyMOR's reductors, IRKAReductor reduced mna1 and "
+    "BTReductor failed on it (E singular); see docs/slicot.md")
 
 #: column order of the rows
 MIMO_ROW_FIELDS = ["case", "reducer", "order", "band_name", "w1", "w2", "hinf_error",
@@ -78,11 +84,15 @@ def mimo_rows(case: MatrixCase, reducers: list[str] | None = None,
               orders: list[int] | None = None, bands: list[str] | None = None
               ) -> list[dict[str, Any]]:
     """One row per reducer, order and band of ``case`` (default: every registered reducer,
-    the case's orders and its default band).  A reducer that fails is a row with the reason."""
-    plant = case.load().statespace()
-    hsv = hankel_singular_values_mimo(plant)
+    the case's orders and its default band).  A reducer that fails is a row with the reason;
+    on a descriptor case every row is :data:`DESCRIPTOR_REFUSAL`."""
     names = list(available()) if reducers is None else list(reducers)
     chosen = [case.band(b) for b in (bands or [case.default_band])]
+    if case.descriptor:
+        return [_blank(case, name, order, b, DESCRIPTOR_REFUSAL) for name in names
+                for order in orders or case.orders for b in chosen]
+    plant = case.load().statespace()
+    hsv = hankel_singular_values_mimo(plant)
     rows: list[dict[str, Any]] = []
     for name in names:
         why = _refusal(name)

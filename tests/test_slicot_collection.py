@@ -314,3 +314,11 @@ def test_morbench_reduce_takes_a_mimo_plant_with_a_mimo_reducer(random_pair):
         morbench.reduce(g, 3, "awls")
     with pytest.raises(MorbenchError, match="hankel takes square MIMO plants"):
         morbench.reduce(g, 3, "hankel")
+
+
+def test_every_reducer_refuses_a_descriptor_case_with_the_reason():
+    rows = mimo_rows(get_matrix_case("mna1"), ["bt", "irka", "awls"], orders=[10])
+    assert [r["reducer"] for r in rows] == ["bt", "irka", "awls"]
+    for r in rows:
+        assert r["note"].startswith("refused: a descriptor plant with a singular E")
+        assert np.isnan(r["hinf_error"])
