@@ -13,9 +13,10 @@ below ``1e-10 sigma_1`` is printed ``<1e-10 s1`` and an SER above 250 dB ``>250`
 rounding floor); run times are not written, so the same command writes the same bytes.  The
 descriptor circuits (mna1, mna5) are listed with the reason they are not in the table.
 
-The whole family took about 4 minutes on two shared cores (more than ``morbench results``
-may add), so it is written by ``make results-peers`` (``python -m morbench.slicot_results``),
-with pyMOR's ``irka`` when the extra is installed.
+The whole family took 131 s of CPU (10 min 22 s wall on two cores shared with five other jobs,
+one BLAS thread, pyMOR installed), far more than the ~2 minutes ``morbench results`` may add, so
+it is written by ``make results-peers`` (``python -m morbench.slicot_results results``), with
+pyMOR's ``irka`` scored when the extra is installed.
 """
 
 from __future__ import annotations
