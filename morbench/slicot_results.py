@@ -13,7 +13,7 @@ below ``1e-10 sigma_1`` is printed ``<1e-10 s1`` and an SER above 250 dB ``>250`
 rounding floor); run times are not written, so the same command writes the same bytes.  The
 descriptor circuits (mna1, mna5) are listed with the reason they are not in the table.
 
-The whole family took 131 s of CPU (10 min 22 s wall on two cores shared with five other jobs,
+The whole family took 131-137 s of CPU (4.5-10.5 min wall on two cores shared with five jobs,
 one BLAS thread, pyMOR installed), far more than the ~2 minutes ``morbench results`` may add, so
 it is written by ``make results-peers`` (``python -m morbench.slicot_results results``), with
 pyMOR's ``irka`` scored when the extra is installed.
