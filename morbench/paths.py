@@ -1,4 +1,5 @@
-"""The files a command writes: checks made before any work is done, and atomic writes.
+"""The files a command writes (checks made before any work is done, and atomic writes), and
+where the shared data live.
 
 :func:`check_output_path` refuses an output before the work; :func:`atomic_output` and
 :func:`atomic_write_text` write through a temporary file renamed into place, so that a failure
@@ -16,11 +17,25 @@ from pathlib import Path
 
 from .errors import MorbenchError
 
-__all__ = ["DATA_SUFFIXES", "atomic_output", "atomic_write_text", "check_model_path",
-           "check_output_path"]
+__all__ = ["DATA_ENV", "DATA_SUFFIXES", "atomic_output", "atomic_write_text", "check_model_path",
+           "check_output_path", "shared_data_dir"]
 
 #: Names of data files: a JSON model written under one of them would pass for a record.
 DATA_SUFFIXES = (".csv", ".tsv", ".txt", ".dat", ".mat", ".npy", ".npz", ".parquet", ".xlsx")
+
+#: the environment variable that points to another copy of the shared data folder
+DATA_ENV = "MORBENCH_SHARED_DATA"
+
+
+def shared_data_dir() -> Path:
+    """The shared data folder: ``$MORBENCH_SHARED_DATA``, else ``../shared/data`` beside the
+    repository (the data are never part of the project; a caller checks that what it needs
+    exists and names both places when it does not)."""
+    env = os.environ.get(DATA_ENV)
+    if env:
+        return Path(env)
+    package = next(p for p in Path(__file__).resolve().parents if p.name == "morbench")
+    return package.parent.parent / "shared" / "data"  # wherever this module sits in it
 
 
 def check_output_path(
