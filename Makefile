@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: results results-peers test bench lint clean
+.PHONY: results results-peers test test-slow bench lint clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -16,9 +16,13 @@ $(STAMP): pyproject.toml
 results: $(STAMP)
 	MPLBACKEND=Agg $(VENV)/bin/morbench results --out results
 
-## run the test suite (and each benchmark once, untimed, so they cannot rot)
+## run the test suite (and each benchmark once, untimed, so they cannot rot), in minutes
 test: $(STAMP)
-	MPLBACKEND=Agg $(PY) -m pytest tests benchmarks --benchmark-disable -q
+	MPLBACKEND=Agg $(PY) -m pytest tests benchmarks --benchmark-disable -q -m "not slow"
+
+## the long tests (real-data loops, long Monte Carlo) that `make test` leaves out; CI runs both
+test-slow: $(STAMP)
+	MPLBACKEND=Agg $(PY) -m pytest tests benchmarks --benchmark-disable -q -m slow
 
 ## time every reducer on every case (pytest-benchmark), written to results/benchmarks.json
 bench: $(STAMP)

@@ -58,6 +58,7 @@ def _scipy_free_x0_ser(spec, data, hold):
 
 
 @needs_data
+@pytest.mark.slow  # the whole loop on a real record
 def test_robot_arm_loop_finds_the_flexible_mode_and_it_validates():
     r = rs.run_study("robot-arm", folder=DATA, max_steps=2)
     s0, s1 = r["steps"][0], r["steps"][1]
@@ -80,6 +81,7 @@ def test_robot_arm_loop_finds_the_flexible_mode_and_it_validates():
 
 
 @needs_data
+@pytest.mark.slow  # the whole loop on a real record
 def test_cascaded_tanks_loop_improves_validation_and_records_every_step():
     r = rs.run_study("cascaded-tanks", folder=DATA, max_steps=2)
     steps = r["steps"]

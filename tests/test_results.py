@@ -13,6 +13,7 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "results"
 
 
+@pytest.mark.slow  # the whole results pipeline on one case
 def test_write_results_for_one_case(tmp_path):
     readme = tmp_path / "README.md"
     readme.write_text(f"intro\n{HEADLINE_START}\nold\n{HEADLINE_END}\nend\n")

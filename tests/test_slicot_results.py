@@ -21,6 +21,7 @@ def building():
     return c
 
 
+@pytest.mark.slow  # the collection's table written twice
 def test_the_same_command_writes_the_same_bytes(building, tmp_path):
     a = write_slicot(tmp_path / "a", cases=("building",), reducers=REDUCERS)
     b = write_slicot(tmp_path / "b", cases=("building",), reducers=REDUCERS)

@@ -116,6 +116,7 @@ def test_diagnose_ranks_sqrt_outflow_first():
     assert best["params"]["k2"] == pytest.approx(K[1], rel=0.05)
 
 
+@pytest.mark.slow  # a whole diagnose of the catalogue
 def test_clean_linear_cascade_gets_nothing():
     """A linear cascade of two stores (lsim, FOH, 512 samples) with noise: sqrt_outflow is
     fitted (it applies) and is not significant, and nothing is added."""
@@ -154,6 +155,7 @@ def test_bad_combinations_are_one_line_errors():
 
 
 @pytest.mark.skipif(not TANKS.is_file(), reason="shared cascaded-tanks data not present")
+@pytest.mark.slow  # a whole diagnose of the catalogue
 def test_real_tanks_sqrt_outflow_and_overflow_beat_the_linear_stand_in():
     """On the benchmark's estimation record; scored on the validation record with a free
     initial state.  The linear loop's best was 20.13 dB on validation (order 2 + lag)."""

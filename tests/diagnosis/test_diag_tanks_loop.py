@@ -20,6 +20,7 @@ DATA = Path(__file__).resolve().parents[3] / "shared" / "data"
 
 @pytest.mark.skipif(not (DATA / "cascaded-tanks.csv").is_file(),
                     reason="shared cascaded-tanks data not present")
+@pytest.mark.slow  # the whole loop on the real tanks
 def test_restricted_loop_names_the_square_root_outflow_then_the_overflow():
     est, val = load_dataset("cascaded-tanks", DATA)
     res = iterate(est, linear_start(est, 2), kinds=["sqrt_outflow", "overflow"],
