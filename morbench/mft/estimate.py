@@ -279,6 +279,267 @@ def _stabilize(
     return x2, J, True
 
 
+def _check_options(
+    method: Any,
+    noise: Any,
+    order: Any,
+    num_degree: Any,
+    mod_order: Any,
+    max_iter: Any,
+    tol: Any,
+    variance_ratio: Any,
+    noise_var: Any,
+) -> tuple[int, int, int, int]:
+    """Validate the scalar options of :func:`mft_estimate`.
+
+    Returns
+    -------
+    n, nb, p, max_iter : the order, numerator degree, modulating order and iteration limit.
+    """
+    if not isinstance(method, str) or method not in _METHODS:
+        raise MorbenchError(f"unknown method {method!r}; use one of {', '.join(_METHODS)}.")
+    if not isinstance(noise, str) or noise not in _NOISES:
+        raise MorbenchError(f"unknown noise model {noise!r}; use one of {', '.join(_NOISES)}.")
+    n = _as_int("order", order, 1, "pass the model order as a positive integer")
+    nb = n - 1 if num_degree is None else _as_int("num_degree", num_degree, 0, "pass 0..order")
+    if nb > n:
+        raise MorbenchError(f"num_degree {nb} exceeds order {n}; use num_degree <= order.")
+    p = n if mod_order is None else _as_int("mod_order", mod_order, n, "use mod_order >= order")
+    max_iter = _as_int("max_iter", max_iter, 1, "pass a positive iteration limit")
+    if not (isinstance(tol, numbers.Real) and np.isfinite(tol) and tol > 0):
+        raise MorbenchError(f"tol must be a positive finite number, got {tol!r}; e.g. tol=1e-8.")
+    if not (
+        isinstance(variance_ratio, numbers.Real)
+        and np.isfinite(variance_ratio)
+        and variance_ratio >= 0
+    ):
+        raise MorbenchError(f"variance_ratio must be a finite number >= 0, got {variance_ratio!r}.")
+    if noise_var is not None and not (
+        isinstance(noise_var, numbers.Real) and np.isfinite(noise_var) and noise_var > 0
+    ):
+        raise MorbenchError(
+            f"noise_var must be a positive finite variance, got {noise_var!r}; or leave it None."
+        )
+    return n, nb, p, max_iter
+
+
+def _check_signals(t: Any, u: Any, y: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """Validate the record: equally long finite signals on a uniform time grid.
+
+    Returns
+    -------
+    t, u, y : the signals as float arrays.
+    h : the sampling interval.
+    """
+    t = _as_signal("t", t)
+    u = _as_signal("u", u)
+    y = _as_signal("y", y)
+    if not (t.size == u.size == y.size):
+        raise MorbenchError(
+            f"t, u, y lengths differ ({t.size}, {u.size}, {y.size}); pass equally long arrays."
+        )
+    return t, u, y, _check_time(t)
+
+
+def _modulating_index(M: Any, wb: Any, grid: ModulationGrid, n: int, nb: int, p: int) -> int:
+    """The highest modulating index ``M`` (given, or ``floor(wb / w0)``, §3.2), checked.
+
+    There must be at least as many real equations ``2 (M + 1)`` as parameters, and the
+    modulating frequencies up to index ``M + p`` must stay below the Nyquist index.
+    """
+    if M is not None and wb is not None:
+        raise MorbenchError("give either M or wb, not both; M = floor(wb / w0).")
+    if M is None:
+        if wb is None:
+            raise MorbenchError(
+                "the modulating bandwidth is unspecified; pass M (index) or wb (rad/s)."
+            )
+        if not (isinstance(wb, numbers.Real) and np.isfinite(wb) and wb > 0):
+            raise MorbenchError(f"wb must be a positive frequency in rad/s, got {wb!r}.")
+        M = int(math.floor(wb / grid.w0 + 1e-9))
+    M = _as_int("M", M, 0, "pass a non-negative modulating index")
+    npar = n + nb + 1
+    if 2 * (M + 1) < npar:
+        raise MorbenchError(
+            f"M = {M} gives {2 * (M + 1)} real equations for {npar} parameters; "
+            f"use M >= {math.ceil(npar / 2) - 1} "
+            "(or a larger wb)."
+        )
+    kmax = (grid.L - 1) // 2
+    if M + p > kmax:
+        raise MorbenchError(
+            f"modulating frequencies up to index M + mod_order = {M + p} "
+            f"exceed the Nyquist index {kmax}; "
+            "reduce M/wb or supply more samples."
+        )
+    return M
+
+
+def _build_problem(
+    u: np.ndarray,
+    y: np.ndarray,
+    grid: ModulationGrid,
+    n: int,
+    nb: int,
+    p: int,
+    M: int,
+    sig_c: float,
+    noise: str,
+    variance_ratio: float,
+    exact_weights: bool,
+    whitening: str,
+) -> _Problem:
+    """The modulated regression ``Y = Gamma theta + eps`` (eq. 2.8-2.15), stacked (eq. 2.95-2.97).
+
+    Fourier integrals of ``y`` and ``u`` come from one FFT each (eq. 2.41); the modulated
+    derivatives are ``Q[i, m] = (1/T) sum_k c_{k-m} (j k w0)^i F(k)``, here with the column
+    scaling ``(j k w0 / ws)^i``.  ``sig_c`` is the continuous noise intensity (1 if unknown).
+    """
+    ws = grid.w0 * max(1.0, (M + p) / 2.0)
+    K = M + p + 1
+    Fy = fourier_integrals(y, grid, K - 1)
+    Fu = fourier_integrals(u, grid, K - 1)
+    jw = 1j * grid.w0 * np.arange(K) / ws
+    colsF = [-(jw ** (n - k)) * Fy for k in range(1, n + 1)] + [
+        jw ** (nb - k) * Fu for k in range(nb + 1)
+    ]
+    GF = np.stack(colsF, axis=1) / grid.T
+    YF = jw**n * Fy / grid.T
+    c = binomial_coefficients(p)
+    Cm = modulation_matrix(c, M + 1)  # sparse: O(M p), never (M+1) x K dense
+    Gc = Cm @ GF  # banded product; (M+1) x npar
+    Yq = Cm @ YF
+    G = np.vstack([Gc.real, Gc.imag])
+    Yc = np.concatenate([Yq.real, Yq.imag])
+    return _Problem(
+        n,
+        nb,
+        p,
+        M,
+        grid,
+        ws,
+        G,
+        Yc,
+        GF,
+        YF,
+        noise,
+        float(variance_ratio),
+        bool(exact_weights),
+        sig_c / grid.T,
+        whitening,
+    )
+
+
+def _theta(prob: _Problem, x: np.ndarray) -> np.ndarray:
+    """``concatenate([den[1:], num])`` unscaled from the scaled parameters ``x``."""
+    d, b = prob.unscale(x)
+    return np.concatenate([d[1:], b])
+
+
+def _iterate(
+    prob: _Problem, method: str, stable: bool, max_iter: int, tol: float
+) -> tuple[np.ndarray, float, Any, list[tuple[np.ndarray, float]], int, bool]:
+    """LS / WLS (Algorithm 1) start, then the AWLS re-weighting (Algorithm 2), with Algorithm 3.
+
+    Returns
+    -------
+    x, J : the final scaled parameters and cost.
+    W : the last weights (None for LS).
+    history : ``(theta, cost)`` per estimate, the start first.
+    iterations : number of AWLS re-weightings.
+    converged : whether the stopping rule was met (True for LS/WLS).
+    """
+    history: list[tuple[np.ndarray, float]] = []
+    if method == "ls":
+        W = None
+    else:
+        W = prob.weights(None)
+    x, J = _solve(prob, W)
+    if stable and method != "awls":
+        x, J, _ = _stabilize(prob, x, W)
+    history.append((_theta(prob, x), J))
+    iterations = 0
+    converged = True
+    if method == "awls":
+        converged = False
+        for _ in range(max_iter):
+            W = prob.weights(x)
+            x_new, J = _solve(prob, W)
+            if stable:
+                x_new, J, _ = _stabilize(prob, x_new, W)
+            iterations += 1
+            history.append((_theta(prob, x_new), J))
+            step = float(np.linalg.norm(x_new - x))
+            x = x_new
+            if step <= tol * max(1.0, float(np.linalg.norm(x))):
+                converged = True
+                break
+        if stable and not _is_hurwitz(
+            np.concatenate([[1.0], x[: prob.n]])
+        ):  # pragma: no cover - guarded above
+            x, J, _ = _stabilize(prob, x, W)
+    return x, J, W, history, iterations, converged
+
+
+def _covariance(prob: _Problem, W: Any, J: float, dof: int) -> np.ndarray | None:
+    """Predicted ``cov(theta) = (J / dof) (A^T A)^-1`` of the final whitened regression, unscaled.
+
+    None when ``dof <= 0`` or ``A^T A`` is singular; the caller skips it for LS.
+    """
+    if dof <= 0:
+        return None
+    n, nb, ws = prob.n, prob.nb, prob.ws
+    A, _ = _whitened(prob, W)
+    try:
+        cx = (J / dof) * np.linalg.inv(A.T @ A)
+        sc = np.concatenate([ws ** np.arange(1, n + 1), ws ** (n + np.arange(nb + 1) - nb)])
+        return cx * np.outer(sc, sc)
+    except np.linalg.LinAlgError:
+        return None
+
+
+def _result(
+    prob: _Problem,
+    method: str,
+    x: np.ndarray,
+    J: float,
+    W: Any,
+    history: list[tuple[np.ndarray, float]],
+    iterations: int,
+    converged: bool,
+    noise_var: float | None,
+    stable: bool,
+) -> MFTResult:
+    """The :class:`MFTResult` of the final scaled estimate ``x``: unscaled polynomials, cost,
+    degrees of freedom, the chi-square p-value (Lemma 1) and the predicted covariance."""
+    n, M = prob.n, prob.M
+    den, num = prob.unscale(x)
+    dof = 2 * (M + 1) - prob.npar
+    cov = None if method == "ls" else _covariance(prob, W, J, dof)
+    if method == "ls":
+        cost = J * prob.ws ** (2 * n)
+        pval = float("nan")
+    else:
+        cost = J
+        pval = float(stats.chi2.sf(J, dof)) if (noise_var is not None and dof > 0) else float("nan")
+    return MFTResult(
+        num=num,
+        den=den,
+        method=method,
+        M=M,
+        w0=prob.grid.w0,
+        iterations=iterations,
+        history=history,
+        cost=float(cost),
+        dof=dof,
+        chi2_pvalue=pval,
+        converged=converged,
+        mod_order=prob.p,
+        stability_constraint=bool(stable),
+        covariance=cov,
+    )
+
+
 # --------------------------------------------------------------------------- entry point
 
 
@@ -345,169 +606,15 @@ def mft_estimate(
     -------
     MFTResult
     """
-    if not isinstance(method, str) or method not in _METHODS:
-        raise MorbenchError(f"unknown method {method!r}; use one of {', '.join(_METHODS)}.")
-    if not isinstance(noise, str) or noise not in _NOISES:
-        raise MorbenchError(f"unknown noise model {noise!r}; use one of {', '.join(_NOISES)}.")
-    n = _as_int("order", order, 1, "pass the model order as a positive integer")
-    nb = n - 1 if num_degree is None else _as_int("num_degree", num_degree, 0, "pass 0..order")
-    if nb > n:
-        raise MorbenchError(f"num_degree {nb} exceeds order {n}; use num_degree <= order.")
-    p = n if mod_order is None else _as_int("mod_order", mod_order, n, "use mod_order >= order")
-    max_iter = _as_int("max_iter", max_iter, 1, "pass a positive iteration limit")
-    if not (isinstance(tol, numbers.Real) and np.isfinite(tol) and tol > 0):
-        raise MorbenchError(f"tol must be a positive finite number, got {tol!r}; e.g. tol=1e-8.")
-    if not (
-        isinstance(variance_ratio, numbers.Real)
-        and np.isfinite(variance_ratio)
-        and variance_ratio >= 0
-    ):
-        raise MorbenchError(f"variance_ratio must be a finite number >= 0, got {variance_ratio!r}.")
-    if noise_var is not None and not (
-        isinstance(noise_var, numbers.Real) and np.isfinite(noise_var) and noise_var > 0
-    ):
-        raise MorbenchError(
-            f"noise_var must be a positive finite variance, got {noise_var!r}; or leave it None."
-        )
-
-    t = _as_signal("t", t)
-    u = _as_signal("u", u)
-    y = _as_signal("y", y)
-    if not (t.size == u.size == y.size):
-        raise MorbenchError(
-            f"t, u, y lengths differ ({t.size}, {u.size}, {y.size}); pass equally long arrays."
-        )
-    h = _check_time(t)
+    n, nb, p, max_iter = _check_options(
+        method, noise, order, num_degree, mod_order, max_iter, tol, variance_ratio, noise_var
+    )
+    t, u, y, h = _check_signals(t, u, y)
     grid = modulation_grid(t.size, h, w0=w0, quadrature=quadrature)
-
-    if M is not None and wb is not None:
-        raise MorbenchError("give either M or wb, not both; M = floor(wb / w0).")
-    if M is None:
-        if wb is None:
-            raise MorbenchError(
-                "the modulating bandwidth is unspecified; pass M (index) or wb (rad/s)."
-            )
-        if not (isinstance(wb, numbers.Real) and np.isfinite(wb) and wb > 0):
-            raise MorbenchError(f"wb must be a positive frequency in rad/s, got {wb!r}.")
-        M = int(math.floor(wb / grid.w0 + 1e-9))
-    M = _as_int("M", M, 0, "pass a non-negative modulating index")
-    npar = n + nb + 1
-    if 2 * (M + 1) < npar:
-        raise MorbenchError(
-            f"M = {M} gives {2 * (M + 1)} real equations for {npar} parameters; "
-            f"use M >= {math.ceil(npar / 2) - 1} "
-            "(or a larger wb)."
-        )
-    kmax = (grid.L - 1) // 2
-    if M + p > kmax:
-        raise MorbenchError(
-            f"modulating frequencies up to index M + mod_order = {M + p} "
-            f"exceed the Nyquist index {kmax}; "
-            "reduce M/wb or supply more samples."
-        )
-
-    ws = grid.w0 * max(1.0, (M + p) / 2.0)
-    # Fourier integrals of y and u from one FFT each (eq. 2.41), then the
-    # modulated derivatives Q[i, m] = (1/T) sum_k c_{k-m} (j k w0)^i F(k),
-    # here with the column scaling (j k w0 / ws)^i.
-    K = M + p + 1
-    Fy = fourier_integrals(y, grid, K - 1)
-    Fu = fourier_integrals(u, grid, K - 1)
-    jw = 1j * grid.w0 * np.arange(K) / ws
-    colsF = [-(jw ** (n - k)) * Fy for k in range(1, n + 1)] + [
-        jw ** (nb - k) * Fu for k in range(nb + 1)
-    ]
-    GF = np.stack(colsF, axis=1) / grid.T
-    YF = jw**n * Fy / grid.T
-    c = binomial_coefficients(p)
-    Cm = modulation_matrix(c, M + 1)  # sparse: O(M p), never (M+1) x K dense
-    Gc = Cm @ GF  # banded product; (M+1) x npar
-    Yq = Cm @ YF
-    G = np.vstack([Gc.real, Gc.imag])
-    Yc = np.concatenate([Yq.real, Yq.imag])
+    M = _modulating_index(M, wb, grid, n, nb, p)
     sig_c = 1.0 if noise_var is None else float(noise_var) * h
-    prob = _Problem(
-        n,
-        nb,
-        p,
-        M,
-        grid,
-        ws,
-        G,
-        Yc,
-        GF,
-        YF,
-        noise,
-        float(variance_ratio),
-        bool(exact_weights),
-        sig_c / grid.T,
-        whitening,
+    prob = _build_problem(
+        u, y, grid, n, nb, p, M, sig_c, noise, variance_ratio, exact_weights, whitening
     )
-
-    def theta_of(x: np.ndarray) -> np.ndarray:
-        d, b = prob.unscale(x)
-        return np.concatenate([d[1:], b])
-
-    history: list[tuple[np.ndarray, float]] = []
-    if method == "ls":
-        W = None
-    else:
-        W = prob.weights(None)
-    x, J = _solve(prob, W)
-    if stable and method != "awls":
-        x, J, _ = _stabilize(prob, x, W)
-    history.append((theta_of(x), J))
-    iterations = 0
-    converged = True
-    if method == "awls":
-        converged = False
-        for _ in range(max_iter):
-            W = prob.weights(x)
-            x_new, J = _solve(prob, W)
-            if stable:
-                x_new, J, _ = _stabilize(prob, x_new, W)
-            iterations += 1
-            history.append((theta_of(x_new), J))
-            step = float(np.linalg.norm(x_new - x))
-            x = x_new
-            if step <= tol * max(1.0, float(np.linalg.norm(x))):
-                converged = True
-                break
-        if stable and not _is_hurwitz(
-            np.concatenate([[1.0], x[:n]])
-        ):  # pragma: no cover - guarded above
-            x, J, _ = _stabilize(prob, x, W)
-
-    den, num = prob.unscale(x)
-    dof = 2 * (M + 1) - npar
-    cov = None
-    if method != "ls" and dof > 0:
-        A, _ = _whitened(prob, W)
-        try:
-            cx = (J / dof) * np.linalg.inv(A.T @ A)
-            sc = np.concatenate([ws ** np.arange(1, n + 1), ws ** (n + np.arange(nb + 1) - nb)])
-            cov = cx * np.outer(sc, sc)
-        except np.linalg.LinAlgError:
-            cov = None
-    if method == "ls":
-        cost = J * ws ** (2 * n)
-        pval = float("nan")
-    else:
-        cost = J
-        pval = float(stats.chi2.sf(J, dof)) if (noise_var is not None and dof > 0) else float("nan")
-    return MFTResult(
-        num=num,
-        den=den,
-        method=method,
-        M=M,
-        w0=grid.w0,
-        iterations=iterations,
-        history=history,
-        cost=float(cost),
-        dof=dof,
-        chi2_pvalue=pval,
-        converged=converged,
-        mod_order=p,
-        stability_constraint=bool(stable),
-        covariance=cov,
-    )
+    x, J, W, history, iterations, converged = _iterate(prob, method, stable, max_iter, tol)
+    return _result(prob, method, x, J, W, history, iterations, converged, noise_var, stable)
