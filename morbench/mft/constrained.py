@@ -245,6 +245,228 @@ def _joint_solve(blocks: list[tuple[np.ndarray, np.ndarray, np.ndarray]], sq: np
     return x[:n], [x[n + k * nbk : n + (k + 1) * nbk] for k in range(p)]
 
 
+_Blocks = list[tuple[np.ndarray, np.ndarray, np.ndarray]]
+
+
+@dataclass
+class _Modulated:
+    """The modulated regressions of all outputs (eq. 5.7) and the weights that whiten them."""
+
+    n: int
+    nb: int
+    pm: int
+    M: int
+    K: int
+    w0: float
+    T: float
+    ws: float
+    jw: np.ndarray  # (K,) scaled j k w0 / ws
+    Fb_cols: np.ndarray  # (K, m (nb + 1)) the input columns, shared by every output
+    C: Any  # sparse banded modulation matrix (eq. 2.7)
+    exact: bool
+    whitening: str
+    regs: list[_Regression] = field(default_factory=list)
+
+    @property
+    def m(self) -> int:
+        """Number of inputs."""
+        return self.Fb_cols.shape[1] // (self.nb + 1)
+
+    @property
+    def p(self) -> int:
+        """Number of outputs."""
+        return len(self.regs)
+
+    def regression(self, Fy: np.ndarray) -> _Regression:
+        """Fourier-domain regressors of the output with Fourier integrals ``Fy``."""
+        n, jw = self.n, self.jw
+        Fa = np.stack([-(jw ** (n - i)) * Fy for i in range(1, n + 1)], axis=1)
+        return _Regression(Fa, self.Fb_cols, jw**n * Fy)
+
+    def weights(self, xa: np.ndarray | None) -> tuple[Any, Any]:
+        """Lemma 2 weights for ``xa is None`` (WLS start), else Lemma 3 at ``theta_a``."""
+        K = self.K
+        if xa is None:  # Lemma 2 (WLS start)
+            D = np.ones(K)
+        else:
+            D = measurement_noise_spectrum(np.concatenate([[1.0], xa]), np.zeros(1),
+                                           self.w0 / self.ws * np.arange(K), noise="output")
+        return whiteners(D, self.pm, self.M, 1.0 / self.T, exact=self.exact,
+                         method=self.whitening)
+
+    def whitened(self, W: tuple[Any, Any]) -> _Blocks:
+        """Per output, the whitened ``(A_a, A_b, b)`` of (5.8) / (5.19)."""
+        C = self.C
+        return [(_whiten(W, C, r.Fa), _whiten(W, C, r.Fb), _whiten(W, C, r.Fy))
+                for r in self.regs]
+
+
+def _check_options(order: Any, num_degree: Any, mod_order: Any, inner: Any, start: Any,
+                   max_iter: Any, inner_sweeps: Any, tol: Any) -> tuple[int, int, int]:
+    """Validate the scalar options of :func:`constrained_awls`.
+
+    Returns
+    -------
+    n, nb, pm : the order, the numerator degree and the modulating order.
+    """
+    if not isinstance(order, numbers.Integral) or isinstance(order, bool) or order < 1:
+        raise MorbenchError(f"order must be a positive integer, got {order!r}.")
+    n = int(order)
+    nb = n - 1 if num_degree is None else num_degree
+    if not isinstance(nb, numbers.Integral) or not 0 <= nb <= n:
+        raise MorbenchError(f"num_degree must be an integer in 0..{n}, got {num_degree!r}.")
+    pm = n if mod_order is None else mod_order
+    if not isinstance(pm, numbers.Integral) or pm < n:
+        raise MorbenchError(f"mod_order must be an integer >= order {n}, got {mod_order!r}.")
+    if inner not in ("joint", "alternate"):
+        raise MorbenchError(f"inner must be 'joint' or 'alternate', got {inner!r}.")
+    if start not in ("awls", "wls"):
+        raise MorbenchError(f"start must be 'awls' or 'wls', got {start!r}.")
+    for name, v in (("max_iter", max_iter), ("inner_sweeps", inner_sweeps)):
+        if not isinstance(v, numbers.Integral) or v < 1:
+            raise MorbenchError(f"{name} must be a positive integer, got {v!r}.")
+    if not (isinstance(tol, numbers.Real) and math.isfinite(tol) and tol > 0):
+        raise MorbenchError(f"tol must be a positive number, got {tol!r}.")
+    return n, nb, pm
+
+
+def _modulating_index(M: Any, wb: Any, w0: float, L: int, n: int, nbk: int, pm: int,
+                      p: int) -> int:
+    """The highest modulating index (given, or ``floor(wb / w0)``), checked.
+
+    There must be enough modulated equations for the parameters, and the modulating
+    frequencies up to index ``M + pm`` must stay below the Nyquist index of the ``L``-point grid.
+    """
+    if (M is None) == (wb is None):
+        raise MorbenchError("give exactly one of M (index) and wb (rad/s) for the modulating "
+                            "bandwidth.")
+    if M is None:
+        if not (isinstance(wb, numbers.Real) and math.isfinite(wb) and wb > 0):
+            raise MorbenchError(f"wb must be a positive frequency in rad/s, got {wb!r}.")
+        M = int(math.floor(wb / w0 + 1e-9))
+    if not isinstance(M, numbers.Integral) or M < 0:
+        raise MorbenchError(f"M must be a non-negative integer, got {M!r}.")
+    M = int(M)
+    if 2 * (M + 1) < nbk or 2 * (M + 1) * p < n + p * nbk:
+        raise MorbenchError(f"M = {M} gives too few modulated equations for {n} + {p} x {nbk} "
+                            "parameters; raise M (or wb).")
+    kmax = (L - 1) // 2
+    if M + pm > kmax:
+        raise MorbenchError(f"modulating index M + mod_order = {M + pm} exceeds the Nyquist index "
+                            f"{kmax}; reduce M or supply more samples.")
+    return M
+
+
+def _modulate(t: Any, U: Any, Y: Any, nu: Any, M: Any, wb: Any, n: int, nb: int, pm: int,
+              quadrature: str, exact_weights: bool, whitening: str
+              ) -> tuple[_Modulated, np.ndarray, np.ndarray]:
+    """Check the record and the bandwidth, then modulate every output (eq. 5.7).
+
+    Returns
+    -------
+    mod : the modulated regressions of all outputs.
+    FY : (p, K) the outputs' Fourier integrals divided by ``T``.
+    nus : the normalized channel weights, ``nus[0] == 1``.
+    """
+    t = np.asarray(t, dtype=float)
+    if t.ndim != 1 or t.size < 8:
+        raise MorbenchError("t must be a 1-D array of at least 8 samples.")
+    h = sample_interval(t)  # the one time rule (morbench.record)
+    U = _as_matrix("U", U, t.size)
+    Y = _as_matrix("Y", Y, t.size)
+    m, p = U.shape[1], Y.shape[1]
+    nus = _check_nu(nu, p)
+    grid = modulation_grid(t.size, h, quadrature=quadrature)
+    nbk = m * (nb + 1)
+    M = _modulating_index(M, wb, grid.w0, grid.L, n, nbk, pm, p)
+
+    K = M + pm + 1
+    ws = grid.w0 * max(1.0, (M + pm) / 2.0)
+    jw = 1j * grid.w0 * np.arange(K) / ws
+    FY = fourier_integrals(Y.T, grid, K - 1) / grid.T  # (p, K)
+    FU = fourier_integrals(U.T, grid, K - 1) / grid.T  # (m, K)
+    Fb_cols = np.stack([jw ** (nb - i) * FU[j] for j in range(m) for i in range(nb + 1)], axis=1)
+    C = modulation_matrix(binomial_coefficients(pm), M + 1)  # sparse banded (eq. 2.7)
+    mod = _Modulated(n, nb, pm, M, K, grid.w0, grid.T, ws, jw, Fb_cols, C,
+                     exact_weights, whitening)
+    mod.regs = [mod.regression(FY[k]) for k in range(p)]
+    return mod, FY, nus
+
+
+def _summed_start(mod: _Modulated, FY: np.ndarray, start: str, max_iter: int,
+                  tol: float) -> np.ndarray:
+    """Step 1: ``theta_a`` of the summed-output (MISO) model, WLS then (``start="awls"``) AWLS.
+
+    Returns the scaled ``theta_a``.
+    """
+    n = mod.n
+    rs = mod.regression(FY.sum(axis=0))
+    xa = None
+    for _ in range(1 + (max_iter if start == "awls" else 0)):
+        W = mod.weights(xa)
+        A = np.hstack([_whiten(W, mod.C, rs.Fa), _whiten(W, mod.C, rs.Fb)])
+        x = _lstsq(A, _whiten(W, mod.C, rs.Fy), "the summed outputs (step 1)")
+        new = x[:n]
+        done = xa is not None and np.linalg.norm(new - xa) <= tol * max(1.0, np.linalg.norm(new))
+        xa = new
+        if done:
+            break
+    return xa
+
+
+def _alternate(blocks: _Blocks, sq: np.ndarray, xa: np.ndarray,
+               sweeps: int) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Steps 3-4 as written, ``sweeps`` block-coordinate sweeps at fixed ``W``."""
+    xb: list[np.ndarray] = []
+    for _ in range(sweeps):
+        # step 3 (5.10-5.11 / 5.21-5.24): theta_bk given theta_a
+        xb = [_lstsq(Ab, b - Aa @ xa, f"output {k + 1}'s numerators")
+              for k, (Aa, Ab, b) in enumerate(blocks)]
+        # step 4 (5.9 / 5.20): theta_a given theta_bk, the nu-weighted stack
+        Aa_all = np.vstack([s * Aa for s, (Aa, _, _) in zip(sq, blocks, strict=True)])
+        r_all = np.concatenate([s * (b - Ab @ xbk) for s, (_, Ab, b), xbk in
+                                zip(sq, blocks, xb, strict=True)])
+        xa = _lstsq(Aa_all, r_all, "the common denominator")
+    return xa, xb
+
+
+def _relax(mod: _Modulated, xa: np.ndarray, nus: np.ndarray, inner: str, inner_sweeps: int,
+           max_iter: int, tol: float, scale_a: np.ndarray, history: list[tuple[np.ndarray, float]]
+           ) -> tuple[np.ndarray, float, int, bool]:
+    """Steps 2-5: re-weight, solve (5.8) / (5.19) at fixed ``W``, until ``theta_a`` settles.
+
+    Appends ``(den[1:], J)`` per re-weighting to ``history``.
+
+    Returns
+    -------
+    xa : the final scaled ``theta_a``.
+    J : the last joint cost.
+    iterations : the number of re-weightings.
+    converged : whether step 5's rule was met.
+    """
+    nbk = mod.Fb_cols.shape[1]
+    sq = np.sqrt(nus)
+    converged = False
+    iterations = 0
+    J = float("nan")
+    for _ in range(max_iter):
+        W = mod.weights(xa)  # step 2
+        blocks = mod.whitened(W)
+        xa_old = xa
+        if inner == "joint":
+            xa, xb = _joint_solve(blocks, sq, mod.n, nbk)
+        else:
+            xa, xb = _alternate(blocks, sq, xa, inner_sweeps)
+        J = float(sum(nu_k * np.sum((b - Aa @ xa - Ab @ xbk) ** 2) for nu_k, (Aa, Ab, b), xbk in
+                      zip(nus, blocks, xb, strict=True)))
+        iterations += 1
+        history.append(((xa * scale_a).copy(), J))
+        if np.linalg.norm(xa - xa_old) <= tol * max(1.0, float(np.linalg.norm(xa))):  # step 5
+            converged = True
+            break
+    return xa, J, iterations, converged
+
+
 def constrained_awls(
     t: Any,
     U: Any,
@@ -297,132 +519,29 @@ def constrained_awls(
     -------
     ConstrainedResult
     """
-    if not isinstance(order, numbers.Integral) or isinstance(order, bool) or order < 1:
-        raise MorbenchError(f"order must be a positive integer, got {order!r}.")
-    n = int(order)
-    nb = n - 1 if num_degree is None else num_degree
-    if not isinstance(nb, numbers.Integral) or not 0 <= nb <= n:
-        raise MorbenchError(f"num_degree must be an integer in 0..{n}, got {num_degree!r}.")
-    pm = n if mod_order is None else mod_order
-    if not isinstance(pm, numbers.Integral) or pm < n:
-        raise MorbenchError(f"mod_order must be an integer >= order {n}, got {mod_order!r}.")
-    if inner not in ("joint", "alternate"):
-        raise MorbenchError(f"inner must be 'joint' or 'alternate', got {inner!r}.")
-    if start not in ("awls", "wls"):
-        raise MorbenchError(f"start must be 'awls' or 'wls', got {start!r}.")
-    for name, v in (("max_iter", max_iter), ("inner_sweeps", inner_sweeps)):
-        if not isinstance(v, numbers.Integral) or v < 1:
-            raise MorbenchError(f"{name} must be a positive integer, got {v!r}.")
-    if not (isinstance(tol, numbers.Real) and math.isfinite(tol) and tol > 0):
-        raise MorbenchError(f"tol must be a positive number, got {tol!r}.")
-    t = np.asarray(t, dtype=float)
-    if t.ndim != 1 or t.size < 8:
-        raise MorbenchError("t must be a 1-D array of at least 8 samples.")
-    h = sample_interval(t)  # the one time rule (morbench.record)
-    U = _as_matrix("U", U, t.size)
-    Y = _as_matrix("Y", Y, t.size)
-    m, p = U.shape[1], Y.shape[1]
-    nus = _check_nu(nu, p)
-    grid = modulation_grid(t.size, h, quadrature=quadrature)
-    if (M is None) == (wb is None):
-        raise MorbenchError("give exactly one of M (index) and wb (rad/s) for the modulating "
-                            "bandwidth.")
-    if M is None:
-        if not (isinstance(wb, numbers.Real) and math.isfinite(wb) and wb > 0):
-            raise MorbenchError(f"wb must be a positive frequency in rad/s, got {wb!r}.")
-        M = int(math.floor(wb / grid.w0 + 1e-9))
-    if not isinstance(M, numbers.Integral) or M < 0:
-        raise MorbenchError(f"M must be a non-negative integer, got {M!r}.")
-    M = int(M)
+    n, nb, pm = _check_options(order, num_degree, mod_order, inner, start, max_iter,
+                               inner_sweeps, tol)
+    mod, FY, nus = _modulate(t, U, Y, nu, M, wb, n, nb, pm, quadrature, exact_weights,
+                             whitening)
+    m, p, M, ws = mod.m, mod.p, mod.M, mod.ws
     nbk = m * (nb + 1)
-    if 2 * (M + 1) < nbk or 2 * (M + 1) * p < n + p * nbk:
-        raise MorbenchError(f"M = {M} gives too few modulated equations for {n} + {p} x {nbk} "
-                            "parameters; raise M (or wb).")
-    kmax = (grid.L - 1) // 2
-    if M + pm > kmax:
-        raise MorbenchError(f"modulating index M + mod_order = {M + pm} exceeds the Nyquist index "
-                            f"{kmax}; reduce M or supply more samples.")
-
-    K = M + pm + 1
-    ws = grid.w0 * max(1.0, (M + pm) / 2.0)
-    jw = 1j * grid.w0 * np.arange(K) / ws
-    FY = fourier_integrals(Y.T, grid, K - 1) / grid.T  # (p, K)
-    FU = fourier_integrals(U.T, grid, K - 1) / grid.T  # (m, K)
-    Fb_cols = np.stack([jw ** (nb - i) * FU[j] for j in range(m) for i in range(nb + 1)], axis=1)
-
-    def regression(Fy: np.ndarray) -> _Regression:
-        Fa = np.stack([-(jw ** (n - i)) * Fy for i in range(1, n + 1)], axis=1)
-        return _Regression(Fa, Fb_cols, jw**n * Fy)
-
-    regs = [regression(FY[k]) for k in range(p)]
-    c = binomial_coefficients(pm)
-    C = modulation_matrix(c, M + 1)  # sparse banded (eq. 2.7)
     scale_a = ws ** np.arange(1, n + 1)
     scale_b = np.tile(ws ** (n + np.arange(nb + 1) - nb), m)
 
-    def weights(xa: np.ndarray | None) -> tuple[Any, Any]:
-        if xa is None:  # Lemma 2 (WLS start)
-            D = np.ones(K)
-        else:
-            D = measurement_noise_spectrum(np.concatenate([[1.0], xa]), np.zeros(1),
-                                           grid.w0 / ws * np.arange(K), noise="output")
-        return whiteners(D, pm, M, 1.0 / grid.T, exact=exact_weights, method=whitening)
-
-    def whitened(W: tuple[Any, Any]) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-        return [(_whiten(W, C, r.Fa), _whiten(W, C, r.Fb), _whiten(W, C, r.Fy)) for r in regs]
-
-    # step 1: the summed-output (MISO) model, joint WLS then AWLS on the stacked regression
-    rs = regression(FY.sum(axis=0))
-    xa = None
-    for _ in range(1 + (max_iter if start == "awls" else 0)):
-        W = weights(xa)
-        A = np.hstack([_whiten(W, C, rs.Fa), _whiten(W, C, rs.Fb)])
-        x = _lstsq(A, _whiten(W, C, rs.Fy), "the summed outputs (step 1)")
-        new = x[:n]
-        done = xa is not None and np.linalg.norm(new - xa) <= tol * max(1.0, np.linalg.norm(new))
-        xa = new
-        if done:
-            break
+    xa = _summed_start(mod, FY, start, max_iter, tol)
     start_den = np.concatenate([[1.0], xa * scale_a])
     history: list[tuple[np.ndarray, float]] = [(start_den[1:].copy(), float("nan"))]
-
-    sq = np.sqrt(nus)
-    converged = False
-    iterations = 0
-    xb = [np.zeros(nbk) for _ in range(p)]
-    J = float("nan")
-    for _ in range(max_iter):
-        W = weights(xa)  # step 2
-        blocks = whitened(W)
-        xa_old = xa
-        if inner == "joint":
-            xa, xb = _joint_solve(blocks, sq, n, nbk)
-        for _ in range(inner_sweeps if inner == "alternate" else 0):
-            # step 3 (5.10-5.11 / 5.21-5.24): theta_bk given theta_a
-            xb = [_lstsq(Ab, b - Aa @ xa, f"output {k + 1}'s numerators")
-                  for k, (Aa, Ab, b) in enumerate(blocks)]
-            # step 4 (5.9 / 5.20): theta_a given theta_bk, the nu-weighted stack
-            Aa_all = np.vstack([s * Aa for s, (Aa, _, _) in zip(sq, blocks, strict=True)])
-            r_all = np.concatenate([s * (b - Ab @ xbk) for s, (_, Ab, b), xbk in
-                                    zip(sq, blocks, xb, strict=True)])
-            xa = _lstsq(Aa_all, r_all, "the common denominator")
-        J = float(sum(nu_k * np.sum((b - Aa @ xa - Ab @ xbk) ** 2) for nu_k, (Aa, Ab, b), xbk in
-                      zip(nus, blocks, xb, strict=True)))
-        iterations += 1
-        history.append(((xa * scale_a).copy(), J))
-        if np.linalg.norm(xa - xa_old) <= tol * max(1.0, float(np.linalg.norm(xa))):  # step 5
-            converged = True
-            break
+    xa, J, iterations, converged = _relax(mod, xa, nus, inner, inner_sweeps, max_iter, tol,
+                                          scale_a, history)
     # numerators consistent with the final denominator (step 3 once more)
-    W = weights(xa)
-    blocks = whitened(W)
+    blocks = mod.whitened(mod.weights(xa))
     xb = [_lstsq(Ab, b - Aa @ xa, f"output {k + 1}'s numerators")
           for k, (Aa, Ab, b) in enumerate(blocks)]
     den = np.concatenate([[1.0], xa * scale_a])
     num = np.stack([(xbk * scale_b).reshape(m, nb + 1) for xbk in xb])
     cov = _covariance(blocks, xa, xb, nus, n, nbk)
     D = np.concatenate([scale_a, np.tile(scale_b, p)])
-    return ConstrainedResult(den=den, num=num, nu=nus, M=M, w0=grid.w0, mod_order=int(pm),
+    return ConstrainedResult(den=den, num=num, nu=nus, M=M, w0=mod.w0, mod_order=int(pm),
                              iterations=iterations, converged=converged, history=history,
                              start_den=start_den, cost=J, covariance=cov * np.outer(D, D))
 
