@@ -234,6 +234,162 @@ def _check_inputs(u, y, structure, dt, switch, reading, schedule):
         raise MorbenchError("the data contain NaN or inf; remove or fill those samples")
 
 
+@dataclass
+class _Problem:
+    """The data and the fixed choices of one :func:`fit`: what every pass needs."""
+
+    dt: float
+    u: np.ndarray  # (N, r)
+    y: np.ndarray  # (N, m)
+    structure: CanonicalStructure
+    g_free: np.ndarray  # (n, r) bool
+    lay: list[tuple[str, tuple[int, int]]]  # the gamma layout (4.6)
+    sw: np.ndarray  # (1, m) square roots of the diagonal of W (4.1)
+    reading: str
+    method: str
+    exact: bool
+
+    def jacobian(self, model: StateModel, mode: str) -> tuple[np.ndarray, np.ndarray]:
+        """y_N and the weighted, flattened sensitivity matrix ``(N m, q)`` of (4.6)/(4.16)."""
+        yN, A = _jacobian(model, self.lay, self.u, self.y, self.dt, mode, self.reading,
+                          self.method, self.exact)
+        return yN, (A * self.sw[:, :, None]).reshape(self.y.size, -1)
+
+    def cost(self, model: StateModel) -> float:
+        """The output-error cost J (4.1) of ``model``."""
+        return float(np.sum(((self.y - model.response(self.u, self.dt, self.reading))
+                             * self.sw) ** 2))
+
+
+def _plan(schedule: str, switch: int, max_iter: int, start: StateModel | None) -> list[str]:
+    """The pass modes (``"ee"`` / ``"oe"``) of a schedule, at most ``max_iter`` of each."""
+    if schedule == "equation-error":
+        return ["ee"] * max_iter
+    if schedule == "combined":
+        return ["ee"] * switch + ["oe"] * max_iter
+    return (["ee"] if start is None else []) + ["oe"] * max_iter
+
+
+def _controlled_step(prob: _Problem, model: StateModel, gamma: np.ndarray,
+                     cost: float) -> StateModel:
+    """Halve the output-error step ``gamma`` (at most 10 times) until the cost does not rise."""
+    new = _apply(model, prob.lay, gamma)
+    for _ in range(10):
+        with np.errstate(all="ignore"):
+            trial = prob.cost(new)
+        if np.isfinite(trial) and trial <= cost * (1 + 1e-12):
+            break
+        gamma = gamma / 2
+        new = _apply(model, prob.lay, gamma)
+    return new
+
+
+def _passes(prob: _Problem, model: StateModel, plan: list[str], schedule: str, tol: float,
+            step_control: bool) -> tuple[StateModel, np.ndarray, bool, list[str],
+                                         list[dict[str, Any]], list[str]]:
+    """Run the passes of ``plan``: one weighted least-squares solve (4.8) and update (4.10) each.
+
+    Returns
+    -------
+    model : the last accepted estimate.
+    prev : its free-parameter vector.
+    converged : whether the relative step fell below ``tol`` (in an output-error pass, or in
+        any pass of the equation-error schedule).
+    modes : the mode of every completed pass.
+    history : per pass, ``iteration``, ``mode``, ``cost`` and ``params``.
+    warn : why the passes stopped early (divergence), if they did.
+    """
+    history: list[dict[str, Any]] = []
+    warn: list[str] = []
+    converged = False
+    modes: list[str] = []
+    prev = _free_vector(model, prob.structure, prob.g_free)
+    cost0 = None
+    for it, mode in enumerate(plan, start=1):
+        with np.errstate(all="ignore"):
+            yN, Aw = prob.jacobian(model, mode)
+            resid = prob.y - yN
+            cost = float(np.sum((resid * prob.sw) ** 2))
+        if not (np.isfinite(cost) and np.all(np.isfinite(Aw))):
+            warn.append(f"diverged at iteration {it} ({mode}): the model response overflowed")
+            break
+        cost0 = cost if cost0 is None else cost0
+        try:
+            gamma, *_ = np.linalg.lstsq(Aw, (resid * prob.sw).reshape(-1), rcond=None)
+        except np.linalg.LinAlgError:
+            warn.append(f"diverged at iteration {it} ({mode}): least squares failed")
+            break
+        if step_control and mode == "oe":
+            new = _controlled_step(prob, model, gamma, cost)
+        else:
+            new = _apply(model, prob.lay, gamma)
+        modes.append(mode)
+        cur = _free_vector(new, prob.structure, prob.g_free)
+        if not np.all(np.isfinite(cur)) or (np.isfinite(cost) and cost > 1e12 * max(cost0, 1e-300)):
+            warn.append(f"diverged at iteration {it} ({mode})")
+            history.append({"iteration": it, "mode": mode, "cost": cost, "params": cur.tolist()})
+            break
+        history.append({"iteration": it, "mode": mode, "cost": cost, "params": cur.tolist()})
+        step = np.max(np.abs(cur - prev) / (1.0 + np.abs(cur)))
+        model, prev = new, cur
+        last_of_mode = it == len(plan) or plan[it] != mode
+        if step < tol and (mode == "oe" or schedule == "equation-error"):
+            converged = True
+            break
+        if mode == "ee" and schedule == "equation-error" and last_of_mode:
+            break
+    return model, prev, converged, modes, history, warn
+
+
+def _covariances(prob: _Problem, model: StateModel, resid: np.ndarray, prev: np.ndarray,
+                 theta: np.ndarray) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """White-noise covariances of gamma, ``s2 (A^T W A)^-1`` (2.32), and of theta.
+
+    The theta covariance maps the gamma one through the central-difference Jacobian of
+    ``theta(gamma)`` at the estimate.
+    """
+    _, Aw = prob.jacobian(model, "oe")
+    q = Aw.shape[1]
+    dof = max(prob.y.size - q, 1)
+    s2 = float(np.sum((resid * prob.sw) ** 2)) / dof
+    try:
+        gamma_cov = s2 * np.linalg.inv(Aw.T @ Aw)  # (2.32) with W^-1 = s2 W^-1
+    except np.linalg.LinAlgError:
+        return None, None
+    J = np.empty((theta.size, q))
+    for j in range(q):
+        h = 1e-6 * (1.0 + abs(prev[min(j, prev.size - 1)]))
+        e = np.zeros(q)
+        e[j] = h
+        tp, _ = ss_theta(*_fgh(_apply(model, prob.lay, e)))
+        tm, _ = ss_theta(*_fgh(_apply(model, prob.lay, -e)))
+        J[:, j] = (tp - tm) / (2 * h)
+    return gamma_cov, J @ gamma_cov @ J.T
+
+
+def _result(prob: _Problem, model: StateModel, prev: np.ndarray, converged: bool,
+            modes: list[str], history: list[dict[str, Any]], warn: list[str],
+            tol: float) -> QuasilinResult:
+    """The :class:`QuasilinResult` of the final estimate: response, residual MSE, theta and,
+    when converged, the covariances."""
+    if not converged and not warn:
+        warn.append(f"not converged after {len(modes)} iterations (tolerance {tol:g})")
+    finite = all(np.all(np.isfinite(v)) for v in (model.F, model.G, model.H))
+    u, y = prob.u, prob.y
+    with np.errstate(all="ignore"):
+        yN = model.response(u, prob.dt, prob.reading) if finite else np.full_like(y, np.nan)
+    with np.errstate(all="ignore"):
+        resid = y - yN
+        mse = np.mean(resid ** 2, axis=0)
+    theta, names = ss_theta(model.F, model.G, model.H) if finite else (np.full(1, np.nan), [])
+    gamma_cov = theta_cov = None
+    if finite and converged:
+        gamma_cov, theta_cov = _covariances(prob, model, resid, prev, theta)
+    gnames = [f"{k}[{a},{b}]" if k in ("K", "L", "G") else f"{k}[{a}]" for k, (a, b) in prob.lay]
+    return QuasilinResult(model, prob.structure, converged, len(modes), modes, history, gnames,
+                          gamma_cov, theta, names, theta_cov, mse, yN, warn)
+
+
 def fit(
     dt: float,
     u: np.ndarray,
@@ -292,7 +448,7 @@ def fit(
     u = u[:, None] if u.ndim == 1 else u
     y = y[:, None] if y.ndim == 1 else y
     _check_inputs(u, y, structure, dt, switch, reading, schedule)
-    N, r = u.shape
+    r = u.shape[1]
     m, n = structure.m, structure.n
     g_free = np.ones((n, r), dtype=bool) if g_free is None else np.asarray(g_free, dtype=bool)
     if weights is None:
@@ -300,93 +456,14 @@ def fit(
         weights = 1.0 / np.where(v > 0, v, 1.0)
     sw = np.sqrt(np.asarray(weights, dtype=float)).reshape(1, m)
     lay = _gamma_layout(structure, g_free, estimate_x0, estimate_bias, r)
+    prob = _Problem(dt, u, y, structure, g_free, lay, sw, reading, method, exact_sensitivity)
     model = start.copy() if start is not None else nominal_model(structure, r, nominal_pole)
     if start is not None:
         model.G = np.where(g_free, model.G, 0.0)
-    if schedule == "equation-error":
-        plan = ["ee"] * max_iter
-    elif schedule == "combined":
-        plan = ["ee"] * switch + ["oe"] * max_iter
-    else:
-        plan = (["ee"] if start is None else []) + ["oe"] * max_iter
-    history: list[dict[str, Any]] = []
-    warn: list[str] = []
-    converged = False
-    modes: list[str] = []
-    prev = _free_vector(model, structure, g_free)
-    cost0 = None
-    for it, mode in enumerate(plan, start=1):
-        with np.errstate(all="ignore"):
-            yN, A = _jacobian(model, lay, u, y, dt, mode, reading, method, exact_sensitivity)
-            resid = y - yN
-            cost = float(np.sum((resid * sw) ** 2))
-            Aw = (A * sw[:, :, None]).reshape(N * m, -1)
-        if not (np.isfinite(cost) and np.all(np.isfinite(Aw))):
-            warn.append(f"diverged at iteration {it} ({mode}): the model response overflowed")
-            break
-        cost0 = cost if cost0 is None else cost0
-        try:
-            gamma, *_ = np.linalg.lstsq(Aw, (resid * sw).reshape(-1), rcond=None)
-        except np.linalg.LinAlgError:
-            warn.append(f"diverged at iteration {it} ({mode}): least squares failed")
-            break
-        new = _apply(model, lay, gamma)
-        if step_control and mode == "oe":
-            for _ in range(10):  # halve the step until the output-error cost does not rise
-                with np.errstate(all="ignore"):
-                    trial = float(np.sum(((y - new.response(u, dt, reading)) * sw) ** 2))
-                if np.isfinite(trial) and trial <= cost * (1 + 1e-12):
-                    break
-                gamma = gamma / 2
-                new = _apply(model, lay, gamma)
-        modes.append(mode)
-        cur = _free_vector(new, structure, g_free)
-        if not np.all(np.isfinite(cur)) or (np.isfinite(cost) and cost > 1e12 * max(cost0, 1e-300)):
-            warn.append(f"diverged at iteration {it} ({mode})")
-            history.append({"iteration": it, "mode": mode, "cost": cost, "params": cur.tolist()})
-            break
-        history.append({"iteration": it, "mode": mode, "cost": cost, "params": cur.tolist()})
-        step = np.max(np.abs(cur - prev) / (1.0 + np.abs(cur)))
-        model, prev = new, cur
-        last_of_mode = it == len(plan) or plan[it] != mode
-        if step < tol and (mode == "oe" or schedule == "equation-error"):
-            converged = True
-            break
-        if mode == "ee" and schedule == "equation-error" and last_of_mode:
-            break
-    if not converged and not warn:
-        warn.append(f"not converged after {len(modes)} iterations (tolerance {tol:g})")
-    finite = all(np.all(np.isfinite(v)) for v in (model.F, model.G, model.H))
-    with np.errstate(all="ignore"):
-        yN = model.response(u, dt, reading) if finite else np.full_like(y, np.nan)
-    with np.errstate(all="ignore"):
-        resid = y - yN
-        mse = np.mean(resid ** 2, axis=0)
-    theta, names = ss_theta(model.F, model.G, model.H) if finite else (np.full(1, np.nan), [])
-    gamma_cov = theta_cov = None
-    if finite and converged:
-        _, A = _jacobian(model, lay, u, y, dt, "oe", reading, method, exact_sensitivity)
-        Aw = (A * sw[:, :, None]).reshape(N * m, -1)
-        q = Aw.shape[1]
-        dof = max(N * m - q, 1)
-        s2 = float(np.sum((resid * sw) ** 2)) / dof
-        try:
-            gamma_cov = s2 * np.linalg.inv(Aw.T @ Aw)  # (2.32) with W^-1 = s2 W^-1
-        except np.linalg.LinAlgError:
-            gamma_cov = None
-        if gamma_cov is not None:
-            J = np.empty((theta.size, q))
-            for j in range(q):
-                h = 1e-6 * (1.0 + abs(prev[min(j, prev.size - 1)]))
-                e = np.zeros(q)
-                e[j] = h
-                tp, _ = ss_theta(*_fgh(_apply(model, lay, e)))
-                tm, _ = ss_theta(*_fgh(_apply(model, lay, -e)))
-                J[:, j] = (tp - tm) / (2 * h)
-            theta_cov = J @ gamma_cov @ J.T
-    gnames = [f"{k}[{a},{b}]" if k in ("K", "L", "G") else f"{k}[{a}]" for k, (a, b) in lay]
-    return QuasilinResult(model, structure, converged, len(modes), modes, history, gnames,
-                          gamma_cov, theta, names, theta_cov, mse, yN, warn)
+    plan = _plan(schedule, switch, max_iter, start)
+    model, prev, converged, modes, history, warn = _passes(prob, model, plan, schedule, tol,
+                                                           step_control)
+    return _result(prob, model, prev, converged, modes, history, warn, tol)
 
 
 def _fgh(model: StateModel):
