@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -189,6 +190,61 @@ def _level_estimates_st(task: tuple) -> tuple[dict[str, np.ndarray], int | None,
     return est, M_used, w0_used
 
 
+def _check_study(n_runs: Any, methods: tuple[str, ...], nsr: tuple[float, ...]) -> None:
+    """Refuse a study that cannot run: fewer than 2 runs, unknown methods, bad NSR levels."""
+    if isinstance(n_runs, bool) or not isinstance(n_runs, (int, np.integer)) or n_runs < 2:
+        raise MorbenchError(f"n_runs must be an integer >= 2, got {n_runs!r}.")
+    bad = [m for m in methods if m not in ("ls", "wls", "awls")]
+    if bad or not methods:
+        raise MorbenchError(
+            f"unknown or missing methods {bad}; use a subset of ('ls', 'wls', 'awls')."
+        )
+    if not nsr or any(not np.isfinite(v) or v <= 0 for v in nsr):
+        raise MorbenchError("nsr levels must be positive percentages, e.g. (12.7, 25.7).")
+
+
+def _method_rows(
+    m: str, level: float, est: np.ndarray, C: np.ndarray, n_runs: int
+) -> list[dict[str, Any]]:
+    """One row per parameter of method ``m`` at NSR ``level``: the sample statistics of the
+    successful estimates ``est`` (failed runs are NaN rows), against the CRLB diagonal ``C``
+    and the thesis' printed tables."""
+    rows = []
+    v = est[~np.isnan(est[:, 0])]
+    R = v.shape[0]
+    mean = v.mean(0)
+    var = v.var(0, ddof=1)
+    m4 = ((v - mean) ** 4).mean(0)
+    var_se = np.sqrt(np.maximum(m4 - var**2 * (R - 3) / (R - 1), 0.0) / R)
+    mse = ((v - TRUE_THETA) ** 2).mean(0)
+    for j, name in enumerate(PARAM_NAMES):
+        th = THESIS_TABLES.get(m, {}).get(level)
+        tm = th["mean"][name] if th else np.nan
+        tv = th["var"][name] if th else np.nan
+        rows.append(
+            dict(
+                method=m,
+                nsr=level,
+                param=name,
+                true=TRUE_THETA[j],
+                mean=mean[j],
+                mean_se=np.sqrt(var[j] / R),
+                var=var[j],
+                var_se=var_se[j],
+                bias=mean[j] - TRUE_THETA[j],
+                mse=mse[j],
+                crlb=C[j],
+                mse_over_crlb=mse[j] / C[j],
+                thesis_mean=tm,
+                thesis_var=tv,
+                var_ratio=var[j] / tv if th else np.nan,
+                n_runs=R,
+                n_failed=n_runs - R,
+            )
+        )
+    return rows
+
+
 def run_study(
     n_runs: int = 200,
     seed: int = 0,
@@ -222,15 +278,7 @@ def run_study(
         ``var_ratio`` (ours / printed), ``n_runs``, ``n_failed``; the
         attribute ``df.attrs`` holds ``y_norm``, ``M``, ``w0`` and the run time.
     """
-    if isinstance(n_runs, bool) or not isinstance(n_runs, (int, np.integer)) or n_runs < 2:
-        raise MorbenchError(f"n_runs must be an integer >= 2, got {n_runs!r}.")
-    bad = [m for m in methods if m not in ("ls", "wls", "awls")]
-    if bad or not methods:
-        raise MorbenchError(
-            f"unknown or missing methods {bad}; use a subset of ('ls', 'wls', 'awls')."
-        )
-    if not nsr or any(not np.isfinite(v) or v <= 0 for v in nsr):
-        raise MorbenchError("nsr levels must be positive percentages, e.g. (12.7, 25.7).")
+    _check_study(n_runs, methods, nsr)
     t0 = time.perf_counter()
     exp = make_experiment(n_samples=n_samples)
     wb = 2.0 * np.pi * fb
@@ -251,38 +299,7 @@ def run_study(
         w0_used = w_used if w_used is not None else w0_used
         C = np.diag(crlb(exp, sig))
         for m in methods:
-            v = est[m][~np.isnan(est[m][:, 0])]
-            R = v.shape[0]
-            mean = v.mean(0)
-            var = v.var(0, ddof=1)
-            m4 = ((v - mean) ** 4).mean(0)
-            var_se = np.sqrt(np.maximum(m4 - var**2 * (R - 3) / (R - 1), 0.0) / R)
-            mse = ((v - TRUE_THETA) ** 2).mean(0)
-            for j, name in enumerate(PARAM_NAMES):
-                th = THESIS_TABLES.get(m, {}).get(level)
-                tm = th["mean"][name] if th else np.nan
-                tv = th["var"][name] if th else np.nan
-                rows.append(
-                    dict(
-                        method=m,
-                        nsr=level,
-                        param=name,
-                        true=TRUE_THETA[j],
-                        mean=mean[j],
-                        mean_se=np.sqrt(var[j] / R),
-                        var=var[j],
-                        var_se=var_se[j],
-                        bias=mean[j] - TRUE_THETA[j],
-                        mse=mse[j],
-                        crlb=C[j],
-                        mse_over_crlb=mse[j] / C[j],
-                        thesis_mean=tm,
-                        thesis_var=tv,
-                        var_ratio=var[j] / tv if th else np.nan,
-                        n_runs=R,
-                        n_failed=n_runs - R,
-                    )
-                )
+            rows += _method_rows(m, level, est[m], C, n_runs)
     df = pd.DataFrame(rows)
     df.attrs.update(y_norm=exp.y_norm, M=M_used, w0=w0_used, seconds=time.perf_counter() - t0)
     return df
