@@ -190,6 +190,117 @@ def _simulate(a: np.ndarray, b: np.ndarray, h: float, u: np.ndarray, hold: str) 
     return sum(b[i] * F[n - i] for i in range(b.size))
 
 
+def _iv_solve(a: np.ndarray, b: np.ndarray, c: np.ndarray | None, h: float, u: np.ndarray,
+              y: np.ndarray, nb: int, hold: str, aux_ic: bool, with_ic: bool) -> np.ndarray:
+    """One SRIVC step: prefilter by ``1 / A_j``, solve ``sum zeta phi^T x = sum zeta y_f^(n)``.
+
+    Returns ``x = [a; b; c]`` (``c`` only when the regression carries the initial condition).
+    """
+    n = a.size
+    G = _impulses(a, h, y.size) if with_ic else None
+    xh = _simulate(a, b, h, u, hold)
+    if aux_ic:
+        xh = xh + G @ c  # (A): the free response of the estimated C(s)
+    F = _filter(a, h, np.column_stack([y, u, xh]), hold)  # (n+1, N, 3)
+    yf, uf, xf = F[:, :, 0], F[:, :, 1], F[:, :, 2]
+    # derivative order i sits at row n - i
+    cols_phi = [-yf[n - i] for i in range(n)] + [uf[n - i] for i in range(nb + 1)]
+    cols_zeta = [-xf[n - i] for i in range(n)] + [uf[n - i] for i in range(nb + 1)]
+    if with_ic:
+        cols_phi += list(G.T)
+        cols_zeta += list(G.T)
+    Phi_, Zeta = np.column_stack(cols_phi), np.column_stack(cols_zeta)
+    s = np.linalg.norm(Zeta, axis=0)
+    s[s == 0] = 1.0
+    lhs = (Zeta / s).T @ (Phi_ / s)
+    try:
+        return np.linalg.solve(lhs, (Zeta / s).T @ yf[0]) / s
+    except np.linalg.LinAlgError:
+        raise MorbenchError("the instrumental-variable equations are singular; the "
+                            "input does not excite this order") from None
+
+
+def _iterate(theta: np.ndarray, c: np.ndarray | None, h: float, u: np.ndarray, y: np.ndarray,
+             n: int, nb: int, hold: str, x0: str, max_iter: int, tol: float
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool, int, list]:
+    """The SRIVC iterations from ``theta`` until the relative step is at most ``tol``.
+
+    An unstable iterate stops them at the last stable estimate (with a MorbenchWarning).
+
+    Returns
+    -------
+    theta, a, b : the last accepted estimate and its denominator and numerator parts.
+    converged, iterations, history : the stopping rule met, the number of steps, every step.
+    """
+    import warnings
+
+    a, b = theta[:n], theta[n:]
+    aux_ic = x0 == "estimate"  # the auxiliary model carries the initial condition
+    with_ic = x0 != "zero"  # the regression carries the initial-condition terms
+    converged, it, history = False, 0, []
+    for step_no in range(1, max_iter + 1):
+        it = step_no
+        x = _iv_solve(a, b, c, h, u, y, nb, hold, aux_ic, with_ic)
+        new = x[: n + nb + 1]
+        step = float(np.linalg.norm(new - theta) / max(1.0, np.linalg.norm(new)))
+        history.append(new.tolist())
+        a_new = new[:n]
+        if not np.all(np.real(np.roots(np.r_[1.0, a_new[::-1]])) < 0):
+            # the next prefilter would be unstable: keep the last stable estimate
+            warnings.warn("srivc: an iterate was unstable; stopped at the last stable one",
+                          MorbenchWarning, stacklevel=3)
+            break
+        theta, a, b = new, a_new, new[n:]
+        if aux_ic:
+            c = x[n + nb + 1:]
+        if step <= tol:
+            converged = True
+            break
+    return theta, a, b, converged, it, history
+
+
+def _fit_covariance(theta: np.ndarray, a: np.ndarray, b: np.ndarray, h: float, u: np.ndarray,
+                    y: np.ndarray, n: int, nb: int, hold: str, x0: str
+                    ) -> tuple[np.ndarray | None, float, np.ndarray]:
+    """The residual of the fitted model and the IV covariance ``sigma^2 (Z^T Z)^-1``.
+
+    Returns
+    -------
+    cov : the covariance of ``theta`` (None if ``Z^T Z`` is singular).
+    sigma2 : the output-noise variance.
+    e : the residual, the fitted free response included.
+    """
+    aux_ic, with_ic, N = x0 == "estimate", x0 != "zero", y.size
+    xh = _simulate(a, b, h, u, hold)
+    G = _impulses(a, h, N) if with_ic else None
+    c = None
+    if aux_ic:
+        # the residual of the fitted model, its free response included (the C(s) that
+        # best explains y - B/A u): sigma^2 of the output noise, not of noise + transient
+        c = np.linalg.lstsq(G, y - xh, rcond=None)[0]
+        xh = xh + G @ c
+    e = y - xh
+    k = theta.size + (n if with_ic else 0)
+    sigma2 = float(e @ e) / max(1, N - k)
+    F = _filter(a, h, np.column_stack([u, xh]), hold)
+    uf, xf = F[:, :, 0], F[:, :, 1]
+    if x0 == "regression":  # the method before issue 13: its instruments
+        cols = [-xf[n - i] for i in range(n)]
+    else:  # d y / d a of the fitted model, exact under the hold
+        cols = list(_sensitivities(a, b, c[::-1] if aux_ic else None, h, u,
+                                   hold).T)  # c: s^(n-1) first
+    cols += [uf[n - i] for i in range(nb + 1)]
+    if with_ic:
+        cols += list(G.T)
+    Z = np.column_stack(cols)
+    cov = None
+    try:
+        cov = sigma2 * np.linalg.inv(Z.T @ Z)[: theta.size, : theta.size]
+    except np.linalg.LinAlgError:
+        pass
+    return cov, sigma2, e
+
+
 class SRIVC(IdentifierBase):
     name = "srivc"
     description = "Young's simplified refined instrumental variable method (CONTSID, tfest IV)"
@@ -221,74 +332,12 @@ class SRIVC(IdentifierBase):
         N = t.size
         theta = np.asarray(start.params, dtype=float)
         a, b = theta[:n], theta[n:]
-        aux_ic = x0 == "estimate"  # the auxiliary model carries the initial condition
-        with_ic = x0 != "zero"  # the regression carries the initial-condition terms
-        c = _free_coefficients(a, b, h, u, y, intersample) if aux_ic else None
-        converged, it, history = False, 0, []
-        for step_no in range(1, max_iter + 1):
-            it = step_no
-            G = _impulses(a, h, N) if with_ic else None
-            xh = _simulate(a, b, h, u, intersample)
-            if aux_ic:
-                xh = xh + G @ c  # (A): the free response of the estimated C(s)
-            F = _filter(a, h, np.column_stack([y, u, xh]), intersample)  # (n+1, N, 3)
-            yf, uf, xf = F[:, :, 0], F[:, :, 1], F[:, :, 2]
-            # derivative order i sits at row n - i
-            cols_phi = [-yf[n - i] for i in range(n)] + [uf[n - i] for i in range(nb + 1)]
-            cols_zeta = [-xf[n - i] for i in range(n)] + [uf[n - i] for i in range(nb + 1)]
-            if with_ic:
-                cols_phi += list(G.T)
-                cols_zeta += list(G.T)
-            Phi_, Zeta = np.column_stack(cols_phi), np.column_stack(cols_zeta)
-            s = np.linalg.norm(Zeta, axis=0)
-            s[s == 0] = 1.0
-            lhs = (Zeta / s).T @ (Phi_ / s)
-            try:
-                x = np.linalg.solve(lhs, (Zeta / s).T @ yf[0]) / s
-            except np.linalg.LinAlgError:
-                raise MorbenchError("the instrumental-variable equations are singular; the "
-                                    "input does not excite this order") from None
-            new = x[: n + nb + 1]
-            step = float(np.linalg.norm(new - theta) / max(1.0, np.linalg.norm(new)))
-            history.append(new.tolist())
-            a_new = new[:n]
-            if not np.all(np.real(np.roots(np.r_[1.0, a_new[::-1]])) < 0):
-                # the next prefilter would be unstable: keep the last stable estimate
-                warnings.warn("srivc: an iterate was unstable; stopped at the last stable one",
-                              MorbenchWarning, stacklevel=2)
-                break
-            theta, a, b = new, a_new, new[n:]
-            if aux_ic:
-                c = x[n + nb + 1:]
-            if step <= tol:
-                converged = True
-                break
-        xh = _simulate(a, b, h, u, intersample)
-        G = _impulses(a, h, N) if with_ic else None
-        if aux_ic:
-            # the residual of the fitted model, its free response included (the C(s) that
-            # best explains y - B/A u): sigma^2 of the output noise, not of noise + transient
-            c = np.linalg.lstsq(G, y - xh, rcond=None)[0]
-            xh = xh + G @ c
-        e = y - xh
-        k = theta.size + (n if with_ic else 0)
-        sigma2 = float(e @ e) / max(1, N - k)
-        F = _filter(a, h, np.column_stack([u, xh]), intersample)
-        uf, xf = F[:, :, 0], F[:, :, 1]
-        if x0 == "regression":  # the method before issue 13: its instruments
-            cols = [-xf[n - i] for i in range(n)]
-        else:  # d y / d a of the fitted model, exact under the hold
-            cols = list(_sensitivities(a, b, c[::-1] if aux_ic else None, h, u,
-                                           intersample).T)  # c: s^(n-1) first
-        cols += [uf[n - i] for i in range(nb + 1)]
-        if with_ic:
-            cols += list(G.T)
-        Z = np.column_stack(cols)
-        cov = None
-        try:
-            cov = sigma2 * np.linalg.inv(Z.T @ Z)[: theta.size, : theta.size]
-        except np.linalg.LinAlgError:
-            pass
+        # the auxiliary model carries the initial condition only for x0="estimate"
+        c = _free_coefficients(a, b, h, u, y, intersample) if x0 == "estimate" else None
+        theta, a, b, converged, it, history = _iterate(
+            theta, c, h, u, y, n, nb, intersample, x0, max_iter, tol
+        )
+        cov, sigma2, e = _fit_covariance(theta, a, b, h, u, y, n, nb, intersample, x0)
         if not converged:
             warnings.warn(f"srivc did not converge in {it} iterations", MorbenchWarning,
                           stacklevel=2)
