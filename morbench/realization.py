@@ -81,6 +81,68 @@ def _common_denominator(H: ct.TransferFunction) -> tuple[np.ndarray, np.ndarray]
     return den0, N
 
 
+def _check_distinct(lam: np.ndarray, pole_separation: float) -> None:
+    """Refuse roots closer than ``pole_separation`` (relative to their magnitude)."""
+    n = lam.size
+    for i in range(n):
+        for k in range(i + 1, n):
+            if abs(lam[i] - lam[k]) <= pole_separation * max(1.0, abs(lam[i])):
+                raise MorbenchError(
+                    f"the denominator has a repeated pole near {lam[i]:.6g}; Gilbert's diagonal "
+                    "realization needs distinct poles (use control.minreal instead).")
+
+
+def _residues(den: np.ndarray, Np: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    """The residue matrices ``R_i = N(lambda_i) / A'(lambda_i)`` of the strictly proper part.
+
+    Returns an ``(n, p, m)`` complex array, one ``p x m`` matrix per pole.
+    """
+    p, m = Np.shape[:2]
+    dd = np.polyder(den)
+    R = np.empty((lam.size, p, m), dtype=complex)
+    for i, li in enumerate(lam):
+        R[i] = np.array([[np.polyval(Np[k, j, 1:], li) for j in range(m)] for k in range(p)])
+        R[i] /= np.polyval(dd, li)
+    return R
+
+
+def _diagonal_blocks(lam: np.ndarray, R: np.ndarray, ranks: np.ndarray, p: int,
+                     m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``A, B, C`` of Gilbert's realization: ``rho_i`` states per real pole, ``2 rho_i`` per
+    complex pair (in real coordinates), from the SVD ``R_i = C_i B_i``."""
+    A_blocks, B_rows, C_cols = [], [], []
+    done = np.zeros(lam.size, dtype=bool)
+    for i, li in enumerate(lam):
+        if done[i] or ranks[i] == 0:
+            done[i] = True
+            continue
+        Uu, s, Vh = np.linalg.svd(R[i])
+        rho = ranks[i]
+        Ci = Uu[:, :rho] * s[:rho]
+        Bi = Vh[:rho]
+        if abs(li.imag) <= 1e-12 * max(1.0, abs(li)):
+            A_blocks.append(np.eye(rho) * li.real)
+            B_rows.append(Bi.real)
+            C_cols.append(Ci.real)
+            done[i] = True
+        else:
+            # the conjugate root carries the conjugate residue; z = x1 + j x2 gives
+            # x1' = Re(l) x1 - Im(l) x2 + Re(B) u, x2' = Im(l) x1 + Re(l) x2 + Im(B) u,
+            # y = 2 (Re(C) x1 - Im(C) x2)
+            kc = int(np.argmin(np.abs(lam - np.conj(li)) + done * 1e300))
+            done[i] = done[kc] = True
+            a, b = li.real, li.imag
+            eye = np.eye(rho)
+            A_blocks.append(np.block([[a * eye, -b * eye], [b * eye, a * eye]]))
+            B_rows.append(np.vstack([Bi.real, Bi.imag]))
+            C_cols.append(np.hstack([2 * Ci.real, -2 * Ci.imag]))
+    if int(sum(blk.shape[0] for blk in A_blocks)):
+        from scipy.linalg import block_diag
+
+        return block_diag(*A_blocks), np.vstack(B_rows), np.hstack(C_cols)
+    return np.zeros((0, 0)), np.zeros((0, m)), np.zeros((p, 0))
+
+
 def gilbert_realization(H: ct.TransferFunction, precision: float | None = None,
                         *, pole_separation: float = 1e-6) -> GilbertResult:
     """Gilbert's realization of a p x m transfer-function matrix with one common denominator.
@@ -113,59 +175,16 @@ def gilbert_realization(H: ct.TransferFunction, precision: float | None = None,
     if not np.isfinite(sig) or sig < 0:
         raise MorbenchError(f"precision must be >= 0, got {precision!r}.")
     den, N = _common_denominator(H)
-    n = den.size - 1
     p, m = N.shape[:2]
     Dmat = N[:, :, 0].copy()  # direct term (leading coefficients over the monic den)
     Np = N - Dmat[:, :, None] * den[None, None, :]  # strictly proper remainder
     lam = np.roots(den)
-    for i in range(n):
-        for k in range(i + 1, n):
-            if abs(lam[i] - lam[k]) <= pole_separation * max(1.0, abs(lam[i])):
-                raise MorbenchError(
-                    f"the denominator has a repeated pole near {lam[i]:.6g}; Gilbert's diagonal "
-                    "realization needs distinct poles (use control.minreal instead).")
-    dd = np.polyder(den)
-    R = np.empty((n, p, m), dtype=complex)
-    for i, li in enumerate(lam):
-        R[i] = np.array([[np.polyval(Np[k, j, 1:], li) for j in range(m)] for k in range(p)])
-        R[i] /= np.polyval(dd, li)
+    _check_distinct(lam, pole_separation)
+    R = _residues(den, Np, lam)
     sv = np.array([np.linalg.svd(Ri, compute_uv=False) for Ri in R])
     tol = np.array([sig * np.max(np.sum(np.abs(Ri), axis=1)) for Ri in R])
     ranks = np.array([int(np.sum(s > t)) for s, t in zip(sv, tol, strict=True)])
-    A_blocks, B_rows, C_cols = [], [], []
-    done = np.zeros(n, dtype=bool)
-    for i, li in enumerate(lam):
-        if done[i] or ranks[i] == 0:
-            done[i] = True
-            continue
-        Uu, s, Vh = np.linalg.svd(R[i])
-        rho = ranks[i]
-        Ci = Uu[:, :rho] * s[:rho]
-        Bi = Vh[:rho]
-        if abs(li.imag) <= 1e-12 * max(1.0, abs(li)):
-            A_blocks.append(np.eye(rho) * li.real)
-            B_rows.append(Bi.real)
-            C_cols.append(Ci.real)
-            done[i] = True
-        else:
-            # the conjugate root carries the conjugate residue; z = x1 + j x2 gives
-            # x1' = Re(l) x1 - Im(l) x2 + Re(B) u, x2' = Im(l) x1 + Re(l) x2 + Im(B) u,
-            # y = 2 (Re(C) x1 - Im(C) x2)
-            kc = int(np.argmin(np.abs(lam - np.conj(li)) + done * 1e300))
-            done[i] = done[kc] = True
-            a, b = li.real, li.imag
-            eye = np.eye(rho)
-            A_blocks.append(np.block([[a * eye, -b * eye], [b * eye, a * eye]]))
-            B_rows.append(np.vstack([Bi.real, Bi.imag]))
-            C_cols.append(np.hstack([2 * Ci.real, -2 * Ci.imag]))
-    order = int(sum(blk.shape[0] for blk in A_blocks))
-    if order:
-        from scipy.linalg import block_diag
-
-        A = block_diag(*A_blocks)
-        B = np.vstack(B_rows)
-        C = np.hstack(C_cols)
-    else:
-        A, B, C = np.zeros((0, 0)), np.zeros((0, m)), np.zeros((p, 0))
+    A, B, C = _diagonal_blocks(lam, R, ranks, p, m)
+    order = A.shape[0]
     return GilbertResult(poles=lam, residues=R, singular_values=sv, tolerances=tol, ranks=ranks,
                          order=order, realization=ct.ss(A, B, C, Dmat))
