@@ -396,14 +396,8 @@ def _executor_options(p: argparse.ArgumentParser, default_workers: int | None) -
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="morbench", description=__doc__.splitlines()[0])
-    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
-
-    c = sub.add_parser("cases", help="list the cases, their bands and published models")
-    _json_option(c)
-    c.set_defaults(func=_cmd_cases)
-
+def _add_score(sub: Any) -> None:
+    """The ``score`` command: score a model against a case's plant."""
     s = sub.add_parser("score", help="score a model against a case's plant")
     s.add_argument("--case", required=True, help="case name (see morbench cases)")
     s.add_argument(
@@ -417,6 +411,9 @@ def build_parser() -> argparse.ArgumentParser:
     _json_option(s)
     s.set_defaults(func=_cmd_score)
 
+
+def _add_run(sub: Any) -> None:
+    """The ``run`` command: reduce a case's plant with a reducer and score it."""
     r = sub.add_parser("run", help="reduce a case's plant with a reducer and score it")
     r.add_argument("--case", default=None, help="case name (default: every case)")
     r.add_argument("--reducer", default=None, help="reducer name (default: every reducer)")
@@ -436,17 +433,9 @@ def build_parser() -> argparse.ArgumentParser:
     _executor_options(r, default_workers=1)
     r.set_defaults(func=_cmd_run)
 
-    d = sub.add_parser("reducers", help="list the registered reducers")
-    _json_option(d)
-    d.set_defaults(func=_cmd_reducers)
 
-    from .identification.fitcli import register as register_fit
-
-    register_fit(sub)
-    from .identification.cli import register as register_identify
-
-    register_identify(sub)
-
+def _add_sweep(sub: Any) -> None:
+    """The ``sweep`` command: a Monte Carlo sweep or a built-in study."""
     w = sub.add_parser("sweep", help="Monte Carlo sweep: noise level x seed x reducer")
     w.add_argument("--study", default=None, help="a built-in study: shen-ch2 (Tables 2.3-2.5)")
     w.add_argument("--runs", type=int, default=None, help="runs per noise level (study; 200)")
@@ -467,6 +456,42 @@ def build_parser() -> argparse.ArgumentParser:
     _executor_options(w, default_workers=None)
     w.set_defaults(func=_cmd_sweep)
 
+
+def _add_results(sub: Any) -> None:
+    """The ``results`` command: regenerate the tables and figures."""
+    g = sub.add_parser("results", help="regenerate every table and figure under results/")
+    g.add_argument("--out", default="results", metavar="DIR",
+                   help="folder to (re)write the tables and figures in (default: results)")
+    g.add_argument("--no-figures", action="store_true", help="write the tables only")
+    g.add_argument("--no-readme", action="store_true", help="do not update the README table")
+    _json_option(g)
+    _executor_options(g, default_workers=None)
+    g.set_defaults(func=_cmd_results)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``morbench`` argument parser: one sub-command per task."""
+    p = _Parser(prog="morbench", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    c = sub.add_parser("cases", help="list the cases, their bands and published models")
+    _json_option(c)
+    c.set_defaults(func=_cmd_cases)
+
+    _add_score(sub)
+    _add_run(sub)
+    d = sub.add_parser("reducers", help="list the registered reducers")
+    _json_option(d)
+    d.set_defaults(func=_cmd_reducers)
+
+    from .identification.fitcli import register as register_fit
+
+    register_fit(sub)
+    from .identification.cli import register as register_identify
+
+    register_identify(sub)
+
+    _add_sweep(sub)
     from .plot_cli import register as register_plot
 
     register_plot(sub)
@@ -481,14 +506,7 @@ def build_parser() -> argparse.ArgumentParser:
             if action.dest == "json" and action.help is None:
                 action.help = JSON_HELP
 
-    g = sub.add_parser("results", help="regenerate every table and figure under results/")
-    g.add_argument("--out", default="results", metavar="DIR",
-                   help="folder to (re)write the tables and figures in (default: results)")
-    g.add_argument("--no-figures", action="store_true", help="write the tables only")
-    g.add_argument("--no-readme", action="store_true", help="do not update the README table")
-    _json_option(g)
-    _executor_options(g, default_workers=None)
-    g.set_defaults(func=_cmd_results)
+    _add_results(sub)
     return p
 
 
