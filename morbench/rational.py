@@ -39,6 +39,49 @@ def lsq_eq(
     return (xp + z @ zc) / scale
 
 
+def _sk_iterations(
+    a_lin: np.ndarray,
+    g: np.ndarray,
+    z: np.ndarray,
+    m: int,
+    base: np.ndarray,
+    constraints: tuple[np.ndarray, np.ndarray] | None,
+    iterations: int,
+    tol: float,
+) -> tuple[np.ndarray, float, int]:
+    """Levy's linearized solve, then Sanathanan-Koerner re-weightings by ``1 / |D(z_k)|``.
+
+    Returns
+    -------
+    x : the scaled unknowns ``[b_z, a_z]`` of the last solve.
+    change : the last relative change of ``x`` (inf after a single solve).
+    done : the index of the last iteration.
+    """
+    cmat, cvec = constraints if constraints is not None else (None, None)
+    weight = base.copy()
+    x = None
+    change = math.inf
+    done = 0
+    for it in range(iterations + 1):
+        aw = a_lin * weight[:, None]
+        yw = g * weight
+        x_new = lsq_eq(
+            np.vstack([aw.real, aw.imag]), np.concatenate([yw.real, yw.imag]), cmat, cvec
+        )
+        if x is not None:
+            change = float(np.linalg.norm(x_new - x) / max(np.linalg.norm(x_new), 1e-300))
+        x = x_new
+        done = it
+        if change < tol:
+            break
+        den_z = np.polyval(np.concatenate([x[m + 1 :][::-1], [1.0]]), z)
+        if np.any(den_z == 0):
+            break
+        weight = base / np.abs(den_z)
+    assert x is not None
+    return x, change, done
+
+
 def sk_fit(
     w: np.ndarray,
     g: np.ndarray,
@@ -81,28 +124,7 @@ def sk_fit(
     cols = [z**i for i in range(m + 1)] + [-(z**j) * g for j in range(1, r + 1)]
     a_lin = np.stack(cols, axis=1)
     base = np.ones_like(w) if sample_weight is None else np.sqrt(np.asarray(sample_weight))
-    cmat, cvec = constraints if constraints is not None else (None, None)
-    weight = base.copy()
-    x = None
-    change = math.inf
-    done = 0
-    for it in range(iterations + 1):
-        aw = a_lin * weight[:, None]
-        yw = g * weight
-        x_new = lsq_eq(
-            np.vstack([aw.real, aw.imag]), np.concatenate([yw.real, yw.imag]), cmat, cvec
-        )
-        if x is not None:
-            change = float(np.linalg.norm(x_new - x) / max(np.linalg.norm(x_new), 1e-300))
-        x = x_new
-        done = it
-        if change < tol:
-            break
-        den_z = np.polyval(np.concatenate([x[m + 1 :][::-1], [1.0]]), z)
-        if np.any(den_z == 0):
-            break
-        weight = base / np.abs(den_z)
-    assert x is not None
+    x, change, done = _sk_iterations(a_lin, g, z, m, base, constraints, iterations, tol)
     b = x[: m + 1] / ws ** np.arange(m + 1)
     a = np.concatenate([[1.0], x[m + 1 :] / ws ** np.arange(1, r + 1)])
     num, den = b[::-1], a[::-1]
