@@ -138,7 +138,8 @@ def test_committed_report_matches_the_headline():
     for page in sorted(RESULTS.glob("*.html")):
         for tag, ref in refs(page):
             if not ref.startswith("#"):
-                assert (RESULTS / ref).is_file(), f"{page.name}: broken {tag} -> {ref}"
+                path = urlparse(ref).path  # a link to a section of a page: the page
+                assert (RESULTS / path).is_file(), f"{page.name}: broken {tag} -> {ref}"
 
 
 @needs_chromium

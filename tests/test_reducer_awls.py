@@ -147,5 +147,5 @@ def test_fit_bad_requests():
         morbench.fit(t, u, np.full_like(u, np.nan), 2)
     with pytest.raises(MorbenchError):
         morbench.fit(t, u, u[:-1], 2)
-    with pytest.raises(MorbenchError, match="positive"):
+    with pytest.raises(MorbenchError, match="fb must be a number > 0"):
         morbench.fit(t, u, u, 2, fb=-1)
