@@ -1,4 +1,4 @@
-"""Long records (issue #16): ``fit`` and ``diagnose`` on 10^6 samples, and the CSV reader.
+"""Long records: ``fit`` and ``diagnose`` on 10^6 samples, and the CSV reader.
 
 Targets: ``fit --order 1`` under 10 s and 2 GB, ``diagnose`` under 120 s (two cores).  Peak
 memory is measured with :mod:`tracemalloc` (numpy's buffers are traced) and asserted below

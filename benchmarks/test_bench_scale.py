@@ -1,4 +1,4 @@
-"""Scale (issue 12): the public ``morbench.reduce(plant, r, "awls")`` (and ``"flbt"``, low-rank
+"""Scale: the public ``morbench.reduce(plant, r, "awls")`` (and ``"flbt"``, low-rank
 band Gramians) on sparse heat rods of 2,000, 10,000, 50,000 and 100,000 states and on a damped
 mass-spring chain, against what a user with a large plant would run: pyMOR's low-rank balanced
 truncation and IRKA, measured in the same run.

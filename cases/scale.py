@@ -1,4 +1,4 @@
-"""A large sparse plant for the scale benchmark (issue 5): a heated aluminium rod.
+"""A large sparse plant for the scale benchmark: a heated aluminium rod.
 
 Physics (1-D heat equation, temperatures as deviations from ambient)::
 

@@ -430,7 +430,7 @@ def main() -> None:
               'exponential integrator whose substep the spring alone sets, however fast the lag '
               '(`morbench.diagnosis.simulate.restoring_response`); they cost more than a linear '
               'fit all the same, which is why they are screened.',
-              "- Intersample behaviour, exact simulation and what issue 10 left open: "
+              "- Intersample behaviour, exact simulation and what was left open: "
               "[intersample.md](intersample.md).", ""]
     (DOCS / "diagnosis.md").write_text("\n".join(lines), encoding="utf-8")
 

@@ -30,7 +30,7 @@ fixed-point equations ``sum zeta (y - x_hat) = 0`` are then the first-order cond
 output-error ML with a free initial state, the estimator ``oe`` computes (up to the hold taken
 for ``x_hat`` when it is filtered; measured: ``oe``'s estimate to 0.006 of its std under ZOH,
 an independent ``lsim`` ML's to 0.008 std under FOH).  Without ``C`` in ``x_hat``
-(``x0="regression"``, the method before issue 13) the instruments miss ``-s^i C / A^2``: the
+(``x0="regression"``, the former method) the instruments miss ``-s^i C / A^2``: the
 estimate is then the one of the same record from rest, and it loses the information the free
 response carries about the poles (on Shen §2.4 with a random X0, 3-8 % of the Fisher
 information; docs/identification.md, "SRIVC and the initial state").  ``x0="zero"`` is the plain
@@ -46,7 +46,7 @@ Covariance: Young's ``sigma^2 (sum zeta zeta^T)^-1`` (Young 2008, the RIVC covar
 Gauss-Newton covariance of (A) with ``zeta = d y / d (theta, c)``), its ``theta`` block: ``c``
 is a nuisance.  Its ``a`` columns are the sensitivities of (A) computed exactly under the hold
 (:func:`_sensitivities`), not the filtered sampled instruments.  ``sigma^2`` is the variance of
-``y - x_hat`` with the fitted free response removed (before issue 13 the transient was counted
+``y - x_hat`` with the fitted free response removed (formerly the transient was counted
 as noise, and the 95 % intervals covered 0.99 on Shen §2.4 with a random X0).
 
 The filters are simulated exactly for a piecewise-linear signal between samples (FOH,
@@ -284,7 +284,7 @@ def _fit_covariance(theta: np.ndarray, a: np.ndarray, b: np.ndarray, h: float, u
     sigma2 = float(e @ e) / max(1, N - k)
     F = _filter(a, h, np.column_stack([u, xh]), hold)
     uf, xf = F[:, :, 0], F[:, :, 1]
-    if x0 == "regression":  # the method before issue 13: its instruments
+    if x0 == "regression":  # the former method: its instruments
         cols = [-xf[n - i] for i in range(n)]
     else:  # d y / d a of the fitted model, exact under the hold
         cols = list(_sensitivities(a, b, c[::-1] if aux_ic else None, h, u,
@@ -309,7 +309,7 @@ class SRIVC(IdentifierBase):
         "x0": Option("str", choices=("estimate", "zero", "regression"),
                      help="estimate the initial condition (default), assume rest, or "
                           "'regression': its terms in the IV regression only (the method "
-                          "before issue 13; kept to reproduce docs/identification.md)"),
+                          "the former method; kept to reproduce docs/identification.md)"),
         "max_iter": Option("int", lo=1, hi=1000, help="iteration limit (default 30)"),
         "tol": Option("float", lo=0.0, lo_strict=True, help="relative step to stop (1e-8)"),
     }

@@ -6,7 +6,7 @@ the Cholesky factors ``P = Lc Lc^T``, ``Q = Lo Lo^T`` of the Gramians come from 
 (Hammarling's method, never forming P or Q), and the Hankel singular values are the singular
 values of ``Lo^T Lc`` -- non-negative and sorted by construction, never NaN, whereas
 ``sqrt(eig(P Q))`` (``control.hsvd``) takes square roots of slightly negative or complex
-rounding-level eigenvalues on ill-conditioned plants (issue 16: NaN and index-shifted sigmas on
+rounding-level eigenvalues on ill-conditioned plants (NaN and index-shifted sigmas on
 random order-30/40 plants).
 """
 

@@ -2,7 +2,7 @@
 
 :func:`morbench.diagnosis.data.load_csv` reads a record line by line with Python's ``float``
 so that each refusal names its line; on 10^6 lines that cost 4 s, more than the whole ``fit``
-(issue #16: a long record).  :func:`numeric_rows` parses the same lines with numpy's C reader
+(a long record).  :func:`numeric_rows` parses the same lines with numpy's C reader
 and returns ``None`` whenever they are anything but a plain table of numbers with the expected
 number of fields per line, so that the caller's line-by-line loop then runs and says what is
 wrong.  The values are Python's ``float`` of each field, bit for bit (checked on 5 x 10^5

@@ -104,7 +104,7 @@ def fit(
         # fit(record, order[, method]): the positions of u and y hold order and method
         u, y, order, method = None, None, u, (y if isinstance(y, str) else method)
     t, u, y, order, intersample, declared = _from_record(t, u, y, order, intersample)
-    order = check_order(order)  # issue #16: arguments and scales before any solver runs
+    order = check_order(order)  # arguments and scales before any solver runs
     num_degree = None if num_degree is None else check_order(num_degree, "num_degree", 0)
     check_record(t, u, y)
     t = Record(u, y, t=t).t  # the one time rule (morbench.record): t uniform to its precision

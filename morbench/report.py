@@ -319,16 +319,16 @@ def write_results(
         from .f18.report import write_f18_results  # F-18 identification, Shen ch. 5 (h14)
 
         written += write_f18_results(out, figures=figures, workers=workers, quiet=quiet)
-        from .diagnosis.realdata_study import write_realdata  # issue 11: the loop on real data
+        from .diagnosis.realdata_study import write_realdata  # the loop on real data
 
         written += [p for p in [write_realdata(out / "realdata.md")] if p is not None]
-        from .diagnosis.coverage import write_coverage  # issue 10: calibrated uncertainty
+        from .diagnosis.coverage import write_coverage  # calibrated uncertainty
 
         written.append(write_coverage(out / "diagnosis_coverage.md"))
-        from .diagnosis.distortion_cases import write_distortion  # issue 10: noise/distortion
+        from .diagnosis.distortion_cases import write_distortion  # noise/distortion
 
         written.append(write_distortion(out / "diagnosis_distortion.md"))
-        from .diagnosis.iterate_cases import write_iterate  # issue 11: diagnose --iterate
+        from .diagnosis.iterate_cases import write_iterate  # diagnose --iterate
 
         written.append(write_iterate(out / "diagnosis_iterate.md", out / "figures"))
     head = reduction_headline(df, chosen)
@@ -347,7 +347,7 @@ def write_results(
 
         written += write_ident_results(out, figures=figures, workers=workers, dask=dask,
                                        quiet=quiet)
-        from .scale_results import write_scale  # issue 12: every reducer on sparse plants
+        from .scale_results import write_scale  # every reducer on sparse plants
 
         written += write_scale(out)
     return written

@@ -1,4 +1,4 @@
-"""The scale family in the results tables (issue 12): every reducer on large sparse plants.
+"""The scale family in the results tables: every reducer on large sparse plants.
 
 ``results/scale.md`` and ``results/scale.csv`` (written by ``morbench results``; with pyMOR
 installed ``results/scale_pymor.*``, see :func:`table_stem`): the heat rod of
@@ -226,7 +226,7 @@ def _markdown(df: pd.DataFrame, members: list[ScalePlant]) -> str:
     from .report import markdown_table
 
     out = [
-        "# Scale: every reducer on large sparse plants (issue 12)\n\n",
+        "# Scale: every reducer on large sparse plants\n\n",
         "Written by `morbench results` (`morbench.scale_results`); do not edit. Each plant is a "
         "`morbench.plants.SparsePlant`, reduced through `morbench.reduce(plant, r, method, "
         "band)` and by pyMOR's own reductors (`peer` rows), scored from sparse solves: "

@@ -281,7 +281,7 @@ def check_model(model: object, name: str = "model") -> None:
     matrices, or numerator and denominator); a denominator with a non-zero leading
     coefficient that stays finite when made monic (``[1e308] / [1e-308, 1]`` overflows to
     ``inf``); proper.  Without this check such a model reached SLICOT's TD04AD through
-    ``control.ss`` and never returned (issue #16), or became NaN scores.
+    ``control.ss`` and never returned, or became NaN scores.
 
     Raises
     ------

@@ -172,7 +172,7 @@ def _natural_scale(den: np.ndarray) -> float | None:
     Rescaling time by it (not by the sample interval) keeps a well-scaled high-order plant as
     it is (Shen's H6, order 12, at dt 7.9e-5 s: rescaling by dt spread its coefficients over 43
     decades and moved the simulated output by 1.3 % of its peak) and balances the dt = 1e6 s
-    model of issue #16 (``s^2 + 1e-8 s + 1.4e-16`` becomes ``s^2 + 0.85 s + 1``).
+    model (``s^2 + 1e-8 s + 1.4e-16`` becomes ``s^2 + 0.85 s + 1``).
     """
     d = np.trim_zeros(np.asarray(den, float), "f")
     d = np.trim_zeros(d, "b")
@@ -190,7 +190,7 @@ def _unit_time(num: np.ndarray, den: np.ndarray, dt: float) -> ct.TransferFuncti
 
     With ``dt = 1e6`` s a second-order model reads ``s^2 + 1e-8 s + 1.4e-16``; the state-space
     realization (SLICOT TD04AD) treats the 1e-16 as negligible and drops a state, so ``fit``
-    scored a good model at -7.7 dB (issue #16).  On the unit time axis it reads
+    scored a good model at -7.7 dB.  On the unit time axis it reads
     ``s^2 + 0.01 s + 1.4e-4``.  Coefficient ``i`` (descending) of a degree-``n`` denominator is
     multiplied by ``dt^i``, of a degree-``m`` numerator by ``dt^(n - m + j)``.
     """

@@ -1,4 +1,4 @@
-"""Checks at the entry of ``fit`` and ``compare``, before any solver runs (issue #16).
+"""Checks at the entry of ``fit`` and ``compare``, before any solver runs.
 
 The solvers behind them (FFT modulation, banded Cholesky, SVD least squares, Levinson
 recursions, matrix exponentials) work in double precision; a record whose time step or signal

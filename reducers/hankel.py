@@ -267,7 +267,7 @@ def checked_against_bound(plant: ct.LTI, order: int, model: ct.StateSpace, hsv: 
     Lower bound ``sigma_{r+1}`` (no order-r model does better), upper bound
     ``sigma_{r+1} + sum_{k > r+m} sigma_k`` with Glover's D-term (module docstring, step 5).
     A computed error above the upper bound (by more than 1e-6 relative) or below the lower one
-    means the all-pass dilation lost accuracy (issue 16: n = 40, r = 8 gave 61.8 against a
+    means the all-pass dilation lost accuracy (n = 40, r = 8 gave 61.8 against a
     bound of 14.7): then the balanced truncation of the plant is returned (its own bound
     ``2 sum_{k>r} sigma_k``) with a :class:`MorbenchWarning` saying so.
     """

@@ -48,7 +48,7 @@ def test_never_nan_sorted_and_equal_to_bartels_stewart(n, seed):
 
 
 def test_control_hsvd_gives_nan_where_the_square_root_method_does_not():
-    # issue 16: control.hsvd takes square roots of rounding-level negative eigenvalues
+    # control.hsvd takes square roots of rounding-level negative eigenvalues
     nan_plants = 0
     for n, seed in [(10, 2), (10, 3)]:
         sys = random_plant(n, seed)

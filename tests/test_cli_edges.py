@@ -1,4 +1,4 @@
-"""The edges of issue #16 at the CLI boundary: sweep sizes refused above a limit the user can
+"""The edges at the CLI boundary: sweep sizes refused above a limit the user can
 raise, file-system failures as one line with nothing half-written, and every unexpected
 exception one line (exit 2) instead of a traceback."""
 

@@ -1,4 +1,4 @@
-"""The compare/diagnose figures (morbench/diagnosis/plots.py, issue #16): an axis label on
+"""The compare/diagnose figures (morbench/diagnosis/plots.py): an axis label on
 both axes of every panel, every legend outside the data, PNGs written whole."""
 
 from __future__ import annotations

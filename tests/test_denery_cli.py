@@ -1,4 +1,4 @@
-"""``morbench scatter``: several records of one system; the refusals of issue 15."""
+"""``morbench scatter``: several records of one system; the refusals."""
 
 import json
 

@@ -1,4 +1,4 @@
-"""diagnose on long records (issue #16): candidates ranked on a bounded window of the largest
+"""diagnose on long records: candidates ranked on a bounded window of the largest
 input variance, the winner refitted on the whole record, the rule said in the output.
 
 The data come from ``scipy.signal.lsim`` (linear interpolation of the input, i.e. FOH) with

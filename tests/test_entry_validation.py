@@ -1,4 +1,4 @@
-"""API arguments and data scales checked before any solver runs (issue #16, root causes left
+"""API arguments and data scales checked before any solver runs (root causes left
 in docs/hardening.md): each refusal is one MorbenchError naming the problem and the fix, where
 a raw TypeError/ValueError, a LAPACK failure or a hang used to come out."""
 

@@ -1,4 +1,4 @@
-"""Issue 11 item 6: the loop closes without hand edits.
+"""the loop closes without hand edits.
 
 ``fit --save`` / ``fit --json`` are read as ``--model``; ``fit`` and ``compare`` report the same
 SER for the same model on the same data (both named: from rest, free initial state); and

@@ -1,4 +1,4 @@
-"""``fit`` warns when its model is worse than predicting zero (issue #16: ``ls``/``wls``
+"""``fit`` warns when its model is worse than predicting zero (``ls``/``wls``
 returned "stable" models at negative SER with no word).  Real data: DaISy 96-009, the flexible
 robot arm (/work/shared/data; the sampling interval 0.1 s is an assumption, README)."""
 

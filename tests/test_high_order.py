@@ -1,4 +1,4 @@
-"""High-order models (issue #16): ``compare`` takes an order-60 model; ``diagnose`` refuses one
+"""High-order models: ``compare`` takes an order-60 model; ``diagnose`` refuses one
 above its stated limit at once, naming the limit and how to raise it."""
 
 from __future__ import annotations

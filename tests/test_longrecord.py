@@ -1,4 +1,4 @@
-"""Long records (issue #16): the modulation matrix is never dense, and the CSV reader's fast
+"""Long records: the modulation matrix is never dense, and the CSV reader's fast
 path gives Python's ``float`` of every field, bit for bit, or hands over to the line-by-line
 reader (whose refusals name the line)."""
 

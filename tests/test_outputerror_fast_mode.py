@@ -1,5 +1,5 @@
 """A mode much faster than the sampling: ``eigvals(expm(A dt))`` returns it as exactly 0, and
-its free response must be the unit sample at k = 0, not NaN (issue 11: the diagnosis'
+its free response must be the unit sample at k = 0, not NaN (the diagnosis'
 ``LinAlgError`` "Eigenvalues did not converge" in the least-squares step, seed 7 of
 ``iterate_cases.delay_offset`` at 4e3 samples, ranked on 1e3, where a refit had left the linear
 part at poles -2074 and -1.8e-7 rad/s, dt = 0.05 s)."""

@@ -1,5 +1,5 @@
 """pyMOR's log warnings (its loggers do not propagate) become MorbenchWarnings on the result and
-the results row (issue 12).  Needs the ``peers`` extra; CI's second venv runs these."""
+the results row.  Needs the ``peers`` extra; CI's second venv runs these."""
 
 from __future__ import annotations
 

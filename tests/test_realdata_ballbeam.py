@@ -1,4 +1,4 @@
-"""Issue 11 item 6, tried as a new user would: DaISy's ball and beam (dt 0.1 s) through the CLI.
+"""Tried as a new user would: DaISy's ball and beam (dt 0.1 s) through the CLI.
 
 fit order 3 (unstable) -> fit order 3 --stable --save -> compare -> diagnose.  The issue's
 "offset 660 +/- 17.8" on data with |y| < 0.18 is reproduced here; the fixed rule (an effect
@@ -39,7 +39,7 @@ def test_ball_and_beam_as_a_new_user(capsys, tmp_path):
     if off["significant"] and implausible:  # the behaviour the issue filed
         assert float(np.max(np.abs(y))) < 0.18
         assert off["params"]["output"] == pytest.approx(660, rel=0.05)
-        pytest.xfail(f"issue 11: offset {off['params']['output']:.0f} named significant on "
+        pytest.xfail(f"offset {off['params']['output']:.0f} named significant on "
                      "data with |y| < 0.18 (h11-effects fixes the rule; docs/realdata.md)")
     assert not (off["significant"] and implausible), off
     if implausible:

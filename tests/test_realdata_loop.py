@@ -1,4 +1,4 @@
-"""Issue 11 item 5: the diagnosis loop on real measurements, scored on validation data.
+"""the diagnosis loop on real measurements, scored on validation data.
 
 The data are not part of the project (``../shared/data`` beside the repository, README there);
 every test here skips when they are absent.  The validation SER is recomputed with scipy
@@ -96,7 +96,7 @@ def test_cascaded_tanks_loop_improves_validation_and_records_every_step():
     # a linear model misses the tanks' nonlinearity; the first additions help on new data
     assert steps[-1]["validation"]["ser_db"] > steps[0]["validation"]["ser_db"] + 2
     assert steps[-1]["validation"]["rmse"] < 0.75  # the published BLA's validation RMS, V
-    # no over-fitting (issue 11): every kept step raises the validation SER (the loop stops
+    # no over-fitting: every kept step raises the validation SER (the loop stops
     # on it, and significance is judged on the residual's effective sample size)
     vals = [s["validation"]["ser_db"] for s in steps]
     assert all(b > a for a, b in zip(vals, vals[1:], strict=False)), vals

@@ -109,7 +109,7 @@ def test_metadata_and_bad_input():
     assert red.nstates == 3
 
 
-# --- issue 16 item 4: the H-inf error is checked against the method's own bounds -----------
+# --- the H-inf error is checked against the method's own bounds -----------
 
 
 def _rss(n, seed):

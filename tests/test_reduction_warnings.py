@@ -1,4 +1,4 @@
-"""Non-convergence is never silent (issue 12): a reducer that records ``converged=False`` in
+"""Non-convergence is never silent: a reducer that records ``converged=False`` in
 its model's info and says nothing gets one MorbenchWarning from the core, on the result and
 in the row; one that warns itself is not warned twice."""
 

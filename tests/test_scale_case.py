@@ -1,4 +1,4 @@
-"""The scale case (issue 5): the sparse heat rod generator and AWLS from its line values."""
+"""The scale case: the sparse heat rod generator and AWLS from its line values."""
 
 import math
 

@@ -1,4 +1,4 @@
-"""A score that comes out NaN is an error naming it, never a number in a table (issue 16)."""
+"""A score that comes out NaN is an error naming it, never a number in a table."""
 
 import math
 

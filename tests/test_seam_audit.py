@@ -1,4 +1,4 @@
-"""Issue 12's seam rules that the code's text must keep (docs/reducer_seam.md, the audit):
+"""the seam rules that the code's text must keep (docs/reducer_seam.md, the audit):
 warnings are filtered only inside ``warnings.catch_warnings()``, the CLI's printer lives in
 ``morbench.output``, and the tests have one CLI runner (tests/clirun.py)."""
 

@@ -1,4 +1,4 @@
-"""Time-scale invariance (issue #16: ``fit`` on a record with dt = 1e6 s reported SER -7.67 dB
+"""Time-scale invariance (``fit`` on a record with dt = 1e6 s reported SER -7.67 dB
 for a model ``compare`` scored at 18 dB).  The same system on a time axis stretched by c,
 ``G(s c)``, driven by the same samples, gives the same output samples; checked against
 ``scipy.signal.lsim`` of the unstretched system."""

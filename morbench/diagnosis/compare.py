@@ -364,7 +364,7 @@ def model_filters(model: Model, dt: float) -> list[tuple[np.ndarray, np.ndarray]
         return []
     if not (np.all(np.isfinite(b)) and np.all(np.isfinite(a))) or a[0] == 0:
         return []
-    if a.size > 1 and not np.all(np.abs(np.roots(a)) < 1.0):  # issue #16: a high-order model's
+    if a.size > 1 and not np.all(np.abs(np.roots(a)) < 1.0):  # a high-order model's
         return []  # coefficient form rounds to an unstable recursion (inf, then NaN)
     return [(b, a)]
 
@@ -603,7 +603,7 @@ def compare(
     if model.siso and (data.ninputs != 1 or data.noutputs != 1):
         data.siso("a SISO model")
     check_output_varies(data)
-    check_signal_scale(data.u, "the input u")  # issue #16: Levinson's recursion at 1e-301
+    check_signal_scale(data.u, "the input u")  # Levinson's recursion at 1e-301
     if isinstance(bands, str) or bands is None:
         blist = parse_bands(bands, u, dt)
     else:

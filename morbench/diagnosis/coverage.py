@@ -114,7 +114,7 @@ def write_coverage(path, runs: int = 50, hold: str = "zoh") -> Any:
         "",
         f"Each demo's noise-free output re-simulated from its true model ({hold.upper()}), "
         "seeded white noise of the demo's level added, the hidden effect fitted jointly with "
-        "the linear part and the initial state (the fit `diagnose` uses). Target (issue 10): "
+        "the linear part and the initial state (the fit `diagnose` uses). Target: "
         "+/-1 sigma covers 55-80 %, +/-3 sigma at least 96 %.",
         "",
         "| demo | parameter | truth | runs | within 1 sigma | within 3 sigma | mean sigma | "

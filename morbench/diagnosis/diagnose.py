@@ -451,20 +451,20 @@ def diagnose(
                                 "--iterate to add effects by hand)")
         from .iterate import iterate as run_loop
 
-        check_diagnose_order(load_model(model).order, max_order)  # issue #16: before any fit
+        check_diagnose_order(load_model(model).order, max_order)  # before any fit
         return run_loop(data, model, kinds=kinds, bands=bands, windows=windows,
                         max_steps=max_steps, save=save, intersample=intersample,
                         max_nfev=max_nfev)
     if isinstance(data, str | Path):
         data = load_csv(data)
     given = load_model(model)
-    check_diagnose_order(given.order, max_order)  # issue #16: before any fit runs
+    check_diagnose_order(given.order, max_order)  # before any fit runs
     require_stable(given, "diagnose")
     if not given.siso:
         raise MorbenchError("diagnose needs a SISO model; give num/den or a one-input state space")
     u, y = data.siso("diagnose")
     check_output_varies(data)
-    window = ranking_window(data)  # issue #16: a long record is ranked on a bounded window
+    window = ranking_window(data)  # a long record is ranked on a bounded window
     if window is not None:
         return diagnose_long(diagnose, data, model, window, add=add, kinds=kinds, bands=bands,
                              windows=windows, save=save, plot=plot, max_nfev=max_nfev,

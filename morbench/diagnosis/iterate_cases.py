@@ -154,7 +154,7 @@ def cubic_backlash(n: int = 2000, seed: int = 4, noise: float = 0.01, k3: float 
                    width: float = 0.15, amp: float = 1.5):
     """A gear with play driving a hardening spring: ``v = play(u, width)`` (held samples: the
     play of a held drive is exact at them), ``y'' + 0.8 y' + 4 y + k3 y^3 = 4 v(t)``; ZOH,
-    solve_ivp interval by interval (issue 11, h11-compose: backlash beside a restoring force)."""
+    solve_ivp interval by interval."""
     u = _input(n, seed, wmax=4.0, amp=amp)
     t = np.arange(n) * DT
     v = np.empty(n)

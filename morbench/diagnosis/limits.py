@@ -1,4 +1,4 @@
-"""The model order ``diagnose`` takes, and the refusal above it (issue #16).
+"""The model order ``diagnose`` takes, and the refusal above it.
 
 ``diagnose`` refits every parameter of the model by output error, several times (the model as
 given, one order higher with three starting poles, every catalogue effect, both holds under

@@ -3,7 +3,7 @@
 A diagnosis fits the model as given, two linear refits, every catalogue effect and (with
 ``auto``) both holds, each by output error; its baseline ``compare`` estimates the noise and
 distortion levels.  All of that grows with the record: on 10^6 samples it did not finish in
-10 minutes (issue #16).  Above :data:`WHOLE_LIMIT` samples the rule is:
+10 minutes.  Above :data:`WHOLE_LIMIT` samples the rule is:
 
 1. the candidates are ranked on one contiguous window of :data:`RANK_SAMPLES` samples, the one
    of the record's consecutive non-overlapping windows whose input has the largest variance
@@ -39,7 +39,7 @@ __all__ = ["RANK_SAMPLES", "WHOLE_LIMIT", "diagnose_long", "ranking_window", "wi
 WHOLE_LIMIT = 100_000
 #: Samples on which a longer record's candidates are ranked.  On 10^6 samples (two cores
 #: shared with five other jobs) ranking on 5e4 took 29 s and the whole-record refit 10 s;
-#: ranking on 1e5 brought the total to 110 s, too close to the 120 s target of issue #16.
+#: ranking on 1e5 brought the total to 110 s, too close to the 120 s target.
 RANK_SAMPLES = 50_000
 
 

@@ -398,7 +398,7 @@ def load_model(text: str | Mapping[str, Any] | Model | ct.LTI) -> Model:
         return text
     if isinstance(text, ct.LTI):
         return Model.from_system(text)
-    from .modelfile import model_spec  # fit --json reports and fit --save files (issue 11)
+    from .modelfile import model_spec  # fit --json reports and fit --save files
 
     if isinstance(text, Mapping):
         return model_from_spec(model_spec(text))

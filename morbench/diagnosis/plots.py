@@ -43,7 +43,7 @@ def compare_figures(res: CompareResult, folder: Path) -> list[Path]:
         plt.close(fig)
         files.append(p)
 
-    def legend_outside(ax):  # right of the axes, never over the data (issue #16)
+    def legend_outside(ax):  # right of the axes, never over the data
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, fontsize=8,
                   frameon=False)
 

@@ -6,7 +6,7 @@ likelihood of *independent* errors: ``N`` samples carry ``N`` pieces of informat
 output-error residual on real data is coloured (slow unmodelled dynamics, drift, coloured
 noise); neighbouring samples then repeat each other, and ``N`` overstates the information:
 on the cascaded tanks (1024 samples, residual correlated over tens of samples) every further
-effect lowered the BIC by more than 10 while the validation SER fell (issue #11).
+effect lowered the BIC by more than 10 while the validation SER fell.
 
 The correction used here scales the likelihood by an **effective sample size**
 (Bayley and Hammersley, "The 'effective' number of independent observations in an

@@ -54,7 +54,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm
 
-from ..outputerror.simulate import (  # the linear part lives in the core engine (issue 12)
+from ..outputerror.simulate import (  # the linear part lives in the core engine
     HOLDS,
     Kinks,
     check_hold,

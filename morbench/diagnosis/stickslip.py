@@ -150,7 +150,7 @@ def _friction_kernel(a0, a1, r2, r3, b2, fc, kn, val, vbl, ln, steps, dt, x1, x2
     return X
 
 
-# --- the mechanical chain: actuator lag -> mass with friction -> sensor lag (issue 11) --------
+# --- the mechanical chain: actuator lag -> mass with friction -> sensor lag --------
 # Plain scalar functions (no closures, no lists) so that a compiler (numba) can take them as
 # they are.  The lag's force is exact inside a substep (the input is linear there), the sensor
 # is a passive state integrated with the mass; a parallel mode is linear and driven by the input

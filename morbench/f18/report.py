@@ -138,7 +138,7 @@ def _figures(df: pd.DataFrame, out: Path) -> list[Path]:
     ax.grid(alpha=0.3)
     p = out / "f18_fig5_7_longitudinal_ser.png"
     fig.tight_layout()
-    fig.savefig(p, dpi=110, bbox_inches="tight")  # the legend outside the data (issue #16)
+    fig.savefig(p, dpi=110, bbox_inches="tight")  # the legend outside the data
     plt.close(fig)
     written.append(p)
 
@@ -158,7 +158,7 @@ def _figures(df: pd.DataFrame, out: Path) -> list[Path]:
     fig.suptitle("F-18 lateral, Algorithm 7, 2I3O vs 2I4O, 50 runs (cf. Fig. 5.13)")
     fig.tight_layout()
     p = out / "f18_fig5_13_lateral_ser.png"
-    fig.savefig(p, dpi=110, bbox_inches="tight")  # the legend outside the data (issue #16)
+    fig.savefig(p, dpi=110, bbox_inches="tight")  # the legend outside the data
     plt.close(fig)
     written.append(p)
     return written

@@ -43,7 +43,7 @@ def plot_bias_std(df: pd.DataFrame, path: str | Path, title: str = "") -> Path:
             ax.set_xlabel("NSR (%)")
             ax.grid(True, which="both", alpha=0.3)
     axes[1, -1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0),
-                       borderaxespad=0.0)  # outside the data (issue #16)
+                       borderaxespad=0.0)  # outside the data
     if title:
         fig.suptitle(title, fontsize=10)
     fig.tight_layout()

@@ -111,7 +111,7 @@ def fit_report(path: str, order: int, method: str = "awls", *, dt: float | None 
     for k in ("M", "w0", "wb", "bandwidth_rule", "cost"):
         if k in res.info:
             out[k] = res.info[k]
-    if not out["ser_db"] > 0:  # issue #16: a "stable" model at -28.6 dB said nothing
+    if not out["ser_db"] > 0:  # a "stable" model at -28.6 dB said nothing
         out["warning"] = (f"the model's SER is {out['ser_db']:.1f} dB, worse than predicting "
                           "zero: try --method awls, --stable, another --order or bandwidth")
     return out

@@ -9,7 +9,7 @@ The fit is exact under the record's hold: the engine simulates the input held be
 (``intersample="zoh"``) or linear between them (``"foh"``, ``scipy.signal.lsim``'s
 interpolation) by its exact discretization (:func:`morbench.outputerror.simulate.hold_taps`).
 (Before, FOH was approximated by holding the interval's mean ``(u_k + u_{k+1}) / 2``, exact to
-O(dt^2) only: 1e-3 off on the noise-free C-8 record of issue 23.)  :func:`held_input` is that
+O(dt^2) only: 1e-3 off on the noise-free C-8 record.)  :func:`held_input` is that
 approximation, kept for callers that want it.
 """
 

@@ -1,4 +1,4 @@
-"""``results/ident_targets.*``: issue 13's MSE/CRLB targets at NSR 12.7 % on Shen §2.4, with
+"""``results/ident_targets.*``: the MSE/CRLB targets at NSR 12.7 % on Shen §2.4, with
 enough runs (1000 by default) that the Monte Carlo standard error of an MSE ratio is about
 sqrt(2 / 1000) = 0.045 instead of the 0.10 of the 200-run tables.
 
@@ -152,7 +152,7 @@ def write_targets(out: str | Path, *, runs: int = 1000, workers: int | None = 1,
         "record's noise; its expectation is the bound exactly), i.e. the records' luck: above "
         "1 on unlucky records. `mse_over_crlb_cv` ± se: the control-variate estimate "
         "mean(err^2) - beta (mean(delta^2) - CRLB), over the bound: the MSE/CRLB on records "
-        "of average luck, with a far smaller se (no seeds chosen). `target`: issue 13's bound "
+        "of average luck, with a far smaller se (no seeds chosen). `target`: the bound "
         "on the MSE/CRLB (tests: on `mse_over_crlb_cv`). "
         "`default` = no bandwidth given (awls: the coherent-energy band capped at the noise "
         "floor, exact weights; oe: FOH); `fb=0.4` = awls with Fb = 0.4 Hz (M = 4) and exact "

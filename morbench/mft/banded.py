@@ -4,7 +4,7 @@
 modulating functions) maps the ``K = M + p + 1`` Fourier integrals of a signal to its ``M + 1``
 modulated values.  It has ``(M + 1)(p + 1)`` non-zeros; stored densely it is ``(M + 1) x K``
 floats, 8.5 GB at ``M = 32,600`` (a 10^6-sample record's energy band), so it is kept sparse and
-``C @ X`` costs ``O(M p)`` (issue #16: a long record must not ask for a dense matrix).
+``C @ X`` costs ``O(M p)`` (a long record must not ask for a dense matrix).
 """
 
 from __future__ import annotations

@@ -426,7 +426,7 @@ def mode_basis(Phi: np.ndarray, N: int) -> np.ndarray:
     entries, and ``eigvals`` returns it as exactly 0; its free response is then the unit
     sample at ``k = 0`` (``lambda^0 = 1``, ``lambda^k = 0`` after), not ``exp(0 * log 0)``
     = NaN, which made every design matrix of such a model non-finite (the ``LinAlgError``
-    "Eigenvalues did not converge" of the diagnosis' least-squares step, issue 11).
+    "Eigenvalues did not converge" of the diagnosis' least-squares step).
     """
     n = Phi.shape[0]
     if n == 0:

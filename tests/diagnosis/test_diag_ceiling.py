@@ -1,4 +1,4 @@
-"""The noise ceiling against the true one (issue #11: "ends within 1 dB of the noise ceiling").
+"""The noise ceiling against the true one ("ends within 1 dB of the noise ceiling").
 
 For a synthetic record the true ceiling is known: the SER of the true model on the noisy
 record, ``20 log10(||y|| / ||noise||)``.  ``compare``'s estimate must be within 1 dB of it on

@@ -1,4 +1,4 @@
-"""What a new user hit running the loop as commands (issue 11, item 6; docs in the h11-trial
+"""What a new user hit running the loop as commands (docs in the h11-trial
 report): each fix with its test.  Records by ``scipy.signal.lsim`` (FOH), not by morbench."""
 
 import json

@@ -1,4 +1,4 @@
-"""The effects' standard errors cover the truth about as often as they claim (issue 10 item 4).
+"""The effects' standard errors cover the truth about as often as they claim.
 
 A smaller version of the docs/intersample.md coverage table: 20 seeded noise realizations of
 two demos on their first 2000 samples.  Bounds, looser than the table's (55-80 % and >= 96 %)

@@ -1,4 +1,4 @@
-"""Noise and nonlinear distortion told apart in ``compare`` (issue 10, item 3).
+"""Noise and nonlinear distortion told apart in ``compare``.
 
 Data are made without morbench's simulator (:mod:`morbench.diagnosis.distortion_cases`): the
 Duffing oscillator with ``scipy.integrate.solve_ivp`` (input linear between samples), linear

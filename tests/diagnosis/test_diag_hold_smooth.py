@@ -1,4 +1,4 @@
-"""``diagnose``'s ``auto`` with the true model given, on a smooth input (issue 23).
+"""``diagnose``'s ``auto`` with the true model given, on a smooth input.
 
 A third-order plant, exact ZOH data (``scipy.signal.cont2discrete`` + ``dlsim``) or FOH data
 (``scipy.signal.lsim``) of a smooth input (white noise through a 4th-order Butterworth at 3 Hz)

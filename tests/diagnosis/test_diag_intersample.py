@@ -115,10 +115,10 @@ def test_bad_intersample_is_one_line_exit_2(cli, tmp_path):
 
 
 def test_named_effect_preferred_to_an_anonymous_extra_pole():
-    """Significance rule (issue 10 item 5): fewer parameters and as good a fit as the
+    """Significance rule: fewer parameters and as good a fit as the
     one-order-higher refit is significant; clearly worse than it, or too close to the
     same-order refit, is not.  On a white residual (n_eff = N) it is the plain BIC rule; on
-    fewer effective samples (a correlated residual, issue 11) the same RSS ratio is weaker."""
+    fewer effective samples (a correlated residual) the same RSS ratio is weaker."""
     from morbench.diagnosis.diagnose import beats_linear
 
     N, ln = 2000, np.log(2000)

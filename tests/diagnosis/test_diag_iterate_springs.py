@@ -1,6 +1,6 @@
 """diagnose --iterate on a three-state spring: cubic stiffness read through a sensor lag, plus
 an output offset (``iterate_cases.cubic_sensor``: solve_ivp, DOP853 rtol 1e-10, interval by
-interval; 1 % white noise).  The must-show of issue 11: the loop finds all three, in any order,
+interval; 1 % white noise).  The must-show: the loop finds all three, in any order,
 each parameter within 5 % of truth, and ends within 1 dB of the true noise ceiling (the SER of
 the true model on the noisy record).  1000 samples, so that it runs in seconds with the compiled
 exponential integrator (results/diagnosis_iterate.md has the 3000-sample record)."""

@@ -1,4 +1,4 @@
-"""Issue 11 item 6: an offset that trades off against the initial state, or is implausible
+"""an offset that trades off against the initial state, or is implausible
 against the data's range, is not significant (real data: DaISy ball and beam, dt 0.1 s); and
 the "refit with order n+1" advice is a command that works."""
 

@@ -1,4 +1,4 @@
-"""Significance under correlated residuals (issue #11): the BIC rule on an effective sample size
+"""Significance under correlated residuals: the BIC rule on an effective sample size
 (morbench/diagnosis/significance.py), the validation record of ``--iterate`` and its stop.
 
 The records are made by scipy (``lsim``), with seeded white or AR(1)-coloured noise.

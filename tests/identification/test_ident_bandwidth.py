@@ -1,5 +1,5 @@
 """The default AWLS band (no fb/wb/M) at high noise: the coherent-energy band capped where the
-output spectrum meets its noise floor (issue 13 (c))."""
+output spectrum meets its noise floor ."""
 
 import numpy as np
 import pytest

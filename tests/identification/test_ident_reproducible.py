@@ -1,4 +1,4 @@
-"""The same command gives byte-identical identification tables (issue 13 (a)): run times live
+"""The same command gives byte-identical identification tables : run times live
 in a timings file of their own, and the records do not depend on the executor."""
 
 import pandas as pd

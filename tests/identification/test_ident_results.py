@@ -1,5 +1,5 @@
 """The committed identification results (results/ident_*.csv, written by `make results`) meet
-issue 13's targets at NSR 12.7 %; skipped when the files are absent."""
+the targets at NSR 12.7 %; skipped when the files are absent."""
 
 from pathlib import Path
 

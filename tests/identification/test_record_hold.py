@@ -1,6 +1,6 @@
 """Every identifier estimates under the record's hold, through the API and the CLI.
 
-The plant is the C-8 short-period model of issue 23, q'' + 2.276 q' + 2.558 q = -1.913 de' -
+The plant is the C-8 short-period model, q'' + 2.276 q' + 2.558 q = -1.913 de' -
 1.82 de, at 50 Hz with a 1 s doublet, noise-free.  ZOH data by ``scipy.signal.cont2discrete`` +
 ``dlsim``, FOH data by ``scipy.signal.lsim`` (linear between samples): code the suite did not
 write.  For each identifier x {ZOH, FOH} x {hold given, auto}: the parameters to 1e-6 relative
@@ -117,7 +117,7 @@ def test_cli(method, data_hold, asked, tmp_path, capsys):
 
 @pytest.mark.parametrize("hold", ["zoh", "foh"])
 def test_cli_intersample_changes_the_estimate_and_prints_the_hold(hold, tmp_path, capsys):
-    """Issue 23: ``--intersample foh`` returned the ZOH model; now it is the estimate's hold."""
+    """``--intersample foh`` returned the ZOH model; now it is the estimate's hold."""
     path = _csv(tmp_path, "foh", line=False)
     code, out, err = run(capsys, "fit", path, "--order", 2, "--num-degree", 1, "--method",
                          "oe", "--intersample", hold)

@@ -1,4 +1,4 @@
-"""srivc with a record that does not start at rest (issue 13): tested on data made another way
+"""srivc with a record that does not start at rest: tested on data made another way
 (scipy ``lsim`` of a third-order plant with a zero and a random X0, held and linearly
 interpolated inputs), against ``oe`` and an independent output-error ML (scipy
 ``least_squares`` over the parameters and X0 with ``lsim`` as the model), and for the
