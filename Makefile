@@ -27,7 +27,7 @@ test-slow: $(STAMP)
 ## time every reducer on every case (pytest-benchmark), written to results/benchmarks.json
 bench: $(STAMP)
 	$(PY) -m pytest benchmarks --benchmark-only --benchmark-json=results/benchmarks.json -q
-	$(PY) -m morbench.benchreport results/benchmarks.json results/benchmarks.md
+	$(PY) -m morbench.report.benchreport results/benchmarks.json results/benchmarks.md
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
@@ -41,5 +41,5 @@ results-peers: $(STAMP)
 	test -f .venv-peers/.installed || { $(PYTHON) -m venv .venv-peers && \
 	  .venv-peers/bin/python -m pip install --quiet --upgrade pip && \
 	  .venv-peers/bin/python -m pip install --quiet -e '.[test,peers]' && touch .venv-peers/.installed; }
-	OMP_NUM_THREADS=1 MPLBACKEND=Agg .venv-peers/bin/python -m morbench.scale_results results
-	OMP_NUM_THREADS=1 MPLBACKEND=Agg .venv-peers/bin/python -m morbench.slicot_results results
+	OMP_NUM_THREADS=1 MPLBACKEND=Agg .venv-peers/bin/python -m morbench.studies.scale_results results
+	OMP_NUM_THREADS=1 MPLBACKEND=Agg .venv-peers/bin/python -m morbench.report.slicot results

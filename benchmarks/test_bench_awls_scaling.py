@@ -9,8 +9,8 @@ import math
 
 import pytest
 
-from morbench import cases
-from morbench.mft.reduction import MFTSettings, reduce_plant
+from morbench.core.mft.reduction import MFTSettings, reduce_plant
+from morbench.reduction import cases
 
 H3 = cases.get("H3")
 T = 32.0  # s, so w0 = 2 pi / T = 0.0625 pi

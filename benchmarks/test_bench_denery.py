@@ -12,11 +12,11 @@ import pytest
 import scipy.signal as sig
 from scipy.optimize import least_squares
 
-from morbench import passeri_study as ps
-from morbench.ident_bench import C8_THETA, record
-from morbench.identifiers import get_identifier
-from morbench.passeri import PasseriSetup, estimate
-from morbench.threads import single_threaded_blas
+from morbench.core.threads import single_threaded_blas
+from morbench.identification.bench import C8_THETA, record
+from morbench.identification.passeri import PasseriSetup, estimate
+from morbench.identification.registry import get_identifier
+from morbench.studies import passeri_study as ps
 
 
 @pytest.fixture(scope="module")

@@ -11,10 +11,10 @@
 
 import pytest
 
-from morbench.f18.case import load_case
-from morbench.f18.montecarlo import run_study
-from morbench.mft.constrained import constrained_awls
-from morbench.mft.estimate import mft_estimate
+from morbench.core.mft.constrained import constrained_awls
+from morbench.core.mft.estimate import mft_estimate
+from morbench.identification.f18.case import load_case
+from morbench.identification.f18.montecarlo import run_study
 
 LAT = load_case("f18-lateral")
 DF = LAT.data()

@@ -18,7 +18,7 @@ import pytest
 from scipy import signal
 
 from morbench.diagnosis import diagnose, from_arrays, load_csv, longrecord
-from morbench.fit import fit
+from morbench.identification.fit import fit
 
 NUM, DEN = [-1.5358, -0.2435], [1, 0.5095, 0.3579]
 DT = 0.02

@@ -7,9 +7,9 @@ seconds.  ``make test`` runs each once with ``--benchmark-disable`` so they cann
 
 import pytest
 
-from morbench import cases
-from morbench.errors import MorbenchError
-from morbench.plugins import available, get_reducer, is_available
+from morbench.core.errors import MorbenchError
+from morbench.core.plugins import available, get_reducer, is_available
+from morbench.reduction import cases
 
 CASES = cases.names()
 # plugins whose optional dependency is missing are listed by `morbench reducers`, not timed

@@ -13,9 +13,9 @@ reduced model, one BLAS thread):
   (:mod:`morbench.plants`), then AWLS/MFT on those values;
 * ``lines_awls``: the previous benchmark path (one SuperLU factorization per line,
   :func:`morbench_cases.scale.frequency_response_sparse`, then
-  :func:`morbench.mft.lines.fit_lines`) -- the issue's target is api <= 1.2 x this;
+  :func:`morbench.core.mft.lines.fit_lines`) -- the issue's target is api <= 1.2 x this;
 * ``api_flbt``: ``morbench.reduce(plant, 6, "flbt", band=(0.01, 1))`` -- frequency-limited BT
-  from band Gramians by quadrature of sparse solves (:mod:`morbench.lowrank`), never dense;
+  from band Gramians by quadrature of sparse solves (:mod:`morbench.core.lowrank`), never dense;
 * ``pymor_bt``: :class:`pymor.reductors.bt.BTReductor` on the sparse ``LTIModel`` (low-rank
   ADI Gramian factors), ``reduce(6)``;
 * ``pymor_irka``: :class:`pymor.reductors.h2.IRKAReductor`, ``reduce(6, tol=1e-4)`` (the
@@ -43,12 +43,12 @@ import pytest
 from morbench_cases.scale import frequency_response_sparse, heat_rod, mass_spring_chain
 
 import morbench
-from morbench.mft.lines import fit_lines
-from morbench.mft.reduction import settings_for_band
-from morbench.plants import SparsePlant
-from morbench.score import frequency_grid, frequency_response, ser_db
-from morbench.systems import is_stable
-from morbench.threads import single_threaded_blas
+from morbench.core.mft.lines import fit_lines
+from morbench.core.mft.reduction import settings_for_band
+from morbench.core.plants import SparsePlant
+from morbench.core.score import frequency_grid, frequency_response, ser_db
+from morbench.core.systems import is_stable
+from morbench.core.threads import single_threaded_blas
 
 ORDER = 6
 BAND = (0.01, 1.0)
@@ -115,7 +115,7 @@ def lines_awls(a, b, c, d):
 def pymor_bt(a, b, c, d):
     from pymor.reductors.bt import BTReductor
 
-    from morbench.pymor_bridge import to_statespace
+    from morbench.reduction.pymor_bridge import to_statespace
 
     return to_statespace(BTReductor(SparsePlant(a, b, c, d).to_pymor()).reduce(ORDER))
 
@@ -123,7 +123,7 @@ def pymor_bt(a, b, c, d):
 def pymor_irka(a, b, c, d):
     from pymor.reductors.h2 import IRKAReductor
 
-    from morbench.pymor_bridge import to_statespace
+    from morbench.reduction.pymor_bridge import to_statespace
 
     return to_statespace(IRKAReductor(SparsePlant(a, b, c, d).to_pymor()).reduce(ORDER,
                                                                                  tol=1e-4))
@@ -183,7 +183,7 @@ def _chain_run(name: str, masses: int):
     from pymor.reductors.bt import BTReductor
     from pymor.reductors.h2 import IRKAReductor
 
-    from morbench.pymor_bridge import to_statespace
+    from morbench.reduction.pymor_bridge import to_statespace
 
     fom = plant.to_pymor()
     if name == "pymor_bt":

@@ -30,11 +30,11 @@ import numpy as np
 import pytest
 
 import morbench
-from morbench.matrixcase import data_folder, get_matrix_case
-from morbench.mimo_score import ser_f_mimo
-from morbench.pymor_bridge import to_statespace
-from morbench.systems import system_order
-from morbench.threads import single_threaded_blas
+from morbench.core.mimo_score import ser_f_mimo
+from morbench.core.systems import system_order
+from morbench.core.threads import single_threaded_blas
+from morbench.reduction.matrixcase import data_folder, get_matrix_case
+from morbench.reduction.pymor_bridge import to_statespace
 
 HAVE_PYMOR = importlib.util.find_spec("pymor") is not None
 ORDERS = {"iss": 10, "beam": 5}
@@ -57,7 +57,7 @@ def _run(method: str, case, plant, r: int):
     from pymor.reductors.bt import BTReductor
     from pymor.reductors.h2 import IRKAReductor
 
-    from morbench.pymor_bridge import pymor_warnings
+    from morbench.reduction.pymor_bridge import pymor_warnings
 
     fom = LTIModel.from_matrices(np.asarray(plant.A), np.asarray(plant.B), np.asarray(plant.C))
     with pymor_warnings(method):

@@ -6,8 +6,8 @@ denominator [a3, a2, a1, a0]."""
 
 import numpy as np
 
-from morbench.f18.case import load_case
-from morbench.mft.constrained import constrained_awls
+from morbench.core.mft.constrained import constrained_awls
+from morbench.identification.f18.case import load_case
 
 SCHEMES = (("joint converged", dict(max_iter=50, tol=1e-7)),
            ("alternate, 22 it", dict(inner="alternate", max_iter=22, tol=1e-300)),

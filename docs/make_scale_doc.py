@@ -36,13 +36,13 @@ import scipy
 from morbench_cases.scale import frequency_response_sparse, heat_rod, mass_spring_chain
 
 import morbench
-from morbench.mft.lines import fit_lines
-from morbench.mft.reduction import settings_for_band
-from morbench.plants import SparsePlant
-from morbench.pymor_bridge import to_statespace
-from morbench.score import frequency_grid, frequency_response, sampled_hinf_error, ser_db
-from morbench.systems import is_stable
-from morbench.threads import single_threaded_blas
+from morbench.core.mft.lines import fit_lines
+from morbench.core.mft.reduction import settings_for_band
+from morbench.core.plants import SparsePlant
+from morbench.core.score import frequency_grid, frequency_response, sampled_hinf_error, ser_db
+from morbench.core.systems import is_stable
+from morbench.core.threads import single_threaded_blas
+from morbench.reduction.pymor_bridge import to_statespace
 
 ORDER, BAND = 6, (0.01, 1.0)
 RESULTS = Path(__file__).resolve().parents[1] / "results"

@@ -23,9 +23,9 @@ import numpy as np
 
 from morbench.identification import cases
 from morbench.identification.experiment import Experiment, crlb
+from morbench.identification.registry import get_identifier
 from morbench.identification.runner import _with_levels, run_rng
 from morbench.identification.targets import paired_ratio
-from morbench.identifiers import get_identifier
 
 VARIANTS = (
     ("oe", "oe", {}, False),

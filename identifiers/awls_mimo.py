@@ -1,6 +1,7 @@
 """``awls-mimo``: Shen's pole-constrained SIMO/MIMO AWLS/MFT (Algorithms 6 and 7) as an identifier.
 
-A thin plugin over :func:`morbench.mimo_fit.fit_mimo`: one common denominator for all outputs,
+A thin plugin over :func:`morbench.identification.mimo_fit.fit_mimo`: one common denominator for all
+outputs,
 ``u`` (N,) or (N, m), ``y`` (N,) or (N, p).
 """
 
@@ -10,10 +11,10 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from morbench.core.plugins import Option
 from morbench.identification.mftspec import MFT_HOLD_NOTE
-from morbench.identifiers import IdentificationResult, IdentifierBase
-from morbench.mimo_fit import fit_mimo
-from morbench.plugins import Option
+from morbench.identification.mimo_fit import fit_mimo
+from morbench.identification.registry import IdentificationResult, IdentifierBase
 
 __all__ = ["ConstrainedAWLS"]
 

@@ -1,6 +1,7 @@
 """The ``equation-error`` identifier (Denery, NASA TN D-6468, 1971).
 
-A thin plugin over :func:`morbench.quasilin.identify` (the engine the three Denery schedules
+A thin plugin over :func:`morbench.identification.quasilin.identify` (the engine the three Denery
+schedules
 share); see docs/denery.md for the equations and the C-8 reproduction.
 """
 
@@ -10,8 +11,8 @@ from typing import Any
 
 import numpy as np
 
-from morbench.identifiers import IdentificationResult, IdentifierBase
-from morbench.quasilin import EXTRA_READINGS, identify, option_spec
+from morbench.identification.quasilin import EXTRA_READINGS, identify, option_spec
+from morbench.identification.registry import IdentificationResult, IdentifierBase
 
 
 class EquationError(IdentifierBase):

@@ -6,7 +6,7 @@ reaches the Cramer-Rao bound as the record grows) — the prediction-error metho
 comparison in Shen 1993 §2.4, and the reference every other identifier is measured against.
 Started from a stable ``awls`` estimate (through the core, :func:`morbench.fit.start_model`),
 iterated by the suite's output-error engine
-(:func:`morbench.outputerror.fit_linear` via :mod:`morbench.identification.outputerror`).
+(:func:`morbench.core.outputerror.fit_linear` via :mod:`morbench.identification.outputerror`).
 Covariance: Gauss-Newton, the initial state projected out.
 """
 
@@ -14,11 +14,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from morbench.fit import start_model
+from morbench.core.plugins import Option
+from morbench.identification.fit import start_model
 from morbench.identification.mftspec import INTERSAMPLE
 from morbench.identification.outputerror import output_error_fit
-from morbench.identifiers import IdentificationResult, IdentifierBase
-from morbench.plugins import Option
+from morbench.identification.registry import IdentificationResult, IdentifierBase
 
 
 class OutputError(IdentifierBase):

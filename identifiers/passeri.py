@@ -1,7 +1,8 @@
 """The ``passeri`` identifier (Passeri, Iowa State PhD thesis, 1972, chapter 3).
 
 Bias-compensated least squares on the minimal-realization canonical form, eq. 3.38, with the
-sequential update's checkpoints; a thin plugin over :mod:`morbench.passeri`.  The estimate is
+sequential update's checkpoints; a thin plugin over :mod:`morbench.identification.passeri`.  The
+estimate is
 discrete (F, G, H = [I 0]); the continuous model returned is ``A = log(F) / T`` and B from G by
 the input map of the data: ``"zoh"`` (G = int_0^T e^{As} ds B, a held input) or ``"passeri"``
 (G = T e^{AT} B, the thesis' F-105B convention).
@@ -15,12 +16,12 @@ import control as ct
 import numpy as np
 import scipy.linalg as sla
 
-from morbench.canonical import ss_theta
-from morbench.errors import MorbenchError, MorbenchWarning
-from morbench.identifiers import IdentificationResult, IdentifierBase
-from morbench.passeri import PasseriSetup, estimate
-from morbench.plugins import Option
-from morbench.quasilin import uniform_dt
+from morbench.core.canonical import ss_theta
+from morbench.core.errors import MorbenchError, MorbenchWarning
+from morbench.core.plugins import Option
+from morbench.identification.passeri import PasseriSetup, estimate
+from morbench.identification.quasilin import uniform_dt
+from morbench.identification.registry import IdentificationResult, IdentifierBase
 
 
 def _continuous(F: np.ndarray, G: np.ndarray, T: float, input_map: str):

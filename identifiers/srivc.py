@@ -79,12 +79,12 @@ import numpy as np
 import scipy.linalg as sla
 from scipy import signal
 
-from morbench.errors import MorbenchError, MorbenchWarning
-from morbench.fit import start_model
-from morbench.hold import check_hold
+from morbench.core.errors import MorbenchError, MorbenchWarning
+from morbench.core.hold import check_hold
+from morbench.core.plugins import Option
+from morbench.identification.fit import start_model
 from morbench.identification.mftspec import INTERSAMPLE
-from morbench.identifiers import IdentificationResult, IdentifierBase, param_names
-from morbench.plugins import Option
+from morbench.identification.registry import IdentificationResult, IdentifierBase, param_names
 
 
 def _companion(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

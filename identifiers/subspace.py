@@ -44,10 +44,10 @@ import numpy as np
 import pandas as pd
 from scipy import signal
 
-from morbench.errors import MorbenchError
+from morbench.core.errors import MorbenchError
+from morbench.core.plugins import Option
 from morbench.identification.mftspec import INTERSAMPLE
-from morbench.identifiers import IdentificationResult, IdentifierBase, param_names
-from morbench.plugins import Option
+from morbench.identification.registry import IdentificationResult, IdentifierBase, param_names
 
 #: Largest condition number of the input's block-Hankel matrix (depth 2 x block rows) the
 #: subspace projection is run on: 1/sqrt(eps), beyond it half the digits are gone.

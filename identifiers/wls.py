@@ -11,9 +11,9 @@ from typing import Any
 
 import numpy as np
 
-from morbench.fit import mft_fit
+from morbench.identification.fit import mft_fit
 from morbench.identification.mftspec import MFT_HOLD_NOTE, MFT_OPTIONS
-from morbench.identifiers import IdentificationResult, IdentifierBase
+from morbench.identification.registry import IdentificationResult, IdentifierBase
 
 
 class WLSIdentifier(IdentifierBase):

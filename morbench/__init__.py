@@ -9,14 +9,15 @@ Plain functions on python-control systems::
     morbench.ser_t(h2.plant, red, h2.horizon)         # dB, Shen eq. 3.1
 """
 
-from . import cases, plants, score
-from .api import reduce
-from .bands import Band, parse_band
-from .diagnosis import Model, compare, diagnose, load_csv, model_from_spec
-from .errors import MorbenchError, MorbenchWarning
-from .fit import fit
-from .record import Record
-from .score import dc_gain_error, hankel_bound, hinf_error, score_model, ser_f, ser_t
+from morbench.core import plants, score
+from morbench.core.bands import Band, parse_band
+from morbench.core.errors import MorbenchError, MorbenchWarning
+from morbench.core.record import Record
+from morbench.core.score import dc_gain_error, hankel_bound, hinf_error, score_model, ser_f, ser_t
+from morbench.diagnosis import Model, compare, diagnose, load_csv, model_from_spec
+from morbench.identification.fit import fit
+from morbench.reduction import cases
+from morbench.reduction.api import reduce
 
 __version__ = "0.1.0"
 

@@ -44,11 +44,11 @@ from typing import Any
 import control as ct
 import numpy as np
 
-from morbench.bands import Band, resolve_band
-from morbench.errors import MorbenchError, MorbenchWarning
-from morbench.plugins import Option, ReducerBase
-from morbench.score import frequency_grid, frequency_response
-from morbench.systems import check_plant, system_order
+from morbench.core.bands import Band, resolve_band
+from morbench.core.errors import MorbenchError, MorbenchWarning
+from morbench.core.plugins import Option, ReducerBase
+from morbench.core.score import frequency_grid, frequency_response
+from morbench.core.systems import check_plant, system_order
 
 __all__ = ["AAAReducer", "aaa_reduce", "candidate_pole_sets", "fit_residues"]
 

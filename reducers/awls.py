@@ -2,11 +2,11 @@
 
 Settings per band: the case's thesis settings (Fs, N, wB; e.g. ``--band low`` on H1 selects
 Fs = 64 Hz, wB = 10 pi, N = 1024) when the band is one of the case's AWLS bands, else settings
-derived from the band (:func:`morbench.mft.reduction.settings_for_band`).  Every setting is an
+derived from the band (:func:`morbench.core.mft.reduction.settings_for_band`).  Every setting is an
 option: ``fs``, ``n_samples``, ``wb`` (rad/s), ``num_degree``, ``excitation``
 (``gaussian``/``multisine``/``lowcrest``), ``seed`` (default 0), ``source`` (``io``/``freq``),
 ``discretization`` (``foh``/``zoh``), ``stable`` (default True: Algorithm 3), and any keyword of
-:func:`morbench.mft.estimate.mft_estimate` (``mod_order``, ``exact_weights``, ``noise``...).
+:func:`morbench.core.mft.estimate.mft_estimate` (``mod_order``, ``exact_weights``, ``noise``...).
 """
 
 from __future__ import annotations
@@ -17,14 +17,14 @@ from typing import Any, ClassVar
 import control as ct
 import numpy as np
 
-from morbench.bands import Band
-from morbench.errors import MorbenchError
-from morbench.mft.lines import fit_lines
-from morbench.mft.options import DATA_OPTIONS, MAX_SAMPLES, MFT_OPTIONS, mft_settings
-from morbench.mft.reduction import info_dict, reduce_plant
-from morbench.plants import is_large
-from morbench.plugins import ReducerBase
-from morbench.systems import check_order, check_plant
+from morbench.core.bands import Band
+from morbench.core.errors import MorbenchError
+from morbench.core.mft.lines import fit_lines
+from morbench.core.mft.options import DATA_OPTIONS, MAX_SAMPLES, MFT_OPTIONS, mft_settings
+from morbench.core.mft.reduction import info_dict, reduce_plant
+from morbench.core.plants import is_large
+from morbench.core.plugins import ReducerBase
+from morbench.core.systems import check_order, check_plant
 
 __all__ = ["AWLSReducer", "DATA_OPTIONS", "LSReducer", "MAX_SAMPLES", "MFT_OPTIONS",
            "WLSReducer"]

@@ -14,21 +14,21 @@ from typing import Any, ClassVar
 import control as ct
 import numpy as np
 
-from morbench.balanced import hankel_singular_values
-from morbench.bands import Band
-from morbench.errors import MorbenchError
-from morbench.mimo_score import check_mimo_plant, hankel_singular_values_mimo, is_mimo
-from morbench.plants import is_large
-from morbench.plugins import Option, ReducerBase
-from morbench.pymor_bridge import (
+from morbench.core.balanced import hankel_singular_values
+from morbench.core.bands import Band
+from morbench.core.errors import MorbenchError
+from morbench.core.mimo_score import check_mimo_plant, hankel_singular_values_mimo, is_mimo
+from morbench.core.plants import is_large
+from morbench.core.plugins import Option, ReducerBase
+from morbench.core.reduction_result import ReductionResult
+from morbench.core.systems import as_ss, check_order, check_plant, is_stable, poles
+from morbench.reduction.pymor_bridge import (
     PYMOR_AVAILABLE,
     pymor_attr,
     pymor_model,
     pymor_warnings,
     to_statespace,
 )
-from morbench.reduction import ReductionResult
-from morbench.systems import as_ss, check_order, check_plant, is_stable, poles
 
 
 def _balred(plant: ct.LTI, order: int, method: str, allow_unstable: bool) -> ct.StateSpace:

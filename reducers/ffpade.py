@@ -41,13 +41,13 @@ from typing import Any
 import control as ct
 import numpy as np
 
-from morbench.bands import Band, resolve_band
-from morbench.errors import MorbenchError
-from morbench.plants import as_dense
-from morbench.plugins import Option, ReducerBase
-from morbench.rational import lsq_eq, sk_fit
-from morbench.score import frequency_grid, frequency_response
-from morbench.systems import check_order, check_plant, coefficients
+from morbench.core.bands import Band, resolve_band
+from morbench.core.errors import MorbenchError
+from morbench.core.plants import as_dense
+from morbench.core.plugins import Option, ReducerBase
+from morbench.core.rational import lsq_eq, sk_fit
+from morbench.core.score import frequency_grid, frequency_response
+from morbench.core.systems import check_order, check_plant, coefficients
 
 __all__ = ["FFPade", "lsq_eq", "taylor_coefficients"]
 

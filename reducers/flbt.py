@@ -73,9 +73,9 @@ scores an unstable model (``hinf_error = inf``).  ``gramians="modified"`` preser
 
 6. **Sparse plants** (:class:`morbench.plants.SparsePlant`, ``gramians="gj"``, truncation):
    never densified.  The band Gramians are the same integrals computed by quadrature from
-   sparse solves, as low-rank factors (:func:`morbench.lowrank.lowrank_gramians`; PSD by
+   sparse solves, as low-rank factors (:func:`morbench.core.lowrank.lowrank_gramians`; PSD by
    construction, so step 3's PSD part is not needed), and the square-root projection uses only
-   n x r matrices (:func:`morbench.lowrank.lowrank_truncation`).  On a 200-state heat rod the
+   n x r matrices (:func:`morbench.core.lowrank.lowrank_truncation`).  On a 200-state heat rod the
    reduced model agrees with the dense path to 1e-11 relative (tests/test_lowrank.py).
    Residualization (``flbt-matchdc``) and ``gramians="modified"`` need the complement of the
    projection or ``S(w)`` (both n x n): they densify, within the plant's memory limit.
@@ -94,20 +94,20 @@ import control as ct
 import numpy as np
 import scipy.linalg as sla
 
-from morbench.balanced import (
+from morbench.core.balanced import (
     balanced_realization,
     gramian_factors,
     project,
     square_root_projection,
 )
-from morbench.bands import Band, resolve_band
-from morbench.errors import MorbenchError
-from morbench.lowrank import lowrank_gramians, lowrank_truncation
-from morbench.mimo_score import check_mimo_plant, is_mimo
-from morbench.plants import SparsePlant, as_dense
-from morbench.plugins import Option, ReducerBase
-from morbench.reduction import ReductionResult
-from morbench.systems import as_ss, check_order, check_plant, system_order
+from morbench.core.bands import Band, resolve_band
+from morbench.core.errors import MorbenchError
+from morbench.core.lowrank import lowrank_gramians, lowrank_truncation
+from morbench.core.mimo_score import check_mimo_plant, is_mimo
+from morbench.core.plants import SparsePlant, as_dense
+from morbench.core.plugins import Option, ReducerBase
+from morbench.core.reduction_result import ReductionResult
+from morbench.core.systems import as_ss, check_order, check_plant, system_order
 
 __all__ = [
     "FrequencyLimitedBT",

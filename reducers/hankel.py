@@ -51,15 +51,15 @@ import control as ct
 import numpy as np
 import scipy.linalg as sla
 
-from morbench.balanced import balanced_realization
-from morbench.bands import Band
-from morbench.errors import MorbenchError, MorbenchWarning
-from morbench.mimo_score import check_mimo_plant, is_mimo
-from morbench.plants import as_dense
-from morbench.plugins import Option, ReducerBase
-from morbench.reduction import ReductionResult
-from morbench.score import hinf_error
-from morbench.systems import as_ss, check_plant, system_order
+from morbench.core.balanced import balanced_realization
+from morbench.core.bands import Band
+from morbench.core.errors import MorbenchError, MorbenchWarning
+from morbench.core.mimo_score import check_mimo_plant, is_mimo
+from morbench.core.plants import as_dense
+from morbench.core.plugins import Option, ReducerBase
+from morbench.core.reduction_result import ReductionResult
+from morbench.core.score import hinf_error
+from morbench.core.systems import as_ss, check_plant, system_order
 
 __all__ = ["HankelNormApproximation", "allpass_dilation", "hankel_reduce"]
 

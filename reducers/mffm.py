@@ -7,13 +7,13 @@ criterion"):
 
 1. **Nonparametric MFT estimate** of the frequency response from K I/O records: modulating
    both signals with the order-p Fourier functions ``phi_{m,p}`` (eq. 2.4; one FFT per signal,
-   :mod:`morbench.mft.modulation`) gives ``Y_im``, ``U_im`` at ``w_m = (m + p/2) w0``, the
+   :mod:`morbench.core.mft.modulation`) gives ``Y_im``, ``U_im`` at ``w_m = (m + p/2) w0``, the
    centre of ``phi_{m,p}``'s spectral lines m..m+p, for m = 0..M.  The pooled least-squares
    ratio ``H_m = sum_i conj(U_im) Y_im / sum_i |U_im|^2`` is the estimate.  The functions
    vanish with p-1 derivatives at both ends of the record, so the unknown initial and final
    states leak little; what remains is the smoothing of H over the function's bandwidth.
 2. **Weighted rational fit** of those estimates over the band: Levy then Sanathanan-Koerner
-   iterations (:func:`morbench.rational.sk_fit`), whose fixed point minimizes
+   iterations (:func:`morbench.core.rational.sk_fit`), whose fixed point minimizes
    ``sum_m v_m |H_m - N/D|^2``.  Default weights ``v_m = sum_i |U_im|^2 / w_m``: the
    estimate's reliability (where the input put energy) times ``1/w_m``, which turns the
    linearly spaced lines into an equal weight per decade, the measure of the log-spaced SER_f
@@ -45,16 +45,16 @@ from typing import Any
 import control as ct
 import numpy as np
 
-from morbench.bands import Band
-from morbench.errors import MorbenchError
-from morbench.mft.modulation import modulated_derivatives, modulation_grid
-from morbench.mft.options import DATA_OPTIONS, mft_settings
-from morbench.mft.reduction import MAX_SIMULATED, synthesize_io
-from morbench.plants import as_dense
-from morbench.plugins import Option, ReducerBase
-from morbench.rational import sk_fit
-from morbench.signals import add_output_noise
-from morbench.systems import check_order, check_plant, is_stable
+from morbench.core.bands import Band
+from morbench.core.errors import MorbenchError
+from morbench.core.mft.modulation import modulated_derivatives, modulation_grid
+from morbench.core.mft.options import DATA_OPTIONS, mft_settings
+from morbench.core.mft.reduction import MAX_SIMULATED, synthesize_io
+from morbench.core.plants import as_dense
+from morbench.core.plugins import Option, ReducerBase
+from morbench.core.rational import sk_fit
+from morbench.core.signals import add_output_noise
+from morbench.core.systems import check_order, check_plant, is_stable
 
 __all__ = ["MFFM", "mft_frequency_response"]
 

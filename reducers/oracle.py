@@ -6,7 +6,7 @@ The stable order-r proper model maximizing SER_f (eq. 3.2) over a band, i.e. min
 
 * stable parametrization of the monic denominator (products of ``s^2 + a1 s + a0`` with
   ``a1, a0 > 0`` and one ``s + c`` for odd r, log-parametrized: the output-error engine's
-  :mod:`morbench.outputerror.stable`);
+  :mod:`morbench.core.outputerror.stable`);
 * variable projection: for given poles the numerator (degree ``num_degree``, default r, i.e.
   with feedthrough) is the exact linear least-squares solution over the complex samples, so
   ``scipy.optimize.least_squares`` searches the r pole parameters only;
@@ -35,13 +35,13 @@ from typing import Any
 import control as ct
 import numpy as np
 
-from morbench.bands import Band, resolve_band
-from morbench.errors import MorbenchError, MorbenchWarning
-from morbench.outputerror import VarPro, params_from_poles, random_params, solve_varpro
-from morbench.plants import as_dense
-from morbench.plugins import Option, ReducerBase, available, reduce_with
-from morbench.score import frequency_grid, frequency_response, ser_db, ser_f
-from morbench.systems import check_order, check_plant, coefficients, poles
+from morbench.core.bands import Band, resolve_band
+from morbench.core.errors import MorbenchError, MorbenchWarning
+from morbench.core.outputerror import VarPro, params_from_poles, random_params, solve_varpro
+from morbench.core.plants import as_dense
+from morbench.core.plugins import Option, ReducerBase, available, reduce_with
+from morbench.core.score import frequency_grid, frequency_response, ser_db, ser_f
+from morbench.core.systems import check_order, check_plant, coefficients, poles
 
 __all__ = ["Oracle"]
 
@@ -187,7 +187,7 @@ def _problem(
 
     Returns
     -------
-    vp : the :class:`morbench.outputerror.VarPro` of the normalized band response.
+    vp : the :class:`morbench.core.outputerror.VarPro` of the normalized band response.
     target : the stacked real/imaginary plant response over its norm.
     ws : the geometric band centre (the parameters' frequency scale).
     lo, hi : bounds of the pole parameters, roughly ``[1e-3 w1, 1e3 w2]``.

@@ -17,7 +17,7 @@
 
 pyMOR is imported only inside ``reduce``, so this module always imports.  ``available`` and
 ``unavailable_reason`` (class attributes) say whether pyMOR can be found; when it cannot,
-``reduce`` raises :class:`morbench.errors.MorbenchError` naming the install command.
+``reduce`` raises :class:`morbench.core.errors.MorbenchError` naming the install command.
 """
 
 from __future__ import annotations
@@ -28,12 +28,15 @@ from typing import Any, ClassVar
 import control as ct
 import numpy as np
 
-from morbench.bands import Band, resolve_band
-from morbench.errors import MorbenchError
-from morbench.mimo_score import check_mimo_plant, is_mimo
-from morbench.plants import is_large
-from morbench.plugins import Option, ReducerBase
-from morbench.pymor_bridge import (
+from morbench.core.bands import Band, resolve_band
+from morbench.core.errors import MorbenchError
+from morbench.core.mimo_score import check_mimo_plant, is_mimo
+from morbench.core.plants import is_large
+from morbench.core.plugins import Option, ReducerBase
+from morbench.core.reduction_result import ReductionResult
+from morbench.core.score import frequency_grid, frequency_response
+from morbench.core.systems import as_ss, check_plant, system_order
+from morbench.reduction.pymor_bridge import (
     PYMOR_AVAILABLE,
     PYMOR_REASON,
     irka_convergence,
@@ -42,9 +45,6 @@ from morbench.pymor_bridge import (
     pymor_warnings,
     to_statespace,
 )
-from morbench.reduction import ReductionResult
-from morbench.score import frequency_grid, frequency_response
-from morbench.systems import as_ss, check_plant, system_order
 
 __all__ = ["IRKAReducer", "LoewnerReducer", "VectorFittingReducer", "PYMOR_AVAILABLE"]
 

@@ -37,8 +37,8 @@ function evaluations, initial and final cost and SER_t, the start, the grid.
 
 ``fit_output_error`` fits measured data: an output-error ("response curve fitting", Denery
 1971 §2.2) fit of a model driven by a sampled input, through the suite's one output-error
-engine, :func:`morbench.outputerror.fit_linear`.  The parameterization, variable projection
-and the basis responses are the engine's too (:mod:`morbench.outputerror`).
+engine, :func:`morbench.core.outputerror.fit_linear`.  The parameterization, variable projection
+and the basis responses are the engine's too (:mod:`morbench.core.outputerror`).
 """
 
 from __future__ import annotations
@@ -51,9 +51,9 @@ from typing import Any
 import control as ct
 import numpy as np
 
-from morbench.bands import Band
-from morbench.errors import MorbenchError
-from morbench.outputerror import (
+from morbench.core.bands import Band
+from morbench.core.errors import MorbenchError
+from morbench.core.outputerror import (
     VarPro,
     basis_responses,
     den_from_params,
@@ -61,10 +61,10 @@ from morbench.outputerror import (
     params_from_poles,
     solve_varpro,
 )
-from morbench.plants import as_dense
-from morbench.plugins import Option, ReducerBase, reduce_with
-from morbench.score import ser_db, time_grid, time_response
-from morbench.systems import check_order, check_plant, poles
+from morbench.core.plants import as_dense
+from morbench.core.plugins import Option, ReducerBase, reduce_with
+from morbench.core.score import ser_db, time_grid, time_response
+from morbench.core.systems import check_order, check_plant, poles
 
 __all__ = [
     "TimeFit",
@@ -241,7 +241,7 @@ def fit_output_error(
     (python-control system) or ``None``, which starts from poles spread log-uniformly in
     [2/T, 0.5/dt] rad/s.  Returns the model with ``info``.
 
-    This is a thin front end to :func:`morbench.outputerror.fit_linear`, the suite's one
+    This is a thin front end to :func:`morbench.core.outputerror.fit_linear`, the suite's one
     output-error engine (variable projection over stable pole factors), without effects; the
     diagnosis workbench adds effects, several starts and information criteria on top.
     """

@@ -1,11 +1,11 @@
 """SER comparisons above the rounding floor only (helpers for tests).
 
-An SER above :data:`morbench.floors.SER_FLOOR_DB` (250 dB, an error below 10^-12.5 of the
+An SER above :data:`morbench.core.floors.SER_FLOOR_DB` (250 dB, an error below 10^-12.5 of the
 signal) is rounding noise: another BLAS gives other digits there.  Two models at or above the
 floor are the same model, so tests compare SERs clamped at the floor, never the noise.
 """
 
-from morbench.floors import SER_FLOOR_DB, clamp_ser
+from morbench.core.floors import SER_FLOOR_DB, clamp_ser
 
 __all__ = ["SER_FLOOR_DB", "ser_not_worse"]
 

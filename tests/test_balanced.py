@@ -1,4 +1,4 @@
-"""Hankel singular values by the square-root method (morbench.balanced): never NaN, and equal
+"""Hankel singular values by the square-root method (morbench.core.balanced): never NaN, and equal
 to independent computations on seeded random stable plants of orders 10-60."""
 
 import control as ct
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from morbench.balanced import balanced_realization, hankel_singular_values
-from morbench.score import hankel_bound
+from morbench.core.balanced import balanced_realization, hankel_singular_values
+from morbench.core.score import hankel_bound
 
 ORDERS = [10, 20, 30, 40, 50, 60]
 

@@ -2,9 +2,9 @@ import math
 
 import pytest
 
-from morbench import cases
-from morbench.bands import Band, parse_band
-from morbench.errors import MorbenchError, UnknownNameError
+from morbench.core.bands import Band, parse_band
+from morbench.core.errors import MorbenchError, UnknownNameError
+from morbench.reduction import cases
 
 
 def test_explicit_band():

@@ -4,9 +4,9 @@ import textwrap
 import numpy as np
 import pytest
 
-from morbench import cases
-from morbench.errors import MorbenchError, UnknownNameError
-from morbench.systems import poles
+from morbench.core.errors import MorbenchError, UnknownNameError
+from morbench.core.systems import poles
+from morbench.reduction import cases
 
 EXPECTED = {
     # name: (plant order, reduction order, response, published models with their equations)

@@ -61,8 +61,8 @@ def test_score_inline_json_and_file(capsys, tmp_path):
 
 
 def test_identical_model_scores_null_ser_in_json(capsys):
-    from morbench import cases
-    from morbench.systems import coefficients
+    from morbench.core.systems import coefficients
+    from morbench.reduction import cases
 
     num, den = coefficients(cases.get("H3").plant)
     spec = json.dumps({"num": num.tolist(), "den": den.tolist()})

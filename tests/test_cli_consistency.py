@@ -14,10 +14,10 @@ import pytest
 from clirun import refused, run
 
 import morbench.cli as cli
-import morbench.sweep as sweep_mod
+import morbench.reduction.sweep as sweep_mod
 from morbench.cli import build_parser
-from morbench.limits import available_cores
-from morbench.plugins import ReducerBase, get_reducer, is_available
+from morbench.core.limits import available_cores
+from morbench.core.plugins import ReducerBase, get_reducer, is_available
 
 DEMOS = Path(cli.__file__).resolve().parents[1] / "cases" / "demos"
 DATA = DEMOS / "f18_actuator.csv"
@@ -64,7 +64,7 @@ def test_results_out_refuses_a_file_and_a_missing_parent(capsys, tmp_path):
 
 
 def test_results_passes_its_executor_options(capsys, monkeypatch, tmp_path):
-    import morbench.report as report
+    import morbench.report.results as report
 
     seen = {}
 
@@ -73,7 +73,7 @@ def test_results_passes_its_executor_options(capsys, monkeypatch, tmp_path):
         return []
 
     monkeypatch.setattr(report, "write_results", fake_write_results)
-    cores = available_cores()  # --workers above the cores is refused (morbench.limits)
+    cores = available_cores()  # --workers above the cores is refused (morbench.core.limits)
     code, _, err = run(capsys, "results", "--out", tmp_path, "--workers", cores, "--no-readme",
                        "--quiet")
     assert code == 0, err
@@ -91,10 +91,10 @@ class _Unavailable(ReducerBase):
 
 
 def _with_fake(monkeypatch, fake):
-    from morbench import sweep
+    from morbench.reduction import sweep
 
     real = cli.get_reducer
-    for mod in (cli, sweep):  # `run` loads reducers in the CLI, `sweep` in morbench.sweep
+    for mod in (cli, sweep):  # `run` loads reducers in the CLI, `sweep` in morbench.reduction.sweep
         monkeypatch.setattr(mod, "get_reducer", lambda n: fake if n == fake.name else real(n))
 
 

@@ -14,16 +14,16 @@ import pytest
 from clirun import refused, run
 
 from morbench import cli
-from morbench.errors import MorbenchError
-from morbench.paths import atomic_output, atomic_write_text
-from morbench.sweep import check_sweep_size
+from morbench.core.errors import MorbenchError
+from morbench.core.paths import atomic_output, atomic_write_text
+from morbench.reduction.sweep import check_sweep_size
 
 
 def test_a_billion_seeds_is_refused_at_once_with_the_limit_to_raise(capsys):
     t0 = time.perf_counter()
     err = refused(capsys, "sweep", "--case", "H3", "--reducer", "bt", "--seeds", "1000000000",
                   "--quiet", fragment="1,000,000,000 runs")
-    # beyond the ceiling of --max-runs (morbench.limits) the limit cannot be raised that far
+    # beyond the ceiling of --max-runs (morbench.core.limits) the limit cannot be raised that far
     assert "ask for fewer (at most 1,000,000 runs in one command)" in err
     assert time.perf_counter() - t0 < 5  # no list of a billion seeds was built
     refused(capsys, "sweep", "--case", "H3", "--reducer", "bt", "--seeds", "5:1000000000",

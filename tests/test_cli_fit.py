@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from clirun import run
 
-from morbench.signals import simulate
+from morbench.core.signals import simulate
 
 
 @pytest.fixture

@@ -8,8 +8,8 @@ import pytest
 from clirun import refused, run
 
 import morbench
-from morbench import cases
-from morbench.errors import MorbenchError
+from morbench.core.errors import MorbenchError
+from morbench.reduction import cases
 
 DEMOS = Path(morbench.__file__).resolve().parents[1] / "cases" / "demos"
 DATA = DEMOS / "f18_actuator.csv"

@@ -77,7 +77,7 @@ def test_identification_bias_std_figure(tmp_path, drawn):
 def test_f18_figures(tmp_path, drawn):
     import pandas as pd
 
-    from morbench.f18.report import _figures
+    from morbench.studies.f18 import _figures
 
     rows = [{"study": s, "param": f"S/E {ch}", "nnsr": lv, "mean": 20.0 - lv / 10,
              "std": 1.0, "thesis_mean": 21.0 - lv / 10}

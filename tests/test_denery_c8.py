@@ -5,8 +5,8 @@ ranking.  Seeded; tolerances stated per assertion."""
 import numpy as np
 import pytest
 
-from morbench import denery_study as d
-from morbench.errors import MorbenchError
+from morbench.core.errors import MorbenchError
+from morbench.studies import denery_study as d
 
 
 @pytest.fixture(scope="module")

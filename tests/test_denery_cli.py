@@ -5,7 +5,7 @@ import json
 import numpy as np
 from clirun import refused, run
 
-from morbench import denery_study as d
+from morbench.studies import denery_study as d
 
 
 def _write(path, t, u, y):

@@ -3,8 +3,8 @@ as it claims: Monte Carlo over 40 seeded C-8 records."""
 
 import numpy as np
 
-from morbench.ident_bench import C8_THETA, record
-from morbench.identifiers import get_identifier
+from morbench.identification.bench import C8_THETA, record
+from morbench.identification.registry import get_identifier
 
 
 def test_95_percent_intervals_cover_about_95_percent():

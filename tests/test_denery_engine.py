@@ -8,17 +8,17 @@ import pytest
 import scipy.signal as sig
 from scipy.integrate import solve_ivp
 
-from morbench import quasilin
-from morbench.canonical import (
+from morbench.core.canonical import (
     denery_canonical,
     denery_structure,
     observability_structure,
     passeri_canonical,
     ss_theta,
 )
-from morbench.errors import MorbenchError
-from morbench.identifiers import get_identifier
-from morbench.sensitivity import simulate, transition, unit_responses
+from morbench.core.errors import MorbenchError
+from morbench.identification import quasilin
+from morbench.identification.registry import get_identifier
+from morbench.identification.sensitivity import simulate, transition, unit_responses
 
 C8 = ([-1.913, -1.82], [1.0, 2.276, 2.558])  # Denery eq. 6.3
 C8_THETA = np.array([2.558, 2.276, -1.82, -1.913])  # a0, a1, b0, b1

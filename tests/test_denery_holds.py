@@ -1,5 +1,6 @@
 """Figure 13's input readings and the diagnosis' intersample holds are one discretization:
-Denery's transition-matrix simulation (morbench.sensitivity) takes its Phi, Gamma0, Gamma1 from
+Denery's transition-matrix simulation (morbench.identification.sensitivity) takes its Phi, Gamma0,
+Gamma1 from
 morbench.diagnosis.simulate.hold_taps, so u(t_j) is the diagnosis' zoh, the linear reading its
 foh, and the average / u(t_j + dt) readings are zoh of the averaged / next samples."""
 
@@ -8,7 +9,7 @@ import pytest
 import scipy.linalg as sla
 
 from morbench.diagnosis.simulate import linear_response
-from morbench.sensitivity import read_signal, simulate, transition
+from morbench.identification.sensitivity import read_signal, simulate, transition
 
 F = np.array([[0.0, 1.0], [-2.558, -2.276]])  # C-8 short period (eq. 6.3), companion form
 G = np.array([[0.0], [1.0]])

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from morbench import denery_study, passeri_study
-from morbench.errors import MorbenchError
+from morbench.core.errors import MorbenchError
 from morbench.identification.cases import get, load_study
+from morbench.studies import denery_study, passeri_study
 
 
 def test_c8_case_is_eq_6_3_and_the_study_truth():
@@ -18,7 +18,7 @@ def test_c8_case_is_eq_6_3_and_the_study_truth():
 
 def test_f105b_long_case_rebuilds_the_study_truth():
     c = load_study("f105b-long")
-    from morbench.canonical import passeri_canonical
+    from morbench.core.canonical import passeri_canonical
     F, G = passeri_study._discretize(c["A"], c["B"], c["sample_interval"])
     Fc, Gc, _ = passeri_canonical(F, G, np.eye(3, 4))
     F0, G0, _ = passeri_study.longitudinal()

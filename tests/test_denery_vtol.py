@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from morbench import vtol
+from morbench.studies import vtol
 
 
 def test_noise_free_derivative_method_and_output_error_recover_the_truth():

@@ -85,7 +85,7 @@ def test_cli_says_the_rule_and_saves_the_whole_record_model(small_limits, capsys
 
 
 def test_report_page_says_the_long_record_rule(small_limits, tmp_path):
-    from morbench.html_report import write_diagnosis_page
+    from morbench.report.html import write_diagnosis_page
 
     t, u, y = _record(7000, 4000)
     res = diagnose(from_arrays(u, y, t=t, intersample="foh"), {"num": NUM, "den": DEN},

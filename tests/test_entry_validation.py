@@ -16,11 +16,11 @@ from clirun import refused
 from scipy import signal
 
 import morbench
-from morbench import cases
+from morbench.core.errors import MorbenchError
+from morbench.core.score import check_model, score_model
 from morbench.diagnosis import compare, from_arrays
-from morbench.errors import MorbenchError
-from morbench.fit import fit
-from morbench.score import check_model, score_model
+from morbench.identification.fit import fit
+from morbench.reduction import cases
 
 DT = 0.05
 
@@ -122,7 +122,7 @@ _HANG = textwrap.dedent("""
     import control as ct, numpy as np, warnings
     warnings.simplefilter("ignore")
     from morbench import cases, score
-    from morbench.errors import MorbenchError
+    from morbench.core.errors import MorbenchError
     h3 = cases.get("H3")
     for num, den in (([np.nan], [1, 1]), ([1e308], [1e-308, 1])):
         try:

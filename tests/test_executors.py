@@ -2,11 +2,11 @@
 
 import pytest
 
-from morbench.errors import MorbenchError
-from morbench.executors import map_ordered
-from morbench.mft.montecarlo import run_study
-from morbench.report import write_results
-from morbench.sweep import reduction_sweep
+from morbench.core.errors import MorbenchError
+from morbench.core.executors import map_ordered
+from morbench.reduction.sweep import reduction_sweep
+from morbench.report.results import write_results
+from morbench.studies.mft_montecarlo import run_study
 
 CASES = ["H3", "H6"]
 REDUCERS = ["bt-matchdc", "awls", "ffpade"]
@@ -68,7 +68,7 @@ def test_sparse_frequency_solves_are_identical_on_every_executor():
     import numpy as np
     from morbench_cases.scale import heat_rod, mass_spring_chain
 
-    from morbench.plants import SparsePlant
+    from morbench.core.plants import SparsePlant
 
     s = 1j * np.geomspace(1e-3, 1e3, 37)
     e, a, b, c, d = mass_spring_chain(50)

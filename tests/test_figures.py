@@ -10,9 +10,10 @@ import control as ct
 import pytest
 from clirun import refused, run
 
-from morbench import cases, figures
-from morbench.figures import Shown, case_figure, method_style, select_shown
-from morbench.plugins import available
+from morbench.core.plugins import available
+from morbench.reduction import cases
+from morbench.report import figures
+from morbench.report.figures import Shown, case_figure, method_style, select_shown
 
 
 def _shown(kind, name, ser, sys=None):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import morbench
-from morbench.signals import energy_bandwidth
+from morbench.core.signals import energy_bandwidth
 
 DEMOS = Path(morbench.__file__).resolve().parents[1] / "cases" / "demos"
 

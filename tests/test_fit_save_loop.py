@@ -117,7 +117,7 @@ def test_an_older_fit_report_without_a_model_key_is_read():
 
 
 def test_a_several_output_fit_report_is_refused_by_name():
-    from morbench.errors import MorbenchError
+    from morbench.core.errors import MorbenchError
 
     report = {"data": "d.csv", "method": "awls (constrained, Shen Algorithm 6)", "order": 2,
               "outputs": ["y1", "y2"], "num": [[[1.0]], [[2.0]]], "den": [1.0, 1.0, 1.0]}
@@ -126,14 +126,14 @@ def test_a_several_output_fit_report_is_refused_by_name():
 
 
 def test_a_spec_typo_is_still_refused():
-    from morbench.errors import MorbenchError
+    from morbench.core.errors import MorbenchError
 
     with pytest.raises(MorbenchError, match="unknown key"):
         load_model({"num": [1.0], "den": [1.0, 1.0], "efects": []})
 
 
 def test_unstable_fit_names_why_there_is_no_free_state_ser(capsys, tmp_path):
-    from morbench.identification.fitcli import fit_report
+    from morbench.cli.fit import fit_report
 
     p = tmp_path / "grow.csv"
     t = np.arange(400) * 0.05

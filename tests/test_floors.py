@@ -1,4 +1,4 @@
-"""The rounding floor (morbench/floors.py): values below it print as a bound, in Markdown and
+"""The rounding floor (morbench/core/floors.py): values below it print as a bound, in Markdown and
 HTML alike, and the floor lies above the noise it hides."""
 
 import math
@@ -9,11 +9,11 @@ import pandas as pd
 from floor import ser_not_worse
 
 import morbench
-from morbench.floors import REL_ERROR_FLOOR, SER_FLOOR_DB, clamp_ser
-from morbench.html_report import table_html
-from morbench.plugins import get_reducer
-from morbench.report import markdown_table
-from morbench.score import dc_gain_error
+from morbench.core.floors import REL_ERROR_FLOOR, SER_FLOOR_DB, clamp_ser
+from morbench.core.plugins import get_reducer
+from morbench.core.score import dc_gain_error
+from morbench.report.html import table_html
+from morbench.report.results import markdown_table
 
 VALUES = [4.104e-12, 0.0, 1.11e-16, 6.83e-7, math.nan, math.inf]
 

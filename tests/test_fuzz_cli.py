@@ -15,8 +15,8 @@ from clirun import run
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from morbench.core.errors import MorbenchError
 from morbench.diagnosis.data import load_csv
-from morbench.errors import MorbenchError
 
 HEADERS = ["t,u,y", "u,y", "t,u,y", "t,u1,u2,y", "t,u,y1,y2", "a,b,c", "", "t;u;y", "t,u,y,y"]
 STEPS = [1e-9, 1e-3, 0.05, 1.0, 1e6, 1e9, 0.0, -0.1, 1e-300]
@@ -149,9 +149,9 @@ _CELL = st.one_of(
 @given(rows=st.lists(st.lists(_CELL, min_size=1, max_size=4), min_size=1, max_size=6),
        ncols=st.integers(1, 4))
 def test_fast_csv_rows_are_the_line_readers_or_none(rows, ncols):
-    """morbench.csvfast (numpy's C reader) gives exactly Python's float of every field, or
+    """morbench.core.csvfast (numpy's C reader) gives exactly Python's float of every field, or
     None so that the line-by-line reader runs; never a different number, never an exception."""
-    from morbench.csvfast import numeric_rows
+    from morbench.core.csvfast import numeric_rows
 
     body = [",".join(r) for r in rows]
     arr = numeric_rows(body, ncols)

@@ -4,9 +4,10 @@ import math
 
 import pytest
 
-from morbench import cases, plugins
-from morbench.harness import run_grid
-from morbench.plugins import ReducerBase
+from morbench.core import plugins
+from morbench.core.plugins import ReducerBase
+from morbench.reduction import cases
+from morbench.reduction.harness import run_grid
 
 
 class _Raises(ReducerBase):

@@ -3,9 +3,9 @@
 import control as ct
 import pytest
 
-from morbench import cases
-from morbench.harness import computed_rows, instability_note
-from morbench.plugins import get_reducer
+from morbench.core.plugins import get_reducer
+from morbench.reduction import cases
+from morbench.reduction.harness import computed_rows, instability_note
 
 
 def test_stable_models_get_no_note():

@@ -11,9 +11,9 @@ import pytest
 from clirun import refused
 from scipy import signal
 
+from morbench.core.errors import MorbenchError
 from morbench.diagnosis import compare, diagnose, from_arrays
 from morbench.diagnosis.limits import MAX_DIAGNOSE_ORDER, check_diagnose_order
-from morbench.errors import MorbenchError
 
 NOISE = 0.02
 

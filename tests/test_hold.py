@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from morbench.errors import MorbenchError
-from morbench.hold import HOLD_TIE, check_hold, judge_hold, judge_model
+from morbench.core.errors import MorbenchError
+from morbench.core.hold import HOLD_TIE, check_hold, judge_hold, judge_model
 
 # the C-8 short-period model: q'' + 2.276 q' + 2.558 q = -1.913 de' - 1.82 de
 NUM, DEN = [-1.913, -1.82], [1.0, 2.276, 2.558]

@@ -21,8 +21,8 @@ from headless import (
     screenshot,
 )
 
-from morbench.html_report import write_site
-from morbench.report import write_results
+from morbench.report.html import write_site
+from morbench.report.results import write_results
 
 REDUCERS = ["bt", "bt-matchdc", "hankel"]
 
@@ -164,7 +164,7 @@ def test_morbench_results_writes_the_report_last(tmp_path, capsys, monkeypatch):
 
     from clirun import run
 
-    import morbench.report as report
+    import morbench.report.results as report
 
     def fake_write_results(out, **kw):  # the grid itself is tested in test_results.py
         shutil.copy(RESULTS / "all.csv", out / "all.csv")

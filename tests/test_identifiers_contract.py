@@ -4,8 +4,8 @@ import control as ct
 import numpy as np
 import pytest
 
-from morbench.errors import MorbenchError
-from morbench.identifiers import get_identifier, param_names, tf_params
+from morbench.core.errors import MorbenchError
+from morbench.identification.registry import get_identifier, param_names, tf_params
 
 
 def test_unknown_identifier_is_refused_with_the_list():

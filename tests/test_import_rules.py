@@ -2,9 +2,10 @@
 
 * a plugin (reducer, identifier) imports the core, never another plugin and never a bench
   (``morbench.diagnosis``, ``morbench.identification``);
-* the core (``morbench/*.py`` and its packages) imports no bench and no plugin, except the
-  front ends that assemble everything (the package's public API, the CLI, the results writers);
-* the output-error engine (``morbench/outputerror``) reaches no bench, plugin or method family
+* the core and the reduction bench (``morbench/core``, ``morbench/reduction``) import no
+  bench and no plugin, except the front ends that assemble everything (the package's
+  public API, the CLI, the results writers);
+* the output-error engine (``morbench/core/outputerror``) reaches no bench, plugin or method family
   even transitively.
 """
 
@@ -16,13 +17,13 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-BENCHES = ("morbench.diagnosis", "morbench.identification", "morbench.f18")
+BENCHES = ("morbench.diagnosis", "morbench.identification", "morbench.identification.f18")
 PLUGINS = ("morbench_reducers", "morbench_identifiers", "reducers", "identifiers")
-METHOD_FAMILIES = ("morbench.mft",)
+METHOD_FAMILIES = ("morbench.core.mft",)
 #: modules that assemble the benches and are allowed to import them
-FRONT_ENDS = {"morbench", "morbench.cli", "morbench.report", "morbench.scatter_cli",
-              "morbench.ident_results"}
-CORE_PACKAGES = ("outputerror", "mft")
+FRONT_ENDS = {"morbench", "morbench.cli", "morbench.report.results", "morbench.cli.scatter",
+              "morbench.studies.ident_results"}
+CORE_PACKAGES = ("core", "reduction")
 
 
 def module_name(path: Path, root: Path = ROOT) -> str:
@@ -73,7 +74,8 @@ def test_the_parser_sees_relative_nested_and_aliased_imports():
 
 #: what each plugin folder must not import (an identifier may use its own bench's helpers,
 #: ``morbench.identification``: the option specs and the output-error front end)
-FORBIDDEN = {"reducers": BENCHES, "identifiers": ("morbench.diagnosis", "morbench.f18")}
+FORBIDDEN = {"reducers": BENCHES, "identifiers": ("morbench.diagnosis",
+                                                  "morbench.identification.f18")}
 
 
 @pytest.mark.parametrize("folder", ["reducers", "identifiers"])
@@ -89,7 +91,7 @@ def test_plugins_import_no_bench_and_no_other_plugin(folder):
 
 
 def test_the_core_imports_no_bench_and_no_plugin():
-    files = sorted((ROOT / "morbench").glob("*.py"))
+    files: list[Path] = []
     for pkg in CORE_PACKAGES:
         files += sorted((ROOT / "morbench" / pkg).rglob("*.py"))
     checked = 0
@@ -121,8 +123,8 @@ def _closure(start: str) -> set[str]:
 
 
 def test_the_output_error_engine_reaches_no_bench_plugin_or_method_family():
-    reach = _closure("morbench.outputerror")
-    assert "morbench.outputerror.simulate" in reach and "morbench.rational" in reach
+    reach = _closure("morbench.core.outputerror")
+    assert "morbench.core.outputerror.simulate" in reach and "morbench.core.rational" in reach
     bad = _hits(reach, BENCHES + PLUGINS + METHOD_FAMILIES)
     assert not bad, bad
 
@@ -133,7 +135,7 @@ def test_its_users_call_the_engine():
                 "morbench/identification/outputerror.py", "morbench/diagnosis/oefit.py",
                 "morbench/diagnosis/simulate.py"):
         names = _imports_of(ROOT / rel)
-        assert _hits(names, ("morbench.outputerror",)), rel
+        assert _hits(names, ("morbench.core.outputerror",)), rel
 
 
 @pytest.mark.parametrize("plugin", ["reducers/timefit.py", "reducers/oracle.py",
@@ -143,7 +145,8 @@ def test_the_engines_users_reach_no_diagnosis_module_even_transitively(plugin):
     for name in _imports_of(ROOT / plugin):
         if name.startswith("morbench"):
             reach |= _closure(name)
-    assert "morbench.outputerror.linear" in reach or "morbench.outputerror.varpro" in reach
+    assert ("morbench.core.outputerror.linear" in reach
+            or "morbench.core.outputerror.varpro" in reach)
     assert not _hits(reach, ("morbench.diagnosis",)), _hits(reach, ("morbench.diagnosis",))
 
 

@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from morbench.csvfast import numeric_rows
+from morbench.core.csvfast import numeric_rows
+from morbench.core.errors import MorbenchError
+from morbench.core.mft.banded import modulation_matrix
+from morbench.core.mft.modulation import binomial_coefficients
 from morbench.diagnosis.data import load_csv
-from morbench.errors import MorbenchError
-from morbench.fit import fit
-from morbench.mft.banded import modulation_matrix
-from morbench.mft.modulation import binomial_coefficients
+from morbench.identification.fit import fit
 
 
 def test_modulation_matrix_is_the_dense_band_of_eq_2_7():

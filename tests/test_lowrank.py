@@ -1,4 +1,4 @@
-"""Low-rank Gramians of sparse plants (morbench/lowrank.py), flbt and the scores on sparse
+"""Low-rank Gramians of sparse plants (morbench/core/lowrank.py), flbt and the scores on sparse
 plants, checked against the dense SLICOT / logm path on plants small enough to densify."""
 
 import math
@@ -9,11 +9,11 @@ from morbench_cases.scale import heat_rod, mass_spring_chain
 from morbench_reducers.flbt import flbt_reduce
 
 import morbench
-from morbench.balanced import hankel_singular_values
-from morbench.errors import MorbenchError
-from morbench.lowrank import lowrank_gramians, lowrank_hsv
-from morbench.plants import FrequencyResponsePlant, SparsePlant
-from morbench.score import frequency_response, hankel_bound, hinf_error, sampled_hinf_error
+from morbench.core.balanced import hankel_singular_values
+from morbench.core.errors import MorbenchError
+from morbench.core.lowrank import lowrank_gramians, lowrank_hsv
+from morbench.core.plants import FrequencyResponsePlant, SparsePlant
+from morbench.core.score import frequency_response, hankel_bound, hinf_error, sampled_hinf_error
 
 
 def _rod(n=200):

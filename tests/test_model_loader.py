@@ -1,4 +1,5 @@
-"""One ``--model`` loader (morbench.modelspec) for ``score``, ``compare`` and ``diagnose``."""
+"""One ``--model`` loader (morbench.reduction.modelspec) for ``score``, ``compare`` and
+``diagnose``."""
 
 import json
 from pathlib import Path
@@ -8,11 +9,11 @@ import pytest
 from clirun import refused, run
 
 import morbench
-from morbench import cases
+from morbench.core.errors import MorbenchError
+from morbench.core.systems import coefficients
 from morbench.diagnosis import load_model
-from morbench.errors import MorbenchError
-from morbench.modelspec import resolve_model
-from morbench.systems import coefficients
+from morbench.reduction import cases
+from morbench.reduction.modelspec import resolve_model
 
 DEMOS = Path(morbench.__file__).resolve().parents[1] / "cases" / "demos"
 DATA = DEMOS / "f18_actuator.csv"

@@ -19,11 +19,11 @@ from clirun import refused, run
 from scipy import signal
 
 import morbench
+from morbench.core.errors import MorbenchError
+from morbench.core.plugins import Option
+from morbench.core.signals import simulate
 from morbench.diagnosis.effects import parse_adds
-from morbench.errors import MorbenchError
-from morbench.identifiers import available_identifiers, get_identifier
-from morbench.plugins import Option
-from morbench.signals import simulate
+from morbench.identification.registry import available_identifiers, get_identifier
 
 DEMOS = Path(morbench.__file__).resolve().parents[1] / "cases" / "demos"
 CLEAN = DEMOS / "clean.csv"

@@ -1,4 +1,4 @@
-"""The output-error engine (morbench/outputerror) against what it did not build.
+"""The output-error engine (morbench/core/outputerror) against what it did not build.
 
 The simulator against ``scipy.signal.lsim`` and ``solve_ivp``; the basis responses against
 ``scipy.signal.step``/``impulse``; the stable parameterization by round trips and Routh-Hurwitz;
@@ -14,8 +14,8 @@ import pytest
 import scipy.signal as sig
 from scipy.integrate import solve_ivp
 
-from morbench.errors import MorbenchError
-from morbench.outputerror import (
+from morbench.core.errors import MorbenchError
+from morbench.core.outputerror import (
     basis_responses,
     companion,
     den_from,

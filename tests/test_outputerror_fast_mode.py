@@ -9,7 +9,7 @@ import pytest
 import scipy.linalg as sla
 from scipy import signal
 
-from morbench.outputerror import design_matrix, fit_linear, mode_basis
+from morbench.core.outputerror import design_matrix, fit_linear, mode_basis
 
 DT, N = 0.05, 1000
 FAST_DEN = [1.0, 2073.9541, 3.70494416e-4]  # the degenerate start the loop met

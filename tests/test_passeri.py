@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 import scipy.signal as sig
 
-from morbench import passeri_study as ps
-from morbench.errors import MorbenchError
-from morbench.identifiers import get_identifier
-from morbench.passeri import PasseriSetup, SequentialPasseri, decade_error, estimate
+from morbench.core.errors import MorbenchError
+from morbench.identification.passeri import PasseriSetup, SequentialPasseri, decade_error, estimate
+from morbench.identification.registry import get_identifier
+from morbench.studies import passeri_study as ps
 
 
 def test_longitudinal_canonical_matches_eq_4_7():

@@ -14,9 +14,9 @@ from morbench_cases.scale import (
 )
 
 import morbench
-from morbench.errors import MorbenchError
-from morbench.plants import FrequencyResponsePlant, SparsePlant, as_plant
-from morbench.score import frequency_grid, frequency_response, ser_db
+from morbench.core.errors import MorbenchError
+from morbench.core.plants import FrequencyResponsePlant, SparsePlant, as_plant
+from morbench.core.score import frequency_grid, frequency_response, ser_db
 
 BAND = (0.01, 1.0)
 

@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 
 import morbench
-from morbench import cases, plugins
-from morbench.errors import MorbenchError
-from morbench.harness import computed_rows
-from morbench.plugins import Option, ReducerBase, call_reducer, resolve_settings
+from morbench.core import plugins
+from morbench.core.errors import MorbenchError
+from morbench.core.plugins import Option, ReducerBase, call_reducer, resolve_settings
+from morbench.reduction import cases
+from morbench.reduction.harness import computed_rows
 
 GUIDE = Path(__file__).resolve().parents[1] / "docs" / "reduction-bench.md"
 
@@ -100,7 +101,7 @@ def test_no_plugin_imports_another_and_the_core_imports_no_method_family():
     for f in (root / "morbench").rglob("*.py"):
         assert "import morbench_reducers" not in f.read_text(encoding="utf-8"), f.name
         assert "from morbench_reducers" not in f.read_text(encoding="utf-8"), f.name
-    assert ".mft" not in (root / "morbench" / "cases.py").read_text(encoding="utf-8")
+    assert ".mft" not in (root / "morbench" / "reduction" / "cases.py").read_text(encoding="utf-8")
 
 
 def test_settings_and_keyword_options_together_are_refused():

@@ -3,7 +3,7 @@
 import io
 import time
 
-from morbench.progress import elapsed_progress
+from morbench.core.progress import elapsed_progress
 
 
 def test_progress_appears_only_past_the_delay():

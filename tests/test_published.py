@@ -2,10 +2,10 @@
 
 import pytest
 
-from morbench import cases
-from morbench.evidence import br_reproduction
-from morbench.score import ser_f
-from morbench.systems import is_stable
+from morbench.core.score import ser_f
+from morbench.core.systems import is_stable
+from morbench.reduction import cases
+from morbench.reduction.evidence import br_reproduction
 
 DEN_TOL = 1e-3  # relative, every printed denominator coefficient
 NUM_TOL = 2e-3  # relative, every printed numerator coefficient

@@ -15,12 +15,12 @@ from pymor.core.defaults import set_defaults  # noqa: E402
 from pymor.core.logger import getLogger  # noqa: E402
 
 import morbench  # noqa: E402
-from morbench import cases  # noqa: E402
-from morbench.errors import MorbenchWarning  # noqa: E402
-from morbench.harness import computed_rows  # noqa: E402
-from morbench.plants import SparsePlant  # noqa: E402
-from morbench.pymor_bridge import pymor_warnings  # noqa: E402
-from morbench.scale_results import ScalePlant, scale_rows  # noqa: E402
+from morbench.core.errors import MorbenchWarning  # noqa: E402
+from morbench.core.plants import SparsePlant  # noqa: E402
+from morbench.reduction import cases  # noqa: E402
+from morbench.reduction.harness import computed_rows  # noqa: E402
+from morbench.reduction.pymor_bridge import pymor_warnings  # noqa: E402
+from morbench.studies.scale_results import ScalePlant, scale_rows  # noqa: E402
 
 ADI_MAXITER = "pymor.solvers.matrix_equations.adi.ADILyapunovSolver.adi_maxiter"
 
@@ -66,7 +66,8 @@ def test_adi_non_convergence_reaches_the_bt_result(short_adi):
 
 
 def test_adi_non_convergence_reaches_the_scale_peer_rows(short_adi):
-    member = ScalePlant("rod-1200", "heat rod", _rod, 6, morbench.bands.Band(0.01, 1.0, "band"))
+    member = ScalePlant("rod-1200", "heat rod", _rod, 6, morbench.core.bands.Band(0.01, 1.0,
+                                                                                  "band"))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", MorbenchWarning)
         rows, _ = scale_rows([member], [], peers=True)

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 from scipy import signal
 
+from morbench.core.errors import MorbenchError, MorbenchWarning
 from morbench.diagnosis import realdata_study as rs
-from morbench.errors import MorbenchError, MorbenchWarning
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 needs_data = pytest.mark.skipif(not (DATA / "cascaded-tanks.csv").is_file()

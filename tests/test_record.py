@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 import morbench
+from morbench.core.errors import MorbenchError, MorbenchWarning
+from morbench.core.record import Record, sample_interval
 from morbench.diagnosis.data import load_csv
-from morbench.errors import MorbenchError, MorbenchWarning
-from morbench.record import Record, sample_interval
 
 FS, T = 750, 30.0
 N = int(FS * T)

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 from morbench_reducers.aaa import AAAReducer, _realize, _symmetrize, fit_residues
 
-from morbench import cases
-from morbench.errors import MorbenchError
-from morbench.score import frequency_grid, frequency_response, ser_f
-from morbench.systems import is_stable
+from morbench.core.errors import MorbenchError
+from morbench.core.score import frequency_grid, frequency_response, ser_f
+from morbench.core.systems import is_stable
+from morbench.reduction import cases
 
 NAMES = ["H1", "H2", "H3", "H4", "H5", "H6"]
 
@@ -102,7 +102,7 @@ def test_flip_marks_reflected_groups_and_reduce_warns(monkeypatch):
     import control as ct
     from morbench_reducers import aaa as aaa_mod
 
-    from morbench.errors import MorbenchWarning
+    from morbench.core.errors import MorbenchWarning
 
     groups = _symmetrize(np.array([-1.0 + 0j, 3.0 + 0j]), "flip")
     assert [isinstance(g, aaa_mod._Reflected) for g in groups] == [False, True]

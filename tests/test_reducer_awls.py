@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 
 import morbench
-from morbench import cases
-from morbench.errors import MorbenchError
-from morbench.mft.reduction import MFTSettings, fit_frequency_samples
-from morbench.plugins import get_reducer
-from morbench.score import ser_f
-from morbench.signals import simulate
-from morbench.systems import coefficients, is_stable
+from morbench.core.errors import MorbenchError
+from morbench.core.mft.reduction import MFTSettings, fit_frequency_samples
+from morbench.core.plugins import get_reducer
+from morbench.core.score import ser_f
+from morbench.core.signals import simulate
+from morbench.core.systems import coefficients, is_stable
+from morbench.reduction import cases
 
 AWLS = get_reducer("awls")
 

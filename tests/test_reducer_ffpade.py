@@ -6,10 +6,10 @@ import pytest
 from morbench_reducers.ffpade import FFPade, ffpade_fit, taylor_coefficients
 
 import morbench
-from morbench.bands import Band
-from morbench.errors import MorbenchError
-from morbench.score import ser_f
-from morbench.systems import is_stable
+from morbench.core.bands import Band
+from morbench.core.errors import MorbenchError
+from morbench.core.score import ser_f
+from morbench.core.systems import is_stable
 
 FF = FFPade()
 PRINTED = ("H3", "H4", "H5")

@@ -15,10 +15,10 @@ from morbench_reducers.flbt import (
     flbt_reduce,
 )
 
-from morbench import cases
-from morbench.errors import MorbenchError
-from morbench.score import ser_f
-from morbench.systems import is_stable
+from morbench.core.errors import MorbenchError
+from morbench.core.score import ser_f
+from morbench.core.systems import is_stable
+from morbench.reduction import cases
 
 NAMES = ["H1", "H2", "H3", "H4", "H5", "H6"]
 

@@ -6,10 +6,10 @@ import pytest
 from morbench_reducers.hankel import HankelNormApproximation, hankel_reduce
 
 import morbench
-from morbench import cases
-from morbench.errors import MorbenchError
-from morbench.score import hankel_bound, hinf_error
-from morbench.systems import is_stable
+from morbench.core.errors import MorbenchError
+from morbench.core.score import hankel_bound, hinf_error
+from morbench.core.systems import is_stable
+from morbench.reduction import cases
 
 NAMES = ["H1", "H2", "H3", "H4", "H5", "H6"]
 
@@ -121,7 +121,7 @@ def _rss(n, seed):
 def test_random_plants_meet_the_bounds_without_fallback(n, r):
     import warnings
 
-    from morbench.errors import MorbenchWarning
+    from morbench.core.errors import MorbenchWarning
 
     for seed in range(2):
         plant = _rss(n, seed)
@@ -137,8 +137,8 @@ def test_random_plants_meet_the_bounds_without_fallback(n, r):
 def test_a_model_outside_its_bound_falls_back_to_bt_with_a_warning():
     from morbench_reducers.hankel import checked_against_bound
 
-    from morbench.balanced import hankel_singular_values
-    from morbench.errors import MorbenchWarning
+    from morbench.core.balanced import hankel_singular_values
+    from morbench.core.errors import MorbenchWarning
 
     h3 = morbench.cases.get("H3")
     hsv = hankel_singular_values(h3.plant)

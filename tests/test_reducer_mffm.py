@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 from morbench_reducers.mffm import mft_frequency_response
 
-from morbench import cases
-from morbench.errors import MorbenchError
-from morbench.plugins import get_reducer
-from morbench.score import ser_f
-from morbench.systems import is_stable
+from morbench.core.errors import MorbenchError
+from morbench.core.plugins import get_reducer
+from morbench.core.score import ser_f
+from morbench.core.systems import is_stable
+from morbench.reduction import cases
 
 MFFM = get_reducer("mffm")
 
@@ -49,8 +49,8 @@ def test_h1_low_does_not_hang_on_one_lucky_seed():
 
 
 def test_pooled_records_reduce_to_the_single_record_ratio():
-    from morbench.mft.options import mft_settings
-    from morbench.mft.reduction import synthesize_io
+    from morbench.core.mft.options import mft_settings
+    from morbench.core.mft.reduction import synthesize_io
 
     h4 = cases.get("H4")
     s = mft_settings(h4.band(), h4.settings_table("awls", h4.band().name), {})
@@ -79,8 +79,8 @@ def test_bad_options_are_refused(opt, match):
 
 def test_nonparametric_step_recovers_the_frequency_response():
     h4 = cases.get("H4")
-    from morbench.mft.options import mft_settings
-    from morbench.mft.reduction import synthesize_io
+    from morbench.core.mft.options import mft_settings
+    from morbench.core.mft.reduction import synthesize_io
 
     s = mft_settings(h4.band(), h4.settings_table("awls", h4.band().name), {})
     t, u, y = synthesize_io(h4.plant, s, 3, "multisine", 0, "foh", None, 8)

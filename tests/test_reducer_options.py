@@ -7,9 +7,9 @@ import pytest
 from clirun import refused
 
 import morbench
-from morbench import cases
-from morbench.errors import MorbenchError
-from morbench.plugins import Option, available, check_options, get_reducer
+from morbench.core.errors import MorbenchError
+from morbench.core.plugins import Option, available, check_options, get_reducer
+from morbench.reduction import cases
 
 BUILT_IN = sorted(available())
 
@@ -74,7 +74,7 @@ def test_memory_guards():
     h3 = cases.get("H3")
     mffm = get_reducer("mffm")
     with pytest.raises(MorbenchError, match="multisine needs .* record periods .* to settle"):
-        mffm.reduce(h3.plant, 3, band=morbench.bands.parse_band("1e4:1e6"), case=h3)
+        mffm.reduce(h3.plant, 3, band=morbench.core.bands.parse_band("1e4:1e6"), case=h3)
     with pytest.raises(MorbenchError, match="above the record's Nyquist frequency"):
         mffm.reduce(h3.plant, 3, band=h3.band(), case=h3, wb=1e9)
     with pytest.raises(MorbenchError, match="option n_samples must be an integer > 3 and <= "):

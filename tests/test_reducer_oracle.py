@@ -8,11 +8,11 @@ from morbench_reducers.ffpade import FFPade
 from morbench_reducers.oracle import DEFAULT_STARTS, Oracle
 
 import morbench
-from morbench.errors import MorbenchError
-from morbench.floors import clamp_ser
-from morbench.plugins import get_reducer
-from morbench.score import ser_f
-from morbench.systems import is_stable
+from morbench.core.errors import MorbenchError
+from morbench.core.floors import clamp_ser
+from morbench.core.plugins import get_reducer
+from morbench.core.score import ser_f
+from morbench.core.systems import is_stable
 
 OR = Oracle()
 RUNS = [
@@ -115,8 +115,8 @@ def test_a_start_outside_the_pole_bounds_is_kept_as_given():
     # aaa's, which is at the rounding floor), so the oracle must return that start as given,
     # never a worse model.  Both SERs are above 250 dB (299 and 308 dB here, other digits on
     # another BLAS): the models are compared, not the noise.
-    from morbench.bands import parse_band
-    from morbench.score import frequency_grid, frequency_response
+    from morbench.core.bands import parse_band
+    from morbench.core.score import frequency_grid, frequency_response
 
     h3 = morbench.cases.get("H3")
     b = parse_band("1e4:1e6")
@@ -135,7 +135,7 @@ def test_an_as_given_start_must_be_in_the_class_asked_for():
     s = ct.tf("s")
     plant = 6e12 * (s + 0.5) * (s + 0.7) / ((s + 1e4) * (s + 2e4) * (s + 3e4))
     start = 2e8 * (s + 0.5) * (s + 0.7) / ((s + 1e4) * (s + 2e4))  # degree-2 numerator
-    o = get_reducer("oracle").reduce(plant, 2, band=morbench.bands.parse_band("0.1:1"),
+    o = get_reducer("oracle").reduce(plant, 2, band=morbench.core.bands.parse_band("0.1:1"),
                                      num_degree=0, init_models=[start], starts=(), n_random=2,
                                      published=False)
     num = o.num[0][0]
@@ -150,7 +150,7 @@ def test_a_start_models_warning_names_the_start(monkeypatch):
 
     from morbench_reducers import oracle as oracle_mod
 
-    from morbench.errors import MorbenchWarning
+    from morbench.core.errors import MorbenchWarning
 
     real = oracle_mod.reduce_with
 

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from morbench_reducers.pymor_peers import IRKAReducer, LoewnerReducer, VectorFittingReducer
 
-from morbench import cases
-from morbench.errors import MorbenchError
-from morbench.systems import is_stable
+from morbench.core.errors import MorbenchError
+from morbench.core.systems import is_stable
+from morbench.reduction import cases
 
 NAMES = ["H1", "H2", "H3", "H4", "H5", "H6"]
 CLASSES = [IRKAReducer, VectorFittingReducer, LoewnerReducer]
@@ -30,7 +30,7 @@ def test_metadata_and_availability_flags():
 
 def test_missing_pymor_raises_a_clear_error(monkeypatch):
     # simulate an environment without pyMOR (whether or not it is installed here)
-    from morbench import pymor_bridge
+    from morbench.reduction import pymor_bridge
 
     real_import = pymor_bridge.importlib.import_module
 
@@ -87,7 +87,7 @@ def test_band_aware_peers_need_a_band():
 
 def test_with_pymor_every_peer_gives_a_row_on_every_case_and_band():
     pytest.importorskip("pymor", reason="pyMOR not installed: pip install 'morbench[peers]'")
-    from morbench.harness import run_grid
+    from morbench.reduction.harness import run_grid
 
     all_cases = [cases.get(n) for n in NAMES]
     peers = [cls.name for cls in CLASSES]

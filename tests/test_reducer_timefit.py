@@ -15,10 +15,10 @@ from morbench_reducers.timefit import (
 )
 
 import morbench
-from morbench.errors import MorbenchError
-from morbench.plugins import get_reducer
-from morbench.score import ser_t
-from morbench.systems import is_stable
+from morbench.core.errors import MorbenchError
+from morbench.core.plugins import get_reducer
+from morbench.core.score import ser_t
+from morbench.core.systems import is_stable
 
 TF = TimeFit()
 

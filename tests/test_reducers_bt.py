@@ -5,11 +5,11 @@ import numpy as np
 import pytest
 
 import morbench
-from morbench import api, cases
-from morbench.errors import MorbenchError, UnknownNameError
-from morbench.plugins import Reducer, available, get_reducer
-from morbench.score import hankel_bound, hinf_error
-from morbench.systems import is_stable
+from morbench.core.errors import MorbenchError, UnknownNameError
+from morbench.core.plugins import Reducer, available, get_reducer
+from morbench.core.score import hankel_bound, hinf_error
+from morbench.core.systems import is_stable
+from morbench.reduction import api, cases
 
 NAMES = ["H1", "H2", "H3", "H4", "H5", "H6"]
 

@@ -10,10 +10,10 @@ import control as ct
 import pytest
 
 import morbench
-from morbench import cases
-from morbench.errors import MorbenchWarning
-from morbench.harness import computed_rows
-from morbench.plugins import ReducerBase
+from morbench.core.errors import MorbenchWarning
+from morbench.core.plugins import ReducerBase
+from morbench.reduction import cases
+from morbench.reduction.harness import computed_rows
 
 
 class _Silent(ReducerBase):

@@ -1,5 +1,5 @@
 """The requests that grew past 4 GB before anything refused them are refused first, with the
-limits of :mod:`morbench.limits` (the same numbers and words for ``sweep``, ``identify``, the
+limits of :mod:`morbench.core.limits` (the same numbers and words for ``sweep``, ``identify``, the
 case files and ``results``).
 
 The five probes run in one fresh process under an address-space limit (``RLIMIT_AS``, 3 GB:
@@ -21,8 +21,8 @@ from pathlib import Path
 import pytest
 
 import morbench
-from morbench.errors import MorbenchError, MorbenchWarning
-from morbench.limits import (
+from morbench.core.errors import MorbenchError, MorbenchWarning
+from morbench.core.limits import (
     DEFAULT_MAX_RUNS,
     MAX_CASE_SAMPLES,
     MAX_RUNS_CEILING,
@@ -131,7 +131,7 @@ def test_the_limits_are_counted_not_built():
 
 
 def test_workers_above_the_cores_are_capped_in_the_api():
-    from morbench.limits import available_cores
+    from morbench.core.limits import available_cores
 
     cores = available_cores()
     assert worker_count(None) == cores

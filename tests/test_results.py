@@ -6,8 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from morbench import cases
-from morbench.report import HEADLINE_END, HEADLINE_START, markdown_table, write_results
+from morbench.reduction import cases
+from morbench.report.results import HEADLINE_END, HEADLINE_START, markdown_table, write_results
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "results"

@@ -17,11 +17,11 @@ from morbench_cases.scale import (
     output_node,
 )
 
-from morbench.errors import MorbenchError
-from morbench.mft.lines import fit_lines, line_frequencies
-from morbench.mft.reduction import MFTSettings, fit_frequency_samples, settings_for_band
-from morbench.score import frequency_grid, frequency_response, ser_db
-from morbench.systems import is_stable
+from morbench.core.errors import MorbenchError
+from morbench.core.mft.lines import fit_lines, line_frequencies
+from morbench.core.mft.reduction import MFTSettings, fit_frequency_samples, settings_for_band
+from morbench.core.score import frequency_grid, frequency_response, ser_db
+from morbench.core.systems import is_stable
 
 BAND = (0.01, 1.0)
 

@@ -1,4 +1,5 @@
-"""The scale family tables (morbench/scale_results.py): a row for every reducer, refusals with
+"""The scale family tables (morbench/studies/scale_results.py): a row for every reducer, refusals
+with
 their reason, peers without pyMOR, byte-identical tables, times apart."""
 
 import math
@@ -9,11 +10,17 @@ import pytest
 from morbench_cases.scale import heat_rod, mass_spring_chain
 
 import morbench
-from morbench.bands import Band
-from morbench.plants import SparsePlant
-from morbench.pymor_bridge import PYMOR_AVAILABLE
-from morbench.scale_results import PYMOR_MISSING, ScalePlant, family, table_stem, write_scale
-from morbench.score import frequency_grid, ser_f
+from morbench.core.bands import Band
+from morbench.core.plants import SparsePlant
+from morbench.core.score import frequency_grid, ser_f
+from morbench.reduction.pymor_bridge import PYMOR_AVAILABLE
+from morbench.studies.scale_results import (
+    PYMOR_MISSING,
+    ScalePlant,
+    family,
+    table_stem,
+    write_scale,
+)
 
 STEM = table_stem()  # scale.* without pyMOR, scale_pymor.* with it
 REDUCERS = ["awls", "flbt", "hankel", "bt", "loewner", "timefit"]

@@ -6,8 +6,8 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from morbench import score
-from morbench.errors import MorbenchError
+from morbench.core import score
+from morbench.core.errors import MorbenchError
 
 G = ct.tf([1], [1, 1])
 

@@ -5,8 +5,9 @@ import math
 import control as ct
 import pytest
 
-from morbench import cases, score
-from morbench.errors import MorbenchError
+from morbench.core import score
+from morbench.core.errors import MorbenchError
+from morbench.reduction import cases
 
 
 def test_a_nan_score_is_refused_with_its_name(monkeypatch):

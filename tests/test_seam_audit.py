@@ -1,6 +1,6 @@
 """the seam rules that the code's text must keep (docs/reducer_seam.md, the audit):
 warnings are filtered only inside ``warnings.catch_warnings()``, the CLI's printer lives in
-``morbench.output``, and the tests have one CLI runner (tests/clirun.py)."""
+``morbench.core.output``, and the tests have one CLI runner (tests/clirun.py)."""
 
 from __future__ import annotations
 
@@ -99,8 +99,8 @@ def test_the_tests_have_one_cli_runner():
 ])
 def test_the_sweep_checks_live_in_the_sweep_module(reducers, nsr, seeds, match):
     """`morbench sweep` only parses; the Python API refuses what the CLI refuses."""
-    from morbench.errors import MorbenchError
-    from morbench.sweep import reduction_sweep
+    from morbench.core.errors import MorbenchError
+    from morbench.reduction.sweep import reduction_sweep
 
     with pytest.raises(MorbenchError, match=match):
         reduction_sweep("H3", reducers, nsr, seeds)

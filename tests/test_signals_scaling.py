@@ -4,7 +4,7 @@ import control as ct
 import numpy as np
 import pytest
 
-from morbench.signals import simulate
+from morbench.core.signals import simulate
 
 
 @pytest.mark.parametrize("k", [1.0, 1e-30, 1e-95, 1e95])

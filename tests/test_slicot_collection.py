@@ -17,16 +17,9 @@ import scipy.sparse as sp
 from clirun import refused, run
 
 import morbench
-from morbench.balanced import gramian_factors, project, square_root_projection
-from morbench.errors import MorbenchError
-from morbench.matrixcase import (
-    all_matrix_cases,
-    data_folder,
-    get_matrix_case,
-    load_matrix_case,
-)
-from morbench.mimo_rows import mimo_rows
-from morbench.mimo_score import (
+from morbench.core.balanced import gramian_factors, project, square_root_projection
+from morbench.core.errors import MorbenchError
+from morbench.core.mimo_score import (
     h2_error,
     hankel_bounds,
     hankel_singular_values_mimo,
@@ -36,8 +29,15 @@ from morbench.mimo_score import (
     ser_f_channels,
     ser_f_mimo,
 )
-from morbench.plugins import get_reducer
-from morbench.score import ser_f
+from morbench.core.plugins import get_reducer
+from morbench.core.score import ser_f
+from morbench.reduction.matrixcase import (
+    all_matrix_cases,
+    data_folder,
+    get_matrix_case,
+    load_matrix_case,
+)
+from morbench.reduction.mimo_rows import mimo_rows
 
 NAMES = ["building", "pde", "cdplayer", "heat", "iss", "beam", "mna1", "mna5"]
 #: the cases with A, B, C and the collection's references (the MNA circuits have neither C nor hsv)
@@ -94,7 +94,7 @@ def test_matrix_market_files_load_like_a_mat_file(monkeypatch, tmp_path):
     h = plant.frequency_response(np.array([0.5]))[0]
     ref = c @ np.linalg.solve(0.5j * np.eye(6) - a.toarray(), b)
     assert h.shape == (1, 2) and np.allclose(h, ref, rtol=1e-12, atol=0)
-    monkeypatch.setattr("morbench.matrixcase.DENSE_STATES", 0)  # the sparse-LU path
+    monkeypatch.setattr("morbench.reduction.matrixcase.DENSE_STATES", 0)  # the sparse-LU path
     assert np.allclose(plant.frequency_response(np.array([0.5]))[0], ref, rtol=1e-12, atol=0)
 
 

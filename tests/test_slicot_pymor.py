@@ -21,11 +21,11 @@ import warnings
 import numpy as np
 import pytest
 
-from morbench.errors import MorbenchWarning
-from morbench.matrixcase import data_folder, get_matrix_case
-from morbench.mimo_score import hankel_singular_values_mimo, hinf_error_mimo
-from morbench.plugins import get_reducer
-from morbench.reduction import run_and_collect
+from morbench.core.errors import MorbenchWarning
+from morbench.core.mimo_score import hankel_singular_values_mimo, hinf_error_mimo
+from morbench.core.plugins import get_reducer
+from morbench.core.reduction_result import run_and_collect
+from morbench.reduction.matrixcase import data_folder, get_matrix_case
 
 pytest.importorskip("pymor", reason="pyMOR not installed: pip install 'morbench[peers]'")
 
@@ -58,7 +58,7 @@ def _agree(plant, ours, theirs, lower: float) -> tuple[float, str]:
 
 
 def _pymor(fn):
-    from morbench.pymor_bridge import pymor_warnings, to_statespace
+    from morbench.reduction.pymor_bridge import pymor_warnings, to_statespace
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", MorbenchWarning)  # pyMOR's chatter is not the point here

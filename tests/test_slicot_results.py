@@ -6,9 +6,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from morbench.matrixcase import data_folder, get_matrix_case
-from morbench.mimo_score import hankel_singular_values_mimo
-from morbench.slicot_results import SLICOT_FIELDS, write_slicot
+from morbench.core.mimo_score import hankel_singular_values_mimo
+from morbench.reduction.matrixcase import data_folder, get_matrix_case
+from morbench.report.slicot import SLICOT_FIELDS, write_slicot
 
 REDUCERS = ["bt", "flbt", "hankel", "awls"]
 

@@ -2,8 +2,14 @@ import control as ct
 import numpy as np
 import pytest
 
-from morbench.errors import MorbenchError
-from morbench.systems import check_plant, coefficients, is_stable, system_from_spec, tf_from_spec
+from morbench.core.errors import MorbenchError
+from morbench.core.systems import (
+    check_plant,
+    coefficients,
+    is_stable,
+    system_from_spec,
+    tf_from_spec,
+)
 
 
 def test_descending_ascending_and_factors_agree():

@@ -13,7 +13,7 @@ import pytest
 from clirun import run
 from scipy import signal
 
-from morbench.signals import simulate
+from morbench.core.signals import simulate
 
 NUM, DEN = np.array([-1.5358, -0.2435]), np.array([1.0, 0.5095, 0.3579])
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from morbench.denery_study import doublet
+from morbench.studies.denery_study import doublet
 
 HERE = Path(__file__).resolve().parent
 

@@ -1,5 +1,5 @@
-"""Compatibility import: the BLAS thread limit lives in :mod:`morbench.threads`."""
+"""Compatibility import: the BLAS thread limit lives in :mod:`morbench.core.threads`."""
 
-from ..threads import single_threaded_blas
+from morbench.core.threads import single_threaded_blas
 
 __all__ = ["single_threaded_blas"]

@@ -8,8 +8,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from ..errors import MorbenchError
-from ..paths import check_model_path, check_output_path
+from morbench.core.errors import MorbenchError
+from morbench.core.paths import check_model_path, check_output_path
+
 from .compare import check_intersample, compare
 from .data import load_csv
 from .diagnose import add_warning, diagnose
@@ -23,7 +24,7 @@ _HOLD_HELP = ("the input between samples: zoh (held, a digital command), foh (li
 
 
 def _emit(obj: Any, as_json: bool, text: str) -> None:
-    from ..output import emit
+    from morbench.core.output import emit
 
     emit(obj, as_json, text)
 
@@ -143,7 +144,7 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
         check_model_path(args.save, "--save")
         _check_writable(args.save, "--save")
     if args.report is not None:  # the page's figures go beside it unless --plot says where
-        from ..html_report import report_folder
+        from morbench.report.html import report_folder
 
         args.plot = args.plot or str(report_folder(report_folder(args.report) / "figures"))
     if args.plot is not None and Path(args.plot).exists() and not Path(args.plot).is_dir():
@@ -174,7 +175,7 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
         if "saved" in res:
             lines.append(f"saved {res['saved']}")
     if args.report is not None:
-        from ..html_report import write_diagnosis_page
+        from morbench.report.html import write_diagnosis_page
 
         lines.append(f"report {write_diagnosis_page(dict(res), args.report)}")
     _emit(dict(res), args.json, "\n".join(lines))

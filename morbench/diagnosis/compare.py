@@ -19,13 +19,18 @@ import numpy as np
 from scipy import signal, stats
 from scipy.optimize import least_squares
 
-from ..bands import parse_band
-from ..errors import MorbenchError
-from ..hold import INTERSAMPLE as HOLD_INTERSAMPLE
-from ..hold import RULE, check_hold, judge_hold
-from ..initial_state import OBSERVER_X0_METHOD, check_x0_method, observer_estimate
-from ..score import ser_db
-from ..validate import check_signal_scale
+from morbench.core.bands import parse_band
+from morbench.core.errors import MorbenchError
+from morbench.core.hold import INTERSAMPLE as HOLD_INTERSAMPLE
+from morbench.core.hold import RULE, check_hold, judge_hold
+from morbench.core.score import ser_db
+from morbench.core.validate import check_signal_scale
+from morbench.identification.initial_state import (
+    OBSERVER_X0_METHOD,
+    check_x0_method,
+    observer_estimate,
+)
+
 from ._threads import single_threaded_blas
 from .data import Data, load_csv
 from .distortion import levels, noise_residuals
@@ -48,19 +53,19 @@ CEILING_DEFINITION = (
 NO_LEVELS = levels(0.0, None, None)
 X0_METHOD = "least squares on the free response (all initial states free)"
 INTERSAMPLE = HOLD_INTERSAMPLE
-INTERSAMPLE_RULE = RULE  # the one rule for auto (morbench.hold)
+INTERSAMPLE_RULE = RULE  # the one rule for auto (morbench.core.hold)
 
 
 def pick_hold(rss: dict[str, float], N: int, u: np.ndarray,
               declared: str | None = None) -> tuple[str, str]:
-    """(hold, reason) by :data:`morbench.hold.RULE` (:func:`morbench.hold.judge_hold`)."""
+    """(hold, reason) by :data:`morbench.core.hold.RULE` (:func:`morbench.core.hold.judge_hold`)."""
     c = judge_hold(rss, N, u, declared)
     return c.hold, c.reason
 
 
 def check_intersample(value: str | None) -> str:
     """``auto`` (also for None and the old ``data``), ``zoh`` or ``foh``
-    (:func:`morbench.hold.check_hold`)."""
+    (:func:`morbench.core.hold.check_hold`)."""
     if isinstance(value, str) and value.strip().lower() == "data":
         return "auto"
     return check_hold(value, what="--intersample")
@@ -73,7 +78,7 @@ def choose_hold(model: Model, u: np.ndarray, y: np.ndarray, dt: float,
     """The hold to use, the simulations by hold {hold: (yhat, x0)} and the JSON block.
 
     ``intersample`` ``zoh``/``foh`` is taken as given (the other hold is still simulated and its
-    SER reported); ``auto`` picks by :data:`morbench.hold.RULE` (``declared``: the data's own
+    SER reported); ``auto`` picks by :data:`morbench.core.hold.RULE` (``declared``: the data's own
     hold, kept where the holds fit alike).
     """
     req = check_intersample(intersample)
@@ -574,7 +579,7 @@ def compare(
         not that periodic or too short).
     x0 : how the initial state is estimated: ``"lstsq"`` (least squares on the free response)
         or ``"observer"`` (Shen's Appendix C reversed-time Luenberger observer,
-        :func:`morbench.initial_state.reversed_time_observer`).
+        :func:`morbench.identification.initial_state.reversed_time_observer`).
 
     Returns
     -------

@@ -15,10 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..csvfast import numeric_rows
-from ..errors import MorbenchError
-from ..hold import check_hold
-from ..record import Record
+from morbench.core.csvfast import numeric_rows
+from morbench.core.errors import MorbenchError
+from morbench.core.hold import check_hold
+from morbench.core.record import Record
 
 __all__ = ["Data", "MIN_SAMPLES", "from_arrays", "has_time_column", "load_csv"]
 
@@ -135,7 +135,7 @@ def from_arrays(
             raise MorbenchError(f"the time column must have {n} entries like u and y")
         if not np.all(np.isfinite(tt)):
             raise MorbenchError("the time column has NaN or inf; give finite times")
-    # the one time rule (morbench.record): uniform to the printed precision and the jitter
+    # the one time rule (morbench.core.record): uniform to the printed precision and the jitter
     # bound; --dt with a time column takes the samples as uniform at dt from the first time
     rec = Record(uu, yy, t=None if t is None else tt[:, 0], dt=dt, intersample=intersample)
     tt = rec.t

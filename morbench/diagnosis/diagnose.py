@@ -24,10 +24,11 @@ from typing import Any
 import numpy as np
 from scipy import signal
 
-from ..errors import MorbenchError, MorbenchWarning
-from ..hold import judge_hold
-from ..paths import atomic_write_text
-from ..score import ser_db
+from morbench.core.errors import MorbenchError, MorbenchWarning
+from morbench.core.hold import judge_hold
+from morbench.core.paths import atomic_write_text
+from morbench.core.score import ser_db
+
 from ._threads import single_threaded_blas
 from .compare import (
     CompareResult,
@@ -523,7 +524,7 @@ def diagnose(
 def decide_hold(data: Data, given: Model, max_nfev: int = 120) -> tuple[str, dict[str, Any]]:
     """``auto`` for diagnose: the hold and its JSON block.
 
-    The one rule (:data:`morbench.hold.RULE`): the model as given is judged under both holds
+    The one rule (:data:`morbench.core.hold.RULE`): the model as given is judged under both holds
     first, and where that tells them apart its choice stands (a hold that needs an extra effect,
     a delay, to match the other is the less likely one: exact ZOH data of a smooth input no
     longer refit under FOH with a half-sample delay).  Only where the holds fit the given model
@@ -803,7 +804,7 @@ def refit_command(data: Data, order: int) -> str:
     unstable poles mirrored) is added and checked to give a stable model."""
     import control as ct
 
-    from ..fit import fit as mft
+    from morbench.identification.fit import fit as mft
 
     src = data.source if data.source and Path(data.source).is_file() else "DATA.csv"
     cmd = f"morbench fit {src} --order {order}"

@@ -45,7 +45,7 @@ from typing import Any
 import numpy as np
 from scipy import linalg, signal
 
-from ..errors import MorbenchError
+from morbench.core.errors import MorbenchError
 
 __all__ = ["NL_MIN_SAMPLES", "NL_TAPS", "NOISE_METHODS", "PERIOD_TOL", "check_periods",
            "detect_period", "noise_residuals", "nonlinear_residual", "periodic_residual",

@@ -76,8 +76,9 @@ import math
 from pathlib import Path
 from typing import Any
 
-from ..errors import MorbenchError
-from ..paths import atomic_write_text
+from morbench.core.errors import MorbenchError
+from morbench.core.paths import atomic_write_text
+
 from ._threads import single_threaded_blas
 from .compare import check_intersample, compare, parse_bands
 from .data import Data, load_csv

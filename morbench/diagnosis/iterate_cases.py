@@ -18,7 +18,8 @@ import numpy as np
 from scipy import signal
 from scipy.integrate import solve_ivp
 
-from ..score import ser_db
+from morbench.core.score import ser_db
+
 from .data import from_arrays
 
 __all__ = ["CASES", "DT", "NOTES", "cubic_backlash", "cubic_sensor", "delay_offset", "oscillator",

@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ..errors import MorbenchError
+from morbench.core.errors import MorbenchError
+
 from .iterate import iterate, steps_table
 
 __all__ = ["MAX_STEPS", "add_arguments", "iterate_text", "run_iterate"]

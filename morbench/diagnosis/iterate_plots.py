@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import MorbenchError
+from morbench.core.errors import MorbenchError
 
 __all__ = ["iterate_figures", "write_iterate_page"]
 
@@ -77,8 +77,8 @@ def iterate_figures(res: Any, folder: str | Path | None) -> list[Path]:
 
 def write_iterate_page(res: dict[str, Any], folder: str | Path, figures: list[Path]) -> Path:
     """``folder/index.html``: the stop reason, the steps table and the figures (the diagnosis
-    page's writer, :func:`morbench.html_report.write_diagnosis_page`)."""
-    from ..html_report import write_diagnosis_page
+    page's writer, :func:`morbench.report.html.write_diagnosis_page`)."""
+    from morbench.report.html import write_diagnosis_page
 
     start = res["start"]
     page = {

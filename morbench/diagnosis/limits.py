@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numbers
 
-from ..errors import MorbenchError
+from morbench.core.errors import MorbenchError
 
 __all__ = ["MAX_DIAGNOSE_ORDER", "check_diagnose_order"]
 

@@ -29,8 +29,9 @@ from typing import Any
 
 import numpy as np
 
-from ..paths import atomic_write_text
-from ..score import ser_db
+from morbench.core.paths import atomic_write_text
+from morbench.core.score import ser_db
+
 from .data import Data
 
 __all__ = ["RANK_SAMPLES", "WHOLE_LIMIT", "diagnose_long", "ranking_window", "window_of"]

@@ -1,6 +1,7 @@
 """Model specs with effects: ``{"num": [...], "den": [...], "effects": [...]}``.
 
-The linear part is any spec :func:`morbench.systems.system_from_spec` accepts (transfer function
+The linear part is any spec :func:`morbench.core.systems.system_from_spec` accepts (transfer
+function
 or state space).  ``effects`` is a list of ``{"kind": ..., "params": {...}}`` from the catalogue in
 :mod:`morbench.diagnosis.effects`.  :meth:`Model.to_spec` writes a spec that :func:`load_model`
 (and so ``--model``) reads back, so the diagnose/add loop can continue from a saved file.
@@ -15,9 +16,10 @@ from typing import Any
 import control as ct
 import numpy as np
 
-from ..errors import MorbenchError
-from ..modelspec import resolve_model
-from ..systems import check_spec_keys, coefficients, poles, system_from_spec
+from morbench.core.errors import MorbenchError
+from morbench.core.systems import check_spec_keys, coefficients, poles, system_from_spec
+from morbench.reduction.modelspec import resolve_model
+
 from .effects import Effect, effect_from_spec, path_key
 from .simulate import (
     Mechanical,
@@ -392,7 +394,8 @@ def require_stable(model: Model, what: str) -> None:
 
 def load_model(text: str | Mapping[str, Any] | Model | ct.LTI) -> Model:
     """``--model``: inline JSON, a JSON file, ``CASE:published:NAME[:printed]``, or a
-    spec/system/Model (the text forms are resolved by :func:`morbench.modelspec.resolve_model`).
+    spec/system/Model (the text forms are resolved by
+    :func:`morbench.reduction.modelspec.resolve_model`).
     """
     if isinstance(text, Model):
         return text

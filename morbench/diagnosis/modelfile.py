@@ -9,7 +9,7 @@ Three JSON shapes reach :func:`morbench.diagnosis.model.load_model` from a file 
   with the fit's own numbers (``method``, ``order``, ``params``, SERs ...) beside it; reports of
   versions before that key carry ``num``/``den`` at the top level among the report's keys;
 * the **JSON output of** ``morbench diagnose --json``: a report with the model after ``--add``
-  under ``"model"`` (already unwrapped by :func:`morbench.modelspec.resolve_model`).
+  under ``"model"`` (already unwrapped by :func:`morbench.reduction.modelspec.resolve_model`).
 
 :func:`model_spec` turns any of them into the spec :func:`model_from_spec` reads, so that
 ``fit -> compare -> diagnose -> --add -> compare`` runs with no hand edits.  :func:`saved_model`
@@ -21,7 +21,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from ..errors import MorbenchError
+from morbench.core.errors import MorbenchError
 
 __all__ = ["FIT_REPORT_KEYS", "model_spec", "saved_model"]
 

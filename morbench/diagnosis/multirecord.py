@@ -10,7 +10,7 @@ records:
 
 * ``scatter``: the relative parameter scatter, the mean over parameters of
   ``var_records(theta_i) / mean_records(theta_i)^2``
-  (:func:`morbench.denery_study.relative_scatter`, the measure of ``morbench scatter``);
+  (:func:`morbench.studies.denery_study.relative_scatter`, the measure of ``morbench scatter``);
 * ``scatter_ratio``: that over the linear refit's (below 1: the effect makes the records agree);
 * ``delta_bic``: the BIC improvement over the linear refit summed over the records (independent
   records: the joint likelihood), and on how many records the single-record rule calls it
@@ -29,8 +29,9 @@ from typing import Any
 
 import numpy as np
 
-from ..denery_study import relative_scatter
-from ..errors import MorbenchError
+from morbench.core.errors import MorbenchError
+from morbench.studies.denery_study import relative_scatter
+
 from .data import Data, load_csv
 from .diagnose import SIGNIFICANT_DBIC, diagnose
 
@@ -172,7 +173,8 @@ def text(res: dict[str, Any]) -> str:
 
 def run_cli(args: Any) -> int:
     """``morbench diagnose A.csv B.csv ... --model M`` (the hook in ``diagnosis/cli.py``)."""
-    from ..output import emit
+    from morbench.core.output import emit
+
     from .compare import check_intersample
 
     if args.model is None:

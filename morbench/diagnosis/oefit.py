@@ -19,12 +19,13 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 
-from ..errors import MorbenchError, MorbenchWarning
-from ..outputerror import OutputErrorProblem, lsq
-from ..outputerror import bic as _bic
-from ..outputerror import den_from as _den_from
-from ..outputerror import inside as _inside
-from ..outputerror import r2 as _r2
+from morbench.core.errors import MorbenchError, MorbenchWarning
+from morbench.core.outputerror import OutputErrorProblem, lsq
+from morbench.core.outputerror import bic as _bic
+from morbench.core.outputerror import den_from as _den_from
+from morbench.core.outputerror import inside as _inside
+from morbench.core.outputerror import r2 as _r2
+
 from .effects import CATALOGUE, PLACES, Effect, mechanical, path_key
 from .model import Model, path_kinks
 from .simulate import check_hold, linear_response, mode_basis, realize
@@ -76,7 +77,7 @@ def _is_log(kind: str, name: str) -> bool:
 class _Problem(OutputErrorProblem):
     """One output-error problem: data, a structure (base orders + effect kinds) and its layout.
 
-    The core engine's linear problem (:class:`morbench.outputerror.OutputErrorProblem`: the
+    The core engine's linear problem (:class:`morbench.core.outputerror.OutputErrorProblem`: the
     stable denominator, its bounds, the projected residual) with the effects' parameters after
     the denominator's and their columns in :meth:`design`."""
 

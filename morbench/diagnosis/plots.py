@@ -7,8 +7,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..errors import MorbenchError
-from ..paths import atomic_output
+from morbench.core.errors import MorbenchError
+from morbench.core.paths import atomic_output
 
 if TYPE_CHECKING:
     from .compare import CompareResult

@@ -27,7 +27,8 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import MorbenchError
+from morbench.core.errors import MorbenchError
+
 from .compare import compare
 from .data import Data, from_arrays
 from .diagnose import diagnose
@@ -146,8 +147,8 @@ def load_dataset(name: str, folder: str | Path | None = None) -> tuple[Data, Dat
 
 def linear_start(est: Data, order: int, num_degree: int | None = None) -> dict[str, Any]:
     """The linear model the loop starts from: output error, free initial state (``oe``)."""
-    from ..fit import fit
-    from ..systems import coefficients
+    from morbench.core.systems import coefficients
+    from morbench.identification.fit import fit
 
     u, y = est.siso("the real-data study")
     num, den = coefficients(fit(est.t, u, y, order, "oe", num_degree=num_degree))
@@ -503,7 +504,7 @@ def write_realdata(path: str | Path, *, folder: str | Path | None = None,
     """Run the studies and write ``path`` (Markdown); None, with a warning, without the data."""
     import warnings
 
-    from ..errors import MorbenchWarning
+    from morbench.core.errors import MorbenchWarning
 
     if not (Path(folder or data_dir()) / DATASETS["cascaded-tanks"].file).is_file():
         warnings.warn(f"results/realdata.md not written: no real data in {folder or data_dir()}"

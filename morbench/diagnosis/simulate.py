@@ -41,7 +41,7 @@ squares on that free response.
 Before the first sample the input is taken as zero (``u[-1] = u[-2] = ... = 0``).
 
 The linear part (holds, discretization, kinks, modal recursion, mode basis) is the core
-engine's :mod:`morbench.outputerror.simulate`, imported here under its old names; this module
+engine's :mod:`morbench.core.outputerror.simulate`, imported here under its old names; this module
 keeps the effects' structure (:func:`realize`) and the restoring-force integration.
 """
 
@@ -54,7 +54,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm
 
-from ..outputerror.simulate import (  # the linear part lives in the core engine
+from morbench.core.outputerror.simulate import (  # the linear part lives in the core engine
     HOLDS,
     Kinks,
     check_hold,
@@ -67,6 +67,7 @@ from ..outputerror.simulate import (  # the linear part lives in the core engine
     linear_response,
     mode_basis,
 )
+
 from .jit import njit
 from .stickslip import rk4_friction, rk4_friction_chain
 

@@ -21,8 +21,9 @@ from typing import Any
 import numpy as np
 from scipy.optimize import least_squares
 
-from ..errors import MorbenchError, MorbenchWarning
-from ..outputerror import bic as _bic
+from morbench.core.errors import MorbenchError, MorbenchWarning
+from morbench.core.outputerror import bic as _bic
+
 from .effects import CATALOGUE
 from .effects.sqrt_outflow import from_linear, from_poles, linearize
 from .model import Model

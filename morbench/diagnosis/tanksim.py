@@ -33,8 +33,8 @@ import math
 
 import numpy as np
 
-from ..errors import MorbenchError
-from ..hold import check_hold
+from morbench.core.errors import MorbenchError
+from morbench.core.hold import check_hold
 
 __all__ = ["RATE_STEP", "cascade_states", "substeps"]
 

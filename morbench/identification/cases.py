@@ -91,7 +91,8 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import MorbenchError, UnknownNameError
+from morbench.core.errors import MorbenchError, UnknownNameError
+
 from .caseschema import check_fields
 
 __all__ = [

@@ -17,8 +17,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from ..errors import MorbenchError
-from ..limits import MAX_CASE_SAMPLES, MAX_RUNS_CEILING
+from morbench.core.errors import MorbenchError
+from morbench.core.limits import MAX_CASE_SAMPLES, MAX_RUNS_CEILING
 
 __all__ = ["Field", "SCHEMA", "check_fields"]
 

@@ -17,7 +17,8 @@ import numpy as np
 from scipy import linalg, signal
 from scipy.integrate import solve_ivp
 
-from ..errors import MorbenchError
+from morbench.core.errors import MorbenchError
+
 from .cases import IdentCase, InputLaw
 
 __all__ = ["Experiment", "control_variate_mse", "crlb", "first_order_errors",

@@ -4,7 +4,7 @@ and the inter-sample assumption of the simulation-based ones (``oe``, ``srivc``)
 
 from __future__ import annotations
 
-from ..plugins import Option
+from morbench.core.plugins import Option
 
 __all__ = ["INTERSAMPLE", "MFT_HOLD_NOTE", "MFT_OPTIONS"]
 
@@ -34,6 +34,7 @@ MFT_OPTIONS: dict[str, Option] = {
 }
 
 #: ``intersample``: how the input behaves between samples (``oe``, ``srivc``); ``auto`` is
-#: decided by the one rule (:mod:`morbench.hold`, :func:`morbench.identifiers.identify_under_hold`)
+#: decided by the one rule (:mod:`morbench.core.hold`,
+# :func:`morbench.identification.registry.identify_under_hold`)
 INTERSAMPLE = Option("any", help="the input between samples: zoh (held), foh (linear) or auto "
                                   "(checked by morbench.hold.check_hold)")

@@ -1,13 +1,13 @@
 """Output-error maximum likelihood with a free initial state, for the identifiers.
 
-A front end to the suite's one output-error engine, :func:`morbench.outputerror.fit_linear`
+A front end to the suite's one output-error engine, :func:`morbench.core.outputerror.fit_linear`
 (variable projection: numerator and initial-state coefficients solved inside every step, the
 denominator iterated in a stable parameterization), plus what an identifier must report: the
 parameters in the :mod:`morbench.identifiers` convention and their Gauss-Newton covariance.
 
 The fit is exact under the record's hold: the engine simulates the input held between samples
 (``intersample="zoh"``) or linear between them (``"foh"``, ``scipy.signal.lsim``'s
-interpolation) by its exact discretization (:func:`morbench.outputerror.simulate.hold_taps`).
+interpolation) by its exact discretization (:func:`morbench.core.outputerror.simulate.hold_taps`).
 (Before, FOH was approximated by holding the interval's mean ``(u_k + u_{k+1}) / 2``, exact to
 O(dt^2) only: 1e-3 off on the noise-free C-8 record.)  :func:`held_input` is that
 approximation, kept for callers that want it.
@@ -20,10 +20,10 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import MorbenchError
-from ..hold import check_hold
-from ..identifiers import IdentificationResult, param_names
-from ..outputerror import design_matrix, fit_linear
+from morbench.core.errors import MorbenchError
+from morbench.core.hold import check_hold
+from morbench.core.outputerror import design_matrix, fit_linear
+from morbench.identification.registry import IdentificationResult, param_names
 
 __all__ = ["held_input", "output_error_fit"]
 
@@ -40,7 +40,7 @@ def held_input(u: np.ndarray, intersample: str) -> np.ndarray:
 def _design(v: np.ndarray, dt: float, den: np.ndarray, n_num: int,
             hold: str = "zoh") -> np.ndarray:
     """Columns of the output linear in the numerator (ascending) and the free response (the
-    engine's design, :func:`morbench.outputerror.design_matrix`, under the hold)."""
+    engine's design, :func:`morbench.core.outputerror.design_matrix`, under the hold)."""
     return design_matrix(v, dt, den, n_num, hold)[0]
 
 
@@ -81,7 +81,7 @@ def output_error_fit(t: np.ndarray, u: np.ndarray, y: np.ndarray, order: int,
                      max_nfev: int = 200) -> IdentificationResult:
     """Output-error ML of ``b(s)/a(s)`` (degrees ``num_degree``/``order``) with a free
     initial state, started at ``start`` (a SISO transfer function)."""
-    from ..systems import coefficients
+    from morbench.core.systems import coefficients
 
     t = np.asarray(t, dtype=float).reshape(-1)
     u = np.asarray(u, dtype=float).reshape(-1)

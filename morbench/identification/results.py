@@ -16,7 +16,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..identifiers import available_identifiers
+from morbench.identification.registry import available_identifiers
+
 from .cases import get as get_case
 from .cases import names as case_names
 from .figures import plot_bias_std

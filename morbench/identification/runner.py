@@ -23,11 +23,12 @@ import numpy as np
 import pandas as pd
 from scipy import signal
 
-from ..errors import MorbenchError
-from ..executors import map_ordered
-from ..identifiers import available_identifiers, check_options, get_identifier
-from ..limits import check_max_runs, check_run_count
-from ..threads import single_threaded_blas
+from morbench.core.errors import MorbenchError
+from morbench.core.executors import map_ordered
+from morbench.core.limits import check_max_runs, check_run_count
+from morbench.core.threads import single_threaded_blas
+from morbench.identification.registry import available_identifiers, check_options, get_identifier
+
 from .cases import IdentCase
 from .cases import get as get_case
 from .experiment import Experiment, crlb
@@ -168,7 +169,7 @@ def failed_fit(res: Any, ser_db: float) -> str:
     """Why a returned estimate counts as a failed run ("" when it does not).
 
     * the identifier says so (``res.failure``: e.g. Denery's iteration ended above the cost of
-      its equation-error start, :func:`morbench.quasilin.divergence`);
+      its equation-error start, :func:`morbench.identification.quasilin.divergence`);
     * its response from rest is further from the true one than zero is (SER < 0 dB; -inf when
       the response overflowed).  Such a model carries no information on the system, and its
       digits are the iteration's noise: another machine's rounding gives others.
@@ -288,12 +289,12 @@ def run_case(
     options : extra options per identifier, ``{name: {option: value}}``
     order, num_degree : the model structure asked for; refused unless it is the case's (the
         bias, variance and bound are of the case's true parameters)
-    workers, dask : executors (:func:`morbench.executors.map_ordered`)
+    workers, dask : executors (:func:`morbench.core.executors.map_ordered`)
     estimates : dict, optional
         Filled with every run's estimate, ``{(level, identifier): (runs, n_theta) array}``
         (NaN rows for failed runs), for paired comparisons on the same records.
     max_runs : the most fits (runs x levels x identifiers) allowed, checked before anything
-        is built (:func:`morbench.limits.check_run_count`; None: the default limit)
+        is built (:func:`morbench.core.limits.check_run_count`; None: the default limit)
 
     Returns
     -------

@@ -18,10 +18,10 @@ import pytest
 from scipy import signal
 from scipy.integrate import solve_ivp
 
+from morbench.core.score import ser_db
 from morbench.diagnosis import from_arrays
 from morbench.diagnosis.compare import compare
 from morbench.diagnosis.iterate_cases import delay_offset, saturation_lag, true_ceiling_db
-from morbench.score import ser_db
 
 TOL_DB = 1.0  # the must-show tolerance
 NUM, DEN = [3.0], [1.0, 1.2, 9.0]

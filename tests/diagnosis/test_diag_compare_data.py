@@ -3,9 +3,9 @@ import math
 import numpy as np
 import pytest
 
+from morbench.core.errors import MorbenchError
 from morbench.diagnosis import compare, from_arrays, load_csv, load_model, model_from_spec
 from morbench.diagnosis.effects import parse_add
-from morbench.errors import MorbenchError
 
 SPEC = {"num": [-1.5358, -0.2435], "den": [1, 0.5095, 0.3579]}
 

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
+from morbench.core.errors import MorbenchError
 from morbench.diagnosis import compare, fit, from_arrays, load_model
 from morbench.diagnosis.distortion import check_periods, detect_period, realizations_levels
 from morbench.diagnosis.distortion_cases import (
@@ -25,7 +26,6 @@ from morbench.diagnosis.distortion_cases import (
     linear_data,
     periodic_data,
 )
-from morbench.errors import MorbenchError
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from clirun import refused, run  # noqa: E402

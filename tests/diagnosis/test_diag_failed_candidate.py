@@ -4,9 +4,9 @@ diagnosis (the 2e5-sample benchmark met "Eigenvalues did not converge" in one ca
 import numpy as np
 import pytest
 
+from morbench.core.errors import MorbenchWarning
 from morbench.diagnosis import diagnose
 from morbench.diagnosis.iterate_cases import delay_offset
-from morbench.errors import MorbenchWarning
 
 
 def test_failed_candidate_fit_is_a_row_with_its_reason(monkeypatch):
@@ -65,9 +65,9 @@ def test_the_seed_7_candidate_is_fitted_and_ranked():
 def test_a_failed_start_of_the_mode_residues_is_a_warning(monkeypatch):
     """``_Nonlinear.start_residues``: when the start model cannot be simulated the residues
     start at zero, said by a MorbenchWarning (it was a silent ``pass``)."""
+    from morbench.core.errors import MorbenchError
     from morbench.diagnosis import model_from_spec
     from morbench.diagnosis.oefit import _Nonlinear
-    from morbench.errors import MorbenchError
 
     data, _, _ = delay_offset(n=300)
     u, y = data.siso()

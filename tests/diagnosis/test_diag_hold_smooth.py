@@ -3,7 +3,7 @@
 A third-order plant, exact ZOH data (``scipy.signal.cont2discrete`` + ``dlsim``) or FOH data
 (``scipy.signal.lsim``) of a smooth input (white noise through a 4th-order Butterworth at 3 Hz)
 at 50 Hz, 30 dB SNR.  The holds differ there by about a half-sample delay: refitted with a free
-delay, the two fit alike.  Judged by the one rule (:mod:`morbench.hold`) the model as given
+delay, the two fit alike.  Judged by the one rule (:mod:`morbench.core.hold`) the model as given
 decides first; a delay the data do carry is read under the hold whose delay is a whole number
 of samples.  Before: ZOH data were read as FOH, the true model scored 25.27 dB and a delay
 (and a lag) were flagged on clean data; a 0.08 s delay came out 0.0901 s (the half sample).
@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 from scipy import signal
 
+from morbench.core.score import ser_db
 from morbench.diagnosis import diagnose, from_arrays
-from morbench.score import ser_db
 
 pytestmark = pytest.mark.filterwarnings("ignore::scipy.signal.BadCoefficients",
                                         "ignore::morbench.errors.MorbenchWarning")

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from scipy import signal
 
+from morbench.core.score import ser_db
 from morbench.diagnosis import compare, diagnose, from_arrays
-from morbench.score import ser_db
 
 pytestmark = pytest.mark.filterwarnings("ignore::scipy.signal.BadCoefficients")
 

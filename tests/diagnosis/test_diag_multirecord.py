@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from scipy import signal
 
+from morbench.core.errors import MorbenchError
 from morbench.diagnosis import from_arrays
 from morbench.diagnosis.multirecord import diagnose_records
-from morbench.errors import MorbenchError
 from tests.clirun import refused, run
 
 NUM, DEN = [-1.913, -1.82], [1.0, 2.276, 2.558]  # Denery's C-8 short period (eq. 6.3)

@@ -12,7 +12,7 @@ from scipy import signal
 from morbench.diagnosis import diagnose, from_arrays, load_csv
 from morbench.diagnosis.diagnose import refit_command
 from morbench.diagnosis.iterate_cases import DT, _input
-from morbench.fit import fit as mft
+from morbench.identification.fit import fit as mft
 
 BB = Path(__file__).resolve().parents[3] / "shared" / "data" / "daisy-ball-and-beam.csv"
 

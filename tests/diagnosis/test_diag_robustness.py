@@ -7,10 +7,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from morbench.core.errors import MorbenchError
 from morbench.diagnosis import compare, diagnose, from_arrays, load_csv, load_demo
 from morbench.diagnosis.compare import CEILING_MIN_SAMPLES
 from morbench.diagnosis.diagnose import add_warning, demo_dir
-from morbench.errors import MorbenchError
 
 CLEAN = str(demo_dir() / "clean.csv")
 CLEAN_MODEL = str(demo_dir() / "clean.model.json")

@@ -13,14 +13,14 @@ import pytest
 from scipy import signal
 from scipy.integrate import solve_ivp
 
+from morbench.core.errors import MorbenchError
+from morbench.core.score import ser_db
 from morbench.diagnosis import diagnose
 from morbench.diagnosis.data import from_arrays
 from morbench.diagnosis.effects import CATALOGUE
 from morbench.diagnosis.model import Model, model_from_spec
 from morbench.diagnosis.oefit import fit
 from morbench.diagnosis.tanksim import cascade_states
-from morbench.errors import MorbenchError
-from morbench.score import ser_db
 
 TANKS = Path(__file__).resolve().parents[3] / "shared" / "data" / "cascaded-tanks.csv"
 DT = 4.0
@@ -194,7 +194,7 @@ def test_an_input_that_changes_sign_is_screened_out():
 def test_a_failed_covariance_is_a_warning_and_the_fit_stands(monkeypatch):
     """When the Jacobian's pseudo-inverse fails, the fit is kept without standard errors and
     a MorbenchWarning says so (nothing silent)."""
-    from morbench.errors import MorbenchWarning
+    from morbench.core.errors import MorbenchWarning
 
     u, y = _record()
     lin = _linear_first(u, y)

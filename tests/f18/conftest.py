@@ -1,6 +1,6 @@
 import pytest
 
-from morbench.f18.case import load_case
+from morbench.identification.f18.case import load_case
 
 
 @pytest.fixture(scope="session")

@@ -3,7 +3,7 @@ its S/E varies less over Fb than plain LS's (the thesis' claim), on two bandwidt
 
 import numpy as np
 
-from morbench.f18 import bandwidth
+from morbench.identification.f18 import bandwidth
 
 
 def test_awls_less_sensitive_than_ls(monkeypatch):

@@ -8,7 +8,7 @@ import pytest
 from clirun import refused, run
 from scipy import signal
 
-from morbench.errors import MorbenchError
+from morbench.core.errors import MorbenchError
 from morbench.identification import cases
 from morbench.identification.experiment import Experiment
 from morbench.identification.runner import run_case

@@ -7,8 +7,8 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicSpline
 
-from morbench.errors import MorbenchError
-from morbench.f18.case import load_case, nsr_at_unit_noise, pilot_stick
+from morbench.core.errors import MorbenchError
+from morbench.identification.f18.case import load_case, nsr_at_unit_noise, pilot_stick
 
 
 @pytest.mark.parametrize("name", ["f18-longitudinal", "f18-lateral"])

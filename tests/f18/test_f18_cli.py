@@ -7,7 +7,7 @@ import pytest
 from clirun import refused, run
 
 import morbench
-from morbench.errors import MorbenchError
+from morbench.core.errors import MorbenchError
 
 
 @pytest.fixture()
@@ -53,7 +53,7 @@ def test_api_dispatch(lateral):
     with pytest.raises(MorbenchError, match="different lengths"):
         morbench.fit(df.t, df[c.inputs].to_numpy()[:-3], df[c.outputs].to_numpy(), 4, M=10)
     with pytest.raises(MorbenchError, match="given twice"):
-        morbench.mimo_fit.fit_mimo(df.t, df[c.inputs], df[c.outputs], 4, M=10,
+        morbench.identification.mimo_fit.fit_mimo(df.t, df[c.inputs], df[c.outputs], 4, M=10,
                                    output_names=["beta", "p", "p", "phi"])
 
 

@@ -94,7 +94,7 @@ def test_observer_refuses_a_restoring_force_model():
     # a cubic-stiffness model (a restoring force inside the dynamics): Appendix C is linear
     import pytest
 
-    from morbench.errors import MorbenchError
+    from morbench.core.errors import MorbenchError
 
     t, u, y = _siso_record()
     spec = {"num": [4.0], "den": [1.0, 0.8, 4.0],

@@ -1,4 +1,4 @@
-"""Algorithms 6 and 7 (morbench.mft.constrained): noise-free recovery of the NASA models, the
+"""Algorithms 6 and 7 (morbench.core.mft.constrained): noise-free recovery of the NASA models, the
 SISO special case against Algorithm 2 (estimate.py, an independent code path), data generated
 another way, and the refusals."""
 
@@ -8,9 +8,9 @@ import pytest
 from f18util import relerr
 from scipy import signal
 
-from morbench.errors import MorbenchError
-from morbench.mft.constrained import constrained_awls
-from morbench.mft.estimate import mft_estimate
+from morbench.core.errors import MorbenchError
+from morbench.core.mft.constrained import constrained_awls
+from morbench.core.mft.estimate import mft_estimate
 
 
 @pytest.mark.parametrize("nu", [0.1, 1.0])
@@ -59,7 +59,7 @@ def test_single_output_equals_algorithm2():
 def test_data_from_state_space_with_zoh_excitation():
     # another generator: B.1's state-space model (not the printed polynomials), a random-phase
     # multisine (not the pilot inputs), exact ZOH-free continuous simulation on a fine grid
-    from morbench.f18.case import load_case
+    from morbench.identification.f18.case import load_case
 
     c = load_case("f18-lateral")
     sys = c.state_space()
@@ -131,7 +131,7 @@ def test_inputs_not_modified(longitudinal):
 
 
 def test_covariance_in_theta_order(longitudinal):
-    from morbench.identifiers import get_identifier
+    from morbench.identification.registry import get_identifier
 
     c, df = longitudinal
     rng = np.random.default_rng(2)
@@ -147,7 +147,7 @@ def test_covariance_in_theta_order(longitudinal):
 
 
 def test_fast_response_equals_python_control_route(lateral):
-    from morbench.mft.constrained import ser_db
+    from morbench.core.mft.constrained import ser_db
 
     c, df = lateral
     rng = np.random.default_rng(5)

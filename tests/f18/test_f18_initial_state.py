@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from morbench.errors import MorbenchError
-from morbench.initial_state import lstsq_initial_state, observer_initial_state
+from morbench.core.errors import MorbenchError
+from morbench.identification.initial_state import lstsq_initial_state, observer_initial_state
 
 X0 = np.array([0.01, -0.02, 0.005, 0.03])
 

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from morbench.f18.case import load_case
-from morbench.f18.montecarlo import PRINTED, STUDIES, crlb, param_labels, run_study
+from morbench.identification.f18.case import load_case
+from morbench.identification.f18.montecarlo import PRINTED, STUDIES, crlb, param_labels, run_study
 
 
 def test_same_tables_serial_and_parallel():

@@ -1,13 +1,13 @@
-"""Gilbert's realization check (morbench.realization, §5.3.5) against python-control."""
+"""Gilbert's realization check (morbench.core.realization, §5.3.5) against python-control."""
 
 import control as ct
 import numpy as np
 import pytest
 
-from morbench.errors import MorbenchError
-from morbench.f18.case import load_case
-from morbench.mft.constrained import constrained_awls
-from morbench.realization import gilbert_realization
+from morbench.core.errors import MorbenchError
+from morbench.core.mft.constrained import constrained_awls
+from morbench.core.realization import gilbert_realization
+from morbench.identification.f18.case import load_case
 
 W = 1j * np.logspace(-2, 1.5, 40)
 

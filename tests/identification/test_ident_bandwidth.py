@@ -4,9 +4,9 @@ output spectrum meets its noise floor ."""
 import numpy as np
 import pytest
 
-from morbench.fit import mft_fit, snr_bandwidth
 from morbench.identification import cases
 from morbench.identification.experiment import Experiment, crlb
+from morbench.identification.fit import mft_fit, snr_bandwidth
 
 
 def test_snr_bandwidth_finds_a_sine_in_noise_and_nothing_in_noise_alone():

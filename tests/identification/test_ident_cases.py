@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from morbench.errors import MorbenchError
+from morbench.core.errors import MorbenchError
 from morbench.identification import cases
 from morbench.identification.experiment import Experiment, crlb
 
@@ -54,10 +54,10 @@ def test_exact_simulation_agrees_with_lsim_foh():
 
 
 def test_crlb_agrees_with_the_sensitivity_ode_bound():
-    # the bound of morbench.mft.montecarlo (sensitivity ODEs, 257 samples) vs ours
+    # the bound of morbench.studies.mft_montecarlo (sensitivity ODEs, 257 samples) vs ours
     # (central differences of the simulator) on the same 257-sample record
-    from morbench.mft.montecarlo import crlb as crlb_ode
-    from morbench.mft.montecarlo import make_experiment
+    from morbench.studies.mft_montecarlo import crlb as crlb_ode
+    from morbench.studies.mft_montecarlo import make_experiment
 
     c = cases.from_dict(with_(sampling={"fs": 25.6, "n_samples": 257}))
     ours = np.diag(crlb(Experiment(c), 0))  # a0, a1, b0

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from morbench.identification import experiment
+from morbench.identification.quasilin import DIVERGENCE_MARGIN, STALL_STEP, divergence
+from morbench.identification.registry import IdentificationResult
 from morbench.identification.runner import failed_fit, run_case
 from morbench.identification.tables import efficiency_table, to_markdown
-from morbench.identifiers import IdentificationResult
-from morbench.quasilin import DIVERGENCE_MARGIN, STALL_STEP, divergence
 
 
 def test_divergence_names_each_way_of_failing():

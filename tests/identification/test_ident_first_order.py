@@ -61,7 +61,7 @@ def test_first_order_error_is_the_oe_error_to_a_few_percent_at_nsr_12_7():
     # 20 harness records of Shen 2.4 (X0 = 0): oe's actual error against its linearization;
     # on the 1000 records E|err - delta|^2 / CRLB = 0.002-0.003, so the rms difference is
     # about 5 % of the bound's std; allowed 15 %, and correlation > 0.99
-    from morbench.identifiers import get_identifier
+    from morbench.identification.registry import get_identifier
 
     c = cases.get("shen24-x0zero")
     e = Experiment(c)
@@ -129,7 +129,7 @@ def test_awls_at_fb_0_4_is_at_its_own_small_noise_covariance():
     import pandas as pd
 
     from morbench.identification.experiment import linearized_covariance
-    from morbench.identifiers import get_identifier
+    from morbench.identification.registry import get_identifier
 
     e = Experiment(cases.get("shen24-x0zero"))
     aw = get_identifier("awls")

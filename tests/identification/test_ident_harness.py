@@ -10,7 +10,7 @@ from clirun import refused, run
 from scipy import signal
 
 import morbench
-from morbench.errors import MorbenchError
+from morbench.core.errors import MorbenchError
 from morbench.identification.runner import run_case
 
 BUILTIN = ["ls", "wls", "awls", "srivc", "oe"]

@@ -5,8 +5,8 @@ import pandas as pd
 import pytest
 
 from morbench.cli import main
+from morbench.core.limits import available_cores
 from morbench.identification.results import write_ident_results
-from morbench.limits import available_cores
 
 CASE = "shen24-x0random"  # random X0 and noise: every draw of the seeding is exercised
 

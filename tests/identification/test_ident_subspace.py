@@ -8,7 +8,7 @@ import pytest
 from scipy import signal
 
 import morbench
-from morbench.errors import MorbenchError
+from morbench.core.errors import MorbenchError
 
 pytest.importorskip("nfoursid")
 from morbench_identifiers.subspace import MAX_INPUT_CONDITION, input_condition  # noqa: E402

@@ -17,8 +17,8 @@ import pytest
 from scipy import signal
 
 import morbench
-from morbench.errors import MorbenchError, MorbenchWarning
-from morbench.identifiers import tf_params
+from morbench.core.errors import MorbenchError, MorbenchWarning
+from morbench.identification.registry import tf_params
 from tests.clirun import run
 
 NUM, DEN = [-1.913, -1.82], [1.0, 2.276, 2.558]
@@ -150,7 +150,7 @@ def test_auto_on_a_tie_keeps_the_declared_hold():
     y = y + 0.05 * np.std(y) * rng.standard_normal(y.size)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", MorbenchWarning)
-        from morbench.identifiers import get_identifier, identify_under_hold
+        from morbench.identification.registry import get_identifier, identify_under_hold
         res = identify_under_hold(get_identifier("oe"), t, u, y, 2, "auto", declared="zoh",
                                   num_degree=1)
     ch = res.info["intersample_choice"]

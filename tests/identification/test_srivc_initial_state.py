@@ -12,8 +12,8 @@ from scipy import optimize, signal
 
 from morbench.identification import cases
 from morbench.identification.experiment import Experiment, crlb
+from morbench.identification.registry import get_identifier
 from morbench.identification.runner import _with_levels, run_rng
-from morbench.identifiers import get_identifier
 
 NUM, DEN = [2.0, 6.0], [1.0, 4.0, 6.0, 4.0]  # (2 s + 6) / ((s + 2)(s^2 + 2 s + 2))
 TRUTH = np.r_[DEN[1:][::-1], NUM[::-1]]  # a0, a1, a2, b0, b1

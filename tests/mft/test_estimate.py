@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from mftsim import simulate
 
-from morbench.errors import MorbenchError
-from morbench.mft.estimate import MFTResult, mft_estimate, mirror_unstable
+from morbench.core.errors import MorbenchError
+from morbench.core.mft.estimate import MFTResult, mft_estimate, mirror_unstable
 
 METHODS = ("ls", "wls", "awls")
 

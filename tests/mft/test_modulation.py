@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from scipy.integrate import IntegrationWarning, quad
 
-from morbench.errors import MorbenchError
-from morbench.mft.modulation import (
+from morbench.core.errors import MorbenchError
+from morbench.core.mft.modulation import (
     _gregory_fractions,
     binomial_coefficients,
     fourier_integrals,

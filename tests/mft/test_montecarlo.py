@@ -5,8 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from morbench.errors import MorbenchError
-from morbench.mft.montecarlo import THESIS_TABLES, TRUE_THETA, crlb, make_experiment, run_study
+from morbench.core.errors import MorbenchError
+from morbench.studies.mft_montecarlo import (
+    THESIS_TABLES,
+    TRUE_THETA,
+    crlb,
+    make_experiment,
+    run_study,
+)
 
 
 def test_experiment_matches_thesis_setup():
@@ -42,7 +48,7 @@ def test_run_study_validation():
 
 
 def test_ls_variance_spread_over_independent_200_run_studies():
-    from morbench.mft.tables import ls_variance_spread
+    from morbench.studies.mft_tables import ls_variance_spread
 
     t = ls_variance_spread(seeds=(0, 1, 2, 3), n_runs=200)
     # seed 0 is the committed table's study: 1.31 / 1.50 / 1.39, outside 35 % on a0 and b0

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from morbench.errors import MorbenchError
-from morbench.mft.modulation import binomial_coefficients
-from morbench.mft.weights import (
+from morbench.core.errors import MorbenchError
+from morbench.core.mft.modulation import binomial_coefficients
+from morbench.core.mft.weights import (
     BandedSPD,
     banded_from_spectrum,
     equation_error_covariance,
@@ -86,7 +86,7 @@ def test_lemma4_exact_weights_and_sherman_morrison():
 
 def test_lemma4_real_imag_covariance_by_simulation():
     # Monte Carlo check of Lemma 4 on modulated discrete white noise (trapezoid grid)
-    from morbench.mft.modulation import modulated_derivatives, modulation_grid
+    from morbench.core.mft.modulation import modulated_derivatives, modulation_grid
 
     rng = np.random.default_rng(5)
     L, p, M, h = 256, 2, 6, 0.05

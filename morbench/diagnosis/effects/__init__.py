@@ -8,7 +8,7 @@ restoring force; ``maps``: a monotone piecewise-linear input map of unknown shap
 registry below is one line per effect.  Effects from other packages plug in through the
 entry-point group ``morbench.effects`` (``name = "package.module:Class"``; the class's
 ``kind`` must equal the entry-point name); a plugin that fails to load is skipped with a
-:class:`~morbench.errors.MorbenchWarning`.
+:class:`~morbench.core.errors.MorbenchWarning`.
 """
 
 from __future__ import annotations
@@ -19,7 +19,8 @@ from collections.abc import Mapping
 from importlib.metadata import entry_points
 from typing import Any
 
-from ...errors import MorbenchError, MorbenchWarning
+from morbench.core.errors import MorbenchError, MorbenchWarning
+
 from .backlash import Backlash
 from .base import PLACES, Effect, mechanical, positive
 from .dynamics import Delay, Lag, Resonance, SensorLag

@@ -13,7 +13,8 @@ from typing import Any
 import numpy as np
 from scipy import signal
 
-from ...errors import MorbenchError
+from morbench.core.errors import MorbenchError
+
 from .base import Effect, positive
 
 __all__ = ["Delay", "Lag", "Resonance", "SensorLag"]

@@ -148,7 +148,7 @@ class Hammerstein(_SlopeMap, Effect):
     units = {"u_lo": "input units", "u_hi": "input units", "t1": "", "t2": "", "t3": ""}
 
     def check(self) -> None:
-        from ...errors import MorbenchError
+        from morbench.core.errors import MorbenchError
 
         if not self.params["u_hi"] > self.params["u_lo"]:
             raise MorbenchError("effect 'hammerstein' needs u_hi > u_lo (the input range)")
@@ -233,7 +233,7 @@ class Wiener(_SlopeMap, Effect):
              "shift": "output units"}
 
     def check(self) -> None:
-        from ...errors import MorbenchError
+        from morbench.core.errors import MorbenchError
 
         if not self.params["y_hi"] > self.params["y_lo"]:
             raise MorbenchError("effect 'wiener' needs y_hi > y_lo (the output range)")

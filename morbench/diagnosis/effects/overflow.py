@@ -21,7 +21,8 @@ from typing import Any
 
 import numpy as np
 
-from ...errors import MorbenchError
+from morbench.core.errors import MorbenchError
+
 from .base import Effect
 
 __all__ = ["Overflow"]

@@ -29,7 +29,8 @@ from typing import Any
 
 import numpy as np
 
-from ...errors import MorbenchError
+from morbench.core.errors import MorbenchError
+
 from .base import Effect
 
 __all__ = ["SqrtOutflow", "real_cascade"]

@@ -11,7 +11,8 @@ from typing import Any
 
 import numpy as np
 
-from ...errors import MorbenchError
+from morbench.core.errors import MorbenchError
+
 from .base import Effect, positive
 
 __all__ = ["Deadzone", "Offset", "Saturation"]

@@ -1,0 +1,1 @@
+"""The results writers: per-case tables, figures, the HTML report and the benchmark table."""
