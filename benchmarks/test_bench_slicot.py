@@ -66,7 +66,7 @@ def _run(method: str, case, plant, r: int):
     return to_statespace(rom)
 
 
-@pytest.mark.filterwarnings("ignore::morbench.errors.MorbenchWarning")
+@pytest.mark.filterwarnings("ignore::morbench.core.errors.MorbenchWarning")
 @pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("name", list(ORDERS))
 def test_bench_slicot(benchmark, name, method):

@@ -17,7 +17,7 @@ from morbench.core.score import ser_db
 from morbench.diagnosis import diagnose, from_arrays
 
 pytestmark = pytest.mark.filterwarnings("ignore::scipy.signal.BadCoefficients",
-                                        "ignore::morbench.errors.MorbenchWarning")
+                                        "ignore::morbench.core.errors.MorbenchWarning")
 
 DT, N = 0.02, 2000
 NUM = list(np.array([-1.5358, -0.2435]) * 3.0)  # F-18 q/delta_h (Shen app. A) x 3/(s + 3)
