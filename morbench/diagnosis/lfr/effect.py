@@ -1,0 +1,149 @@
+"""The effect protocol of the grey-box model: one class per effect, attached at a declared place.
+
+The model (:mod:`~morbench.diagnosis.lfr.model`) is the nonlinear LFR form (Schoukens,
+Vanbeylen, Pintelon)::
+
+    x'  = A x + B v + E w,     y = C x + F w,     z = G x + H v,     w = phi(z, xi; theta)   (1)
+    xi' = g(z, xi; theta)                                                                  (2)
+
+with ``v`` the input after the input-side effects and ``xi`` the internal states of the effects
+with memory.  An effect says where it sits (:attr:`Effect.place`, one of :data:`PLACES`) and
+fills in the hooks of that place:
+
+* ``"input"``: a static map on the input, ``v = f(u)`` (:meth:`Effect.map`, with the inputs at
+  which it bends, :meth:`Effect.breakpoints`, and a preimage to carry a later map's
+  breakpoints upstream, :meth:`Effect.preimage`), or a linear block in series before the linear
+  part (:meth:`Effect.block`, e.g. an actuator lag);
+* ``"internal"``: a force on the model's mass (:meth:`Effect.force`, the ``phi`` of (1); it
+  reads ``z = (position, velocity)`` of the mass and its memory states ``xi``, whose rates are
+  :meth:`Effect.rate`, the ``g`` of (2)).  The force is per unit mass and *opposes*: it enters
+  the mass equation as ``- w`` (``y'' + a1 y' + a0 y = b0 v - w``);
+* ``"output"``: a linear block in series after the linear part (a sensor lag) or a static map
+  on its output (an offset).
+
+A force that is not smooth where the velocity is zero (dry friction) says so with
+:attr:`Effect.sticks` and :meth:`Effect.hold_limit`: while sliding its force is
+``force(z, xi, s)`` with ``s`` the sign of the velocity, frozen inside a step; at rest it takes
+any value in ``[-hold_limit, hold_limit]`` (stick) and the simulator locates the stops and the
+break-aways as events.  Nothing in the model or the simulator names an effect kind: they call
+these hooks only.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import numpy as np
+
+from ...errors import MorbenchError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .linear import LinearPart
+
+__all__ = ["PLACES", "Effect"]
+
+#: where an effect may sit, in signal order
+PLACES = ("input", "internal", "output")
+
+
+class Effect:
+    """Base class of a grey-box effect; ``params`` is a dict of floats (physical units).
+
+    Class attributes
+    ----------------
+    kind : the effect's name (specs, reports).
+    place : one of :data:`PLACES`.
+    names : every parameter.
+    start : start values of a fit, per parameter.
+    neutral : the values at which the effect does nothing (the model is then its linear part).
+    limits : ``(low, high)`` bounds per parameter (default unbounded); a bound may be infinite
+        and a parameter may take an infinite value only where its bound allows it.
+    memory : the number of internal states ``xi`` of this effect.
+    needs_position : an internal force that reads the mass's position (a spring): the linear
+        part needs a position state (order >= 2).
+    sticks : a force that is set-valued at zero velocity (dry friction): the simulator locates
+        stick / slip events; the mass must take the force in its velocity equation.
+    """
+
+    kind: ClassVar[str] = ""
+    place: ClassVar[str] = "input"
+    names: ClassVar[tuple[str, ...]] = ()
+    start: ClassVar[dict[str, float]] = {}
+    neutral: ClassVar[dict[str, float]] = {}
+    limits: ClassVar[dict[str, tuple[float, float]]] = {}
+    memory: ClassVar[int] = 0
+    needs_position: ClassVar[bool] = False
+    sticks: ClassVar[bool] = False
+
+    def __init__(self, **params: Any) -> None:
+        unknown = set(params) - set(self.names)
+        if unknown:
+            raise MorbenchError(f"effect '{self.kind}' has no parameter(s) {sorted(unknown)}; "
+                                f"its parameters are {list(self.names)}")
+        p: dict[str, float] = {}
+        for k in self.names:
+            v = params.get(k, self.start.get(k))
+            if v is None:
+                raise MorbenchError(f"effect '{self.kind}' needs parameter '{k}'")
+            try:
+                fv = float(v)
+            except (TypeError, ValueError):
+                raise MorbenchError(
+                    f"effect '{self.kind}' parameter '{k}' must be a number") from None
+            lo, hi = self.bounds(k)
+            if math.isnan(fv) or not lo <= fv <= hi or (math.isinf(fv) and not math.isinf(
+                    lo if fv < 0 else hi)):
+                raise MorbenchError(f"effect '{self.kind}' parameter '{k}' = {fv} is outside "
+                                    f"[{lo}, {hi}]; give a value inside")
+            p[k] = fv
+        self.params = p
+
+    @classmethod
+    def bounds(cls, name: str) -> tuple[float, float]:
+        """The bounds ``(low, high)`` of parameter ``name`` (:attr:`limits`, default free)."""
+        return cls.limits.get(name, (-math.inf, math.inf))
+
+    @classmethod
+    def at_neutral(cls) -> Effect:
+        """The effect at its neutral values (the model is then its linear part)."""
+        return cls(**cls.neutral)
+
+    # --- input and output places -----------------------------------------------------------
+    def map(self, s: np.ndarray) -> np.ndarray:
+        """A static map on the signal at this place (identity here)."""
+        return s
+
+    def breakpoints(self) -> tuple[float, ...]:
+        """Where :meth:`map` bends (piecewise-linear maps); ``()`` for a smooth map."""
+        return ()
+
+    def preimage(self, v: float) -> float:
+        """An input that :meth:`map` sends to ``v`` (carries breakpoints upstream)."""
+        return v
+
+    def block(self) -> LinearPart | None:
+        """A linear block in series at this place (an actuator or sensor lag), or None."""
+        return None
+
+    # --- the internal place ----------------------------------------------------------------
+    def force(self, pos: float, vel: float, xi: np.ndarray, s: float) -> float:
+        """``phi``: the force per unit mass on the mass (it enters as ``- w``); ``s`` is the
+        sign of the velocity frozen inside a step (used by a force that :attr:`sticks`)."""
+        return 0.0
+
+    def rate(self, pos: float, vel: float, xi: np.ndarray) -> np.ndarray:
+        """``g``: the rates of the memory states ``xi`` (:attr:`memory` of them)."""
+        return np.zeros(self.memory)
+
+    def hold_limit(self) -> float:
+        """The largest force a sticking effect holds at rest (its stick band)."""
+        return 0.0
+
+    # --- specs -----------------------------------------------------------------------------
+    def to_spec(self) -> dict[str, Any]:
+        return {"kind": self.kind, "params": dict(self.params)}
+
+    def __repr__(self) -> str:
+        inner = ", ".join(f"{k}={v:.4g}" for k, v in self.params.items())
+        return f"{self.kind}({inner})"

@@ -1,0 +1,110 @@
+"""Internal forces: what acts on the model's mass besides its linear spring and damper.
+
+Every force is per unit mass, in the units of ``b0 v`` (an acceleration for a mechanical part),
+and enters the mass equation with a minus sign (:mod:`~morbench.diagnosis.lfr.linear`)::
+
+    y'' + a1 y' + a0 y = b0 v - w,      w = sum of the forces below                    (1)
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .effect import Effect
+
+__all__ = ["BoucWen", "CoulombFriction", "CubicSpring", "QuadraticSpring"]
+
+
+class QuadraticSpring(Effect):
+    """An asymmetric spring ``w = k2 y^2`` (stiffer on one side of the rest position)."""
+
+    kind = "quadratic_spring"
+    place = "internal"
+    names = ("k2",)
+    start = {"k2": 0.0}
+    neutral = {"k2": 0.0}
+    needs_position = True
+
+    def force(self, pos, vel, xi, s):
+        return self.params["k2"] * pos * pos
+
+
+class CubicSpring(Effect):
+    """A symmetric cubic spring ``w = k3 y^3`` (Duffing): hardening for k3 > 0."""
+
+    kind = "cubic_spring"
+    place = "internal"
+    names = ("k3",)
+    start = {"k3": 0.0}
+    neutral = {"k3": 0.0}
+    needs_position = True
+
+    def force(self, pos, vel, xi, s):
+        return self.params["k3"] * pos * pos * pos
+
+
+class CoulombFriction(Effect):
+    """Dry friction ``w = fc sign(y')`` while sliding; at rest any force in ``[-fc, fc]``.
+
+    Karnopp's stick-slip: the mass stops where its velocity reaches zero and stays stuck while
+    the net force of everything else on it, ``|F|``, is at most ``fc``; it breaks away, in the
+    direction of ``F``, where ``|F|`` exceeds ``fc``.  The simulator locates both events inside
+    the substep.  The velocity equation must take the force (a mass, or a first-order part
+    whose state is a velocity: ``y' + a0 y = b0 v - fc sign(y)``).
+    """
+
+    kind = "coulomb_friction"
+    place = "internal"
+    names = ("fc",)
+    start = {"fc": 0.0}
+    neutral = {"fc": 0.0}
+    limits = {"fc": (0.0, math.inf)}
+    sticks = True
+
+    def force(self, pos, vel, xi, s):
+        return self.params["fc"] * s
+
+    def hold_limit(self) -> float:
+        return self.params["fc"]
+
+
+class BoucWen(Effect):
+    """Bouc-Wen hysteresis: a restoring force with memory, ``w = xi`` with
+
+    ``xi' = alpha y' - beta (gamma |y'| |xi|^(nu-1) xi + delta y' |xi|^nu)``        (2)
+
+    per unit mass.  The Bouc-Wen benchmark (Noel & Schoukens 2016) writes the physical form
+    ``m y'' + c y' + k y + z = u`` with ``z' = A y' - B (G |y'| |z|^(nu-1) z + D y' |z|^nu)``
+    (m = 2, c = 10, k = 5e4, A = 5e4, B = 1e3, G = 0.8, D = -1.1, nu = 1, 750 Hz); divided by
+    ``m`` it is (1) with ``b0 = 1/m``, ``a1 = c/m``, ``a0 = k/m`` and (2) with ``xi = z/m``,
+    ``alpha = A/m``, ``beta = B m^(nu-1)``, ``gamma = G``, ``delta = D`` (:meth:`from_physical`).
+    Neutral: ``alpha = 0`` from ``xi = 0`` (the state stays at zero).
+    """
+
+    kind = "bouc_wen"
+    place = "internal"
+    names = ("alpha", "beta", "gamma", "delta", "nu")
+    start = {"alpha": 2.5e4, "beta": 1e3, "gamma": 0.8, "delta": -1.1, "nu": 1.0}
+    neutral = {"alpha": 0.0, "beta": 1e3, "gamma": 0.8, "delta": -1.1, "nu": 1.0}
+    limits = {"nu": (0.5, 10.0)}
+    memory = 1
+    needs_position = True  # a restoring force: xi ~ alpha y at small amplitude
+
+    @classmethod
+    def from_physical(cls, m: float, A: float, B: float, G: float, D: float,
+                      nu: float = 1.0) -> BoucWen:
+        """The per-unit-mass effect of the benchmark's physical parameters (docstring)."""
+        return cls(alpha=A / m, beta=B * m ** (nu - 1.0), gamma=G, delta=D, nu=nu)
+
+    def force(self, pos, vel, xi, s):
+        return float(xi[0])
+
+    def rate(self, pos, vel, xi):
+        p = self.params
+        z = float(xi[0])
+        zn = abs(z) ** p["nu"]
+        sz = 0.0 if z == 0.0 else math.copysign(1.0, z)
+        return np.array([p["alpha"] * vel - p["beta"] * zn * (p["gamma"] * abs(vel) * sz
+                                                              + p["delta"] * vel)])

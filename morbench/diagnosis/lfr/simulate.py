@@ -1,0 +1,377 @@
+"""One simulator of the grey-box model: the linear part exact under the hold, the forces by ETDRK4.
+
+The model (:mod:`~morbench.diagnosis.lfr.model`) in its LFR form, with the memory states
+appended to the state, ``X = (x, xi)``::
+
+    X' = L X + b v(t) + N(X),   L = diag(A, 0),   b = (B, 0),
+    N(X) = (E phi(G x, xi), g(G x, xi))                                                 (1)
+
+and the input ``v(t) = f(u(t))``: ``u`` held constant between samples (``"zoh"``) or linear
+(``"foh"``), ``f`` the static input maps.  Under FOH ``f(u(t))`` bends where ``u(t)`` crosses a
+breakpoint of ``f`` (the core's :func:`~morbench.outputerror.simulate.find_kinks`); the samples
+and those kinks are the *knots*, between which ``v`` is exactly constant or linear.
+
+* **No internal force**: (1) is linear and the core engine simulates it exactly
+  (:func:`~morbench.outputerror.simulate.linear_response`, the ZOH/FOH discretization of
+  :func:`~morbench.outputerror.simulate.hold_taps`), plus the free response of ``x0``.
+* **Internal forces**: the exponential Runge-Kutta scheme ETDRK4 of Cox & Matthews (2002,
+  J. Comput. Phys. 176, 430-455, their eq. (26)-(29)) on each knot interval, split into equal
+  substeps of length ``h``.  The linear flow ``e^{Lh}`` and the input (linear inside a
+  substep, through ``phi_1(Lh) b`` and ``phi_2(Lh) b``) are exact; only ``N`` is
+  approximated, by the scheme's polynomial in time.  With ``N = 0`` the result is the exact
+  sampled linear response.  On the memory states (``L = 0`` there) ETDRK4 is classical RK4.
+  Why ETDRK4 and not RK4 on the whole state: an actuator lag, a sensor lag or a flexible mode
+  may be much faster than the force's loop; in ETDRK4 they are exact and set no substep.
+* **Substeps** are set by the loop the forces close: ``|lambda| h <= 0.05`` for the fastest
+  eigenvalue of the Jacobian ``L + dN/dX`` (finite differences of ``N``) restricted to the
+  states on the loop (reached from where ``N`` writes and reaching where it reads), at the
+  states the run reaches (re-run with more substeps when they ask for them).  With a sticking
+  force the whole Jacobian counts (the events use RK4 steps, below).
+* **Events** (a force that :attr:`~morbench.diagnosis.lfr.effect.Effect.sticks`, Coulomb
+  friction): each substep is taken with the sliding direction ``s`` frozen.  When the velocity
+  changes sign inside it (checked at its end and, when the velocity is small against the
+  acceleration, at :data:`SCAN` points inside), the crossing is located by bisection to 1e-13
+  of the substep (classical RK4 partial steps from the substep's start, accurate to about
+  1e-10 at ``|lambda| h <= 0.05``), the velocity set to zero there, and Karnopp's rule
+  decides: slide on in the direction of the net force ``F`` of everything else on the mass
+  where ``|F|`` exceeds the stick band, else stick.  While stuck, the velocity equation is
+  frozen (``x_vel = 0``, the friction takes ``F``), the rest of the state moves on, and the
+  break-away where ``|F|`` reaches the band is located by bisection in the same way.
+
+Before the first sample the input is zero.  Pure Python and numpy (a compiled path is not
+written yet).  Accuracy against ``scipy.integrate.solve_ivp`` (DOP853, rtol 1e-10, events for
+the friction): ``tests/diagnosis/test_lfr_simulate.py`` and ``docs/greybox.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from scipy.linalg import expm
+
+from ...outputerror.simulate import check_hold, find_kinks, linear_response
+from .model import GreyBox
+
+__all__ = ["RATE_STEP", "SCAN", "simulate", "simulate_states"]
+
+RATE_STEP = 0.05  # |lambda| h of the fastest eigenvalue on the forces' loop, per substep
+SCAN = 16  # points at which a substep is checked for a velocity dipping through zero and back
+MAX_EVENTS = 8  # events handled inside one substep (a guard against chattering)
+
+
+def simulate(model: GreyBox, u: np.ndarray, dt: float, hold: str = "zoh",
+             x0: Sequence[float] | None = None, xi0: Sequence[float] | None = None,
+             max_substeps: int = 2000) -> np.ndarray:
+    """The sampled output ``y[k]`` of ``model`` driven by ``u[k]`` under ``hold``.
+
+    ``x0``: the linear path's state at the first sample (blocks included, default zero);
+    ``xi0``: the memory states' (default zero).  NaN from a sample where the state left 1e150.
+    """
+    return simulate_states(model, u, dt, hold, x0, xi0, max_substeps)[1]
+
+
+def simulate_states(model: GreyBox, u: np.ndarray, dt: float, hold: str = "zoh",
+                    x0: Sequence[float] | None = None, xi0: Sequence[float] | None = None,
+                    max_substeps: int = 2000) -> tuple[np.ndarray, np.ndarray]:
+    """``(X, y)``: the states ``(x, xi)`` at the samples (N x (n + m)) and the output."""
+    hold = check_hold(hold)
+    u = np.asarray(u, dtype=float).reshape(-1)
+    lfr = model.lfr()
+    n, m = model.order, model.n_memory
+    X0 = np.zeros(n + m)
+    if x0 is not None:
+        X0[:n] = np.asarray(x0, dtype=float).reshape(n)
+    if xi0 is not None:
+        X0[n:] = np.asarray(xi0, dtype=float).reshape(m)
+    v_samples = model.input_map(u)
+    if not model.forces:
+        X = _linear(model, u, dt, hold, X0[:n])
+    else:
+        X = _Engine(model, dt, max_substeps).run(u, hold, X0)
+    y = model.output_map(X[:, :n] @ lfr.C + lfr.D * v_samples)
+    return X, y
+
+
+def _linear(model: GreyBox, u, dt, hold, x0) -> np.ndarray:
+    """The exact response of the linear path (no internal force) from ``x0``."""
+    lfr = model.lfr()
+    X, _, Phi = linear_response(lfr.A, lfr.B[:, None], u, dt, hold=hold,
+                                input_map=model.input_map,
+                                breakpoints=model.input_breakpoints())
+    if np.any(x0):
+        x = x0.copy()
+        for k in range(u.size):
+            X[k] += x
+            x = Phi @ x
+    return X
+
+
+def _knots(model: GreyBox, u: np.ndarray, hold: str):
+    """Knot times (in samples) and the mapped input at each knot interval's start and end."""
+    N = u.size
+    if hold == "zoh":
+        v = model.input_map(u)
+        return np.arange(N, dtype=float), v[:-1], v[:-1]
+    t = np.arange(N, dtype=float)
+    bps = model.input_breakpoints()
+    if bps:
+        k = find_kinks(u, model.input_map, bps)
+        if not k.empty:
+            inner = (k.nodes[:, 1:-1] + k.rows[:, None])[k.nodes[:, 1:-1] < 1.0]
+            t = np.unique(np.r_[t, inner.ravel()])
+    v = model.input_map(np.interp(t, np.arange(N), u))
+    return t, v[:-1], v[1:]
+
+
+def _phis(Lm: np.ndarray, h: float) -> tuple[np.ndarray, ...]:
+    """``e^{Lh}, phi_1(Lh), phi_2(Lh), phi_3(Lh)`` from one exponential of the block matrix
+    ``[[L h, I, 0, 0], [0, 0, I, 0], [0, 0, 0, I], [0, 0, 0, 0]]`` (its first block row)."""
+    k = Lm.shape[0]
+    M = np.zeros((4 * k, 4 * k))
+    M[:k, :k] = Lm * h
+    for j in range(3):
+        M[j * k:(j + 1) * k, (j + 1) * k:(j + 2) * k] = np.eye(k)
+    with np.errstate(over="ignore", invalid="ignore"):
+        top = expm(M)[:k]
+    return tuple(top[:, j * k:(j + 1) * k] for j in range(4))
+
+
+class _Engine:
+    """ETDRK4 with events on the state ``X = (x, xi)`` of (1); see the module docstring."""
+
+    def __init__(self, model: GreyBox, dt: float, max_substeps: int) -> None:
+        lfr = model.lfr()
+        self.model, self.dt, self.cap = model, float(dt), int(max_substeps)
+        self.n = n = model.order
+        self.k = k = n + model.n_memory
+        path = model.path
+        self.pos, self.vel, self.row = path.pos, path.vel, path.row
+        L = np.zeros((k, k))
+        L[:n, :n] = lfr.A
+        b = np.zeros(k)
+        b[:n] = lfr.B
+        Ls, bs = L.copy(), b.copy()  # stuck: the velocity equation frozen
+        Ls[self.vel], bs[self.vel] = 0.0, 0.0
+        self.ops = {1: (L, b), 0: (Ls, bs)}
+        self.limit = model.hold_limit()
+        self.cache: dict[tuple[float, int], tuple[np.ndarray, ...]] = {}
+
+    # --- the right-hand side ----------------------------------------------------------------
+    def N(self, X: np.ndarray, s: float) -> np.ndarray:
+        """``N(X)`` of (1) with the sliding direction ``s`` (0: stuck, the velocity row 0)."""
+        n = self.n
+        pos = X[self.pos] if self.pos is not None else 0.0
+        out = np.zeros(self.k)
+        xi = X[n:]
+        if s != 0.0 or not self.model.sticks:
+            out[self.row] = -self.model.force(pos, X[self.vel], xi, s)
+        if self.k > n:
+            out[n:] = self.model.rates(pos, X[self.vel], xi)
+        return out
+
+    def net_force(self, X: np.ndarray, v: float) -> float:
+        """The net force on the mass at rest from everything but the sticking forces."""
+        L, b = self.ops[1]
+        pos = X[self.pos] if self.pos is not None else 0.0
+        return float(L[self.row] @ X + b[self.row] * v
+                     - self.model.force(pos, 0.0, X[self.n:], 0.0, skip_sticking=True))
+
+    def from_rest(self, X: np.ndarray, v: float) -> float:
+        """Karnopp: the direction the mass slides from rest, or 0 (it sticks)."""
+        F = self.net_force(X, v)
+        return math.copysign(1.0, F) if abs(F) > self.limit else 0.0
+
+    # --- steps ------------------------------------------------------------------------------
+    def coefficients(self, h: float, mode: int) -> tuple[np.ndarray, ...]:
+        key = (round(h, 15), mode)
+        c = self.cache.get(key)
+        if c is None:
+            L, b = self.ops[mode]
+            E, p1, p2, p3 = _phis(L, h)
+            Eh, q1, q2, _ = _phis(L, 0.5 * h)
+            c = (E, Eh, 0.5 * h * q1, h * (p1 - 3 * p2 + 4 * p3), h * (2 * p2 - 4 * p3),
+                 h * (4 * p3 - p2), h * p1 @ b, h * p2 @ b, 0.5 * h * q1 @ b, 0.5 * h * q2 @ b)
+            self.cache[key] = c
+        return c
+
+    def etd(self, X: np.ndarray, v0: float, dv: float, h: float, s: float) -> np.ndarray:
+        """One ETDRK4 step of length ``h``, the input from ``v0`` to ``v0 + dv``."""
+        E, Eh, P, W0, W1, W2, b1, b2, bh1, bh2 = self.coefficients(h, 0 if s == 0 else 1)
+        Nx = self.N(X, s)
+        half = Eh @ X + bh1 * v0 + bh2 * (0.5 * dv)
+        a = half + P @ Nx
+        Na = self.N(a, s)
+        bb = half + P @ Na
+        Nb = self.N(bb, s)
+        c = Eh @ a + bh1 * (v0 + 0.5 * dv) + bh2 * (0.5 * dv) + P @ (2.0 * Nb - Nx)
+        Nc = self.N(c, s)
+        return E @ X + b1 * v0 + b2 * dv + W0 @ Nx + W1 @ (Na + Nb) + W2 @ Nc
+
+    def rk4(self, X: np.ndarray, v0: float, rate: float, t: float, s: float) -> np.ndarray:
+        """A classical RK4 step of length ``t`` (events: partial steps), input ``v0 + rate t``."""
+        L, b = self.ops[0 if s == 0 else 1]
+
+        def f(Z, tt):
+            return L @ Z + b * (v0 + rate * tt) + self.N(Z, s)
+
+        k1 = f(X, 0.0)
+        k2 = f(X + 0.5 * t * k1, 0.5 * t)
+        k3 = f(X + 0.5 * t * k2, 0.5 * t)
+        k4 = f(X + t * k3, t)
+        return X + t / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+    # --- substeps ---------------------------------------------------------------------------
+    def jacobian(self, X: np.ndarray) -> np.ndarray:
+        """``L + dN/dX`` at ``X`` (central differences, the sliding direction frozen)."""
+        s = 1.0 if X[self.vel] >= 0 else -1.0
+        J = self.ops[1][0].copy()
+        for j in range(self.k):
+            d = 1e-6 * max(1.0, abs(X[j]))
+            Xp, Xm = X.copy(), X.copy()
+            Xp[j] += d
+            Xm[j] -= d
+            J[:, j] += (self.N(Xp, s) - self.N(Xm, s)) / (2 * d)
+        return J
+
+    def substeps(self, states: np.ndarray) -> int:
+        """Substeps per sample: ``|lambda| h <= RATE_STEP`` on the loop (module docstring)."""
+        Js = [self.jacobian(X) for X in states]
+        pattern = np.any([J != 0.0 for J in Js], axis=0)
+        loop = np.ones(self.k, dtype=bool) if self.model.sticks else _loop(pattern, self)
+        fast = 1e-12
+        for J in Js + [self.ops[1][0]]:
+            sub = J[np.ix_(loop, loop)]
+            if sub.size and np.all(np.isfinite(sub)):
+                fast = max(fast, float(np.max(np.abs(np.linalg.eigvals(sub)))))
+        return int(min(self.cap, max(1, math.ceil(fast * self.dt / RATE_STEP))))
+
+    def run(self, u: np.ndarray, hold: str, X0: np.ndarray) -> np.ndarray:
+        knots, va, vb = _knots(self.model, u, hold)
+        m = self.substeps(X0[None, :])
+        for _ in range(4):
+            X = self.sweep(knots, va, vb, m, X0, u.size)
+            ok = np.all(np.isfinite(X), axis=1)
+            if not ok.all():
+                break
+            m2 = self.substeps(_extremes(X, self))
+            if m2 <= m:
+                break
+            m = m2
+        return X
+
+    def sweep(self, knots, va, vb, m: int, X0: np.ndarray, N: int) -> np.ndarray:
+        """Every knot interval in ``ceil(length * m)`` substeps; the states at the samples."""
+        out = np.full((N, self.k), np.nan)
+        X = X0.copy()
+        out[0] = X
+        s = 1.0
+        if self.model.sticks:
+            s = math.copysign(1.0, X[self.vel]) if X[self.vel] != 0.0 else \
+                self.from_rest(X, va[0] if va.size else 0.0)
+        for q in range(knots.size - 1):
+            ln = knots[q + 1] - knots[q]
+            ns = max(1, math.ceil(ln * m - 1e-9))
+            h = ln * self.dt / ns
+            dv = (vb[q] - va[q]) / ns
+            for j in range(ns):
+                v0 = va[q] + dv * j
+                if self.model.sticks:
+                    X, s = self.event_step(X, v0, dv / h, h, s)
+                else:
+                    X = self.etd(X, v0, dv, h, s)
+            if not np.all(np.abs(X) < 1e150):
+                return out
+            r = round(knots[q + 1])
+            if abs(knots[q + 1] - r) < 1e-9:
+                out[int(r)] = X
+        return out
+
+    def event_step(self, X, v0, rate, h, s):
+        """One substep with stick-slip events (module docstring); returns ``(X, s)``."""
+        rem, vs, full = h, v0, True
+        for _ in range(MAX_EVENTS):
+            if rem <= 1e-15 * h:
+                break
+            if s == 0.0:
+                s = self.from_rest(X, vs)
+                if s != 0.0:
+                    continue
+            step = self.etd(X, vs, rate * rem, rem, s) if full else \
+                self.rk4(X, vs, rate, rem, s)
+            full = False
+            hit = self.find_event(X, step, vs, rate, rem, s)
+            if hit is None:
+                return step, s
+            X = self.rk4(X, vs, rate, hit, s)
+            vs += rate * hit
+            rem -= hit
+            if s != 0.0:  # stopped: the velocity is zero, Karnopp decides
+                X[self.vel] = 0.0
+                s = self.from_rest(X, vs)
+            else:  # broke away
+                s = math.copysign(1.0, self.net_force(X, vs))
+        return X, s
+
+    def find_event(self, X, Xn, vs, rate, rem, s) -> float | None:
+        """The time of the first event inside the step ``X -> Xn`` of length ``rem``, or None:
+        a velocity sign change while sliding, ``|F|`` reaching the band while stuck."""
+        if s != 0.0:
+            def crossed(Z):
+                return Z[self.vel] * s < 0.0
+            if crossed(Xn):
+                lo, hi = 0.0, rem
+            else:
+                acc = abs(self.ops[1][0][self.vel] @ X + self.ops[1][1][self.vel] * vs
+                          + self.N(X, s)[self.vel])
+                if min(X[self.vel] * s, Xn[self.vel] * s) >= acc * rem:
+                    return None
+                hi = next((rem * i / SCAN for i in range(1, SCAN)
+                           if crossed(self.rk4(X, vs, rate, rem * i / SCAN, s))), None)
+                if hi is None:
+                    return None
+                lo = hi - rem / SCAN
+        else:
+            def crossed(Z):
+                return abs(self.net_force(Z, vs + rate * t_now[0])) > self.limit
+            t_now = [rem]
+            if not crossed(Xn):
+                return None
+            lo, hi = 0.0, rem
+        while hi - lo > 1e-13 * rem:
+            mid = 0.5 * (lo + hi)
+            if s == 0.0:
+                t_now[0] = mid
+            if crossed(self.rk4(X, vs, rate, mid, s)):
+                hi = mid
+            else:
+                lo = mid
+        return hi
+
+
+def _loop(pattern: np.ndarray, eng: _Engine) -> np.ndarray:
+    """The states on the forces' loop: reached from the rows ``N`` writes and reaching the
+    states it reads, through the Jacobian's pattern (``pattern[i, j]``: j drives i)."""
+    k, n = eng.k, eng.n
+    write = np.zeros(k, dtype=bool)
+    write[eng.row] = True
+    write[n:] = True
+    read = np.zeros(k, dtype=bool)
+    read[eng.vel] = True
+    if eng.pos is not None:
+        read[eng.pos] = True
+    read[n:] = True
+    for _ in range(k):
+        write = write | pattern[:, write].any(axis=1)
+        read = read | pattern[read, :].any(axis=0)
+    return write & read
+
+
+def _extremes(X: np.ndarray, eng: _Engine, count: int = 8) -> np.ndarray:
+    """The sampled states where the forces' inputs are largest (where the loop is stiffest)."""
+    cols = [c for c in (eng.pos, eng.vel) if c is not None] + list(range(eng.n, eng.k))
+    idx = set()
+    for c in cols:
+        idx |= set(np.argsort(-np.abs(X[:, c]))[:count].tolist())
+    return X[sorted(idx)]
