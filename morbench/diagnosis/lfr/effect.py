@@ -21,10 +21,11 @@ fills in the hooks of that place:
 * ``"output"``: a linear block in series after the linear part (a sensor lag) or a static map
   on its output (an offset).
 
-A force that is not smooth where the velocity is zero (dry friction) says so with
-:attr:`Effect.sticks` and :meth:`Effect.hold_limit`: while sliding its force is
-``force(z, xi, s)`` with ``s`` the sign of the velocity, frozen inside a step; at rest it takes
-any value in ``[-hold_limit, hold_limit]`` (stick) and the simulator locates the stops and the
+A force or a memory rate that is not smooth where the velocity is zero says so with
+:attr:`Effect.switches` and uses ``s``, the sign of the velocity frozen inside a step, for
+``sign(y')`` and ``|y'| = s y'`` (Bouc-Wen); the simulator ends a step at every velocity zero.
+Dry friction also :attr:`Effect.sticks`: while sliding its force is ``force(z, xi, s)``; at rest
+it takes any value in ``[-hold_limit, hold_limit]`` and the simulator locates the stops and the
 break-aways as events.  Nothing in the model or the simulator names an effect kind: they call
 these hooks only.
 """
@@ -62,6 +63,11 @@ class Effect:
     memory : the number of internal states ``xi`` of this effect.
     needs_position : an internal force that reads the mass's position (a spring): the linear
         part needs a position state (order >= 2).
+    switches : a force or memory rate that is not smooth where the velocity changes sign
+        (it uses ``|y'|`` or ``sign(y')``, written with the frozen direction ``s``): the
+        simulator ends the substep at every velocity zero (an event).
+    has_kinks : a force or rate that bends where one of :meth:`kinks` changes sign (Bouc-Wen's
+        ``|xi|^nu`` at ``xi = 0``): the simulator ends the substep there (an event).
     sticks : a force that is set-valued at zero velocity (dry friction): the simulator locates
         stick / slip events; the mass must take the force in its velocity equation.
     """
@@ -74,6 +80,8 @@ class Effect:
     limits: ClassVar[dict[str, tuple[float, float]]] = {}
     memory: ClassVar[int] = 0
     needs_position: ClassVar[bool] = False
+    switches: ClassVar[bool] = False
+    has_kinks: ClassVar[bool] = False
     sticks: ClassVar[bool] = False
 
     def __init__(self, **params: Any) -> None:
@@ -132,9 +140,15 @@ class Effect:
         sign of the velocity frozen inside a step (used by a force that :attr:`sticks`)."""
         return 0.0
 
-    def rate(self, pos: float, vel: float, xi: np.ndarray) -> np.ndarray:
-        """``g``: the rates of the memory states ``xi`` (:attr:`memory` of them)."""
+    def rate(self, pos: float, vel: float, xi: np.ndarray, s: float) -> np.ndarray:
+        """``g``: the rates of the memory states ``xi`` (:attr:`memory` of them); ``s`` as in
+        :meth:`force`."""
         return np.zeros(self.memory)
+
+    def kinks(self, pos: float, vel: float, xi: np.ndarray) -> tuple[float, ...]:
+        """Values whose sign changes are kinks of :meth:`force` or :meth:`rate` (with
+        :attr:`has_kinks`)."""
+        return ()
 
     def hold_limit(self) -> float:
         """The largest force a sticking effect holds at rest (its stick band)."""

@@ -61,6 +61,7 @@ class CoulombFriction(Effect):
     start = {"fc": 0.0}
     neutral = {"fc": 0.0}
     limits = {"fc": (0.0, math.inf)}
+    switches = True
     sticks = True
 
     def force(self, pos, vel, xi, s):
@@ -91,6 +92,8 @@ class BoucWen(Effect):
     limits = {"nu": (0.5, 10.0)}
     memory = 1
     needs_position = True  # a restoring force: xi ~ alpha y at small amplitude
+    switches = True  # |y'| bends where the velocity changes sign
+    has_kinks = True  # |xi|^nu bends at xi = 0
 
     @classmethod
     def from_physical(cls, m: float, A: float, B: float, G: float, D: float,
@@ -101,10 +104,14 @@ class BoucWen(Effect):
     def force(self, pos, vel, xi, s):
         return float(xi[0])
 
-    def rate(self, pos, vel, xi):
+    def kinks(self, pos, vel, xi):
+        return (float(xi[0]),)
+
+    def rate(self, pos, vel, xi, s):
         p = self.params
         z = float(xi[0])
         zn = abs(z) ** p["nu"]
         sz = 0.0 if z == 0.0 else math.copysign(1.0, z)
-        return np.array([p["alpha"] * vel - p["beta"] * zn * (p["gamma"] * abs(vel) * sz
+        # |y'| = s y' with the direction s frozen between the velocity's zeros (an event)
+        return np.array([p["alpha"] * vel - p["beta"] * zn * (p["gamma"] * s * vel * sz
                                                               + p["delta"] * vel)])

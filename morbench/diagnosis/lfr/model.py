@@ -99,7 +99,14 @@ class GreyBox:
 
     @property
     def sticks(self) -> bool:
+        """A force is set-valued at rest (stick-slip events)."""
         return any(e.sticks for e in self.forces)
+
+    @property
+    def switches(self) -> bool:
+        """A force or a memory rate bends where the velocity changes sign, or has kinks
+        elsewhere (events there)."""
+        return any(e.switches or e.sticks or e.has_kinks for e in self.forces)
 
     def lfr(self) -> LFR:
         """The matrices of (1)."""
@@ -147,13 +154,20 @@ class GreyBox:
                 w += e.force(pos, vel, xi[sl], s)
         return w
 
-    def rates(self, pos: float, vel: float, xi: np.ndarray) -> np.ndarray:
+    def rates(self, pos: float, vel: float, xi: np.ndarray, s: float) -> np.ndarray:
         """``g``: the memory states' rates, stacked."""
         out = np.zeros(self.n_memory)
         for e, sl in zip(self.forces, self.memory, strict=True):
             if e.memory:
-                out[sl] = e.rate(pos, vel, xi[sl])
+                out[sl] = e.rate(pos, vel, xi[sl], s)
         return out
+
+    def kinks(self, pos: float, vel: float, xi: np.ndarray) -> np.ndarray:
+        """The values whose sign changes are kinks of a force or a rate (events there)."""
+        out: list[float] = []
+        for e, sl in zip(self.forces, self.memory, strict=True):
+            out.extend(e.kinks(pos, vel, xi[sl]))
+        return np.asarray(out, dtype=float)
 
     def hold_limit(self) -> float:
         """The stick band of the sticking forces at rest (their sum)."""

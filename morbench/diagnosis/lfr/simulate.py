@@ -25,16 +25,18 @@ and those kinks are the *knots*, between which ``v`` is exactly constant or line
 * **Substeps** are set by the loop the forces close: ``|lambda| h <= 0.05`` for the fastest
   eigenvalue of the Jacobian ``L + dN/dX`` (finite differences of ``N``) restricted to the
   states on the loop (reached from where ``N`` writes and reaching where it reads), at the
-  states the run reaches (re-run with more substeps when they ask for them).  With a sticking
-  force the whole Jacobian counts (the events use RK4 steps, below).
-* **Events** (a force that :attr:`~morbench.diagnosis.lfr.effect.Effect.sticks`, Coulomb
-  friction): each substep is taken with the sliding direction ``s`` frozen.  When the velocity
+  states the run reaches (re-run with more substeps when they ask for them).  With events the
+  whole Jacobian counts (the events use RK4 partial steps, below).
+* **Events** (a force that :attr:`~morbench.diagnosis.lfr.effect.Effect.switches` at a
+  velocity zero, Bouc-Wen's ``|y'|``, or :attr:`~morbench.diagnosis.lfr.effect.Effect.sticks`,
+  Coulomb friction): each substep is taken with the direction ``s`` frozen.  When the velocity
   changes sign inside it (checked at its end and, when the velocity is small against the
   acceleration, at :data:`SCAN` points inside), the crossing is located by bisection to 1e-13
   of the substep (classical RK4 partial steps from the substep's start, accurate to about
   1e-10 at ``|lambda| h <= 0.05``), the velocity set to zero there, and Karnopp's rule
   decides: slide on in the direction of the net force ``F`` of everything else on the mass
-  where ``|F|`` exceeds the stick band, else stick.  While stuck, the velocity equation is
+  where ``|F|`` exceeds the stick band, else stick (without a sticking force: on, in the
+  direction of ``F``).  While stuck, the velocity equation is
   frozen (``x_vel = 0``, the friction takes ``F``), the rest of the state moves on, and the
   break-away where ``|F|`` reaches the band is located by bisection in the same way.
 
@@ -168,7 +170,7 @@ class _Engine:
         if s != 0.0 or not self.model.sticks:
             out[self.row] = -self.model.force(pos, X[self.vel], xi, s)
         if self.k > n:
-            out[n:] = self.model.rates(pos, X[self.vel], xi)
+            out[n:] = self.model.rates(pos, X[self.vel], xi, s)
         return out
 
     def net_force(self, X: np.ndarray, v: float) -> float:
@@ -179,8 +181,11 @@ class _Engine:
                      - self.model.force(pos, 0.0, X[self.n:], 0.0, skip_sticking=True))
 
     def from_rest(self, X: np.ndarray, v: float) -> float:
-        """Karnopp: the direction the mass slides from rest, or 0 (it sticks)."""
+        """Karnopp: the direction the mass slides from rest, or 0 (it sticks); without a
+        sticking force, the direction of the net force."""
         F = self.net_force(X, v)
+        if not self.model.sticks:
+            return -1.0 if F < 0 else 1.0
         return math.copysign(1.0, F) if abs(F) > self.limit else 0.0
 
     # --- steps ------------------------------------------------------------------------------
@@ -239,7 +244,7 @@ class _Engine:
         """Substeps per sample: ``|lambda| h <= RATE_STEP`` on the loop (module docstring)."""
         Js = [self.jacobian(X) for X in states]
         pattern = np.any([J != 0.0 for J in Js], axis=0)
-        loop = np.ones(self.k, dtype=bool) if self.model.sticks else _loop(pattern, self)
+        loop = np.ones(self.k, dtype=bool) if self.model.switches else _loop(pattern, self)
         fast = 1e-12
         for J in Js + [self.ops[1][0]]:
             sub = J[np.ix_(loop, loop)]
@@ -250,6 +255,14 @@ class _Engine:
     def run(self, u: np.ndarray, hold: str, X0: np.ndarray) -> np.ndarray:
         knots, va, vb = _knots(self.model, u, hold)
         m = self.substeps(X0[None, :])
+        if np.all(np.linalg.eigvals(self.model.lfr().A).real < 0):
+            # a stable linear path: its exact response (no forces) is the first guess of the
+            # states reached (an integrator's drift would be no guess: the forces bound it)
+            guess = np.zeros((u.size, self.k))
+            guess[:, :self.n] = _linear(self.model, u, self.dt, hold, X0[:self.n])
+            guess[:, self.n:] = X0[self.n:]
+            ok = np.all(np.isfinite(guess), axis=1)
+            m = max(m, self.substeps(_extremes(guess[ok], self)))
         for _ in range(4):
             X = self.sweep(knots, va, vb, m, X0, u.size)
             ok = np.all(np.isfinite(X), axis=1)
@@ -267,7 +280,7 @@ class _Engine:
         X = X0.copy()
         out[0] = X
         s = 1.0
-        if self.model.sticks:
+        if self.model.switches:
             s = math.copysign(1.0, X[self.vel]) if X[self.vel] != 0.0 else \
                 self.from_rest(X, va[0] if va.size else 0.0)
         for q in range(knots.size - 1):
@@ -277,7 +290,7 @@ class _Engine:
             dv = (vb[q] - va[q]) / ns
             for j in range(ns):
                 v0 = va[q] + dv * j
-                if self.model.sticks:
+                if self.model.switches:
                     X, s = self.event_step(X, v0, dv / h, h, s)
                 else:
                     X = self.etd(X, v0, dv, h, s)
@@ -289,7 +302,7 @@ class _Engine:
         return out
 
     def event_step(self, X, v0, rate, h, s):
-        """One substep with stick-slip events (module docstring); returns ``(X, s)``."""
+        """One substep with events (module docstring); returns ``(X, s)``."""
         rem, vs, full = h, v0, True
         for _ in range(MAX_EVENTS):
             if rem <= 1e-15 * h:
@@ -301,12 +314,14 @@ class _Engine:
             step = self.etd(X, vs, rate * rem, rem, s) if full else \
                 self.rk4(X, vs, rate, rem, s)
             full = False
-            hit = self.find_event(X, step, vs, rate, rem, s)
+            hit, kink = self.find_event(X, step, vs, rate, rem, s)
             if hit is None:
                 return step, s
             X = self.rk4(X, vs, rate, hit, s)
             vs += rate * hit
             rem -= hit
+            if kink:  # a kink of a force or a rate: the step restarts there, nothing changes
+                continue
             if s != 0.0:  # stopped: the velocity is zero, Karnopp decides
                 X[self.vel] = 0.0
                 s = self.from_rest(X, vs)
@@ -314,36 +329,51 @@ class _Engine:
                 s = math.copysign(1.0, self.net_force(X, vs))
         return X, s
 
-    def find_event(self, X, Xn, vs, rate, rem, s) -> float | None:
-        """The time of the first event inside the step ``X -> Xn`` of length ``rem``, or None:
-        a velocity sign change while sliding, ``|F|`` reaching the band while stuck."""
-        if s != 0.0:
-            def crossed(Z):
-                return Z[self.vel] * s < 0.0
-            if crossed(Xn):
-                lo, hi = 0.0, rem
-            else:
-                acc = abs(self.ops[1][0][self.vel] @ X + self.ops[1][1][self.vel] * vs
-                          + self.N(X, s)[self.vel])
-                if min(X[self.vel] * s, Xn[self.vel] * s) >= acc * rem:
-                    return None
-                hi = next((rem * i / SCAN for i in range(1, SCAN)
-                           if crossed(self.rk4(X, vs, rate, rem * i / SCAN, s))), None)
-                if hi is None:
-                    return None
-                lo = hi - rem / SCAN
-        else:
-            def crossed(Z):
-                return abs(self.net_force(Z, vs + rate * t_now[0])) > self.limit
-            t_now = [rem]
-            if not crossed(Xn):
-                return None
-            lo, hi = 0.0, rem
-        while hi - lo > 1e-13 * rem:
+    def kinks(self, X: np.ndarray) -> np.ndarray:
+        pos = X[self.pos] if self.pos is not None else 0.0
+        return self.model.kinks(pos, X[self.vel], X[self.n:])
+
+    def find_event(self, X, Xn, vs, rate, rem, s) -> tuple[float | None, bool]:
+        """The first event inside the step ``X -> Xn`` of length ``rem``: its time (None: no
+        event) and whether it is a kink (else a velocity zero while sliding, or ``|F|``
+        reaching the band while stuck)."""
+        t_motion = self.motion_event(X, Xn, vs, rate, rem, s)
+        t_kink = None
+        k0 = self.kinks(X)
+        if k0.size and np.any(k0 * self.kinks(Xn) < 0.0):
+            t_kink = self.bisect(X, vs, rate, s, 0.0, rem,
+                                 lambda Z, t: bool(np.any(k0 * self.kinks(Z) < 0.0)))
+        if t_kink is not None and (t_motion is None or t_kink < t_motion):
+            return t_kink, True
+        return t_motion, False
+
+    def motion_event(self, X, Xn, vs, rate, rem, s) -> float | None:
+        """A velocity sign change while sliding, ``|F|`` reaching the band while stuck."""
+        if s == 0.0:
+            def broke(Z, t):
+                return abs(self.net_force(Z, vs + rate * t)) > self.limit
+            return self.bisect(X, vs, rate, s, 0.0, rem, broke) if broke(Xn, rem) else None
+
+        def crossed(Z, t):
+            return Z[self.vel] * s < 0.0
+        if crossed(Xn, rem):
+            return self.bisect(X, vs, rate, s, 0.0, rem, crossed)
+        acc = abs(self.ops[1][0][self.vel] @ X + self.ops[1][1][self.vel] * vs
+                  + self.N(X, s)[self.vel])
+        if min(X[self.vel] * s, Xn[self.vel] * s) >= acc * rem:
+            return None
+        hi = next((rem * i / SCAN for i in range(1, SCAN)
+                   if crossed(self.rk4(X, vs, rate, rem * i / SCAN, s), 0.0)), None)
+        return None if hi is None else self.bisect(X, vs, rate, s, hi - rem / SCAN, hi,
+                                                   crossed)
+
+    def bisect(self, X, vs, rate, s, lo, hi, crossed) -> float:
+        """The first time in ``(lo, hi]`` at which ``crossed(state, t)`` holds, to 1e-13 of the
+        step (RK4 partial steps from ``X``)."""
+        span = hi
+        while hi - lo > 1e-13 * span:
             mid = 0.5 * (lo + hi)
-            if s == 0.0:
-                t_now[0] = mid
-            if crossed(self.rk4(X, vs, rate, mid, s)):
+            if crossed(self.rk4(X, vs, rate, mid, s), mid):
                 hi = mid
             else:
                 lo = mid
