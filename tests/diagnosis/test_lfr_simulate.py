@@ -262,14 +262,16 @@ def model_of(ph: Physics) -> GreyBox:
 
 def record(spp: int, seed: int = 3, omega: float = OMEGA, periods: float | None = None,
            scale: float = 1.0):
-    """dt for ``spp`` samples per period of ``omega``; a low-passed random input."""
+    """dt for ``spp`` samples per period of ``omega``; a low-passed random input of standard
+    deviation ``scale``."""
     dt = 2 * math.pi / (omega * spp)
     if periods is None:
         periods = {50: 2, 8: 6, 5: 8}[spp]
     n = int(periods * spp)
     rng = np.random.default_rng(seed)
     a = math.exp(-omega * dt)  # a first-order filter at about the mode's frequency
-    return scale * signal.lfilter([1 - a], [1, -a], 3 * rng.standard_normal(n)), dt
+    u = signal.lfilter([1 - a], [1, -a], rng.standard_normal(n))
+    return scale * u / np.std(u), dt
 
 
 MASS = (1.0, 0.8, 4.0)  # y'' + 0.8 y' + 4 y = 4 v

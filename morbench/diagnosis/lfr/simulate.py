@@ -25,8 +25,9 @@ and those kinks are the *knots*, between which ``v`` is exactly constant or line
 * **Substeps** are set by the loop the forces close: ``|lambda| h <= 0.05`` for the fastest
   eigenvalue of the Jacobian ``L + dN/dX`` (finite differences of ``N``) restricted to the
   states on the loop (reached from where ``N`` writes and reaching where it reads), at the
-  states the run reaches (re-run with more substeps when they ask for them).  With events the
-  whole Jacobian counts (the events use RK4 partial steps, below).
+  states the run reaches (re-run with more substeps when they ask for them, or with four
+  times as many when the run diverged: a free mass has no linear rate to start from).  With
+  events the whole Jacobian counts (the events use RK4 partial steps, below).
 * **Events** (a force that :attr:`~morbench.diagnosis.lfr.effect.Effect.switches` at a
   velocity zero, Bouc-Wen's ``|y'|``, or :attr:`~morbench.diagnosis.lfr.effect.Effect.sticks`,
   Coulomb friction): each substep is taken with the direction ``s`` frozen.  When the velocity
@@ -263,12 +264,13 @@ class _Engine:
             guess[:, self.n:] = X0[self.n:]
             ok = np.all(np.isfinite(guess), axis=1)
             m = max(m, self.substeps(_extremes(guess[ok], self)))
-        for _ in range(4):
-            X = self.sweep(knots, va, vb, m, X0, u.size)
-            ok = np.all(np.isfinite(X), axis=1)
-            if not ok.all():
-                break
-            m2 = self.substeps(_extremes(X, self))
+        for _ in range(8):
+            with np.errstate(over="ignore", invalid="ignore"):  # a divergence is NaN, below
+                X = self.sweep(knots, va, vb, m, X0, u.size)
+            if np.all(np.isfinite(X)):
+                m2 = self.substeps(_extremes(X, self))
+            else:  # diverged: too few substeps (retried), or a diverging model (at the cap)
+                m2 = min(self.cap, 4 * m)
             if m2 <= m:
                 break
             m = m2
