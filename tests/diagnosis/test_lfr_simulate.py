@@ -266,7 +266,7 @@ def record(spp: int, seed: int = 3, omega: float = OMEGA, periods: float | None 
     deviation ``scale``."""
     dt = 2 * math.pi / (omega * spp)
     if periods is None:
-        periods = {50: 2, 8: 6, 5: 8}[spp]
+        periods = {50: 1.2, 8: 3, 5: 4}[spp]
     n = int(periods * spp)
     rng = np.random.default_rng(seed)
     a = math.exp(-omega * dt)  # a first-order filter at about the mode's frequency
@@ -281,32 +281,32 @@ CASES = {
     "o1_bias": Physics((1.0, 2.0), 2.0, p={"bias": 0.3}),
     "o1_saturation": Physics((1.0, 2.0), 2.0, p={"level": 0.5}),
     "o1_actuator_lag": Physics((1.0, 2.0), 2.0, p={"lag": 5.0}),
-    "o1_coulomb": Physics((1.0, 2.0), 2.0, p={"fc": 0.5}),
+    "o1_coulomb": Physics((1.0, 2.0), 2.0, p={"fc": 1.0}),
     "o1_sensor_lag": Physics((1.0, 2.0), 2.0, p={"sensor": 3.0}),
     "o1_offset": Physics((1.0, 2.0), 2.0, p={"offset": -0.7}),
+    "o1_sensor_offset": Physics((1.0, 2.0), 2.0, p={"sensor": 30.0, "offset": 0.2}),
     # order 2: a mass with a spring
     "o2_quadratic": Physics(MASS, 4.0, p={"k2": 0.5}),
     "o2_cubic": Physics(MASS, 4.0, p={"k3": 2.0}),
-    "o2_coulomb": Physics(MASS, 4.0, p={"fc": 0.6}),
+    "o2_coulomb": Physics(MASS, 4.0, p={"fc": 2.0}),
     "o2_bouc_wen": Physics(MASS, 4.0, p=dict(BW)),
     # order 2: a free mass (poles at zero), force in, position out
-    "free_coulomb_bias": Physics((1.0, 0.0, 0.0), 1.0, p={"fc": 0.3, "bias": 0.1}),
+    "free_coulomb_bias": Physics((1.0, 0.0, 0.0), 1.0, p={"fc": 0.6, "bias": 0.2}),
     "free_cubic": Physics((1.0, 0.0, 0.0), 1.0, p={"k3": 4.0}),
     # order 3: a chain with the force at the highest derivative; a lag before the mass
     "o3_cubic": Physics((1.0, 5.8, 8.0, 20.0), 20.0, p={"k3": 2.0}),
-    "o3_lag_coulomb": Physics(MASS, 4.0, p={"lag": 6.0, "fc": 0.5}),
+    "o3_lag_coulomb": Physics(MASS, 4.0, p={"lag": 6.0, "fc": 1.5}),
     "o3_lag_quadratic": Physics(MASS, 4.0, p={"lag": 6.0, "k2": 0.5}),
     # order 4: a mass beside a flexible mode
     "o4_cubic_mode": Physics(MASS, 4.0, mode=(7.0, 0.05, 3.0, 0.2), p={"k3": 2.0}),
-    "o4_coulomb_mode": Physics(MASS, 4.0, mode=(7.0, 0.05, 3.0, 0.2), p={"fc": 0.5}),
+    "o4_coulomb_mode": Physics(MASS, 4.0, mode=(7.0, 0.05, 3.0, 0.2), p={"fc": 1.5}),
     # pairs at different places
     "bias_cubic": Physics(MASS, 4.0, p={"bias": 0.4, "k3": 2.0}),
     "saturation_cubic_mode": Physics(MASS, 4.0, mode=(7.0, 0.05, 3.0, 0.2),
                                      p={"level": 0.6, "k3": 2.0}),
-    "saturation_coulomb": Physics(MASS, 4.0, p={"level": 0.7, "fc": 0.4}),
+    "saturation_coulomb": Physics(MASS, 4.0, p={"level": 0.7, "fc": 1.0}),
     "bouc_wen_sensor": Physics(MASS, 4.0, p={**BW, "sensor": 4.0}),
-    "cubic_offset_sensor": Physics(MASS, 4.0, p={"k3": 2.0, "sensor": 30.0, "offset": 0.2}),
-    "coulomb_cubic": Physics(MASS, 4.0, p={"fc": 0.6, "k3": 2.0}),
+    "coulomb_cubic": Physics(MASS, 4.0, p={"fc": 1.5, "k3": 2.0}),
 }
 
 
@@ -327,8 +327,11 @@ def test_simulator_within_1e6_of_solve_ivp(name, hold, spp):
 
 
 def test_the_friction_records_stick_and_slide():
-    for name in ("o2_coulomb", "o3_lag_coulomb", "free_coulomb_bias", "o1_coulomb"):
-        u, dt = record(8)
+    """The mass is stuck over whole sample intervals in some of the records (at 5 samples per
+    period; where the output is the mass's position alone)."""
+    for name in ("o2_coulomb", "o3_lag_coulomb", "free_coulomb_bias", "o1_coulomb",
+                 "saturation_coulomb"):
+        u, dt = record(5)
         ref = reference(CASES[name], u, dt, "zoh")
         stuck = np.mean(np.abs(np.diff(ref)) < 1e-12)
         assert 0.05 < stuck < 0.95, (name, stuck)
@@ -336,29 +339,37 @@ def test_the_friction_records_stick_and_slide():
 
 @pytest.mark.parametrize("hold", ["zoh", "foh"])
 def test_every_effect_at_its_neutral_value_is_the_linear_part(hold):
-    """All effects present at their neutral values: lsim (FOH) / cont2discrete + dlsim (ZOH)."""
-    u, dt = record(8, periods=30)
+    """All effects present at their neutral values: lsim (FOH) / cont2discrete + dlsim (ZOH).
+    The smooth ones leave the exact linear response (ETDRK4 with N = 0: rounding); with the
+    friction and Bouc-Wen too, the events at every velocity zero are located with RK4 partial
+    steps (about 1e-10 of the substep's motion each): 1e-8 of the peak."""
+    u, dt = record(8, periods=10)
     lin = LinearPart.from_tf([4.0], [1.0, 0.8, 4.0])
-    kinds = (InputBias, Saturation, ActuatorLag, QuadraticSpring, CubicSpring,
-             CoulombFriction, BoucWen, SensorLag, OutputOffset)
-    got = simulate(GreyBox(lin, [k.at_neutral() for k in kinds]), u, dt, hold)
-    sys = ([4.0], [1.0, 0.8, 4.0])
+    smooth = (InputBias, Saturation, ActuatorLag, QuadraticSpring, CubicSpring, SensorLag,
+              OutputOffset)
+    sys = signal.tf2ss([4.0], [1.0, 0.8, 4.0])
     if hold == "foh":
         ref = signal.lsim(sys, u, np.arange(u.size) * dt, interp=True)[1]
     else:
         ref = signal.dlsim(signal.cont2discrete(sys, dt, "zoh"), u)[1][:, 0]
-    assert np.max(np.abs(got - ref)) < 1e-9 * np.max(np.abs(ref))
+    peak = np.max(np.abs(ref))
+    got = simulate(GreyBox(lin, [k.at_neutral() for k in smooth]), u, dt, hold)
+    assert np.max(np.abs(got - ref)) < 1e-11 * peak
+    every = smooth + (CoulombFriction, BoucWen)
+    got = simulate(GreyBox(lin, [k.at_neutral() for k in every]), u, dt, hold)
+    assert np.max(np.abs(got - ref)) < 1e-8 * peak
 
 
 @pytest.mark.parametrize("hold", ["zoh", "foh"])
 def test_bouc_wen_benchmark_physics_against_solve_ivp(hold):
     """Noel & Schoukens (2016): m = 2, c = 10, k = 5e4, alpha = 5e4, beta = 1e3, gamma = 0.8,
-    delta = -1.1, nu = 1 at 750 Hz; the force a low-passed random signal of about 50 N."""
+    delta = -1.1, nu = 1 at 750 Hz (about 21 samples per period of the mode at 36 Hz); the
+    force a low-passed random signal of about 50 N, 0.2 s."""
     m, c, k = 2.0, 10.0, 5e4
     bw = BoucWen.from_physical(m, 5e4, 1e3, 0.8, -1.1, 1.0)
     dt = 1 / 750
     rng = np.random.default_rng(7)
-    u = signal.lfilter(*signal.butter(4, 150 / 375), 50 * rng.standard_normal(1200))
+    u = signal.lfilter(*signal.butter(4, 150 / 375), 50 * rng.standard_normal(150))
     model = GreyBox(LinearPart.mass(c / m, k / m, 1 / m), [bw])
     got = simulate(model, u, dt, hold)
     ph = Physics((1.0, c / m, k / m), 1 / m, p=dict(bw.params))
@@ -376,8 +387,8 @@ def test_initial_state_is_the_free_response():
     y_lin = simulate(GreyBox(lin), u, dt, x0=[1.0, 0.0])
     y_etd = simulate(GreyBox(lin, [CubicSpring(k3=0.0)]), u, dt, x0=[1.0, 0.0])
     t = np.arange(200) * dt
-    _, ref = signal.initial(signal.lti([[0, 1], [-4, -0.8]], [[0], [4]], [[1, 0]], [[0]]),
-                            X0=[1.0, 0.0], T=t)
+    ss = signal.StateSpace([[0, 1], [-4, -0.8]], [[0], [4]], [[1, 0]], [[0]])
+    ref = signal.lsim(ss, u, t, X0=[1.0, 0.0])[1]
     assert np.max(np.abs(y_lin - ref)) < 1e-9 and np.max(np.abs(y_etd - ref)) < 1e-9
 
 

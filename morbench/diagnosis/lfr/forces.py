@@ -81,14 +81,15 @@ class BoucWen(Effect):
     (m = 2, c = 10, k = 5e4, A = 5e4, B = 1e3, G = 0.8, D = -1.1, nu = 1, 750 Hz); divided by
     ``m`` it is (1) with ``b0 = 1/m``, ``a1 = c/m``, ``a0 = k/m`` and (2) with ``xi = z/m``,
     ``alpha = A/m``, ``beta = B m^(nu-1)``, ``gamma = G``, ``delta = D`` (:meth:`from_physical`).
-    Neutral: ``alpha = 0`` from ``xi = 0`` (the state stays at zero).
+    Neutral: ``alpha = beta = 0`` (from ``xi = 0`` the state stays at zero; with ``beta = 0`` its
+    linearization is not stiff either).
     """
 
     kind = "bouc_wen"
     place = "internal"
     names = ("alpha", "beta", "gamma", "delta", "nu")
     start = {"alpha": 2.5e4, "beta": 1e3, "gamma": 0.8, "delta": -1.1, "nu": 1.0}
-    neutral = {"alpha": 0.0, "beta": 1e3, "gamma": 0.8, "delta": -1.1, "nu": 1.0}
+    neutral = {"alpha": 0.0, "beta": 0.0, "gamma": 0.8, "delta": -1.1, "nu": 1.0}
     limits = {"nu": (0.5, 10.0)}
     memory = 1
     needs_position = True  # a restoring force: xi ~ alpha y at small amplitude

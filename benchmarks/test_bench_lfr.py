@@ -1,0 +1,47 @@
+"""The grey-box engine's spring path against the special kernel it is to replace.
+
+A mass with a quadratic and a cubic spring (``y'' + 0.8 y' + 4 y + 0.4 y^2 + 2 y^3 = 4 u``, FOH,
+a low-passed random input of unit deviation at 0.2 s, about 16 samples per period) on 4e3
+samples: ``morbench.diagnosis.simulate.restoring_response`` (numba-compiled ETDRK4) against
+``morbench.diagnosis.lfr.simulate`` (pure Python and numpy ETDRK4 on the LFR form, no compiled
+path yet), group ``lfr-spring``.  Both are checked against each other here (2e-6 of the peak).
+Under ``make test`` (``--benchmark-disable``) each runs once on a record 10 times shorter.
+"""
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from morbench.diagnosis.lfr import CubicSpring, GreyBox, LinearPart, QuadraticSpring, simulate
+from morbench.diagnosis.simulate import restoring_response
+
+A1, A0, B0, K2, K3, DT = 0.8, 4.0, 4.0, 0.4, 2.0, 0.2
+
+
+def _input(n):
+    rng = np.random.default_rng(5)
+    u = signal.lfilter([0.3], [1, -0.7], rng.standard_normal(n))
+    return u / np.std(u)
+
+
+def _kernel(u):
+    A = np.array([[0.0, 1.0], [-A0, -A1]])
+    X, _ = restoring_response(A, np.array([[0.0], [B0]]), np.array([1.0, 0.0]), (K2, K3), u,
+                              DT, hold="foh", bf=np.array([0.0, 1.0]))
+    return X[:, 0]
+
+
+def _engine(u):
+    model = GreyBox(LinearPart.mass(A1, A0, B0), [QuadraticSpring(k2=K2), CubicSpring(k3=K3)])
+    return simulate(model, u, DT, "foh")
+
+
+@pytest.mark.benchmark(group="lfr-spring")
+@pytest.mark.parametrize("impl", ["restoring_response", "lfr.simulate"])
+def test_bench_lfr_spring_4k(benchmark, impl):
+    u = _input(400 if benchmark.disabled else 4000)
+    first, other = (_kernel, _engine) if impl == "restoring_response" else (_engine, _kernel)
+    first(u)  # compile (or load numba's cache) outside the timing
+    y = benchmark.pedantic(first, args=(u,), rounds=3, iterations=1)
+    ref = other(u)
+    assert np.max(np.abs(y - ref)) < 2e-6 * np.max(np.abs(ref))
