@@ -4,8 +4,9 @@
 diagnosis, ETDRK4 on ``y'' + a1 y' + a0 y + k2 y^2 + k3 y^3 = b0 u``) and
 ``morbench.diagnosis.lfr.simulate`` (the one simulator, ETDRK4 on the LFR form) on the same
 record: with the substeps per sample held equal (both at their cap) they are the same scheme and
-agree to rounding; each with its own substep rule, both are within 1e-6 of the peak of the
-truth, so they agree within 2e-6 of it.
+agree to rounding (1e-10 of the peak asserted); each with its own substep rule
+(``|lambda| h <= 0.05`` on the loop, evaluated at the largest output or at the extreme states)
+they agree within 1e-8 of the peak.
 """
 
 import numpy as np
@@ -42,11 +43,11 @@ def _engine(u, dt, hold, cap=2000):
 def test_same_substeps_same_result(hold):
     u, dt = _record()
     a, b = _kernel(u, dt, hold, cap=12), _engine(u, dt, hold, cap=12)
-    assert np.max(np.abs(a - b)) < 1e-8 * np.max(np.abs(a))
+    assert np.max(np.abs(a - b)) < 1e-10 * np.max(np.abs(a))  # measured 1.3e-15
 
 
 @pytest.mark.parametrize("hold", ["zoh", "foh"])
 def test_own_substep_rules_agree(hold):
     u, dt = _record()
     a, b = _kernel(u, dt, hold), _engine(u, dt, hold)
-    assert np.max(np.abs(a - b)) < 2e-6 * np.max(np.abs(a))
+    assert np.max(np.abs(a - b)) < 1e-8 * np.max(np.abs(a))  # measured 5.3e-9
