@@ -407,6 +407,14 @@ def test_refusals_name_the_problem():
         LinearPart.from_tf([1.0, 0.0, 0.0], [1.0, 1.0])
     with pytest.raises(MorbenchError, match="zoh, foh"):
         simulate(GreyBox(LinearPart.mass(1, 1, 1)), np.zeros(5), 0.1, "cubic")
+    with pytest.raises(MorbenchError, match="x0 needs 2"):
+        simulate(GreyBox(LinearPart.mass(1, 1, 1)), np.zeros(5), 0.1, x0=[1.0])
+    with pytest.raises(MorbenchError, match="xi0 needs 1"):
+        simulate(GreyBox(LinearPart.mass(1, 1, 1), [BoucWen()]), np.zeros(5), 0.1, xi0=[])
+    with pytest.raises(MorbenchError, match="finite"):
+        simulate(GreyBox(LinearPart.mass(1, 1, 1)), np.array([0.0, np.nan]), 0.1)
+    with pytest.raises(MorbenchError, match="dt"):
+        simulate(GreyBox(LinearPart.mass(1, 1, 1)), np.zeros(5), 0.0)
 
 
 def test_the_engine_names_no_effect_kind():

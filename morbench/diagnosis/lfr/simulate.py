@@ -54,6 +54,7 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.linalg import expm
 
+from ...errors import MorbenchError
 from ...outputerror.simulate import check_hold, find_kinks, linear_response
 from .model import GreyBox
 
@@ -81,13 +82,20 @@ def simulate_states(model: GreyBox, u: np.ndarray, dt: float, hold: str = "zoh",
     """``(X, y)``: the states ``(x, xi)`` at the samples (N x (n + m)) and the output."""
     hold = check_hold(hold)
     u = np.asarray(u, dtype=float).reshape(-1)
+    if u.size < 2 or not np.all(np.isfinite(u)):
+        raise MorbenchError("the input needs at least 2 finite samples; remove NaN/inf values")
+    if not (math.isfinite(dt) and dt > 0):
+        raise MorbenchError(f"the sample time dt = {dt} must be finite and > 0")
     lfr = model.lfr()
     n, m = model.order, model.n_memory
     X0 = np.zeros(n + m)
-    if x0 is not None:
-        X0[:n] = np.asarray(x0, dtype=float).reshape(n)
-    if xi0 is not None:
-        X0[n:] = np.asarray(xi0, dtype=float).reshape(m)
+    for name, given, sl, size in (("x0", x0, slice(0, n), n), ("xi0", xi0, slice(n, n + m), m)):
+        if given is not None:
+            g = np.asarray(given, dtype=float).reshape(-1)
+            if g.size != size or not np.all(np.isfinite(g)):
+                raise MorbenchError(f"{name} needs {size} finite values (the model has {size} "
+                                    f"such states), got {g.size}")
+            X0[sl] = g
     v_samples = model.input_map(u)
     if not model.forces:
         X = _linear(model, u, dt, hold, X0[:n])
