@@ -401,6 +401,9 @@ def test_refusals_name_the_problem():
         GreyBox(LinearPart.lag(3.0), [CubicSpring(k3=1.0)])
     with pytest.raises(MorbenchError, match="outside"):
         CoulombFriction(fc=-1.0)
+    with pytest.raises(MorbenchError, match="outside"):
+        InputBias(b=math.inf)
+    assert ActuatorLag(pole=math.inf).block() is None  # an infinite pole: no lag
     with pytest.raises(MorbenchError, match="no parameter"):
         CubicSpring(k4=1.0)
     with pytest.raises(MorbenchError, match="proper"):

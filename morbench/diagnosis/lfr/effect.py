@@ -58,8 +58,9 @@ class Effect:
     names : every parameter.
     start : start values of a fit, per parameter.
     neutral : the values at which the effect does nothing (the model is then its linear part).
-    limits : ``(low, high)`` bounds per parameter (default unbounded); a bound may be infinite
-        and a parameter may take an infinite value only where its bound allows it.
+    limits : ``(low, high)`` bounds per parameter (default unbounded); a bound may be infinite,
+        and a parameter may take an infinite value (a lag's pole: no lag) only where its limits
+        are declared here and reach it.
     memory : the number of internal states ``xi`` of this effect.
     needs_position : an internal force that reads the mass's position (a spring): the linear
         part needs a position state (order >= 2).
@@ -100,8 +101,7 @@ class Effect:
                 raise MorbenchError(
                     f"effect '{self.kind}' parameter '{k}' must be a number") from None
             lo, hi = self.bounds(k)
-            if math.isnan(fv) or not lo <= fv <= hi or (math.isinf(fv) and not math.isinf(
-                    lo if fv < 0 else hi)):
+            if math.isnan(fv) or not lo <= fv <= hi or (math.isinf(fv) and k not in self.limits):
                 raise MorbenchError(f"effect '{self.kind}' parameter '{k}' = {fv} is outside "
                                     f"[{lo}, {hi}]; give a value inside")
             p[k] = fv
