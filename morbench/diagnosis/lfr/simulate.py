@@ -17,7 +17,8 @@ and those kinks are the *knots*, between which ``v`` is exactly constant or line
 * **Internal forces**: the exponential Runge-Kutta scheme ETDRK4 of Cox & Matthews (2002,
   J. Comput. Phys. 176, 430-455, their eq. (26)-(29)) on each knot interval, split into equal
   substeps of length ``h``.  The linear flow ``e^{Lh}`` and the input (linear inside a
-  substep, through ``phi_1(Lh) b`` and ``phi_2(Lh) b``) are exact; only ``N`` is
+  substep, through ``phi_1(Lh) b`` and ``phi_2(Lh) b``: the core's FOH discretization
+  :func:`~morbench.outputerror.simulate.hold_taps` over the substep) are exact; only ``N`` is
   approximated, by the scheme's polynomial in time.  With ``N = 0`` the result is the exact
   sampled linear response.  On the memory states (``L = 0`` there) ETDRK4 is classical RK4.
   Why ETDRK4 and not RK4 on the whole state: an actuator lag, a sensor lag or a flexible mode
@@ -55,7 +56,7 @@ import numpy as np
 from scipy.linalg import expm
 
 from ...errors import MorbenchError
-from ...outputerror.simulate import check_hold, find_kinks, linear_response
+from ...outputerror.simulate import check_hold, find_kinks, hold_taps, linear_response
 from .model import GreyBox
 
 __all__ = ["RATE_STEP", "SCAN", "simulate", "simulate_states"]
@@ -199,14 +200,20 @@ class _Engine:
 
     # --- steps ------------------------------------------------------------------------------
     def coefficients(self, h: float, mode: int) -> tuple[np.ndarray, ...]:
+        """ETDRK4's matrices for a substep ``h`` (``phi_k`` of ``L h`` and ``L h / 2`` for
+        ``N``) and the input's exact share: the core's FOH discretization over ``h`` and
+        ``h / 2`` (:func:`~morbench.outputerror.simulate.hold_taps`: ``x(h) = Phi x + taps[1]
+        v0 + taps[0] v1``, i.e. ``h phi_1 b v0 + h phi_2 b (v1 - v0)``)."""
         key = (round(h, 15), mode)
         c = self.cache.get(key)
         if c is None:
             L, b = self.ops[mode]
-            E, p1, p2, p3 = _phis(L, h)
-            Eh, q1, q2, _ = _phis(L, 0.5 * h)
+            _, p1, p2, p3 = _phis(L, h)
+            _, q1, _, _ = _phis(L, 0.5 * h)
+            E, taps, _ = hold_taps(L, b[:, None], h, 0.0, "foh")
+            Eh, half, _ = hold_taps(L, b[:, None], 0.5 * h, 0.0, "foh")
             c = (E, Eh, 0.5 * h * q1, h * (p1 - 3 * p2 + 4 * p3), h * (2 * p2 - 4 * p3),
-                 h * (4 * p3 - p2), h * p1 @ b, h * p2 @ b, 0.5 * h * q1 @ b, 0.5 * h * q2 @ b)
+                 h * (4 * p3 - p2), taps[1] + taps[0], taps[0], half[1] + half[0], half[0])
             self.cache[key] = c
         return c
 
