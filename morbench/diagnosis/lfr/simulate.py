@@ -15,7 +15,7 @@ and those kinks are the *knots*, between which ``v`` is exactly constant or line
   (:func:`~morbench.outputerror.simulate.linear_response`, the ZOH/FOH discretization of
   :func:`~morbench.outputerror.simulate.hold_taps`), plus the free response of ``x0``.
 * **Internal forces**: the exponential Runge-Kutta scheme ETDRK4 of Cox & Matthews (2002,
-  J. Comput. Phys. 176, 430-455, their eq. (26)-(29)) on each knot interval, split into equal
+  J. Comput. Phys. 176, 430-455, their ETD4RK) on each knot interval, split into equal
   substeps of length ``h``.  The linear flow ``e^{Lh}`` and the input (linear inside a
   substep, through ``phi_1(Lh) b`` and ``phi_2(Lh) b``: the core's FOH discretization
   :func:`~morbench.outputerror.simulate.hold_taps` over the substep) are exact; only ``N`` is
@@ -40,9 +40,11 @@ and those kinks are the *knots*, between which ``v`` is exactly constant or line
   where ``|F|`` exceeds the stick band, else stick (without a sticking force: on, in the
   direction of ``F``).  While stuck, the velocity equation is
   frozen (``x_vel = 0``, the friction takes ``F``), the rest of the state moves on, and the
-  break-away where ``|F|`` reaches the band is located by bisection in the same way.
+  break-away where ``|F|`` reaches the band is located by bisection in the same way.  A kink
+  of a force or a rate elsewhere (a sign change of an effect's ``kinks``, Bouc-Wen's ``xi``)
+  ends the step there by the same bisection, and the integration restarts from it.
 
-Before the first sample the input is zero.  Pure Python and numpy (a compiled path is not
+Pure Python and numpy (a compiled path is not
 written yet).  Accuracy against ``scipy.integrate.solve_ivp`` (DOP853, rtol 1e-10, events for
 the friction): ``tests/diagnosis/test_lfr_simulate.py`` and ``docs/greybox.md``.
 """
