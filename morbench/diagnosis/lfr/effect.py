@@ -33,6 +33,7 @@ these hooks only.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
@@ -71,6 +72,13 @@ class Effect:
         ``|xi|^nu`` at ``xi = 0``): the simulator ends the substep there (an event).
     sticks : a force that is set-valued at zero velocity (dry friction): the simulator locates
         stick / slip events; the mass must take the force in its velocity equation.
+    jit_force, jit_rate : the compiled path (optional, both or neither, as
+        ``staticmethod(njit(...))``): :meth:`force` as ``w = jit_force(pos, vel, xi, i, s, p,
+        j)`` and :meth:`rate` as ``jit_rate(pos, vel, xi, i, s, p, j, dxi)`` writing
+        ``dxi[i:i + memory]``, over flat float arrays: the memory states are ``xi[i:]``, the
+        parameters ``p[j:]`` in :attr:`names` order
+        (:mod:`~morbench.diagnosis.lfr.compiled`).  Without them the model runs the
+        pure-Python path.
     """
 
     kind: ClassVar[str] = ""
@@ -84,6 +92,8 @@ class Effect:
     switches: ClassVar[bool] = False
     has_kinks: ClassVar[bool] = False
     sticks: ClassVar[bool] = False
+    jit_force: ClassVar[Callable[..., float] | None] = None
+    jit_rate: ClassVar[Callable[..., None] | None] = None
 
     def __init__(self, **params: Any) -> None:
         unknown = set(params) - set(self.names)
@@ -153,6 +163,10 @@ class Effect:
     def hold_limit(self) -> float:
         """The largest force a sticking effect holds at rest (its stick band)."""
         return 0.0
+
+    def param_vector(self) -> np.ndarray:
+        """The parameters in :attr:`names` order (the ``p`` of :attr:`jit_force`)."""
+        return np.array([self.params[k] for k in self.names], dtype=float)
 
     # --- specs -----------------------------------------------------------------------------
     def to_spec(self) -> dict[str, Any]:

@@ -12,9 +12,25 @@ import math
 
 import numpy as np
 
+from ..jit import njit
 from .effect import Effect
 
 __all__ = ["BoucWen", "CoulombFriction", "CubicSpring", "QuadraticSpring"]
+
+
+@njit
+def _no_rate(pos, vel, xi, i, s, p, j, dxi):
+    """No memory states: nothing to write."""
+
+
+@njit
+def _quadratic(pos, vel, xi, i, s, p, j):
+    return p[j] * pos * pos
+
+
+@njit
+def _cubic(pos, vel, xi, i, s, p, j):
+    return p[j] * pos * pos * pos
 
 
 class QuadraticSpring(Effect):
@@ -26,6 +42,8 @@ class QuadraticSpring(Effect):
     start = {"k2": 0.0}
     neutral = {"k2": 0.0}
     needs_position = True
+    jit_force = staticmethod(_quadratic)
+    jit_rate = staticmethod(_no_rate)
 
     def force(self, pos, vel, xi, s):
         return self.params["k2"] * pos * pos
@@ -40,6 +58,8 @@ class CubicSpring(Effect):
     start = {"k3": 0.0}
     neutral = {"k3": 0.0}
     needs_position = True
+    jit_force = staticmethod(_cubic)
+    jit_rate = staticmethod(_no_rate)
 
     def force(self, pos, vel, xi, s):
         return self.params["k3"] * pos * pos * pos

@@ -59,6 +59,7 @@ from scipy.linalg import expm
 
 from ...errors import MorbenchError
 from ...outputerror.simulate import check_hold, find_kinks, hold_taps, linear_response
+from .compiled import right_hand_side, sweep_smooth
 from .model import GreyBox
 
 __all__ = ["RATE_STEP", "SCAN", "simulate", "simulate_states"]
@@ -70,18 +71,21 @@ MAX_EVENTS = 8  # events handled inside one substep (a guard against chattering)
 
 def simulate(model: GreyBox, u: np.ndarray, dt: float, hold: str = "zoh",
              x0: Sequence[float] | None = None, xi0: Sequence[float] | None = None,
-             max_substeps: int = 2000) -> np.ndarray:
+             max_substeps: int = 2000, compiled: bool = True) -> np.ndarray:
     """The sampled output ``y[k]`` of ``model`` driven by ``u[k]`` under ``hold``.
 
     ``x0``: the linear path's state at the first sample (blocks included, default zero);
     ``xi0``: the memory states' (default zero).  NaN from a sample where the state left 1e150.
+    ``compiled``: the sweep of :mod:`~morbench.diagnosis.lfr.compiled` where every internal
+    effect offers one and none has events; False: the pure-Python sweep (the reference).
     """
-    return simulate_states(model, u, dt, hold, x0, xi0, max_substeps)[1]
+    return simulate_states(model, u, dt, hold, x0, xi0, max_substeps, compiled)[1]
 
 
 def simulate_states(model: GreyBox, u: np.ndarray, dt: float, hold: str = "zoh",
                     x0: Sequence[float] | None = None, xi0: Sequence[float] | None = None,
-                    max_substeps: int = 2000) -> tuple[np.ndarray, np.ndarray]:
+                    max_substeps: int = 2000, compiled: bool = True
+                    ) -> tuple[np.ndarray, np.ndarray]:
     """``(X, y)``: the states ``(x, xi)`` at the samples (N x (n + m)) and the output."""
     hold = check_hold(hold)
     u = np.asarray(u, dtype=float).reshape(-1)
@@ -103,7 +107,7 @@ def simulate_states(model: GreyBox, u: np.ndarray, dt: float, hold: str = "zoh",
     if not model.forces:
         X = _linear(model, u, dt, hold, X0[:n])
     else:
-        X = _Engine(model, dt, max_substeps).run(u, hold, X0)
+        X = _Engine(model, dt, max_substeps, compiled).run(u, hold, X0)
     y = model.output_map(X[:, :n] @ lfr.C + lfr.D * v_samples)
     return X, y
 
@@ -155,8 +159,11 @@ def _phis(Lm: np.ndarray, h: float) -> tuple[np.ndarray, ...]:
 class _Engine:
     """ETDRK4 with events on the state ``X = (x, xi)`` of (1); see the module docstring."""
 
-    def __init__(self, model: GreyBox, dt: float, max_substeps: int) -> None:
+    def __init__(self, model: GreyBox, dt: float, max_substeps: int,
+                 compiled: bool = True) -> None:
         lfr = model.lfr()
+        self.fast = compiled and not model.switches and all(
+            e.jit_force is not None and e.jit_rate is not None for e in model.forces)
         self.model, self.dt, self.cap = model, float(dt), int(max_substeps)
         self.n = n = model.order
         self.k = k = n + model.n_memory
@@ -294,6 +301,40 @@ class _Engine:
         return X
 
     def sweep(self, knots, va, vb, m: int, X0: np.ndarray, N: int) -> np.ndarray:
+        """Every knot interval in ``ceil(length * m)`` substeps; the states at the samples."""
+        if self.fast:
+            return self.sweep_compiled(knots, va, vb, m, X0, N)
+        return self.sweep_python(knots, va, vb, m, X0, N)
+
+    def sweep_compiled(self, knots, va, vb, m: int, X0: np.ndarray, N: int) -> np.ndarray:
+        """:meth:`sweep_python` without events, by :func:`~.compiled.sweep_smooth`."""
+        ln = np.diff(knots)
+        ns = np.maximum(1, np.ceil(ln * m - 1e-9)).astype(np.int64)
+        hs = ln * self.dt / ns
+        keys, which = np.unique(np.round(hs, 15), return_inverse=True)
+        first = [int(np.flatnonzero(which == i)[0]) for i in range(keys.size)]
+        coef = [self.coefficients(float(hs[q]), 1) for q in first]
+        C = np.array([c[:6] for c in coef])
+        V = np.array([c[6:] for c in coef])
+        r = np.round(knots[1:])
+        sample = np.where(np.abs(knots[1:] - r) < 1e-9, r, -1).astype(np.int64)
+        pieces, P, idx = [], [], []
+        pi = 0
+        for e, sl in zip(self.model.forces, self.model.memory, strict=True):
+            pieces.append((e.jit_force, e.jit_rate))
+            p = e.param_vector()
+            idx += [self.n + sl.start, pi]
+            P.append(p)
+            pi += p.size
+        lay = np.array([self.n, self.row, -1 if self.pos is None else self.pos, self.vel],
+                       dtype=np.int64)
+        return sweep_smooth(right_hand_side(pieces), np.concatenate(P),
+                            np.array(idx, dtype=np.int64), lay, np.ascontiguousarray(C),
+                            np.ascontiguousarray(V), which.astype(np.int64), ns,
+                            np.asarray(va, dtype=float), np.asarray(vb, dtype=float),
+                            sample, np.asarray(X0, dtype=float), N)
+
+    def sweep_python(self, knots, va, vb, m: int, X0: np.ndarray, N: int) -> np.ndarray:
         """Every knot interval in ``ceil(length * m)`` substeps; the states at the samples."""
         out = np.full((N, self.k), np.nan)
         X = X0.copy()
