@@ -2,10 +2,11 @@
 
 A mass with a quadratic and a cubic spring (``y'' + 0.8 y' + 4 y + 0.4 y^2 + 2 y^3 = 4 u``, FOH,
 a low-passed random input of unit deviation at 0.2 s, about 16 samples per period) on 4e3
-samples: ``morbench.diagnosis.simulate.restoring_response`` (numba-compiled ETDRK4) against
-``morbench.diagnosis.lfr.simulate`` (pure Python and numpy ETDRK4 on the LFR form, no compiled
-path yet), group ``lfr-spring``.  Both are checked against each other here (2e-6 of the peak).
-Under ``make test`` (``--benchmark-disable``) each runs once on a record 10 times shorter.
+and 4e4 samples: ``morbench.diagnosis.simulate.restoring_response`` (numba-compiled ETDRK4)
+against ``morbench.diagnosis.lfr.simulate`` (ETDRK4 on the LFR form, its compiled sweep),
+groups ``lfr-spring-4k`` and ``lfr-spring-40k``.  Both are checked against each other here
+(2e-6 of the peak).  numba's compile happens in the untimed first call.  Under ``make test``
+(``--benchmark-disable``) each runs once on a record 10 times shorter.
 """
 
 import numpy as np
@@ -36,12 +37,22 @@ def _engine(u):
     return simulate(model, u, DT, "foh")
 
 
-@pytest.mark.benchmark(group="lfr-spring")
-@pytest.mark.parametrize("impl", ["restoring_response", "lfr.simulate"])
-def test_bench_lfr_spring_4k(benchmark, impl):
-    u = _input(400 if benchmark.disabled else 4000)
+def _compare(benchmark, impl, n):
+    u = _input(n // 10 if benchmark.disabled else n)
     first, other = (_kernel, _engine) if impl == "restoring_response" else (_engine, _kernel)
     first(u)  # compile (or load numba's cache) outside the timing
-    y = benchmark.pedantic(first, args=(u,), rounds=3, iterations=1)
+    y = benchmark.pedantic(first, args=(u,), rounds=5, iterations=1)
     ref = other(u)
     assert np.max(np.abs(y - ref)) < 2e-6 * np.max(np.abs(ref))
+
+
+@pytest.mark.benchmark(group="lfr-spring-4k")
+@pytest.mark.parametrize("impl", ["restoring_response", "lfr.simulate"])
+def test_bench_lfr_spring_4k(benchmark, impl):
+    _compare(benchmark, impl, 4000)
+
+
+@pytest.mark.benchmark(group="lfr-spring-40k")
+@pytest.mark.parametrize("impl", ["restoring_response", "lfr.simulate"])
+def test_bench_lfr_spring_40k(benchmark, impl):
+    _compare(benchmark, impl, 40000)

@@ -63,11 +63,13 @@ def right_hand_side(pieces: Sequence[tuple[Callable, Callable]]) -> Callable:
 
 
 @njit
-def _N(rhs, X, s, P, idx, lay, nz):
-    """``N(X)`` of the simulator's (1) into ``nz``, written where it is not zero: minus the
-    force at the mass's row, the memory rates at ``n:`` (``lay = (n, row, pos, vel)``, ``pos <
-    0`` when the mass has no position state; ``idx`` holds state indices)."""
+def _N(rhs, W, r, s, P, idx, lay):
+    """``N(X)`` of the simulator's (1), ``X = W[r]``, into ``W[r + 1]``, written where it is
+    not zero: minus the force at the mass's row, the memory rates at ``n:`` (``lay = (n, row,
+    pos, vel)``, ``pos < 0`` when the mass has no position state; ``idx`` holds state
+    indices).  Rows of one work array, not slices: a slice is an array made at every call."""
     n, row, ip, iv = lay[0], lay[1], lay[2], lay[3]
+    X, nz = W[r], W[r + 1]
     for i in range(n, nz.size):
         nz[i] = 0.0
     pos = X[ip] if ip >= 0 else 0.0
@@ -75,59 +77,60 @@ def _N(rhs, X, s, P, idx, lay, nz):
 
 
 @njit
-def _mv(M, x, out):  # out = M @ x
-    k = x.size
+def _mv(C, w, t, W, src, dst):  # W[dst] = C[w, t] @ W[src]
+    k = W.shape[1]
     for i in range(k):
         acc = 0.0
         for j in range(k):
-            acc += M[i, j] * x[j]
-        out[i] = acc
+            acc += C[w, t, i, j] * W[src, j]
+        W[dst, i] = acc
 
 
 @njit
-def _mn(M, nz, lay, out):  # out += M @ N, N nonzero at the mass's row and the memory rows
+def _mn(C, w, t, W, src, dst, lay):  # W[dst] += C[w, t] @ W[src], N: nonzero at row and n:
     n, row = lay[0], lay[1]
-    for i in range(out.size):
-        acc = M[i, row] * nz[row]
-        for j in range(n, nz.size):
-            acc += M[i, j] * nz[j]
-        out[i] += acc
+    k = W.shape[1]
+    for i in range(k):
+        acc = C[w, t, i, row] * W[src, row]
+        for j in range(n, k):
+            acc += C[w, t, i, j] * W[src, j]
+        W[dst, i] += acc
+
+
 
 
 @njit
-def _etd(rhs, X, v0, dv, c, vecs, s, P, idx, lay, work, nzs, Xn):
-    """One ETDRK4 step (the engine's ``_Engine.etd``, the same stages: ``c`` holds ``E, Eh,
-    P, W0, W1, W2``, ``vecs`` ``b1, b2, bh1, bh2``; the products with ``N`` over its nonzero
-    columns only)."""
-    k = X.size
-    half, a, bb, cc = work[0], work[1], work[2], work[3]
-    Nx, Na, Nb, Nc, tmp = nzs[0], nzs[1], nzs[2], nzs[3], nzs[4]
-    _N(rhs, X, s, P, idx, lay, Nx)
-    _mv(c[1], X, half)
+def _etd(rhs, W, v0, dv, C, V, w, s, P, idx, lay):
+    """One ETDRK4 step from ``W[0]`` into ``W[10]`` (the engine's ``_Engine.etd``, the same
+    stages: ``C[w]`` holds ``E, Eh, P, W0, W1, W2``, ``V[w]`` ``b1, b2, bh1, bh2``; the
+    products with ``N`` over its nonzero columns only)."""
+    k = W.shape[1]
+    _N(rhs, W, 0, s, P, idx, lay)
+    _mv(C, w, 1, W, 0, 8)
     for i in range(k):
-        half[i] = half[i] + vecs[2, i] * v0 + vecs[3, i] * (0.5 * dv)
-        a[i] = half[i]
-    _mn(c[2], Nx, lay, a)
-    _N(rhs, a, s, P, idx, lay, Na)
+        W[8, i] = W[8, i] + V[w, 2, i] * v0 + V[w, 3, i] * (0.5 * dv)
+        W[2, i] = W[8, i]
+    _mn(C, w, 2, W, 1, 2, lay)
+    _N(rhs, W, 2, s, P, idx, lay)
     for i in range(k):
-        bb[i] = half[i]
-    _mn(c[2], Na, lay, bb)
-    _N(rhs, bb, s, P, idx, lay, Nb)
+        W[4, i] = W[8, i]
+    _mn(C, w, 2, W, 3, 4, lay)
+    _N(rhs, W, 4, s, P, idx, lay)
     for i in range(k):
-        tmp[i] = 2.0 * Nb[i] - Nx[i]
-    _mv(c[1], a, cc)
+        W[9, i] = 2.0 * W[5, i] - W[1, i]
+    _mv(C, w, 1, W, 2, 6)
     for i in range(k):
-        cc[i] += vecs[2, i] * (v0 + 0.5 * dv) + vecs[3, i] * (0.5 * dv)
-    _mn(c[2], tmp, lay, cc)
-    _N(rhs, cc, s, P, idx, lay, Nc)
+        W[6, i] += V[w, 2, i] * (v0 + 0.5 * dv) + V[w, 3, i] * (0.5 * dv)
+    _mn(C, w, 2, W, 9, 6, lay)
+    _N(rhs, W, 6, s, P, idx, lay)
     for i in range(k):
-        tmp[i] = Na[i] + Nb[i]
-    _mv(c[0], X, Xn)
+        W[9, i] = W[3, i] + W[5, i]
+    _mv(C, w, 0, W, 0, 10)
     for i in range(k):
-        Xn[i] += vecs[0, i] * v0 + vecs[1, i] * dv
-    _mn(c[3], Nx, lay, Xn)
-    _mn(c[4], tmp, lay, Xn)
-    _mn(c[5], Nc, lay, Xn)
+        W[10, i] += V[w, 0, i] * v0 + V[w, 1, i] * dv
+    _mn(C, w, 3, W, 1, 10, lay)
+    _mn(C, w, 4, W, 9, 10, lay)
+    _mn(C, w, 5, W, 7, 10, lay)
 
 
 @njit
@@ -137,24 +140,22 @@ def sweep_smooth(rhs, P, idx, lay, C, V, which, ns, va, vb, sample, X0, N):
     interval ends on, or -1), NaN from where the state left 1e150 (the engine's ``sweep``)."""
     k = X0.size
     out = np.full((N, k), np.nan)
-    X = X0.copy()
-    Xn = np.empty(k)
-    work = np.empty((4, k))
-    nzs = np.zeros((5, k))
+    W = np.zeros((11, k))
     for i in range(k):
-        out[0, i] = X[i]
+        W[0, i] = X0[i]
+        out[0, i] = X0[i]
     for q in range(ns.size):
-        c, vecs = C[which[q]], V[which[q]]
+        w = which[q]
         dv = (vb[q] - va[q]) / ns[q]
         for j in range(ns[q]):
             v0 = va[q] + dv * j
-            _etd(rhs, X, v0, dv, c, vecs, 1.0, P, idx, lay, work, nzs, Xn)
+            _etd(rhs, W, v0, dv, C, V, w, 1.0, P, idx, lay)
             for i in range(k):
-                X[i] = Xn[i]
+                W[0, i] = W[10, i]
         for i in range(k):
-            if not abs(X[i]) < 1e150:
+            if not abs(W[0, i]) < 1e150:
                 return out
         if sample[q] >= 0:
             for i in range(k):
-                out[sample[q], i] = X[i]
+                out[sample[q], i] = W[0, i]
     return out

@@ -44,9 +44,11 @@ and those kinks are the *knots*, between which ``v`` is exactly constant or line
   of a force or a rate elsewhere (a sign change of an effect's ``kinks``, Bouc-Wen's ``xi``)
   ends the step there by the same bisection, and the integration restarts from it.
 
-Pure Python and numpy (a compiled path is not
-written yet).  Accuracy against ``scipy.integrate.solve_ivp`` (DOP853, rtol 1e-10, events for
-the friction): ``tests/diagnosis/test_lfr_simulate.py`` and ``docs/greybox.md``.
+Without events the sweep over the knot intervals is compiled
+(:mod:`~morbench.diagnosis.lfr.compiled`, where every internal effect offers its compiled
+force and rate); the event paths run in Python and numpy.  Accuracy against
+``scipy.integrate.solve_ivp`` (DOP853, rtol 1e-10, events for the friction):
+``tests/diagnosis/test_lfr_simulate.py`` and ``docs/greybox.md``.
 """
 
 from __future__ import annotations
@@ -162,8 +164,9 @@ class _Engine:
     def __init__(self, model: GreyBox, dt: float, max_substeps: int,
                  compiled: bool = True) -> None:
         lfr = model.lfr()
-        self.fast = compiled and not model.switches and all(
+        self.smooth = not model.switches and all(  # the compiled sweep can take it
             e.jit_force is not None and e.jit_rate is not None for e in model.forces)
+        self.fast = compiled and self.smooth
         self.model, self.dt, self.cap = model, float(dt), int(max_substeps)
         self.n = n = model.order
         self.k = k = n + model.n_memory
@@ -280,9 +283,12 @@ class _Engine:
     def run(self, u: np.ndarray, hold: str, X0: np.ndarray) -> np.ndarray:
         knots, va, vb = _knots(self.model, u, hold)
         m = self.substeps(X0[None, :])
-        if np.all(np.linalg.eigvals(self.model.lfr().A).real < 0):
+        if not self.smooth and np.all(np.linalg.eigvals(self.model.lfr().A).real < 0):
             # a stable linear path: its exact response (no forces) is the first guess of the
-            # states reached (an integrator's drift would be no guess: the forces bound it)
+            # states reached (an integrator's drift would be no guess: the forces bound it);
+            # it saves a sweep where sweeps are slow (a hardening spring's guess is too
+            # large: where the compiled sweep can run, either sweep starts from x0 and re-runs at
+            # the states reached)
             guess = np.zeros((u.size, self.k))
             guess[:, :self.n] = _linear(self.model, u, self.dt, hold, X0[:self.n])
             guess[:, self.n:] = X0[self.n:]
