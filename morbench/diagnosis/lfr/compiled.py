@@ -23,6 +23,16 @@ import numpy as np
 
 from ..jit import njit
 
+try:  # pragma: no cover - which branch runs depends on the install
+    import numba
+
+    #: compiled and inlined into its caller at numba's IR level: the calls of the chain and of
+    #: the small loops below cost about as much as the arithmetic otherwise (the sweep
+    #: measured 2x faster); not cached, like the sweep that uses them
+    inline = numba.njit(inline="always")
+except ImportError:  # pragma: no cover
+    inline = njit
+
 __all__ = ["right_hand_side", "sweep_smooth"]
 
 _CHAINS: dict[tuple, Callable] = {}
@@ -38,7 +48,7 @@ def _link(prev: Callable, force: Callable, rate: Callable, j: int) -> Callable:
     where the effect's memory states start in ``X`` and its parameters in ``P``; indices, not
     slices: a slice is an array made at every call)."""
 
-    @njit
+    @inline
     def link(pos, vel, X, s, P, idx, dxi):
         w = prev(pos, vel, X, s, P, idx, dxi)
         m0, p0 = idx[2 * j], idx[2 * j + 1]
@@ -62,7 +72,7 @@ def right_hand_side(pieces: Sequence[tuple[Callable, Callable]]) -> Callable:
     return chain
 
 
-@njit
+@inline
 def _N(rhs, W, r, s, P, idx, lay):
     """``N(X)`` of the simulator's (1), ``X = W[r]``, into ``W[r + 1]``, written where it is
     not zero: minus the force at the mass's row, the memory rates at ``n:`` (``lay = (n, row,
@@ -76,7 +86,7 @@ def _N(rhs, W, r, s, P, idx, lay):
     nz[row] = -rhs(pos, X[iv], X, s, P, idx, nz)
 
 
-@njit
+@inline
 def _mv(C, w, t, W, src, dst):  # W[dst] = C[w, t] @ W[src]
     k = W.shape[1]
     for i in range(k):
@@ -86,7 +96,7 @@ def _mv(C, w, t, W, src, dst):  # W[dst] = C[w, t] @ W[src]
         W[dst, i] = acc
 
 
-@njit
+@inline
 def _mn(C, w, t, W, src, dst, lay):  # W[dst] += C[w, t] @ W[src], N: nonzero at row and n:
     n, row = lay[0], lay[1]
     k = W.shape[1]
@@ -99,7 +109,7 @@ def _mn(C, w, t, W, src, dst, lay):  # W[dst] += C[w, t] @ W[src], N: nonzero at
 
 
 
-@njit
+@inline
 def _etd(rhs, W, v0, dv, C, V, w, s, P, idx, lay):
     """One ETDRK4 step from ``W[0]`` into ``W[10]`` (the engine's ``_Engine.etd``, the same
     stages: ``C[w]`` holds ``E, Eh, P, W0, W1, W2``, ``V[w]`` ``b1, b2, bh1, bh2``; the
