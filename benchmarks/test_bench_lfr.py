@@ -13,7 +13,14 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from morbench.diagnosis.lfr import CubicSpring, GreyBox, LinearPart, QuadraticSpring, simulate
+from morbench.diagnosis.lfr import (
+    CoulombFriction,
+    CubicSpring,
+    GreyBox,
+    LinearPart,
+    QuadraticSpring,
+    simulate,
+)
 from morbench.diagnosis.simulate import restoring_response
 
 A1, A0, B0, K2, K3, DT = 0.8, 4.0, 4.0, 0.4, 2.0, 0.2
@@ -56,3 +63,40 @@ def test_bench_lfr_spring_4k(benchmark, impl):
 @pytest.mark.parametrize("impl", ["restoring_response", "lfr.simulate"])
 def test_bench_lfr_spring_40k(benchmark, impl):
     _compare(benchmark, impl, 40000)
+
+
+FC = 0.6  # Coulomb friction on the same mass with the cubic spring (stick-slip events)
+
+
+def _friction_kernel(u):
+    A = np.array([[0.0, 1.0], [-A0, -A1]])
+    X, _ = restoring_response(A, np.array([[0.0], [B0]]), np.array([1.0, 0.0]), (0.0, K3),
+                              0.5 * u, DT, hold="foh", coulomb=FC)
+    return X[:, 0]
+
+
+def _friction_engine(u):
+    model = GreyBox(LinearPart.mass(A1, A0, B0), [CubicSpring(k3=K3), CoulombFriction(fc=FC)])
+    return simulate(model, 0.5 * u, DT, "foh")
+
+
+def _compare_friction(benchmark, impl, n):
+    u = _input(n // 10 if benchmark.disabled else n)
+    first, other = ((_friction_kernel, _friction_engine) if impl == "stickslip"
+                    else (_friction_engine, _friction_kernel))
+    first(u)  # compile outside the timing
+    y = benchmark.pedantic(first, args=(u,), rounds=5, iterations=1)
+    ref = other(u)
+    assert np.max(np.abs(y - ref)) < 1e-5 * np.max(np.abs(ref))
+
+
+@pytest.mark.benchmark(group="lfr-friction-4k")
+@pytest.mark.parametrize("impl", ["stickslip", "lfr.simulate"])
+def test_bench_lfr_friction_4k(benchmark, impl):
+    _compare_friction(benchmark, impl, 4000)
+
+
+@pytest.mark.benchmark(group="lfr-friction-40k")
+@pytest.mark.parametrize("impl", ["stickslip", "lfr.simulate"])
+def test_bench_lfr_friction_40k(benchmark, impl):
+    _compare_friction(benchmark, impl, 40000)

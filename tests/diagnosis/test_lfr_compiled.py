@@ -2,13 +2,16 @@
 
 ``simulate(..., compiled=True)`` runs the knot intervals in
 :func:`morbench.diagnosis.lfr.compiled.sweep_smooth` (numba, or its source uncompiled under
-``NUMBA_DISABLE_JIT=1``) when every internal effect offers a compiled force and none has events;
+``NUMBA_DISABLE_JIT=1``) when every internal effect offers a compiled force and none has events,
+in :func:`morbench.diagnosis.lfr.compiled_events.sweep_events` with stick-slip events;
 ``compiled=False`` runs the engine's numpy sweep.  The same ETDRK4 stages in the same order,
 with the products by ``N`` over its nonzero columns only: they differ by rounding.  Tolerance
 1e-12 of the output peak (measured about 1e-14).  Cases: springs on a mass; springs behind an
 actuator lag, read through a sensor lag (four states); a saturation's kinks under FOH (knot
-intervals of many lengths); an input bias and an output offset.  And the compiled sweep
-against its own source run uncompiled (``NUMBA_DISABLE_JIT=1``, in a subprocess).
+intervals of many lengths); an input bias and an output offset; Coulomb friction with a cubic
+spring, and behind an actuator lag read through a sensor lag (stick-slip events).  And the
+compiled sweeps against their own source run uncompiled (``NUMBA_DISABLE_JIT=1``, in a
+subprocess).
 """
 
 import json
@@ -22,6 +25,7 @@ import pytest
 from morbench.diagnosis import jit
 from morbench.diagnosis.lfr import (
     ActuatorLag,
+    CoulombFriction,
     CubicSpring,
     GreyBox,
     InputBias,
@@ -39,6 +43,9 @@ CASES = {
                            QuadraticSpring(k2=-1.2), SensorLag(pole=9.0)],
     "saturation+cubic": [Saturation(level=0.3), CubicSpring(k3=2.0)],
     "bias+cubic+offset": [InputBias(b=0.15), CubicSpring(k3=2.0), OutputOffset(c=0.2)],
+    "friction+cubic (stick-slip events)": [CoulombFriction(fc=0.6), CubicSpring(k3=2.0)],
+    "lag+friction+sensor (events)": [ActuatorLag(pole=7.0), CoulombFriction(fc=0.6),
+                                     SensorLag(pole=9.0)],
 }
 
 

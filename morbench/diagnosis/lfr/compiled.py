@@ -33,26 +33,28 @@ try:  # pragma: no cover - which branch runs depends on the install
 except ImportError:  # pragma: no cover
     inline = njit
 
-__all__ = ["right_hand_side", "sweep_smooth"]
+__all__ = ["etd_step", "right_hand_side", "sweep_smooth"]
 
 _CHAINS: dict[tuple, Callable] = {}
 
 
 @njit
-def _no_force(pos, vel, X, s, P, idx, dxi):
+def _no_force(pos, vel, X, s, P, idx, dxi, skip):
     return 0.0
 
 
 def _link(prev: Callable, force: Callable, rate: Callable, j: int) -> Callable:
-    """``prev`` plus effect ``j``: its force added, its rates written (``idx[2j], idx[2j+1]``:
-    where the effect's memory states start in ``X`` and its parameters in ``P``; indices, not
+    """``prev`` plus effect ``j``: its force added (unless ``skip`` and the effect sticks),
+    its rates written (``idx[3j], idx[3j+1], idx[3j+2]``: where the effect's memory states
+    start in ``X``, where its parameters start in ``P``, whether it sticks; indices, not
     slices: a slice is an array made at every call)."""
 
     @inline
-    def link(pos, vel, X, s, P, idx, dxi):
-        w = prev(pos, vel, X, s, P, idx, dxi)
-        m0, p0 = idx[2 * j], idx[2 * j + 1]
-        w += force(pos, vel, X, m0, s, P, p0)
+    def link(pos, vel, X, s, P, idx, dxi, skip):
+        w = prev(pos, vel, X, s, P, idx, dxi, skip)
+        m0, p0 = idx[3 * j], idx[3 * j + 1]
+        if not (skip and idx[3 * j + 2]):
+            w += force(pos, vel, X, m0, s, P, p0)
         rate(pos, vel, X, m0, s, P, p0, dxi)
         return w
 
@@ -75,15 +77,17 @@ def right_hand_side(pieces: Sequence[tuple[Callable, Callable]]) -> Callable:
 @inline
 def _N(rhs, W, r, s, P, idx, lay):
     """``N(X)`` of the simulator's (1), ``X = W[r]``, into ``W[r + 1]``, written where it is
-    not zero: minus the force at the mass's row, the memory rates at ``n:`` (``lay = (n, row,
-    pos, vel)``, ``pos < 0`` when the mass has no position state; ``idx`` holds state
-    indices).  Rows of one work array, not slices: a slice is an array made at every call."""
+    not zero: minus the force at the mass's row (zero while stuck), the memory rates at ``n:``
+    (``lay = (n, row, pos, vel, sticks)``, ``pos < 0`` when the mass has no position state;
+    ``idx`` holds state indices).  Rows of one work array, not slices: a slice is an array
+    made at every call."""
     n, row, ip, iv = lay[0], lay[1], lay[2], lay[3]
     X, nz = W[r], W[r + 1]
     for i in range(n, nz.size):
         nz[i] = 0.0
     pos = X[ip] if ip >= 0 else 0.0
-    nz[row] = -rhs(pos, X[iv], X, s, P, idx, nz)
+    w = rhs(pos, X[iv], X, s, P, idx, nz, False)
+    nz[row] = 0.0 if (s == 0.0 and lay[4] != 0) else -w
 
 
 @inline
@@ -110,10 +114,10 @@ def _mn(C, w, t, W, src, dst, lay):  # W[dst] += C[w, t] @ W[src], N: nonzero at
 
 
 @inline
-def _etd(rhs, W, v0, dv, C, V, w, s, P, idx, lay):
-    """One ETDRK4 step from ``W[0]`` into ``W[10]`` (the engine's ``_Engine.etd``, the same
-    stages: ``C[w]`` holds ``E, Eh, P, W0, W1, W2``, ``V[w]`` ``b1, b2, bh1, bh2``; the
-    products with ``N`` over its nonzero columns only)."""
+def etd_step(rhs, W, v0, dv, C, V, w, s, P, idx, lay):
+    """One ETDRK4 step from ``W[0]`` into ``W[10]``, the direction ``s`` (the engine's
+    ``_Engine.etd``, the same stages: ``C[w]`` holds ``E, Eh, P, W0, W1, W2``, ``V[w]``
+    ``b1, b2, bh1, bh2``; the products with ``N`` over its nonzero columns only)."""
     k = W.shape[1]
     _N(rhs, W, 0, s, P, idx, lay)
     _mv(C, w, 1, W, 0, 8)
@@ -159,7 +163,7 @@ def sweep_smooth(rhs, P, idx, lay, C, V, which, ns, va, vb, sample, X0, N):
         dv = (vb[q] - va[q]) / ns[q]
         for j in range(ns[q]):
             v0 = va[q] + dv * j
-            _etd(rhs, W, v0, dv, C, V, w, 1.0, P, idx, lay)
+            etd_step(rhs, W, v0, dv, C, V, w, 1.0, P, idx, lay)
             for i in range(k):
                 W[0, i] = W[10, i]
         for i in range(k):

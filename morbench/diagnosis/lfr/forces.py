@@ -29,6 +29,11 @@ def _quadratic(pos, vel, xi, i, s, p, j):
 
 
 @njit
+def _coulomb(pos, vel, xi, i, s, p, j):
+    return p[j] * s
+
+
+@njit
 def _cubic(pos, vel, xi, i, s, p, j):
     return p[j] * pos * pos * pos
 
@@ -83,6 +88,8 @@ class CoulombFriction(Effect):
     limits = {"fc": (0.0, math.inf)}
     switches = True
     sticks = True
+    jit_force = staticmethod(_coulomb)
+    jit_rate = staticmethod(_no_rate)
 
     def force(self, pos, vel, xi, s):
         return self.params["fc"] * s

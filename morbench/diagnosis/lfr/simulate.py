@@ -62,6 +62,7 @@ from scipy.linalg import expm
 from ...errors import MorbenchError
 from ...outputerror.simulate import check_hold, find_kinks, hold_taps, linear_response
 from .compiled import right_hand_side, sweep_smooth
+from .compiled_events import sweep_events
 from .model import GreyBox
 
 __all__ = ["RATE_STEP", "SCAN", "simulate", "simulate_states"]
@@ -164,9 +165,11 @@ class _Engine:
     def __init__(self, model: GreyBox, dt: float, max_substeps: int,
                  compiled: bool = True) -> None:
         lfr = model.lfr()
-        self.smooth = not model.switches and all(  # the compiled sweep can take it
-            e.jit_force is not None and e.jit_rate is not None for e in model.forces)
+        jit = all(e.jit_force is not None and e.jit_rate is not None for e in model.forces)
+        self.smooth = not model.switches and jit  # the compiled sweep can take it
         self.fast = compiled and self.smooth
+        self.fast_events = compiled and jit and model.switches and not any(
+            e.has_kinks for e in model.forces)
         self.model, self.dt, self.cap = model, float(dt), int(max_substeps)
         self.n = n = model.order
         self.k = k = n + model.n_memory
@@ -308,7 +311,7 @@ class _Engine:
 
     def sweep(self, knots, va, vb, m: int, X0: np.ndarray, N: int) -> np.ndarray:
         """Every knot interval in ``ceil(length * m)`` substeps; the states at the samples."""
-        if self.fast:
+        if self.fast or self.fast_events:
             return self.sweep_compiled(knots, va, vb, m, X0, N)
         return self.sweep_python(knots, va, vb, m, X0, N)
 
@@ -319,9 +322,10 @@ class _Engine:
         hs = ln * self.dt / ns
         keys, which = np.unique(np.round(hs, 15), return_inverse=True)
         first = [int(np.flatnonzero(which == i)[0]) for i in range(keys.size)]
-        coef = [self.coefficients(float(hs[q]), 1) for q in first]
-        C = np.array([c[:6] for c in coef])
-        V = np.array([c[6:] for c in coef])
+        modes = (0, 1) if self.fast_events else (1,)
+        coef = [self.coefficients(float(hs[q]), mode) for q in first for mode in modes]
+        C = np.ascontiguousarray([c[:6] for c in coef])
+        V = np.ascontiguousarray([c[6:] for c in coef])
         r = np.round(knots[1:])
         sample = np.where(np.abs(knots[1:] - r) < 1e-9, r, -1).astype(np.int64)
         pieces, P, idx = [], [], []
@@ -329,16 +333,22 @@ class _Engine:
         for e, sl in zip(self.model.forces, self.model.memory, strict=True):
             pieces.append((e.jit_force, e.jit_rate))
             p = e.param_vector()
-            idx += [self.n + sl.start, pi]
+            idx += [self.n + sl.start, pi, int(e.sticks)]
             P.append(p)
             pi += p.size
-        lay = np.array([self.n, self.row, -1 if self.pos is None else self.pos, self.vel],
-                       dtype=np.int64)
-        return sweep_smooth(right_hand_side(pieces), np.concatenate(P),
-                            np.array(idx, dtype=np.int64), lay, np.ascontiguousarray(C),
-                            np.ascontiguousarray(V), which.astype(np.int64), ns,
-                            np.asarray(va, dtype=float), np.asarray(vb, dtype=float),
-                            sample, np.asarray(X0, dtype=float), N)
+        lay = np.array([self.n, self.row, -1 if self.pos is None else self.pos, self.vel,
+                        int(self.model.sticks)], dtype=np.int64)
+        args = (right_hand_side(pieces), np.concatenate(P), np.array(idx, dtype=np.int64), lay)
+        va, vb = np.asarray(va, dtype=float), np.asarray(vb, dtype=float)
+        X0 = np.asarray(X0, dtype=float)
+        if not self.fast_events:
+            return sweep_smooth(*args, C, V, which.astype(np.int64), ns, va, vb, sample, X0, N)
+        s = math.copysign(1.0, X0[self.vel]) if X0[self.vel] != 0.0 else \
+            self.from_rest(X0, va[0] if va.size else 0.0)
+        Ls = np.ascontiguousarray([self.ops[0][0], self.ops[1][0]])
+        bs = np.ascontiguousarray([self.ops[0][1], self.ops[1][1]])
+        return sweep_events(*args, Ls, bs, float(self.limit), C, V, which.astype(np.int64), ns,
+                            hs, va, vb, sample, X0, N, s)
 
     def sweep_python(self, knots, va, vb, m: int, X0: np.ndarray, N: int) -> np.ndarray:
         """Every knot interval in ``ceil(length * m)`` substeps; the states at the samples."""
