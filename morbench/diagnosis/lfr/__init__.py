@@ -2,8 +2,8 @@
 
 :mod:`.linear` (the linear part, any order, with its mass), :mod:`.effect` (the effect
 protocol), :mod:`.inputs`, :mod:`.forces`, :mod:`.outputs` (the effects), :mod:`.model` (the
-nonlinear LFR form) and :mod:`.simulate` (one simulator; its compiled sweep in
-:mod:`.compiled`).  ``docs/greybox.md`` describes them.
+nonlinear LFR form) and :mod:`.simulate` (one simulator; its compiled sweeps in
+:mod:`.compiled` and :mod:`.compiled_events`).  ``docs/greybox.md`` describes them.
 """
 
 from .effect import PLACES, Effect

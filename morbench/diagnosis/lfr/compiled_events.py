@@ -27,21 +27,16 @@ MAX_EVENTS = 8
 def _f(rhs, Ls, bs, mode, Z, v, s, P, idx, lay, out):
     """``L Z + b v + N(Z, s)`` into ``out`` (``mode``: 0 stuck, 1 sliding)."""
     k = Z.size
-    n, row, ip, iv = lay[0], lay[1], lay[2], lay[3]
+    row, ip, iv = lay[1], lay[2], lay[3]
     for i in range(k):
         acc = bs[mode, i] * v
         for j in range(k):
             acc += Ls[mode, i, j] * Z[j]
         out[i] = acc
-    for i in range(n, k):
-        out[i] = 0.0
-    nz = np.zeros(k)
     pos = Z[ip] if ip >= 0 else 0.0
-    w = rhs(pos, Z[iv], Z, s, P, idx, nz, False)
+    w = rhs(pos, Z[iv], Z, s, P, idx, out, False)  # the rates into out[n:] (L, b zero there)
     if not (s == 0.0 and lay[4] != 0):
         out[row] -= w
-    for i in range(n, k):
-        out[i] += nz[i]
 
 
 @njit
@@ -109,8 +104,9 @@ def _bisect(rhs, Ls, bs, X, vs, rate, s, lo, hi, P, idx, lay, limit):
 
 
 @njit
-def _motion_event(rhs, Ls, bs, X, Xn, vs, rate, rem, s, P, idx, lay, limit):
-    """The engine's ``motion_event``; -1.0 for no event."""
+def _motion_event(rhs, Ls, bs, X, Xn, vs, rate, rem, s, P, idx, lay, limit, d):
+    """The engine's ``motion_event``; -1.0 for no event (``d``: scratch of the state's
+    size)."""
     if s == 0.0:
         if _hit(rhs, Ls, bs, Xn, vs + rate * rem, s, P, idx, lay, limit):
             return _bisect(rhs, Ls, bs, X, vs, rate, s, 0.0, rem, P, idx, lay, limit)
@@ -118,8 +114,6 @@ def _motion_event(rhs, Ls, bs, X, Xn, vs, rate, rem, s, P, idx, lay, limit):
     iv = lay[3]
     if Xn[iv] * s < 0.0:
         return _bisect(rhs, Ls, bs, X, vs, rate, s, 0.0, rem, P, idx, lay, limit)
-    k = X.size
-    d = np.empty(k)
     _f(rhs, Ls, bs, 1, X, vs, s, P, idx, lay, d)
     acc = abs(d[iv])
     if min(X[iv] * s, Xn[iv] * s) >= acc * rem:
@@ -152,11 +146,11 @@ def _event_step(rhs, Ls, bs, W, C, V, w, v0, rate, h, s, P, idx, lay, limit):
                 W[0, i] = X[i]
             etd_step(rhs, W, vs, rate * rem, C, V, 2 * w + (0 if s == 0.0 else 1), s, P, idx,
                      lay)
-            step = W[10].copy()
+            step = W[10]
         else:
             step = _rk4(rhs, Ls, bs, X, vs, rate, rem, s, P, idx, lay)
         full = False
-        hit = _motion_event(rhs, Ls, bs, X, step, vs, rate, rem, s, P, idx, lay, limit)
+        hit = _motion_event(rhs, Ls, bs, X, step, vs, rate, rem, s, P, idx, lay, limit, W[9])
         if hit < 0.0:
             for i in range(k):
                 W[0, i] = step[i]

@@ -46,8 +46,9 @@ and those kinks are the *knots*, between which ``v`` is exactly constant or line
 
 Without events the sweep over the knot intervals is compiled
 (:mod:`~morbench.diagnosis.lfr.compiled`, where every internal effect offers its compiled
-force and rate); the event paths run in Python and numpy.  Accuracy against
-``scipy.integrate.solve_ivp`` (DOP853, rtol 1e-10, events for the friction):
+force and rate), with stick-slip events too where no effect has kinks
+(:mod:`~morbench.diagnosis.lfr.compiled_events`); the rest runs in Python and numpy.
+Accuracy against ``scipy.integrate.solve_ivp`` (DOP853, rtol 1e-10, events for the friction):
 ``tests/diagnosis/test_lfr_simulate.py`` and ``docs/greybox.md``.
 """
 
