@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
+from morbench.core.errors import MorbenchError
 from morbench.diagnosis.lfr import (
     ActuatorLag,
     CubicSpring,
@@ -19,7 +20,6 @@ from morbench.diagnosis.lfr import (
     Saturation,
     SensorLag,
 )
-from morbench.errors import MorbenchError
 
 
 def _tf(part):

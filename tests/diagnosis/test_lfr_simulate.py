@@ -21,6 +21,7 @@ import pytest
 from scipy import signal
 from scipy.integrate import solve_ivp
 
+from morbench.core.errors import MorbenchError
 from morbench.diagnosis.lfr import (
     ActuatorLag,
     BoucWen,
@@ -35,7 +36,6 @@ from morbench.diagnosis.lfr import (
     SensorLag,
     simulate,
 )
-from morbench.errors import MorbenchError
 
 TOL = 1e-6  # of the output's peak
 OMEGA = 2.0

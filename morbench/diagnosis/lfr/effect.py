@@ -38,7 +38,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from ...errors import MorbenchError
+from morbench.core.errors import MorbenchError
 
 if TYPE_CHECKING:  # pragma: no cover
     from .linear import LinearPart

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...errors import MorbenchError
+from morbench.core.errors import MorbenchError
 
 __all__ = ["LinearPart"]
 

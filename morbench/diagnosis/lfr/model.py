@@ -26,7 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...errors import MorbenchError
+from morbench.core.errors import MorbenchError
+
 from .effect import PLACES, Effect
 from .linear import LinearPart
 

@@ -8,17 +8,17 @@ appended to the state, ``X = (x, xi)``::
 
 and the input ``v(t) = f(u(t))``: ``u`` held constant between samples (``"zoh"``) or linear
 (``"foh"``), ``f`` the static input maps.  Under FOH ``f(u(t))`` bends where ``u(t)`` crosses a
-breakpoint of ``f`` (the core's :func:`~morbench.outputerror.simulate.find_kinks`); the samples
+breakpoint of ``f`` (the core's :func:`~morbench.core.outputerror.simulate.find_kinks`); the samples
 and those kinks are the *knots*, between which ``v`` is exactly constant or linear.
 
 * **No internal force**: (1) is linear and the core engine simulates it exactly
-  (:func:`~morbench.outputerror.simulate.linear_response`, the ZOH/FOH discretization of
-  :func:`~morbench.outputerror.simulate.hold_taps`), plus the free response of ``x0``.
+  (:func:`~morbench.core.outputerror.simulate.linear_response`, the ZOH/FOH discretization of
+  :func:`~morbench.core.outputerror.simulate.hold_taps`), plus the free response of ``x0``.
 * **Internal forces**: the exponential Runge-Kutta scheme ETDRK4 of Cox & Matthews (2002,
   J. Comput. Phys. 176, 430-455, their ETD4RK) on each knot interval, split into equal
   substeps of length ``h``.  The linear flow ``e^{Lh}`` and the input (linear inside a
   substep, through ``phi_1(Lh) b`` and ``phi_2(Lh) b``: the core's FOH discretization
-  :func:`~morbench.outputerror.simulate.hold_taps` over the substep) are exact; only ``N`` is
+  :func:`~morbench.core.outputerror.simulate.hold_taps` over the substep) are exact; only ``N`` is
   approximated, by the scheme's polynomial in time.  With ``N = 0`` the result is the exact
   sampled linear response.  On the memory states (``L = 0`` there) ETDRK4 is classical RK4.
   Why ETDRK4 and not RK4 on the whole state: an actuator lag, a sensor lag or a flexible mode
@@ -60,8 +60,9 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.linalg import expm
 
-from ...errors import MorbenchError
-from ...outputerror.simulate import check_hold, find_kinks, hold_taps, linear_response
+from morbench.core.errors import MorbenchError
+from morbench.core.outputerror.simulate import check_hold, find_kinks, hold_taps, linear_response
+
 from .compiled import right_hand_side, sweep_smooth
 from .compiled_events import sweep_events
 from .model import GreyBox
@@ -218,7 +219,7 @@ class _Engine:
     def coefficients(self, h: float, mode: int) -> tuple[np.ndarray, ...]:
         """ETDRK4's matrices for a substep ``h`` (``phi_k`` of ``L h`` and ``L h / 2`` for
         ``N``) and the input's exact share: the core's FOH discretization over ``h`` and
-        ``h / 2`` (:func:`~morbench.outputerror.simulate.hold_taps`: ``x(h) = Phi x + taps[1]
+        ``h / 2`` (:func:`~morbench.core.outputerror.simulate.hold_taps`: ``x(h) = Phi x + taps[1]
         v0 + taps[0] v1``, i.e. ``h phi_1 b v0 + h phi_2 b (v1 - v0)``)."""
         key = (round(h, 15), mode)
         c = self.cache.get(key)
