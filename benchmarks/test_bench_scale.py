@@ -29,7 +29,9 @@ Sizes: 2e3, 1e4, 5e4, 1e5 states when benchmarking (``make bench``); under
 ``--benchmark-disable`` (``make test``) every benchmark runs once on 300 states.  The chain
 (:func:`morbench_cases.scale.mass_spring_chain`, 1,000 masses = 2,000 states, descriptor form;
 r = 10, band [0.02, 0.5] rad/s, five modes; also under ``--benchmark-disable``) runs api_awls,
-api_flbt and the two pyMOR peers (group ``scale-mass-spring``).  The pyMOR
+api_flbt and the two pyMOR peers (group ``scale-mass-spring``; there pyMOR's IRKA starts from
+pyMOR's BT of the same order, since its seeded random start gives an unstable model of the
+chain with pyMOR 2026.1.1).  The pyMOR
 rows skip without ``morbench[peers]``.  ``docs/make_scale_doc.py`` writes the same comparison
 (plus H-inf errors) to ``docs/scale.md``.
 """
@@ -186,9 +188,12 @@ def _chain_run(name: str, masses: int):
     from morbench.reduction.pymor_bridge import to_statespace
 
     fom = plant.to_pymor()
+    bt = BTReductor(fom).reduce(CHAIN_ORDER)
     if name == "pymor_bt":
-        return to_statespace(BTReductor(fom).reduce(CHAIN_ORDER))
-    return to_statespace(IRKAReductor(fom).reduce(CHAIN_ORDER, tol=1e-4))
+        return to_statespace(bt)
+    # from pyMOR's own balanced truncation: its seeded random start (pyMOR 2026.1.1) returns an
+    # unstable order-10 model of the chain (IRKA does not guarantee stability)
+    return to_statespace(IRKAReductor(fom).reduce(bt, tol=1e-4))
 
 
 @pytest.mark.parametrize("name", ["api_awls", "api_flbt", "pymor_bt", "pymor_irka"])
