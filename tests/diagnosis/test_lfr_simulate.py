@@ -408,7 +408,7 @@ def test_refusals_name_the_problem():
         CubicSpring(k4=1.0)
     with pytest.raises(MorbenchError, match="proper"):
         LinearPart.from_tf([1.0, 0.0, 0.0], [1.0, 1.0])
-    with pytest.raises(MorbenchError, match="zoh, foh"):
+    with pytest.raises(MorbenchError, match="choose zoh"):
         simulate(GreyBox(LinearPart.mass(1, 1, 1)), np.zeros(5), 0.1, "cubic")
     with pytest.raises(MorbenchError, match="x0 needs 2"):
         simulate(GreyBox(LinearPart.mass(1, 1, 1)), np.zeros(5), 0.1, x0=[1.0])
