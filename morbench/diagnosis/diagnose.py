@@ -521,6 +521,10 @@ def diagnose(
     return out
 
 
+#: The SER (dB, free initial state) above which the model as given judges the hold by itself.
+GIVEN_MODEL_JUDGES_DB = 10.0
+
+
 def decide_hold(data: Data, given: Model, max_nfev: int = 120) -> tuple[str, dict[str, Any]]:
     """``auto`` for diagnose: the hold and its JSON block.
 
@@ -530,8 +534,13 @@ def decide_hold(data: Data, given: Model, max_nfev: int = 120) -> tuple[str, dic
     longer refit under FOH with a half-sample delay).  Only where the holds fit the given model
     alike is it refitted under both with its delay free: a delay absorbs the half sample by
     which the holds differ at low frequency, so a model that lacks one does not prefer ZOH on
-    FOH data for the wrong reason; the two refits are weighed by the same rule.  Models that
-    take no delay (cubic stiffness) are judged as given.
+    FOH data for the wrong reason; the two refits are weighed by the same rule.  The model as
+    given judges only where it explains the data (its SER at least
+    :data:`GIVEN_MODEL_JUDGES_DB` under one hold): the residual of a model that misses most of
+    the output is its missing dynamics, whose likelihood ratio says nothing of the hold (the
+    DaISy robot arm's rigid start, 0.2 dB, would pick ZOH and then the arm's second mode); the
+    same holds for the delays of the two refits, which break a tie only where they explain it.
+    Models that take no delay (cubic stiffness) are judged as given.
     """
     u, y = data.siso()
     dt = data.dt
@@ -550,15 +559,18 @@ def decide_hold(data: Data, given: Model, max_nfev: int = 120) -> tuple[str, dic
     tau = {h: float(f.model.effect("delay").params["tau"]) for h, f in fits.items()}
     refit = {h: {"ser_db": ser_db(y, f.residual), "tau": tau[h]} for h, f in fits.items()}
     first = block["chosen"]
-    if not block.get("alike") and abs(tau[first]) < 0.25 * dt:
+    explains = max(block["ser_db"].values()) >= GIVEN_MODEL_JUDGES_DB
+    if explains and not block.get("alike") and abs(tau[first]) < 0.25 * dt:
         # the model as given tells the holds apart and needs no delay under its hold: the
         # other hold would need one (an extra effect) to match it, the less likely (the rule)
         block.update(basis="the model as given under both holds; refitted with a free delay, "
                            f"it needs none under {first} (tau = {tau[first]:.3g} s)",
                      delay_refit=refit)
         return first, block
+    # the refits' delays break a tie only where the refits explain the data (as above)
+    told = max(r["ser_db"] for r in refit.values()) >= GIVEN_MODEL_JUDGES_DB
     c = judge_hold({h: f.rss for h, f in fits.items()}, y.size, data.u, declared,
-                   delays=tau, dt=dt)
+                   delays=tau if told else None, dt=dt)
     pick, why = c.hold, c.reason
     block.update(
         chosen=pick, reason=why, alike=c.alike,
