@@ -40,7 +40,7 @@ def test_ball_and_beam_as_a_new_user(capsys, tmp_path):
         assert float(np.max(np.abs(y))) < 0.18
         assert off["params"]["output"] == pytest.approx(660, rel=0.05)
         pytest.xfail(f"offset {off['params']['output']:.0f} named significant on "
-                     "data with |y| < 0.18 (h11-effects fixes the rule; docs/realdata.md)")
+                     "data with |y| < 0.18 (docs/realdata.md)")
     assert not (off["significant"] and implausible), off
     if implausible:
         assert "implausible" in off["evidence"] or "initial state" in off["evidence"], off

@@ -9,8 +9,8 @@ MSE, the Cramer-Rao bound for white Gaussian output noise with the input known
 by central differences), MSE/CRLB, failures; run times go to a separate file (they vary from run
 to run; the timed comparison is in ``benchmarks/test_bench_denery.py``).
 
-This is the h15 stand-in for h13-ident's harness (not on this branch): the integrator can
-replace ``run_experiment`` by that harness' grid and keep the rows.
+It is a stand-in for the identification harness's grid (``morbench.identification.runner``),
+which can replace ``run_experiment`` and keep the rows.
 """
 
 from __future__ import annotations

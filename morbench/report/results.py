@@ -322,7 +322,7 @@ def write_results(
         from morbench.studies.ident_results import write_denery_passeri
 
         written += write_denery_passeri(out)
-        from morbench.studies.f18 import write_f18_results  # F-18 identification, Shen ch. 5 (h14)
+        from morbench.studies.f18 import write_f18_results  # F-18 identification, Shen ch. 5
 
         written += write_f18_results(out, figures=figures, workers=workers, quiet=quiet)
         from morbench.diagnosis.realdata_study import write_realdata  # the loop on real data

@@ -1,5 +1,4 @@
-"""What a new user hit running the loop as commands (docs in the h11-trial
-report): each fix with its test.  Records by ``scipy.signal.lsim`` (FOH), not by morbench."""
+"""What a new user hit running the loop as commands (docs/new-user-loop.md): each fix with its test.  Records by ``scipy.signal.lsim`` (FOH), not by morbench."""
 
 import json
 import os

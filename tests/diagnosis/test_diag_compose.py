@@ -1,4 +1,4 @@
-"""Any set of effects: the combinations lifted by h11-compose, each against a
+"""Any set of effects: the combinations of effects, each against a
 simulation morbench did not write, and each fitted jointly.
 
 Friction references: ``solve_ivp`` (DOP853, rtol 1e-10) over the *full* state

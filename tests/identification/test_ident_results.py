@@ -64,8 +64,8 @@ def test_oe_is_at_the_bound_and_its_excess_is_the_records_luck(case):
 
 def test_srivc_with_x0_zero_is_at_the_bound():
     # srivc with X0 = 0 equals oe to 0.2 % (paired): control-variate MSE/CRLB within 3 se of
-    # 1.  (With random X0 srivc is 5-9 % above the bound on the control variate too: the
-    # h13-srivc branch's issue; only its target is asserted, above.)
+    # 1.  (With random X0 srivc is 5-9 % above the bound on the control variate too; only its
+    # target is asserted, above.)
     df = _targets()
     rows = df[(df["case"] == "shen24-x0zero") & (df["identifier"] == "srivc")]
     z = (rows["mse_over_crlb_cv"] - 1) / rows["mse_over_crlb_cv_se"]
