@@ -1,4 +1,5 @@
-"""What a new user hit running the loop as commands (docs/new-user-loop.md): each fix with its test.  Records by ``scipy.signal.lsim`` (FOH), not by morbench."""
+"""What a new user hit running the loop as commands (docs/new-user-loop.md): each fix with
+its test.  Records by ``scipy.signal.lsim`` (FOH), not by morbench."""
 
 import json
 import os
