@@ -124,7 +124,9 @@ def _slope(t: np.ndarray) -> float:
     return float(np.dot(k, t - t.mean()) / np.dot(k, k))
 
 
-def _as_2d(a: Any, what: str, n: int | None = None) -> np.ndarray:
+def as_2d(a: Any, what: str, n: int | None = None) -> np.ndarray:
+    """``a`` as a float N x channels array (a copy; a vector is one channel), ``N = n`` if given,
+    refused in one line naming ``what`` otherwise."""
     try:
         arr = np.array(a, dtype=float, copy=True)
     except (TypeError, ValueError):
@@ -181,8 +183,8 @@ class Record:
                  input_units: Sequence[str] | str | None = None,
                  output_units: Sequence[str] | str | None = None,
                  jitter: float = JITTER, source: str = "") -> None:
-        uu = _as_2d(u, "the input u")
-        yy = _as_2d(y, "the output y", uu.shape[0])
+        uu = as_2d(u, "the input u")
+        yy = as_2d(y, "the output y", uu.shape[0])
         n = uu.shape[0]
         t0 = 0.0
         if dt is not None:
@@ -191,7 +193,7 @@ class Record:
                 raise MorbenchError(f"dt must be a positive number of seconds, got {dt!r}")
             step = float(dt)
             if t is not None:  # the --dt way out: t gives the start, dt the interval
-                tt = _as_2d(t, "the time t", n)[:, 0]
+                tt = as_2d(t, "the time t", n)[:, 0]
                 t0 = float(tt[0])
                 h = float(np.median(np.diff(tt))) if n > 1 else step
                 if not abs(h - step) <= 0.01 * step:
@@ -200,7 +202,7 @@ class Record:
                         "disagree; give dt only to take the samples as uniform at the time "
                         "column's interval, or drop it")
         elif t is not None:
-            tt = _as_2d(t, "the time t", n)
+            tt = as_2d(t, "the time t", n)
             if tt.shape[1] != 1:
                 raise MorbenchError("the time t must be one column")
             step = sample_interval(tt[:, 0], jitter=jitter)

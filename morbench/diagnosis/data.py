@@ -18,7 +18,7 @@ import numpy as np
 from morbench.core.csvfast import numeric_rows
 from morbench.core.errors import MorbenchError
 from morbench.core.hold import check_hold
-from morbench.core.record import Record
+from morbench.core.record import Record, as_2d
 
 __all__ = ["Data", "MIN_SAMPLES", "from_arrays", "has_time_column", "load_csv"]
 
@@ -75,18 +75,6 @@ class Data:
                     self.source, self.notes, self.intersample)
 
 
-def _as_2d(a: object, what: str) -> np.ndarray:
-    try:
-        arr = np.array(a, dtype=float, copy=True)
-    except (TypeError, ValueError):
-        raise MorbenchError(f"{what} must be numbers") from None
-    if arr.ndim == 1:
-        arr = arr[:, None]
-    if arr.ndim != 2 or arr.size == 0:
-        raise MorbenchError(f"{what} must be a non-empty vector or an N x channels array")
-    return arr
-
-
 def from_arrays(
     u: object,
     y: object,
@@ -104,8 +92,8 @@ def from_arrays(
     MATLAB iddata's ``InterSample``): ``"zoh"``, ``"foh"`` or ``"auto"`` (decided on the model).
     """
     intersample = _check_intersample(intersample)
-    uu = _as_2d(u, "the input u")
-    yy = _as_2d(y, "the output y")
+    uu = as_2d(u, "the input u")
+    yy = as_2d(y, "the output y")
     if uu.shape[0] != yy.shape[0]:
         raise MorbenchError(
             f"input and output have different lengths ({uu.shape[0]} and {yy.shape[0]}); "
@@ -130,7 +118,7 @@ def from_arrays(
                                and math.isfinite(dt) and dt > 0):
         raise MorbenchError(f"--dt must be a positive number of seconds, got {dt!r}")
     if t is not None:
-        tt = _as_2d(t, "the time t")
+        tt = as_2d(t, "the time t")
         if tt.shape[1] != 1 or tt.shape[0] != n:
             raise MorbenchError(f"the time column must have {n} entries like u and y")
         if not np.all(np.isfinite(tt)):

@@ -175,21 +175,27 @@ class Case:
 _KNOWN_TABLES = {"plants", "awls", "bands"}
 
 
-def _require(data: dict[str, Any], key: str, path: Path) -> Any:
+def require_key(data: dict[str, Any], key: str, path: Path) -> Any:
+    """``data[key]`` of the case file ``path``, refused in one line when it is absent."""
     if key not in data:
         raise MorbenchError(f"case file {path} lacks '{key}'")
     return data[key]
 
 
+def read_case_toml(path: Path) -> dict[str, Any]:
+    """The parsed TOML of the case file ``path``, refused in one line when it is not TOML."""
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as e:
+        raise MorbenchError(f"case file {path} is not valid TOML: {e}") from None
+
+
 def load_case(path: str | Path) -> Case:
     """Read and validate one case file."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as e:
-        raise MorbenchError(f"case file {path} is not valid TOML: {e}") from None
-    name = str(_require(data, "name", path))
-    plants_raw = _require(data, "plants", path)
+    data = read_case_toml(path)
+    name = str(require_key(data, "name", path))
+    plants_raw = require_key(data, "plants", path)
     plants = {k: tf_from_spec(v) for k, v in plants_raw.items()}
     for p in plants.values():
         check_plant(p)
@@ -239,9 +245,9 @@ def load_case(path: str | Path) -> Case:
         name=name,
         title=str(data.get("title", name)),
         source=str(data.get("source", "")),
-        order=int(_require(data, "order", path)),
+        order=int(require_key(data, "order", path)),
         response=response,
-        horizon=float(_require(data, "horizon", path)),
+        horizon=float(require_key(data, "horizon", path)),
         default_band=default_band,
         default_plant=default_plant,
         plants=plants,

@@ -34,7 +34,6 @@ file holds one.  A missing file is one :class:`MorbenchError` naming the path an
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field
 from functools import cache
 from importlib import resources
@@ -50,6 +49,7 @@ import scipy.sparse.linalg as spla
 from morbench.core.bands import Band
 from morbench.core.errors import MorbenchError, UnknownNameError
 from morbench.core.paths import DATA_ENV, shared_data_dir
+from morbench.reduction.cases import read_case_toml, require_key
 
 __all__ = ["MatrixCase", "MatrixPlant", "all_matrix_cases", "data_folder", "get_matrix_case",
            "load_matrix_case", "matrix_case_names"]
@@ -225,20 +225,11 @@ def _load_plant(case: MatrixCase, folder: str) -> MatrixPlant:
     return plant
 
 
-def _require(data: dict[str, Any], key: str, path: Path) -> Any:
-    if key not in data:
-        raise MorbenchError(f"case file {path} lacks '{key}'")
-    return data[key]
-
-
 def load_matrix_case(path: str | Path) -> MatrixCase:
     """Read and validate one matrix case file (the format in the module docstring)."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as e:
-        raise MorbenchError(f"case file {path} is not valid TOML: {e}") from None
-    name = str(_require(data, "name", path))
+    data = read_case_toml(path)
+    name = str(require_key(data, "name", path))
     if "file" in data:
         files = {"*": str(data["file"])}
     elif isinstance(data.get("files"), dict):
@@ -254,20 +245,20 @@ def load_matrix_case(path: str | Path) -> MatrixCase:
         raise MorbenchError(f"case {name}: unknown references {', '.join(bad)}; they are "
                             f"{', '.join(REFERENCES)}")
     bands = {str(k): (float(v[0]), float(v[1])) for k, v in
-             _require(data, "bands", path).items()}
+             require_key(data, "bands", path).items()}
     for k, v in bands.items():
         Band(*v, k)  # validates
     default_band = str(data.get("default_band", next(iter(bands))))
     if default_band not in bands:
         raise MorbenchError(f"case {name}: default_band '{default_band}' is not a band")
-    orders = tuple(int(r) for r in _require(data, "orders", path))
-    states = int(_require(data, "states", path))
+    orders = tuple(int(r) for r in require_key(data, "orders", path))
+    states = int(require_key(data, "states", path))
     if not orders or any(not 0 < r < states for r in orders):
         raise MorbenchError(f"case {name}: orders must be in 1..{states - 1}, got {orders}")
     return MatrixCase(
         name=name, title=str(data.get("title", name)), source=str(data.get("source", "")),
-        files=files, states=states, inputs=int(_require(data, "inputs", path)),
-        outputs=int(_require(data, "outputs", path)), output=output, references=refs,
+        files=files, states=states, inputs=int(require_key(data, "inputs", path)),
+        outputs=int(require_key(data, "outputs", path)), output=output, references=refs,
         orders=orders, bands=bands, default_band=default_band,
         note=str(data.get("note", "")).strip(), path=path,
         descriptor=bool(data.get("descriptor", False)),
