@@ -139,7 +139,7 @@ def test_its_users_call_the_engine():
 
 
 @pytest.mark.parametrize("plugin", ["reducers/timefit.py", "reducers/oracle.py",
-                                    "identifiers/oe.py"])
+                                    "identifiers/output_error.py"])
 def test_the_engines_users_reach_no_diagnosis_module_even_transitively(plugin):
     reach: set[str] = set()
     for name in _imports_of(ROOT / plugin):
@@ -187,7 +187,8 @@ def test_importing_the_rooms_loads_no_pymor_module():
     import subprocess
     import sys
     code = ("import sys, morbench, morbench.diagnosis, morbench.identification, "
-            "morbench.diagnosis.iterate, morbench_identifiers.oe, morbench_identifiers.srivc; "
+            "morbench.diagnosis.iterate, morbench_identifiers.output_error, "
+            "morbench_identifiers.srivc; "
             "print(sorted(m for m in sys.modules if m.split('.')[0] == 'pymor'))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip()
