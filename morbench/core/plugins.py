@@ -34,15 +34,14 @@ import math
 import numbers
 from collections.abc import Mapping
 from dataclasses import dataclass
-from functools import cache
-from importlib.metadata import entry_points
 from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import control as ct
 import numpy as np
 
 from morbench.core.bands import Band
-from morbench.core.errors import MorbenchError, UnknownNameError
+from morbench.core.entrypoints import entry_points_in, load_named
+from morbench.core.errors import MorbenchError
 
 __all__ = [
     "CASE_FACTS", "ENTRY_POINT_GROUP", "Option", "Reducer", "ReducerBase", "available",
@@ -313,9 +312,8 @@ def call_reducer(reducer: Any, plant: ct.LTI, order: int, band: Band | None,
                           **{k: v for k, v in settings.items() if k not in case_keys})
 
 
-@cache
 def _entry_points() -> dict[str, Any]:
-    return {ep.name: ep for ep in entry_points(group=ENTRY_POINT_GROUP)}
+    return entry_points_in(ENTRY_POINT_GROUP)
 
 
 def available() -> dict[str, Any]:
@@ -338,24 +336,8 @@ def get_reducer(name: str | Reducer) -> Reducer:
         if isinstance(name, Reducer):
             return name
         raise MorbenchError(f"not a reducer: {name!r} (needs name, description, needs, reduce)")
-    eps = _entry_points()
-    if name not in eps:
-        raise UnknownNameError(
-            f"unknown reducer '{name}'; the reducers are {', '.join(sorted(eps)) or '(none)'}"
-        )
-    try:
-        obj = eps[name].load()
-        obj = obj() if isinstance(obj, type) else obj
-    except ImportError as e:
-        raise MorbenchError(f"reducer '{name}' is unavailable: {e}") from None
-    except Exception as e:  # a broken plugin is named, never a traceback
-        raise MorbenchError(
-            f"reducer '{name}' failed to load ({type(e).__name__}: {e}); reinstall or fix "
-            "its package"
-        ) from None
-    if not isinstance(obj, Reducer):
-        raise MorbenchError(f"entry point '{name}' does not provide a reducer object")
-    return obj
+    return load_named(name, _entry_points(), "reducer", plural="reducers",
+                      accept=lambda obj: isinstance(obj, Reducer))
 
 
 def grid_reducers() -> list[str]:

@@ -46,14 +46,13 @@ import functools
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from functools import cache
-from importlib.metadata import entry_points
 from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import control as ct
 import numpy as np
 
-from morbench.core.errors import MorbenchError, MorbenchWarning, UnknownNameError
+from morbench.core.entrypoints import entry_points_in, load_named
+from morbench.core.errors import MorbenchError, MorbenchWarning
 from morbench.core.hold import HOLDS, check_hold, free_x0_rss, judge_hold, judge_model
 from morbench.core.plugins import Option
 from morbench.core.plugins import check_options as _check_reducer_options
@@ -329,9 +328,8 @@ def check_declared(identifier: Any, options: dict[str, Any]) -> dict[str, Any]:
         raise MorbenchError(f"identifier '{getattr(identifier, 'name', '?')}': {e}") from None
 
 
-@cache
 def _entry_points() -> dict[str, Any]:
-    return {ep.name: ep for ep in entry_points(group=ENTRY_POINT_GROUP)}
+    return entry_points_in(ENTRY_POINT_GROUP)
 
 
 def available_identifiers() -> dict[str, Any]:
@@ -345,17 +343,5 @@ def get_identifier(name: str | Identifier) -> Identifier:
         if isinstance(name, Identifier):
             return name
         raise MorbenchError(f"not an identifier: {name!r} (needs name, description, identify)")
-    eps = _entry_points()
-    if name not in eps:
-        raise UnknownNameError(
-            f"unknown identifier '{name}'; the identifiers are "
-            f"{', '.join(sorted(eps)) or '(none)'}"
-        )
-    try:
-        obj = eps[name].load()
-    except ImportError as e:
-        raise MorbenchError(f"identifier '{name}' is unavailable: {e}") from None
-    obj = obj() if isinstance(obj, type) else obj
-    if not isinstance(obj, Identifier):
-        raise MorbenchError(f"entry point '{name}' does not provide an identifier object")
-    return obj
+    return load_named(name, _entry_points(), "identifier", plural="identifiers", article="an",
+                      accept=lambda obj: isinstance(obj, Identifier))

@@ -16,9 +16,9 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Mapping
-from importlib.metadata import entry_points
 from typing import Any
 
+from morbench.core.entrypoints import entry_points_in, load_all
 from morbench.core.errors import MorbenchError, MorbenchWarning
 
 from .backlash import Backlash
@@ -71,16 +71,18 @@ register(Overflow)
 
 
 def _load_plugins() -> None:
-    for ep in entry_points(group=ENTRY_POINT_GROUP):
-        if ep.name in CATALOGUE:
-            continue
-        try:
-            cls = ep.load()
-            if getattr(cls, "kind", None) != ep.name:
-                raise MorbenchError(f"its class's kind is {getattr(cls, 'kind', None)!r}")
-            register(cls)
-        except Exception as e:  # a broken plugin must not stop the catalogue
-            warnings.warn(f"effect plugin '{ep.name}' ({ep.value}) skipped: {e}",
+    eps = entry_points_in(ENTRY_POINT_GROUP)
+    new = {name: ep for name, ep in eps.items() if name not in CATALOGUE}
+    for name, cls, reason in load_all(new, "effect plugin", instantiate=False):
+        if not reason:
+            try:
+                if getattr(cls, "kind", None) != name:
+                    raise MorbenchError(f"its class's kind is {getattr(cls, 'kind', None)!r}")
+                register(cls)
+            except Exception as e:  # a class that does not register is a reason too
+                reason = str(e)
+        if reason:  # a broken plugin must not stop the catalogue
+            warnings.warn(f"effect plugin '{name}' ({eps[name].value}) skipped: {reason}",
                           MorbenchWarning, stacklevel=2)
 
 
