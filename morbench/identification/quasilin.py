@@ -298,13 +298,72 @@ def fit(
     step_control : bool
         Halve an output-error step until the cost does not rise (not in Denery: his
         quasi-linearization takes the full step; off by default).
+
+    Notes
+    -----
+    The steps, one function each: (1) the problem: checked data, weights, the gamma layout
+    (4.6) and the start (:func:`_problem`), and the plan of passes (:func:`_plan`); (2) the
+    passes (:func:`_passes`, :func:`_one_pass`): y_N and the sensitivities (4.9)/(4.16), the
+    weighted least-squares gamma (4.8), the estimates (4.10), until the relative step is
+    below ``tol``, the iteration diverges or the plan ends; (3) the final response, residual,
+    theta and the divergence verdict (:func:`_result`, :func:`divergence`); (4) for a
+    converged estimate, the covariances (2.32) (:func:`_covariances`).
     """
+    prob, model = _problem(dt, u, y, structure, schedule=schedule, switch=switch, tol=tol,
+                           start=start, estimate_x0=estimate_x0, estimate_bias=estimate_bias,
+                           g_free=g_free, weights=weights, reading=reading,
+                           nominal_pole=nominal_pole, method=method,
+                           exact_sensitivity=exact_sensitivity, step_control=step_control)
+    run = _passes(prob, model, _plan(schedule, switch, max_iter, start is not None))
+    return _result(prob, run)
+
+
+@dataclass
+class _Problem:
+    """What every pass of :func:`fit` reads (step 1): the data, the weights sqrt(W), the gamma
+    layout and the settings."""
+
+    dt: float
+    u: np.ndarray
+    y: np.ndarray
+    structure: CanonicalStructure
+    schedule: str
+    tol: float
+    g_free: np.ndarray
+    sw: np.ndarray
+    lay: list
+    reading: str
+    method: str
+    exact: bool
+    step_control: bool
+
+
+@dataclass
+class _Run:
+    """The state of :func:`fit`'s passes (step 2)."""
+
+    model: StateModel
+    prev: np.ndarray
+    start_model: StateModel | None
+    history: list[dict[str, Any]] = field(default_factory=list)
+    warn: list[str] = field(default_factory=list)
+    modes: list[str] = field(default_factory=list)
+    converged: bool = False
+    cost0: float | None = None
+    step: float = math.inf
+
+
+def _problem(dt, u, y, structure, *, schedule, switch, tol, start, estimate_x0, estimate_bias,
+             g_free, weights, reading, nominal_pole, method, exact_sensitivity,
+             step_control) -> tuple[_Problem, StateModel]:
+    """Step 1: the checked data, the weights (default 1 / var(y)), the gamma layout (4.6) and
+    the start model (the one given, or :func:`nominal_model`)."""
     u = np.asarray(u, dtype=float)
     y = np.asarray(y, dtype=float)
     u = u[:, None] if u.ndim == 1 else u
     y = y[:, None] if y.ndim == 1 else y
     _check_inputs(u, y, structure, dt, switch, reading, schedule)
-    N, r = u.shape
+    r = u.shape[1]
     m, n = structure.m, structure.n
     g_free = np.ones((n, r), dtype=bool) if g_free is None else np.asarray(g_free, dtype=bool)
     if weights is None:
@@ -315,100 +374,144 @@ def fit(
     model = start.copy() if start is not None else nominal_model(structure, r, nominal_pole)
     if start is not None:
         model.G = np.where(g_free, model.G, 0.0)
+    prob = _Problem(dt, u, y, structure, schedule, tol, g_free, sw, lay, reading, method,
+                    exact_sensitivity, step_control)
+    return prob, model
+
+
+def _plan(schedule: str, switch: int, max_iter: int, started: bool) -> list[str]:
+    """The passes in order: ``"ee"`` (equation error, 4.9) and ``"oe"`` (output error, 4.16)."""
     if schedule == "equation-error":
-        plan = ["ee"] * max_iter
-    elif schedule == "combined":
-        plan = ["ee"] * switch + ["oe"] * max_iter
-    else:
-        plan = (["ee"] if start is None else []) + ["oe"] * max_iter
-    history: list[dict[str, Any]] = []
-    warn: list[str] = []
-    converged = False
-    modes: list[str] = []
-    prev = _free_vector(model, structure, g_free)
-    cost0 = None
-    start_model = model.copy() if plan and plan[0] == "oe" else None  # what the iteration improves
-    step = math.inf
+        return ["ee"] * max_iter
+    if schedule == "combined":
+        return ["ee"] * switch + ["oe"] * max_iter
+    return ([] if started else ["ee"]) + ["oe"] * max_iter
+
+
+def _passes(prob: _Problem, model: StateModel, plan: list[str]) -> _Run:
+    """Step 2: run the plan's passes until one converges, diverges or the plan ends."""
+    run = _Run(model, _free_vector(model, prob.structure, prob.g_free),
+               model.copy() if plan and plan[0] == "oe" else None)  # what the iteration improves
     for it, mode in enumerate(plan, start=1):
+        if _one_pass(prob, run, plan, it, mode):
+            break
+    return run
+
+
+def _one_pass(prob: _Problem, run: _Run, plan: list[str], it: int, mode: str) -> bool:
+    """One pass: y_N and the sensitivities A, the weighted least-squares gamma (4.8), the
+    estimates (4.10) (halved while the cost rises, with ``step_control``); True to stop."""
+    u, y, dt, sw, lay = prob.u, prob.y, prob.dt, prob.sw, prob.lay
+    N, m = u.shape[0], prob.structure.m
+    model = run.model
+    with np.errstate(all="ignore"):
+        yN, A = _jacobian(model, lay, u, y, dt, mode, prob.reading, prob.method, prob.exact)
+        resid = y - yN
+        cost = float(np.sum((resid * sw) ** 2))
+        Aw = (A * sw[:, :, None]).reshape(N * m, -1)
+    if not (np.isfinite(cost) and np.all(np.isfinite(Aw))):
+        run.warn.append(f"diverged at iteration {it} ({mode}): the model response overflowed")
+        return True
+    run.cost0 = cost if run.cost0 is None else run.cost0
+    try:
+        gamma, *_ = np.linalg.lstsq(Aw, (resid * sw).reshape(-1), rcond=None)
+    except np.linalg.LinAlgError:
+        run.warn.append(f"diverged at iteration {it} ({mode}): least squares failed")
+        return True
+    new = _apply(model, lay, gamma)
+    if prob.step_control and mode == "oe":
+        new = _controlled_step(prob, model, gamma, new, cost)
+    run.modes.append(mode)
+    if run.start_model is None and plan[it:it + 1] == ["oe"]:
+        run.start_model = new.copy()  # the equation-error start of the output-error passes
+    cur = _free_vector(new, prob.structure, prob.g_free)
+    if not np.all(np.isfinite(cur)) or (np.isfinite(cost)
+                                        and cost > 1e12 * max(run.cost0, 1e-300)):
+        run.warn.append(f"diverged at iteration {it} ({mode})")
+        run.history.append({"iteration": it, "mode": mode, "cost": cost,
+                            "params": cur.tolist()})
+        return True
+    run.history.append({"iteration": it, "mode": mode, "cost": cost, "params": cur.tolist()})
+    run.step = np.max(np.abs(cur - run.prev) / (1.0 + np.abs(cur)))
+    run.model, run.prev = new, cur
+    last_of_mode = it == len(plan) or plan[it] != mode
+    if run.step < prob.tol and (mode == "oe" or prob.schedule == "equation-error"):
+        run.converged = True
+        return True
+    return mode == "ee" and prob.schedule == "equation-error" and last_of_mode
+
+
+def _controlled_step(prob: _Problem, model: StateModel, gamma: np.ndarray, new: StateModel,
+                     cost: float) -> StateModel:
+    """Halve the step until the output-error cost does not rise (at most ten times)."""
+    for _ in range(10):
         with np.errstate(all="ignore"):
-            yN, A = _jacobian(model, lay, u, y, dt, mode, reading, method, exact_sensitivity)
-            resid = y - yN
-            cost = float(np.sum((resid * sw) ** 2))
-            Aw = (A * sw[:, :, None]).reshape(N * m, -1)
-        if not (np.isfinite(cost) and np.all(np.isfinite(Aw))):
-            warn.append(f"diverged at iteration {it} ({mode}): the model response overflowed")
+            trial = float(np.sum(((prob.y - new.response(prob.u, prob.dt, prob.reading))
+                                  * prob.sw) ** 2))
+        if np.isfinite(trial) and trial <= cost * (1 + 1e-12):
             break
-        cost0 = cost if cost0 is None else cost0
-        try:
-            gamma, *_ = np.linalg.lstsq(Aw, (resid * sw).reshape(-1), rcond=None)
-        except np.linalg.LinAlgError:
-            warn.append(f"diverged at iteration {it} ({mode}): least squares failed")
-            break
-        new = _apply(model, lay, gamma)
-        if step_control and mode == "oe":
-            for _ in range(10):  # halve the step until the output-error cost does not rise
-                with np.errstate(all="ignore"):
-                    trial = float(np.sum(((y - new.response(u, dt, reading)) * sw) ** 2))
-                if np.isfinite(trial) and trial <= cost * (1 + 1e-12):
-                    break
-                gamma = gamma / 2
-                new = _apply(model, lay, gamma)
-        modes.append(mode)
-        if start_model is None and plan[it:it + 1] == ["oe"]:
-            start_model = new.copy()  # the equation-error start of the output-error passes
-        cur = _free_vector(new, structure, g_free)
-        if not np.all(np.isfinite(cur)) or (np.isfinite(cost) and cost > 1e12 * max(cost0, 1e-300)):
-            warn.append(f"diverged at iteration {it} ({mode})")
-            history.append({"iteration": it, "mode": mode, "cost": cost, "params": cur.tolist()})
-            break
-        history.append({"iteration": it, "mode": mode, "cost": cost, "params": cur.tolist()})
-        step = np.max(np.abs(cur - prev) / (1.0 + np.abs(cur)))
-        model, prev = new, cur
-        last_of_mode = it == len(plan) or plan[it] != mode
-        if step < tol and (mode == "oe" or schedule == "equation-error"):
-            converged = True
-            break
-        if mode == "ee" and schedule == "equation-error" and last_of_mode:
-            break
+        gamma = gamma / 2
+        new = _apply(model, prob.lay, gamma)
+    return new
+
+
+def _result(prob: _Problem, run: _Run) -> QuasilinResult:
+    """Steps 3-4: the final response, residual and theta, the divergence verdict
+    (:func:`divergence`) and, for a converged estimate, the covariances (2.32)."""
+    u, y, dt, sw, model = prob.u, prob.y, prob.dt, prob.sw, run.model
+    N = u.shape[0]
+    converged, warn = run.converged, run.warn
     if not converged and not warn:
-        warn.append(f"not converged after {len(modes)} iterations (tolerance {tol:g})")
+        warn.append(f"not converged after {len(run.modes)} iterations (tolerance {prob.tol:g})")
     finite = all(np.all(np.isfinite(v)) for v in (model.F, model.G, model.H))
     with np.errstate(all="ignore"):
-        yN = model.response(u, dt, reading) if finite else np.full_like(y, np.nan)
+        yN = model.response(u, dt, prob.reading) if finite else np.full_like(y, np.nan)
     with np.errstate(all="ignore"):
         resid = y - yN
         mse = np.mean(resid ** 2, axis=0)
     theta, names = ss_theta(model.F, model.G, model.H) if finite else (np.full(1, np.nan), [])
-    failure = divergence(_oe_cost(start_model, u, y, dt, reading, sw) if start_model is not None
-                         else None, float(np.sum(mse * sw.ravel() ** 2)) * N,
-                         step if "oe" in modes and not converged else 0.0)
+    start_cost = (_oe_cost(run.start_model, u, y, dt, prob.reading, sw)
+                  if run.start_model is not None else None)
+    failure = divergence(start_cost, float(np.sum(mse * sw.ravel() ** 2)) * N,
+                         run.step if "oe" in run.modes and not converged else 0.0)
     if failure:
         converged = False
         warn.append(failure)
     gamma_cov = theta_cov = None
     if finite and converged:
-        _, A = _jacobian(model, lay, u, y, dt, "oe", reading, method, exact_sensitivity)
-        Aw = (A * sw[:, :, None]).reshape(N * m, -1)
-        q = Aw.shape[1]
-        dof = max(N * m - q, 1)
-        s2 = float(np.sum((resid * sw) ** 2)) / dof
-        try:
-            gamma_cov = s2 * np.linalg.inv(Aw.T @ Aw)  # (2.32) with W^-1 = s2 W^-1
-        except np.linalg.LinAlgError:
-            gamma_cov = None
-        if gamma_cov is not None:
-            J = np.empty((theta.size, q))
-            for j in range(q):
-                h = 1e-6 * (1.0 + abs(prev[min(j, prev.size - 1)]))
-                e = np.zeros(q)
-                e[j] = h
-                tp, _ = ss_theta(*_fgh(_apply(model, lay, e)))
-                tm, _ = ss_theta(*_fgh(_apply(model, lay, -e)))
-                J[:, j] = (tp - tm) / (2 * h)
-            theta_cov = J @ gamma_cov @ J.T
-    gnames = [f"{k}[{a},{b}]" if k in ("K", "L", "G") else f"{k}[{a}]" for k, (a, b) in lay]
-    return QuasilinResult(model, structure, converged, len(modes), modes, history, gnames,
-                          gamma_cov, theta, names, theta_cov, mse, yN, warn, failure)
+        gamma_cov, theta_cov = _covariances(prob, run, resid, theta)
+    gnames = [f"{k}[{a},{b}]" if k in ("K", "L", "G") else f"{k}[{a}]"
+              for k, (a, b) in prob.lay]
+    return QuasilinResult(model, prob.structure, converged, len(run.modes), run.modes,
+                          run.history, gnames, gamma_cov, theta, names, theta_cov, mse, yN, warn,
+                          failure)
+
+
+def _covariances(prob: _Problem, run: _Run, resid: np.ndarray, theta: np.ndarray
+                 ) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """Step 4: cov(gamma) = s^2 (A^T W A)^-1 (2.32) at the estimate, and cov(theta) through
+    the central-difference Jacobian of theta(gamma)."""
+    model, lay, prev = run.model, prob.lay, run.prev
+    N, m = prob.u.shape[0], prob.structure.m
+    _, A = _jacobian(model, lay, prob.u, prob.y, prob.dt, "oe", prob.reading, prob.method,
+                     prob.exact)
+    Aw = (A * prob.sw[:, :, None]).reshape(N * m, -1)
+    q = Aw.shape[1]
+    dof = max(N * m - q, 1)
+    s2 = float(np.sum((resid * prob.sw) ** 2)) / dof
+    try:
+        gamma_cov = s2 * np.linalg.inv(Aw.T @ Aw)  # (2.32) with W^-1 = s2 W^-1
+    except np.linalg.LinAlgError:
+        return None, None
+    J = np.empty((theta.size, q))
+    for j in range(q):
+        h = 1e-6 * (1.0 + abs(prev[min(j, prev.size - 1)]))
+        e = np.zeros(q)
+        e[j] = h
+        tp, _ = ss_theta(*_fgh(_apply(model, lay, e)))
+        tm, _ = ss_theta(*_fgh(_apply(model, lay, -e)))
+        J[:, j] = (tp - tm) / (2 * h)
+    return gamma_cov, J @ gamma_cov @ J.T
 
 
 def _oe_cost(model: StateModel, u, y, dt, reading, sw) -> float:
