@@ -6,7 +6,10 @@
   bench and no plugin, except the front ends that assemble everything (the package's
   public API, the CLI, the results writers);
 * the output-error engine (``morbench/core/outputerror``) reaches no bench, plugin or method family
-  even transitively.
+  even transitively;
+* the core imports no room (reduction, identification, diagnosis, report, studies, cli) and no
+  plugin; no library module imports a paper study (``morbench.studies``) except the results
+  writer and the command line that run them.
 """
 
 from __future__ import annotations
@@ -103,6 +106,40 @@ def test_the_core_imports_no_bench_and_no_plugin():
         assert not bad, (module_name(f), bad)
         checked += 1
     assert checked > 40
+
+
+#: the rooms of the package besides the core
+ROOMS = ("morbench.reduction", "morbench.identification", "morbench.diagnosis", "morbench.report",
+         "morbench.studies", "morbench.cli")
+#: the callers of the paper studies: the results writer and the command line run them
+STUDY_RUNNERS = {"morbench.report.results", "morbench.cli"}
+
+
+def _room_files(*rooms: str) -> list[Path]:
+    return [f for room in rooms for f in sorted((ROOT / "morbench" / room).rglob("*.py"))]
+
+
+def test_the_core_imports_no_room():
+    files = _room_files("core")
+    assert len(files) > 40
+    for f in files:
+        bad = _hits(_imports_of(f), ROOMS + PLUGINS)
+        assert not bad, (module_name(f), bad)
+
+
+def test_studies_import_the_library_never_the_reverse():
+    """No library module imports a study (``morbench.studies``), except the results writer
+    and the command line, which run them; a study's shared piece lives in the library."""
+    files = _room_files("core", "reduction", "identification", "diagnosis", "report", "cli")
+    assert len(files) > 100
+    for f in files:
+        if module_name(f) in STUDY_RUNNERS:
+            continue
+        bad = _hits(_imports_of(f), ("morbench.studies",))
+        assert not bad, (module_name(f), bad)
+    came_back = imported("from morbench.studies.denery_study import relative_scatter\n",
+                         "morbench.diagnosis.multirecord")
+    assert _hits(came_back, ("morbench.studies",))  # what the rule would catch
 
 
 def _closure(start: str) -> set[str]:

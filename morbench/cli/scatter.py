@@ -5,7 +5,7 @@ combined algorithm with each candidate effect estimated (none, initial state, in
 the table ranks the effects by how much they reduce the parameter scatter across records, beside
 the residual.  ``diagnose A.csv B.csv ... --model M`` (:mod:`morbench.diagnosis.multirecord`)
 does the same for the diagnosis catalogue's effects, with the same scatter measure
-(:func:`morbench.studies.denery_study.relative_scatter`).
+(:func:`morbench.identification.scatter.relative_scatter`).
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ def register(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from morbench.diagnosis.data import load_csv
-    from morbench.studies.denery_study import effect_scatter
+    from morbench.identification.scatter import effect_scatter
 
     if args.order < 1:
         raise MorbenchError(f"--order must be >= 1, got {args.order}")

@@ -10,7 +10,8 @@ records:
 
 * ``scatter``: the relative parameter scatter, the mean over parameters of
   ``var_records(theta_i) / mean_records(theta_i)^2``
-  (:func:`morbench.studies.denery_study.relative_scatter`, the measure of ``morbench scatter``);
+  (:func:`morbench.identification.scatter.relative_scatter`, the measure of ``morbench
+  scatter``);
 * ``scatter_ratio``: that over the linear refit's (below 1: the effect makes the records agree);
 * ``delta_bic``: the BIC improvement over the linear refit summed over the records (independent
   records: the joint likelihood), and on how many records the single-record rule calls it
@@ -30,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from morbench.core.errors import MorbenchError
-from morbench.studies.denery_study import relative_scatter
+from morbench.identification.scatter import relative_scatter
 
 from .data import Data, load_csv
 from .diagnose import SIGNIFICANT_DBIC, diagnose

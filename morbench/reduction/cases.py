@@ -46,33 +46,14 @@ import control as ct
 
 from morbench.core.bands import Band, parse_band
 from morbench.core.errors import MorbenchError, UnknownNameError
+from morbench.core.recordgrid import RecordGrid
 from morbench.core.systems import check_plant, tf_from_spec
 
-__all__ = ["Case", "ModulationGrid", "PublishedModel", "RecordSettings", "get", "names",
-           "all_cases"]
-
-
-class ModulationGrid:
-    """The derived quantities of a record with fields ``fs``, ``n_samples`` and ``wb``
-    (shared by :class:`RecordSettings` and the MFT methods' own settings)."""
-
-    fs: float
-    n_samples: int
-    wb: float
-
-    @property
-    def w0(self) -> float:
-        """Resolving frequency w0 = 2*pi*Fs/N (rad/s)."""
-        return 2.0 * math.pi * self.fs / self.n_samples
-
-    @property
-    def M(self) -> int:
-        """Maximum modulating index M = floor(wB / w0)."""
-        return int(math.floor(self.wb / self.w0 + 1e-9))
+__all__ = ["Case", "PublishedModel", "RecordSettings", "get", "names", "all_cases"]
 
 
 @dataclass(frozen=True)
-class RecordSettings(ModulationGrid):
+class RecordSettings(RecordGrid):
     """The record a case prescribes for one band (the thesis' ``[awls.<band>]`` tables, Shen
     §3.2): sampling frequency Fs (Hz), length N, modulating bandwidth wB (rad/s), numerator
     degree; w0 = 2 pi Fs / N and M = floor(wB / w0) derived.  Plain data: the methods that

@@ -24,6 +24,7 @@ import numpy as np
 
 from morbench.core.errors import MorbenchError
 from morbench.core.mft.estimate import MFTResult, mft_estimate
+from morbench.core.recordgrid import RecordGrid
 from morbench.core.signals import (
     add_output_noise,
     gaussian,
@@ -35,7 +36,6 @@ from morbench.core.signals import (
 )
 from morbench.core.systems import check_plant, poles
 from morbench.core.threads import single_threaded_blas
-from morbench.reduction.cases import ModulationGrid
 
 __all__ = [
     "MFTSettings",
@@ -51,9 +51,9 @@ MAX_DERIVED_M = 400
 
 
 @dataclass(frozen=True)
-class MFTSettings(ModulationGrid):
+class MFTSettings(RecordGrid):
     """Fs (Hz), N, modulating bandwidth wB (rad/s) and numerator degree; w0 = 2 pi Fs / N
-    and M = floor(wB / w0) (:class:`morbench.cases.ModulationGrid`)."""
+    and M = floor(wB / w0) (:class:`morbench.core.recordgrid.RecordGrid`)."""
 
     fs: float
     n_samples: int
