@@ -169,7 +169,12 @@ def _replace_tables(text: str, section: str) -> str:
     return text.rstrip("\n") + "\n\n" + section + "\n"
 
 
-def main(argv: list[str] | None = None) -> None:
+#: method -> states -> (seconds, SER_f dB, H-inf error, stable, peak MB)
+Table = dict[str, dict[int, tuple[float, float, float, bool, float]]]
+
+
+def _parse(argv: list[str] | None) -> argparse.Namespace:
+    """The command line (the module docstring)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", default="2000,10000,50000,100000",
                     help="states, comma-separated")
@@ -178,43 +183,44 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--out", default=str(Path(__file__).with_name("scale.md")))
     ap.add_argument("--tables-only", action="store_true",
                     help="rewrite only the results-tables section of --out")
-    args = ap.parse_args(argv)
-    if args.tables_only:
-        out = Path(args.out)
-        out.write_text(_replace_tables(out.read_text(encoding="utf-8"), tables_section()),
-                       encoding="utf-8")
-        print(f"wrote {out}")
-        return
-    sizes = [int(x) for x in args.sizes.split(",")]
+    return ap.parse_args(argv)
+
+
+def _measure(plant, fns, w, key, store, repeat: int, wh: np.ndarray) -> None:
+    """Time and score each of ``fns`` on ``plant`` into ``store[name][key]``."""
+    h0, hh = plant(1j * w), plant(1j * wh)
+    for name, fn in fns.items():
+        t, model, peak = best_of(fn, repeat)
+        ser = ser_db(h0, h0 - frequency_response(model, w))
+        hinf = sampled_hinf_error(plant, model, wh, hh)
+        store.setdefault(name, {})[key] = (t, ser, hinf, is_stable(model), peak)
+        print(f"n={key:6d} {name[:40]:40s} {t:8.3f} s  SER_f {ser:7.2f} dB  "
+              f"H-inf {hinf:.3e}  peak {peak:.0f} MB", flush=True)
+
+
+def _measure_all(args: argparse.Namespace, sizes: list[int]) -> tuple[Table, Table, dict]:
+    """Every method on every rod size and on the chain, and the parallel line solves."""
     w = frequency_grid(BAND)
     wh = np.geomspace(1e-4, 1e4, 401)
-    table: dict[str, dict[int, tuple[float, float, float, bool, float]]] = {}
-
-    def measure(plant, fns, w, key, store):
-        h0, hh = plant(1j * w), plant(1j * wh)
-        for name, fn in fns.items():
-            t, model, peak = best_of(fn, args.repeat)
-            ser = ser_db(h0, h0 - frequency_response(model, w))
-            hinf = sampled_hinf_error(plant, model, wh, hh)
-            store.setdefault(name, {})[key] = (t, ser, hinf, is_stable(model), peak)
-            print(f"n={key:6d} {name[:40]:40s} {t:8.3f} s  SER_f {ser:7.2f} dB  "
-                  f"H-inf {hinf:.3e}  peak {peak:.0f} MB", flush=True)
-
+    table: Table = {}
     for n in sizes:
         a, b, c, d = heat_rod(n)
-        measure(SparsePlant(a, b, c, d), methods(a, b, c, d), w, n, table)
-    chain: dict[str, dict[int, tuple[float, float, float, bool, float]]] = {}
+        _measure(SparsePlant(a, b, c, d), methods(a, b, c, d), w, n, table, args.repeat, wh)
+    chain: Table = {}
     cband = (0.02, 0.5)
     if args.chain:
         e, a_, b_, c_, d_ = mass_spring_chain(args.chain)
-        measure(SparsePlant(a_, b_, c_, d_, e), chain_methods(e, a_, b_, c_, d_, 10, cband),
-                frequency_grid(cband), 2 * args.chain, chain)
+        _measure(SparsePlant(a_, b_, c_, d_, e), chain_methods(e, a_, b_, c_, d_, 10, cband),
+                 frequency_grid(cband), 2 * args.chain, chain, args.repeat, wh)
     a, b, c, d = heat_rod(sizes[-1])
     lines_s = 1j * np.arange(1, 107) * settings_for_band(*BAND).w0
     par = {k: best_of(lambda k=k: SparsePlant(a, b, c, d, workers=k)(lines_s), args.repeat)[0]
            for k in (1, 2)}
-    names = list(table)
-    api, flbt, bt, irka = names[0], names[2], names[3], names[4]
+    return table, chain, par
+
+
+def _intro_lines(args: argparse.Namespace, sizes: list[int], names: list[str]) -> list[str]:
+    """The title, the set-up paragraph and the head of the time table."""
     head = "| method | " + " | ".join(f"{n:,} states" for n in sizes) + \
         " | SER_f in band [dB] | H-inf error (sampled) | peak memory [MB] |"
     lines = [
@@ -243,6 +249,13 @@ def main(argv: list[str] | None = None) -> None:
         head,
         "|---" * (len(sizes) + 4) + "|",
     ]
+    return lines
+
+
+def _time_lines(table: Table, sizes: list[int], names: list[str]) -> list[str]:
+    """The time and accuracy rows and the ratios (same run)."""
+    api, bt, irka = names[0], names[3], names[4]
+    lines: list[str] = []
     for name in names:
         cells = [f"{table[name][n][0]:.3g}" for n in sizes]
         t, ser, hinf, st, peak = table[name][sizes[-1]]
@@ -255,6 +268,13 @@ def main(argv: list[str] | None = None) -> None:
         lines.append(f"| {n:,} | {table[irka][n][0] / table[api][n][0]:.2f}x | "
                      f"{table[bt][n][0] / table[api][n][0]:.2f}x | "
                      f"{table[api][n][0] / table[names[1]][n][0]:.2f} |")
+    return lines
+
+
+def _reading_lines(table: Table, sizes: list[int], names: list[str], par: dict) -> list[str]:
+    """The reading: targets, the H-inf trade-off, flbt, the dense path, parallel solves."""
+    api, flbt, bt, irka = names[0], names[2], names[3], names[4]
+    lines: list[str] = []
     t_api, ser_api, hinf_api, _, _ = table[api][sizes[-1]]
     t_irka, ser_irka, hinf_irka, _, _ = table[irka][sizes[-1]]
     _, ser_bt, hinf_bt, _, _ = table[bt][sizes[-1]]
@@ -295,6 +315,12 @@ def main(argv: list[str] | None = None) -> None:
         f"({par[1] / par[2]:.2f}x) in this run; the table uses one thread (the benchmarks' "
         "rule).",
     ]
+    return lines
+
+
+def _chain_lines(chain: Table, args: argparse.Namespace) -> list[str]:
+    """The second plant's table (none without the chain)."""
+    lines: list[str] = []
     if chain:
         cn = 2 * args.chain
         cnames = list(chain)
@@ -311,6 +337,24 @@ def main(argv: list[str] | None = None) -> None:
                   "Gramians' numerical rank high and pyMOR's ADI converge slowly (it warns "
                   "that 500 ADI steps do not reach its residual tolerance); the band itself "
                   "holds five modes (order 10)."]
+    return lines
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = _parse(argv)
+    if args.tables_only:
+        out = Path(args.out)
+        out.write_text(_replace_tables(out.read_text(encoding="utf-8"), tables_section()),
+                       encoding="utf-8")
+        print(f"wrote {out}")
+        return
+    sizes = [int(x) for x in args.sizes.split(",")]
+    table, chain, par = _measure_all(args, sizes)
+    names = list(table)
+    lines = _intro_lines(args, sizes, names)
+    lines += _time_lines(table, sizes, names)
+    lines += _reading_lines(table, sizes, names, par)
+    lines += _chain_lines(chain, args)
     import resource
 
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KB on Linux
