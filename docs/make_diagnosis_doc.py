@@ -262,7 +262,8 @@ input_cubic = "mb_effect:InputCubic"
 """
 
 
-def main() -> None:
+def _demo_run() -> tuple[dict, dict, dict]:
+    """Diagnose the f18_actuator demo with a lag added; its figures copied to docs/figures."""
     FIG.mkdir(exist_ok=True)
     data, model, meta = load_demo("f18_actuator")
     with tempfile.TemporaryDirectory() as tmp:
@@ -272,6 +273,11 @@ def main() -> None:
             for p in sorted((Path(tmp) / stage).glob("*.png")):
                 shutil.copy(p, FIG / f"diagnosis_{stage}_{p.name}")
         spec = json.loads(saved.read_text())
+    return res, spec, meta
+
+
+def _diagnose_lines(res: dict, meta: dict) -> list[str]:
+    """Sections 1-2: compare (where it fails) and diagnose (the ranked candidates)."""
     b = res["baseline"]
     lines = [
         "# Diagnosis: compare, diagnose, add",
@@ -307,6 +313,12 @@ def main() -> None:
     for i, c in enumerate([c for c in res["candidates"] if c["applicable"]], 1):
         lines.append(f"| {i} | {c['kind']} | {c['bic']:.0f} | {_f(c['ser_db'])} | "
                      f"{_f(c['gain_db'])} | {c['significant']} | {c['evidence']} |")
+    return lines
+
+
+def _add_lines(res: dict) -> list[str]:
+    """Section 3: the linear refit, the verdict and the error per band before and after."""
+    lines: list[str] = []
     lr = res["linear_refit"]
     lines += [
         "",
@@ -331,6 +343,12 @@ def main() -> None:
             f"{row['band'][0]:.3g}-{row['band'][1]:.3g}"
         lines.append(f"| {band} | {_f(row['before_db'])} | {_f(row['linear_refit_db'])} | "
                      f"{_f(row['after_db'])} | {_f(row['change_db'])} |")
+    return lines
+
+
+def _demos_lines(spec: dict) -> list[str]:
+    """The saved model and every shipped demo, diagnosed under ZOH and under FOH."""
+    lines: list[str] = []
     lines += ["", "Saved model (accepted by `--model`):", "", "```json",
               json.dumps(spec, indent=2), "```", "",
               "![after](figures/diagnosis_after_bands.png)",
@@ -359,6 +377,12 @@ def main() -> None:
                 par = f"{k} = {c0['params'][k]:.4g}" + (f" +/- {sd:.2g}" if sd else "")
             lines.append(f"| {name} | {mt['hidden']} ({truth}) | {hold} | {top} | {par} | "
                          f"{_f(r['baseline']['ser_db'])} -> {after} |")
+    return lines
+
+
+def _robot_arm_lines() -> list[str]:
+    """Real data: the DaISy robot arm (when the shared data folder is there)."""
+    lines: list[str] = []
     lines += ["", "## Real data: DaISy flexible robot arm", ""]
     if ARM.is_file():
         d = load_csv(ARM, dt=1.0)
@@ -377,6 +401,12 @@ def main() -> None:
         ]
     else:
         lines.append("(the shared data folder was absent when this page was generated)")
+    return lines
+
+
+def _sections_lines() -> list[str]:
+    """The fixed sections and the loop's results (results/diagnosis_iterate.md)."""
+    lines: list[str] = []
     lines += ["", *DISTORTION_SECTION.splitlines(), ""]
     lines += [*LOOP_SECTION.splitlines(), ""]
     it = ROOT / "results" / "diagnosis_iterate.md"
@@ -388,6 +418,12 @@ def main() -> None:
                   "![iterate spectrum](../results/figures/iterate_spectrum.png)", ""]
     lines += [*CATALOGUE_SECTION.splitlines(), ""]
     lines += [*EFFECT_SECTION.splitlines(), ""]
+    return lines
+
+
+def _limits_lines() -> list[str]:
+    """The limits section."""
+    lines: list[str] = []
     lines += ["## Limits", "",
               "- The best-linear floor is the smaller residual of an N/8-tap FIR fit of u -> y "
               "and of "
@@ -432,6 +468,18 @@ def main() -> None:
               'fit all the same, which is why they are screened.',
               "- Intersample behaviour, exact simulation and what was left open: "
               "[intersample.md](intersample.md).", ""]
+    return lines
+
+
+def main() -> None:
+    """Write docs/diagnosis.md: the steps above, in order."""
+    res, spec, meta = _demo_run()
+    lines = _diagnose_lines(res, meta)
+    lines += _add_lines(res)
+    lines += _demos_lines(spec)
+    lines += _robot_arm_lines()
+    lines += _sections_lines()
+    lines += _limits_lines()
     (DOCS / "diagnosis.md").write_text("\n".join(lines), encoding="utf-8")
 
 
