@@ -7,13 +7,23 @@ nonlinear LFR form) and :mod:`.simulate` (one simulator; its compiled sweeps in
 """
 
 from .effect import PLACES, Effect
-from .forces import BoucWen, CoulombFriction, CubicSpring, QuadraticSpring
-from .inputs import ActuatorLag, InputBias, Saturation
+from .forces import BoucWen, CoulombFriction, CubicSpring, QuadraticSpring, SqrtOutflow
+from .inputs import (
+    ActuatorLag,
+    Backlash,
+    Deadzone,
+    Delay,
+    Hammerstein,
+    InputBias,
+    Saturation,
+    SeriesMode,
+)
 from .linear import LinearPart
 from .model import LFR, GreyBox
-from .outputs import OutputOffset, SensorLag
+from .outputs import OutputOffset, SensorLag, WienerMap
 from .simulate import simulate, simulate_states
 
-__all__ = ["LFR", "PLACES", "ActuatorLag", "BoucWen", "CoulombFriction", "CubicSpring",
-           "Effect", "GreyBox", "InputBias", "LinearPart", "OutputOffset", "QuadraticSpring",
-           "Saturation", "SensorLag", "simulate", "simulate_states"]
+__all__ = ["LFR", "PLACES", "ActuatorLag", "Backlash", "BoucWen", "CoulombFriction",
+           "CubicSpring", "Deadzone", "Delay", "Effect", "GreyBox", "Hammerstein", "InputBias",
+           "LinearPart", "OutputOffset", "QuadraticSpring", "Saturation", "SensorLag",
+           "SeriesMode", "SqrtOutflow", "WienerMap", "simulate", "simulate_states"]

@@ -28,6 +28,14 @@ Dry friction also :attr:`Effect.sticks`: while sliding its force is ``force(z, x
 it takes any value in ``[-hold_limit, hold_limit]`` and the simulator locates the stops and the
 break-aways as events.  Nothing in the model or the simulator names an effect kind: they call
 these hooks only.
+
+Two generic capabilities serve the effects that are neither a static map nor a force on the
+mass: an input-side effect that acts on the held input *in time* (a dead time, a play with
+memory) says :attr:`Effect.acts_in_time` and transforms the input as a piecewise-linear signal
+over knot intervals (:meth:`Effect.signal`, :mod:`~morbench.diagnosis.lfr.knots`); an internal
+force may act on a chosen state of the linear part instead of the mass (``state=i``: it reads
+state ``i`` and enters its equation as ``- w``; ``into=j``: the same ``w`` enters state ``j``'s
+equation as ``+ w``, a flow from one store into the next).
 """
 
 from __future__ import annotations
@@ -72,6 +80,8 @@ class Effect:
         ``|xi|^nu`` at ``xi = 0``): the simulator ends the substep there (an event).
     sticks : a force that is set-valued at zero velocity (dry friction): the simulator locates
         stick / slip events; the mass must take the force in its velocity equation.
+    acts_in_time : an input-side effect that transforms the held input as a signal in time
+        (:meth:`signal`: a delay, a play); the other input effects are maps or blocks.
     jit_force, jit_rate : the compiled path (optional, both or neither, as
         ``staticmethod(njit(...))``): :meth:`force` as ``w = jit_force(pos, vel, xi, i, s, p,
         j)`` and :meth:`rate` as ``jit_rate(pos, vel, xi, i, s, p, j, dxi)`` writing
@@ -92,10 +102,24 @@ class Effect:
     switches: ClassVar[bool] = False
     has_kinks: ClassVar[bool] = False
     sticks: ClassVar[bool] = False
+    acts_in_time: ClassVar[bool] = False
     jit_force: ClassVar[Callable[..., float] | None] = None
     jit_rate: ClassVar[Callable[..., None] | None] = None
 
-    def __init__(self, **params: Any) -> None:
+    def __init__(self, *, state: int | None = None, into: int | None = None,
+                 **params: Any) -> None:
+        for nm, idx in (("state", state), ("into", into)):
+            if idx is not None and (self.place != "internal" or not isinstance(idx, int)
+                                    or isinstance(idx, bool) or idx < 0):
+                raise MorbenchError(f"effect '{self.kind}': '{nm}' is the index (an int >= 0) "
+                                    "of a state of the linear part, for an internal force only")
+        if into is not None and state is None:
+            raise MorbenchError(f"effect '{self.kind}': 'into' needs 'state' (the state the "
+                                "flow leaves)")
+        #: the state of the linear part this internal force acts on (None: the mass), and the
+        #: state whose equation takes the same force with a plus sign (a flow into the next
+        #: store), or None
+        self.state, self.into = state, into
         unknown = set(params) - set(self.names)
         if unknown:
             raise MorbenchError(f"effect '{self.kind}' has no parameter(s) {sorted(unknown)}; "
@@ -144,6 +168,16 @@ class Effect:
         """A linear block in series at this place (an actuator or sensor lag), or None."""
         return None
 
+    def signal(self, t: np.ndarray, va: np.ndarray, vb: np.ndarray,
+               dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """With :attr:`acts_in_time`: the input after this effect as knot intervals.
+
+        ``t`` (K + 1 increasing knot times, in samples) and ``va``, ``vb`` (K values at each
+        interval's start and end; the signal is linear inside an interval and may jump at a
+        knot) in, the same out (:mod:`~morbench.diagnosis.lfr.knots`); ``dt`` the sample time.
+        """
+        return t, va, vb
+
     # --- the internal place ----------------------------------------------------------------
     def force(self, pos: float, vel: float, xi: np.ndarray, s: float) -> float:
         """``phi``: the force per unit mass on the mass (it enters as ``- w``); ``s`` is the
@@ -170,7 +204,12 @@ class Effect:
 
     # --- specs -----------------------------------------------------------------------------
     def to_spec(self) -> dict[str, Any]:
-        return {"kind": self.kind, "params": dict(self.params)}
+        spec: dict[str, Any] = {"kind": self.kind, "params": dict(self.params)}
+        if self.state is not None:
+            spec["state"] = self.state
+        if self.into is not None:
+            spec["into"] = self.into
+        return spec
 
     def __repr__(self) -> str:
         inner = ", ".join(f"{k}={v:.4g}" for k, v in self.params.items())

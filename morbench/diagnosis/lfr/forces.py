@@ -15,7 +15,7 @@ import numpy as np
 from ..jit import njit
 from .effect import Effect
 
-__all__ = ["BoucWen", "CoulombFriction", "CubicSpring", "QuadraticSpring"]
+__all__ = ["BoucWen", "CoulombFriction", "CubicSpring", "QuadraticSpring", "SqrtOutflow"]
 
 
 @njit
@@ -143,3 +143,32 @@ class BoucWen(Effect):
         # |y'| = s y' with the direction s frozen between the velocity's zeros (an event)
         return np.array([p["alpha"] * vel - p["beta"] * zn * (p["gamma"] * s * vel * sz
                                                               + p["delta"] * vel)])
+
+
+class SqrtOutflow(Effect):
+    """Square-root (Torricelli) outflow of a store: ``w = k sqrt(max(h, 0))``.
+
+    A tank draining through an opening loses water as ``a sqrt(2 g h)``.  On a chosen state
+    (``state=i``, a level ``h``) the force enters the level's equation as ``- w``; with
+    ``into=j`` the same flow enters level ``j``'s equation as ``+ w`` (it falls into the next
+    tank).  The cascaded tanks (Schoukens & Noel 2017), with the levels in the units of the
+    last tank (one coefficient per opening, as ``morbench.diagnosis.tanksim``)::
+
+        h1' = b v - k1 sqrt(h1),   h2' = k1 sqrt(h1) - k2 sqrt(h2),   y = h2
+
+    is ``LinearPart.stores(b, [0, 0])`` with ``SqrtOutflow(k=k1, state=0, into=1)`` and
+    ``SqrtOutflow(k=k2, state=1)``.  Without ``state`` it acts on a first-order part's state
+    (one tank, ``h' + a0 h = b0 v - k sqrt(h)``).  Smooth where the level is positive (its rate
+    ``k / (2 sqrt(h))`` sets the substeps); a level at zero is held there by ``max(h, 0)``.
+    Neutral: ``k = 0``.
+    """
+
+    kind = "sqrt_outflow"
+    place = "internal"
+    names = ("k",)
+    start = {"k": 0.1}
+    neutral = {"k": 0.0}
+    limits = {"k": (0.0, math.inf)}
+
+    def force(self, pos, vel, xi, s):
+        return self.params["k"] * math.sqrt(vel) if vel > 0.0 else 0.0

@@ -1,7 +1,9 @@
 """Input-side effects: what happens to the input before it enters the linear part.
 
-In signal order the static maps act first, then the linear blocks: ``v = f(u + b)`` and the
-actuator's own dynamics between ``v`` and the linear part.
+In signal order the static maps and the effects in time (a delay, a play) act first, in list
+order, then the linear blocks: ``v = f(u + b)`` and the actuator's own dynamics (a lag, a
+structural mode) between ``v`` and the linear part.  A delay commutes with every other input
+effect (they are time-invariant); a play does not (it acts where it sits in the list).
 """
 
 from __future__ import annotations
@@ -10,10 +12,12 @@ import math
 
 import numpy as np
 
+from . import knots as kn
 from .effect import Effect
 from .linear import LinearPart
 
-__all__ = ["ActuatorLag", "InputBias", "Saturation"]
+__all__ = ["ActuatorLag", "Backlash", "Deadzone", "Delay", "Hammerstein", "InputBias",
+           "Saturation", "SeriesMode"]
 
 
 class InputBias(Effect):
@@ -79,3 +83,179 @@ class ActuatorLag(Effect):
     def block(self) -> LinearPart | None:
         p = self.params["pole"]
         return None if math.isinf(p) else LinearPart.lag(p)
+
+
+class Deadzone(Effect):
+    """A dead band of half-width ``d`` on the input: ``v = u - clip(u, -d, d)``, i.e. ``0`` for
+    ``|u| <= d`` and ``u -+ d`` beyond.
+
+    A valve's overlap, an amplifier's crossover band, static friction seen from the drive.
+    Piecewise linear: it bends at ``u = +-d`` (knots there under FOH).  Neutral: ``d = 0``.
+    """
+
+    kind = "deadzone"
+    place = "input"
+    names = ("width",)
+    start = {"width": 0.1}
+    neutral = {"width": 0.0}
+    limits = {"width": (0.0, math.inf)}
+
+    def map(self, s: np.ndarray) -> np.ndarray:
+        d = self.params["width"]
+        return s - np.clip(s, -d, d)
+
+    def breakpoints(self) -> tuple[float, ...]:
+        d = self.params["width"]
+        return () if d == 0.0 or math.isinf(d) else (-d, d)
+
+    def preimage(self, v: float) -> float:
+        return v + math.copysign(self.params["width"], v) if v != 0.0 else 0.0
+
+
+class Hammerstein(Effect):
+    """A static piecewise-linear map of the input (a Hammerstein characteristic): slope 1
+    between the knees ``u_lo <= u <= u_hi``, slope ``g_hi`` above ``u_hi`` and ``g_lo`` below
+    ``u_lo``::
+
+        v = u                          for u_lo <= u <= u_hi
+        v = u_hi + g_hi (u - u_hi)     for u > u_hi
+        v = u_lo + g_lo (u - u_lo)     for u < u_lo
+
+    An amplifier or a valve whose gain changes with the level, asymmetrically (a compressive
+    ``g < 1``, an expansive ``g > 1``; ``g = 0`` is a one-sided saturation).  Piecewise linear,
+    so exact under FOH too (knots where the held input crosses a knee; a polynomial map of a
+    ramp is not linear in time).  Neutral: ``g_hi = g_lo = 1``.
+    """
+
+    kind = "hammerstein"
+    place = "input"
+    names = ("u_hi", "g_hi", "u_lo", "g_lo")
+    start = {"u_hi": 0.5, "g_hi": 1.0, "u_lo": -0.5, "g_lo": 1.0}
+    neutral = {"u_hi": 0.5, "g_hi": 1.0, "u_lo": -0.5, "g_lo": 1.0}
+    limits = {"u_hi": (0.0, math.inf), "g_hi": (0.0, math.inf), "u_lo": (-math.inf, 0.0),
+              "g_lo": (0.0, math.inf)}
+
+    def map(self, s: np.ndarray) -> np.ndarray:
+        p = self.params
+        s = np.asarray(s, dtype=float)
+        hi = p["u_hi"] + p["g_hi"] * (s - p["u_hi"])
+        lo = p["u_lo"] + p["g_lo"] * (s - p["u_lo"])
+        return np.where(s > p["u_hi"], hi, np.where(s < p["u_lo"], lo, s))
+
+    def breakpoints(self) -> tuple[float, ...]:
+        p = self.params
+        return tuple(p[k] for k, g in (("u_lo", "g_lo"), ("u_hi", "g_hi"))
+                     if p[g] != 1.0 and math.isfinite(p[k]))
+
+    def preimage(self, v: float) -> float:
+        p = self.params
+        for knee, g in (("u_hi", "g_hi"), ("u_lo", "g_lo")):
+            beyond = v > p[knee] if knee == "u_hi" else v < p[knee]
+            if beyond:
+                return p[knee] + (v - p[knee]) / p[g] if p[g] > 0.0 else p[knee]
+        return v
+
+
+class Delay(Effect):
+    """A dead time on the input: ``v(t) = u(t - tau)`` (transport, a pipe, a computation
+    delay).
+
+    Exact under the hold: the held input (ZOH steps, FOH ramps) is shifted by ``tau / dt``
+    samples, a fraction of a sample included, and the linear part integrated exactly between
+    the shifted knots (:func:`~morbench.diagnosis.lfr.knots.shift`).  Before the record the
+    input is zero (the record starts from rest, as in the core's delayed discretization).
+    Neutral: ``tau = 0``.
+    """
+
+    kind = "delay"
+    place = "input"
+    names = ("tau",)
+    start = {"tau": 0.0}
+    neutral = {"tau": 0.0}
+    limits = {"tau": (0.0, 1e9)}
+    acts_in_time = True
+
+    def signal(self, t, va, vb, dt):
+        return kn.shift(t, va, vb, self.params["tau"] / dt)
+
+
+class Backlash(Effect):
+    """Play (backlash) of half-width ``b`` between the drive ``u`` and the driven side ``v``: a
+    gear train's or linkage's dead travel.
+
+    ``v`` stays where it is while ``|u - v| < b`` and is pushed along at either end
+    (``v = u - b`` driving up, ``v = u + b`` driving down): the play operator, a map with
+    memory.  At rest before the record (``v = 0``, then clipped to the first input).  Under ZOH
+    ``v`` jumps at the samples, ``v[k] = clip(v[k-1], u[k] - b, u[k] + b)``; under FOH the drive
+    is linear inside a knot interval and ``v`` is piecewise linear with one knot where contact is
+    taken up (an event located in closed form), so the linear part sees an exact
+    piecewise-linear input.  Neutral: ``b = 0``.
+    """
+
+    kind = "backlash"
+    place = "input"
+    names = ("width",)
+    start = {"width": 0.1}
+    neutral = {"width": 0.0}
+    limits = {"width": (0.0, 1e300)}
+    acts_in_time = True
+
+    def signal(self, t, va, vb, dt):
+        b = self.params["width"]
+        if b == 0.0:
+            return t, va, vb
+        v = min(max(0.0, va[0] - b), va[0] + b)
+        T, A, B = [float(t[0])], [], []
+        for q in range(va.size):
+            a, e, t0, t1 = float(va[q]), float(vb[q]), float(t[q]), float(t[q + 1])
+            v = min(max(v, a - b), a + b)
+            end = e - b if e - b > v else (e + b if e + b < v else None)
+            if end is None:  # no contact inside: the driven side rests
+                T.append(t1)
+                A.append(v)
+                B.append(v)
+                continue
+            th = ((v + b - a) if e > a else (a + b - v)) / abs(e - a)
+            tc = t0 + th * (t1 - t0)
+            if tc - t0 > kn.SNAP:  # resting until contact is taken up
+                T.append(tc)
+                A.append(v)
+                B.append(v)
+            T.append(t1)
+            A.append(v)
+            B.append(end)
+            v = end
+        return np.asarray(T), np.asarray(A), np.asarray(B)
+
+
+class SeriesMode(Effect):
+    """A structural (flexible) mode in series before the plant, unit DC gain::
+
+        G_m(s) = (omega^2 / omega_z^2) (s^2 + 2 zeta_z omega_z s + omega_z^2)
+                 / (s^2 + 2 zeta omega s + omega^2)
+
+    with ``omega_z = inf``: ``omega^2 / (s^2 + 2 zeta omega s + omega^2)`` (no zeros).  A
+    compliant transmission or mounting between the actuator and the mass: the force reaching
+    the mass rings at ``omega`` (with an antiresonance at ``omega_z``).  Unlike a mode beside
+    the mass (in parallel, a second path to the output), it filters everything the mass feels.
+    Linear and upstream of the internal forces: exact under the hold and no substeps (ETDRK4).
+    Neutral: ``omega = inf`` (no mode).
+    """
+
+    kind = "series_mode"
+    place = "input"
+    names = ("omega", "zeta", "omega_z", "zeta_z")
+    start = {"omega": 10.0, "zeta": 0.05, "omega_z": math.inf, "zeta_z": 0.05}
+    neutral = {"omega": math.inf, "zeta": 0.05, "omega_z": math.inf, "zeta_z": 0.05}
+    limits = {"omega": (0.0, math.inf), "zeta": (0.0, math.inf), "omega_z": (0.0, math.inf),
+              "zeta_z": (0.0, math.inf)}
+
+    def block(self) -> LinearPart | None:
+        p = self.params
+        w, wz = p["omega"], p["omega_z"]
+        if math.isinf(w):
+            return None
+        den = [1.0, 2.0 * p["zeta"] * w, w * w]
+        num = [w * w] if math.isinf(wz) else \
+            [w * w / wz ** 2, 2.0 * p["zeta_z"] * w * w / wz, w * w]
+        return LinearPart.from_tf(num, den, mass=False)

@@ -26,6 +26,7 @@ state (``x_pos' = x_vel``; None for a first-order part whose state is a velocity
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -94,6 +95,23 @@ class LinearPart:
     def mass(cls, a1: float, a0: float, b0: float) -> LinearPart:
         """A marked mass ``y'' + a1 y' + a0 y = b0 v - w`` (states y, y'; a0 = 0: no spring)."""
         return cls.from_tf([b0], [1.0, a1, a0])
+
+    @classmethod
+    def stores(cls, gain: float, poles) -> LinearPart:
+        """A chain of first-order stores (tanks), no mass: ``x_1' = gain v - p_1 x_1``,
+        ``x_i' = p_{i-1} x_{i-1} - p_i x_i``, ``y = x_n``; the states are the levels (a pole
+        0: no linear outflow, e.g. where a square-root outflow on that state carries it)."""
+        p = np.asarray(poles, dtype=float).reshape(-1)
+        if p.size == 0 or not np.all(np.isfinite(p)) or not math.isfinite(gain):
+            raise MorbenchError("a chain of stores needs a finite gain and one finite pole "
+                                "per store; give poles as a list")
+        n = p.size
+        A = np.diag(-p) + np.diag(p[:-1], -1)
+        B = np.zeros(n)
+        B[0] = float(gain)
+        C = np.zeros(n)
+        C[-1] = 1.0
+        return cls(A, B, C)
 
     @classmethod
     def lag(cls, pole: float) -> LinearPart:

@@ -17,6 +17,15 @@ rows reading the mass's position and velocity (``z = (x_pos, x_vel)``), ``F = 0`
 (no effect here reads the input directly or adds a force to the output: static maps on ``v``
 and ``y_lin`` take those places).  ``phi`` is the sum of the internal effects' forces and ``xi``
 stacks their memory states, each effect owning a slice (:attr:`GreyBox.memory`).
+
+Two generic extensions (:mod:`~morbench.diagnosis.lfr.effect`): an internal force given
+``state=i`` acts on state ``i`` of the linear part, not on the mass (it reads that state, enters
+its equation as ``- w`` and, with ``into=j``, state ``j``'s as ``+ w``): :attr:`GreyBox.sites`
+lists, per internal force, the path's indices ``(pos, read, row, into)``, and for such forces
+the columns of ``E`` and the rows of ``G`` are theirs, not the mass's (``lfr()`` describes the
+mass's forces only).  An input effect that acts in time (a delay, a play) makes the model
+*timed*: the whole input path is then carried as knot intervals (:meth:`GreyBox.input_knots`,
+:mod:`~morbench.diagnosis.lfr.knots`).
 """
 
 from __future__ import annotations
@@ -28,6 +37,7 @@ import numpy as np
 
 from morbench.core.errors import MorbenchError
 
+from . import knots as kn
 from .effect import PLACES, Effect
 from .linear import LinearPart
 
@@ -70,10 +80,21 @@ class GreyBox:
         self.forces = tuple(e for e in self.effects if e.place == "internal")
         self.outputs = tuple(e for e in self.effects if e.place == "output")
         for e in self.forces:
-            why = linear.check_mass(e.needs_position, e.sticks)
+            why = _check_site(linear, e)
             if why:
                 raise MorbenchError(f"effect '{e.kind}' cannot act on this linear part: {why}")
         self.path = self._assemble()
+        self.timed = any(e.acts_in_time for e in self.inputs)
+        self.targeted = any(e.state is not None for e in self.forces)
+        shift = self.path.order - linear.order - sum(
+            b.order for b in (e.block() for e in self.outputs) if b is not None)
+        p = self.path
+        #: per internal force: (position read or None, state read, row it enters as - w,
+        #: row it enters as + w or None), indices of the path's state
+        self.sites: list[tuple[int | None, int, int, int | None]] = [
+            (p.pos, p.vel, p.row, None) if e.state is None else
+            (None, e.state + shift, e.state + shift,
+             None if e.into is None else e.into + shift) for e in self.forces]
         self.memory: list[slice] = []
         i = 0
         for e in self.forces:
@@ -139,6 +160,25 @@ class GreyBox:
                 out.append(float(b))
         return tuple(sorted(set(out)))
 
+    def input_knots(self, u: np.ndarray, hold: str, dt: float
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The input path up to the blocks as knot intervals over the record, ``(t, va, vb,
+        v)`` (:mod:`~morbench.diagnosis.lfr.knots`, ``t`` from 0 to ``N - 1`` in samples, the
+        samples among the knots) and ``v`` at the samples: the held input through every input
+        effect in list order (maps through their breakpoints, effects in time by their
+        :meth:`~morbench.diagnosis.lfr.effect.Effect.signal`)."""
+        N = np.asarray(u).size
+        t, va, vb = kn.held(u, hold)
+        for e in self.inputs:
+            if e.acts_in_time:
+                t, va, vb = e.signal(t, va, vb, dt)
+            elif e.block() is None:
+                t, va, vb = kn.through_map(e, t, va, vb)
+        t, va, vb = kn.refine(t, va, vb, np.arange(N, dtype=float))
+        v = kn.value_at(t, va, vb, np.arange(N, dtype=float))
+        t, va, vb = kn.crop(t, va, vb, 0.0, N - 1.0)
+        return t, va, vb, v
+
     def output_map(self, y: np.ndarray) -> np.ndarray:
         """``y = h(y_lin)``: the static output maps in list order."""
         for e in self.outputs:
@@ -147,11 +187,12 @@ class GreyBox:
 
     def force(self, pos: float, vel: float, xi: np.ndarray, s: float,
               skip_sticking: bool = False) -> float:
-        """``phi``: the sum of the internal forces (``skip_sticking``: without the sticking
-        ones, the net force a stuck mass feels from the others)."""
+        """``phi``: the sum of the internal forces on the mass (``skip_sticking``: without the
+        sticking ones, the net force a stuck mass feels from the others; a force on a chosen
+        state is not on the mass)."""
         w = 0.0
         for e, sl in zip(self.forces, self.memory, strict=True):
-            if not (skip_sticking and e.sticks):
+            if e.state is None and not (skip_sticking and e.sticks):
                 w += e.force(pos, vel, xi[sl], s)
         return w
 
@@ -176,3 +217,17 @@ class GreyBox:
 
     def __repr__(self) -> str:
         return f"GreyBox(order {self.order}, effects {list(self.effects)})"
+
+
+def _check_site(linear: LinearPart, e: Effect) -> str | None:
+    """None if the internal force ``e`` may act where it says; else why not (one clause)."""
+    if e.state is None:
+        return linear.check_mass(e.needs_position, e.sticks)
+    n = linear.order
+    for nm, i in (("state", e.state), ("into", e.into)):
+        if i is not None and i >= n:
+            return f"'{nm}' = {i} is not a state of a linear part of order {n}"
+    if e.needs_position or e.sticks or e.switches or e.has_kinks:
+        return ("a force on a chosen state reads that state only and must be smooth; "
+                "attach a force on the mass without 'state'")
+    return None

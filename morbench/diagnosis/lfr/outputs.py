@@ -13,7 +13,7 @@ import numpy as np
 from .effect import Effect
 from .linear import LinearPart
 
-__all__ = ["OutputOffset", "SensorLag"]
+__all__ = ["OutputOffset", "SensorLag", "WienerMap"]
 
 
 class SensorLag(Effect):
@@ -45,3 +45,21 @@ class OutputOffset(Effect):
 
     def map(self, s: np.ndarray) -> np.ndarray:
         return s + self.params["c"]
+
+
+class WienerMap(Effect):
+    """A static polynomial on the measurement (a Wiener characteristic): ``y = ys + c2 ys^2 +
+    c3 ys^3``.
+
+    A sensor whose gain changes with the level (a curved calibration, a nonlinear transducer).
+    Applied at the samples: exact whatever the hold.  Neutral: ``c2 = c3 = 0``.
+    """
+
+    kind = "wiener"
+    place = "output"
+    names = ("c2", "c3")
+    start = {"c2": 0.0, "c3": 0.0}
+    neutral = {"c2": 0.0, "c3": 0.0}
+
+    def map(self, s: np.ndarray) -> np.ndarray:
+        return s + self.params["c2"] * s * s + self.params["c3"] * s * s * s

@@ -108,7 +108,10 @@ def simulate_states(model: GreyBox, u: np.ndarray, dt: float, hold: str = "zoh",
                 raise MorbenchError(f"{name} needs {size} finite values (the model has {size} "
                                     f"such states), got {g.size}")
             X0[sl] = g
-    v_samples = model.input_map(u)
+    if model.timed:  # an input effect in time: the input path as knot intervals
+        v_samples = model.input_knots(u, hold, dt)[3]
+    else:
+        v_samples = model.input_map(u)
     if not model.forces:
         X = _linear(model, u, dt, hold, X0[:n])
     else:
@@ -120,6 +123,8 @@ def simulate_states(model: GreyBox, u: np.ndarray, dt: float, hold: str = "zoh",
 def _linear(model: GreyBox, u, dt, hold, x0) -> np.ndarray:
     """The exact response of the linear path (no internal force) from ``x0``."""
     lfr = model.lfr()
+    if model.timed:
+        return _linear_knots(lfr.A, lfr.B, model.input_knots(u, hold, dt)[:3], dt, x0, u.size)
     X, _, Phi = linear_response(lfr.A, lfr.B[:, None], u, dt, hold=hold,
                                 input_map=model.input_map,
                                 breakpoints=model.input_breakpoints())
@@ -131,8 +136,33 @@ def _linear(model: GreyBox, u, dt, hold, x0) -> np.ndarray:
     return X
 
 
-def _knots(model: GreyBox, u: np.ndarray, hold: str):
+def _linear_knots(A: np.ndarray, B: np.ndarray, knots, dt: float, x0: np.ndarray,
+                  N: int) -> np.ndarray:
+    """The exact response of ``x' = A x + B v(t)`` from ``x0`` to the knot intervals ``(t,
+    va, vb)`` (linear inside each: the core's FOH discretization over its length,
+    :func:`~morbench.core.outputerror.simulate.hold_taps`); the states at the samples."""
+    t, va, vb = knots
+    taps: dict[float, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+    out = np.empty((N, A.shape[0]))
+    x = np.asarray(x0, dtype=float).copy()
+    out[0] = x
+    for q in range(va.size):
+        h = round(float(t[q + 1] - t[q]) * dt, 15)
+        c = taps.get(h)
+        if c is None:
+            Phi, tp, _ = hold_taps(A, B[:, None], h, 0.0, "foh")
+            c = taps[h] = (Phi, tp[1], tp[0])
+        x = c[0] @ x + c[1] * va[q] + c[2] * vb[q]
+        r = round(t[q + 1])
+        if abs(t[q + 1] - r) < 1e-9:
+            out[int(r)] = x
+    return out
+
+
+def _knots(model: GreyBox, u: np.ndarray, hold: str, dt: float = 1.0):
     """Knot times (in samples) and the mapped input at each knot interval's start and end."""
+    if model.timed:
+        return model.input_knots(u, hold, dt)[:3]
     N = u.size
     if hold == "zoh":
         v = model.input_map(u)
@@ -167,7 +197,8 @@ class _Engine:
     def __init__(self, model: GreyBox, dt: float, max_substeps: int,
                  compiled: bool = True) -> None:
         lfr = model.lfr()
-        jit = all(e.jit_force is not None and e.jit_rate is not None for e in model.forces)
+        jit = not model.targeted and all(
+            e.jit_force is not None and e.jit_rate is not None for e in model.forces)
         self.smooth = not model.switches and jit  # the compiled sweep can take it
         self.fast = compiled and self.smooth
         self.fast_events = compiled and jit and model.switches and not any(
@@ -182,7 +213,8 @@ class _Engine:
         b = np.zeros(k)
         b[:n] = lfr.B
         Ls, bs = L.copy(), b.copy()  # stuck: the velocity equation frozen
-        Ls[self.vel], bs[self.vel] = 0.0, 0.0
+        if self.vel is not None:
+            Ls[self.vel], bs[self.vel] = 0.0, 0.0
         self.ops = {1: (L, b), 0: (Ls, bs)}
         self.limit = model.hold_limit()
         self.cache: dict[tuple[float, int], tuple[np.ndarray, ...]] = {}
@@ -191,6 +223,8 @@ class _Engine:
     def N(self, X: np.ndarray, s: float) -> np.ndarray:
         """``N(X)`` of (1) with the sliding direction ``s`` (0: stuck, the velocity row 0)."""
         n = self.n
+        if self.model.targeted:
+            return self.N_sites(X, s)
         pos = X[self.pos] if self.pos is not None else 0.0
         out = np.zeros(self.k)
         xi = X[n:]
@@ -198,6 +232,23 @@ class _Engine:
             out[self.row] = -self.model.force(pos, X[self.vel], xi, s)
         if self.k > n:
             out[n:] = self.model.rates(pos, X[self.vel], xi, s)
+        return out
+
+    def N_sites(self, X: np.ndarray, s: float) -> np.ndarray:
+        """``N(X)`` with every force at its own site (:attr:`~.model.GreyBox.sites`)."""
+        n, out, xi = self.n, np.zeros(self.k), X[self.n:]
+        md = self.model
+        for e, sl, (p, v, r, into) in zip(md.forces, md.memory, md.sites, strict=True):
+            pos = X[p] if p is not None else 0.0
+            if e.sticks and s == 0.0:
+                w = 0.0
+            else:
+                w = e.force(pos, X[v], xi[sl], s)
+            out[r] -= w
+            if into is not None:
+                out[into] += w
+            if e.memory:
+                out[n + sl.start:n + sl.stop] = e.rate(pos, X[v], xi[sl], s)
         return out
 
     def net_force(self, X: np.ndarray, v: float) -> float:
@@ -263,7 +314,7 @@ class _Engine:
     # --- substeps ---------------------------------------------------------------------------
     def jacobian(self, X: np.ndarray) -> np.ndarray:
         """``L + dN/dX`` at ``X`` (central differences, the sliding direction frozen)."""
-        s = 1.0 if X[self.vel] >= 0 else -1.0
+        s = 1.0 if self.vel is None or X[self.vel] >= 0 else -1.0
         J = self.ops[1][0].copy()
         for j in range(self.k):
             d = 1e-6 * max(1.0, abs(X[j]))
@@ -286,7 +337,7 @@ class _Engine:
         return int(min(self.cap, max(1, math.ceil(fast * self.dt / RATE_STEP))))
 
     def run(self, u: np.ndarray, hold: str, X0: np.ndarray) -> np.ndarray:
-        knots, va, vb = _knots(self.model, u, hold)
+        knots, va, vb = _knots(self.model, u, hold, self.dt)
         m = self.substeps(X0[None, :])
         if not self.smooth and np.all(np.linalg.eigvals(self.model.lfr().A).real < 0):
             # a stable linear path: its exact response (no forces) is the first guess of the
@@ -463,13 +514,16 @@ def _loop(pattern: np.ndarray, eng: _Engine) -> np.ndarray:
     states it reads, through the Jacobian's pattern (``pattern[i, j]``: j drives i)."""
     k, n = eng.k, eng.n
     write = np.zeros(k, dtype=bool)
-    write[eng.row] = True
     write[n:] = True
     read = np.zeros(k, dtype=bool)
-    read[eng.vel] = True
-    if eng.pos is not None:
-        read[eng.pos] = True
     read[n:] = True
+    for pos, vel, row, into in eng.model.sites:
+        write[row] = True
+        read[vel] = True
+        if into is not None:
+            write[into] = True
+        if pos is not None:
+            read[pos] = True
     for _ in range(k):
         write = write | pattern[:, write].any(axis=1)
         read = read | pattern[read, :].any(axis=0)
@@ -478,7 +532,8 @@ def _loop(pattern: np.ndarray, eng: _Engine) -> np.ndarray:
 
 def _extremes(X: np.ndarray, eng: _Engine, count: int = 8) -> np.ndarray:
     """The sampled states where the forces' inputs are largest (where the loop is stiffest)."""
-    cols = [c for c in (eng.pos, eng.vel) if c is not None] + list(range(eng.n, eng.k))
+    cols = sorted({c for site in eng.model.sites for c in site[:2] if c is not None}
+                  | set(range(eng.n, eng.k)))
     idx = set()
     for c in cols:
         idx |= set(np.argsort(-np.abs(X[:, c]))[:count].tolist())

@@ -1,0 +1,411 @@
+"""The grey-box places added beside the springs and friction, against solve_ivp.
+
+Input side: a dead time, a structural mode in series, a dead band, a piecewise-linear
+Hammerstein map, a play (backlash); internal: square-root outflow of a tank and of a two-tank
+cascade (a force on a chosen state, a flow from one store into the next); output: a Wiener
+polynomial.  Alone and in pairs at different places, on linear parts of order 1-4 and a free
+mass, under ZOH and FOH at 50, 8 and 5 samples per period (omega = 2 rad/s, or the tanks'
+linearized pole).
+
+The reference is written here from the physics, not from morbench's knots or matrices: the
+held input ``u(t)`` (zero before the record, as the core's delayed discretization), delayed
+(``u(t - tau)``), through the static maps in closed form, then the play operator (on each
+piece where its drive is monotone, ``v(t) = clip(v_start, w(t) - b, w(t) + b)``), drives the
+plant's equations of motion (phase-variable chains, a series mode ``q'' + 2 zeta omega q' +
+omega^2 q = omega^2 v`` with its zeros read from ``q, q', q''``, a sensor lag, the tanks'
+Torricelli outflows), integrated by ``solve_ivp`` (DOP853, rtol 1e-10, atol 1e-13) piece by
+piece: the sample times, the delayed sample times, the times where a map's argument crosses a
+breakpoint and where the play takes up contact are located by ``brentq`` on the physics'
+functions of time, and the integration restarts there.  Tolerance: 1e-6 of the output's peak.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import pytest
+from scipy import signal
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+from morbench.core.errors import MorbenchError
+from morbench.diagnosis.lfr import (
+    Backlash,
+    CubicSpring,
+    Deadzone,
+    Delay,
+    GreyBox,
+    Hammerstein,
+    LinearPart,
+    Saturation,
+    SensorLag,
+    SeriesMode,
+    SqrtOutflow,
+    WienerMap,
+    simulate,
+)
+
+TOL = 1e-6  # of the output's peak
+OMEGA = 2.0
+OPTS = dict(method="DOP853", rtol=1e-10, atol=1e-13)
+
+
+# --- the physics of the input path -------------------------------------------------------------
+def dead(u, d):
+    return np.sign(u) * np.maximum(np.abs(u) - d, 0.0)
+
+
+def gain_knees(u, u_hi, g_hi, u_lo, g_lo):
+    hi, ghi, lo, glo = u_hi, g_hi, u_lo, g_lo
+    return np.where(u > hi, hi + ghi * (u - hi), np.where(u < lo, lo + glo * (u - lo), u))
+
+
+@dataclass
+class Ref:
+    """A plant ``X' = rhs(X, F)`` driven by ``F(t)`` = the held input delayed by ``tau``,
+    through ``maps`` (each ``(f, breakpoints)``), then a play of half-width ``play``;
+    ``y = out(X)``."""
+
+    n: int
+    rhs: Callable[[np.ndarray, float], np.ndarray]
+    out: Callable[[np.ndarray], float]
+    tau: float = 0.0
+    maps: list = field(default_factory=list)
+    play: float | None = None
+    x0: tuple[float, ...] | None = None
+
+
+def _u_of(u, dt, hold, k):
+    """The held input on the sample interval k (zero before the record) as a function of t."""
+    def uk(j):
+        return u[j] if 0 <= j < u.size else (u[-1] if j >= u.size else 0.0)
+    if hold == "zoh":
+        return lambda t: uk(k)
+    return lambda t: uk(k) + (uk(k + 1) - uk(k)) * (t / dt - k)
+
+
+def _roots(g, a, b, n=64):
+    """The sign changes of g on (a, b), by a scan and brentq."""
+    ts = np.linspace(a, b, n + 1)
+    gs = np.array([g(t) for t in ts])
+    out = []
+    for i in range(n):
+        if gs[i] * gs[i + 1] < 0:
+            out.append(brentq(g, ts[i], ts[i + 1], xtol=1e-15 * max(1.0, abs(b))))
+    return out
+
+
+def reference(ref: Ref, u: np.ndarray, dt: float, hold: str) -> np.ndarray:
+    """The sampled output by solve_ivp, piece by piece (module docstring)."""
+    N = u.size
+    t0 = -(math.ceil(ref.tau / dt) + 1) * dt  # the play's state from rest before the record
+    edges = np.r_[np.arange(t0, (N - 1) * dt + 0.5 * dt, dt),
+                  np.arange(t0, (N - 1) * dt, dt) + ref.tau]
+    end = (N - 1) * dt
+    edges = np.unique(np.r_[np.round(edges[edges < end - 1e-9 * dt], 13), end])
+    X = np.zeros(ref.n) if ref.x0 is None else np.array(ref.x0, dtype=float)
+    y = np.full(N, np.nan)
+    y[0] = ref.out(X)
+    vplay = 0.0
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        k = math.floor(((a + b) / 2 - ref.tau) / dt)  # the delayed sample interval
+        uf = _u_of(u, dt, hold, k)
+
+        def w(t, uf=uf, m=None):
+            s = uf(t - ref.tau)
+            for f, _ in ref.maps[:m]:
+                s = f(s)
+            return float(s)
+        cuts = [a, b]
+        for i, (_, bps) in enumerate(ref.maps):
+            for bp in bps:
+                cuts += _roots(lambda t, i=i, bp=bp: w(t, m=i) - bp, a, b)
+        cuts = sorted(set(cuts))
+        for a2, b2 in zip(cuts[:-1], cuts[1:], strict=True):
+            pieces = [(a2, b2)]
+            vs = None
+            if ref.play is not None:
+                pb = ref.play
+                vs = min(max(vplay, w(a2) - pb), w(a2) + pb)
+                tc = _roots(lambda t, pb=pb, vs=vs: (w(t) - pb - vs) * (w(t) + pb - vs), a2, b2)
+                if tc:
+                    pieces = [(a2, tc[0]), (tc[0], b2)]
+                vplay = min(max(vs, w(b2) - pb), w(b2) + pb)
+
+            def F(t, vs=vs):
+                return w(t) if vs is None else min(max(vs, w(t) - ref.play), w(t) + ref.play)
+            for p, q in pieces:
+                if q <= 0.0 or q - p < 1e-15:
+                    continue
+                X = solve_ivp(lambda t, z: ref.rhs(z, F(t)), (max(p, 0.0), q), X,
+                              **OPTS).y[:, -1]
+        j = round(b / dt)
+        if abs(b - j * dt) < 1e-9 * dt and j >= 1:
+            y[j] = ref.out(X)
+    return y
+
+
+# --- the plants ----------------------------------------------------------------------------------
+def chain(den, b0, force=None):
+    """``y^(n) + ... + a0 y = b0 F - force(y, y')``: states y, y', ..., y^(n-1)."""
+    a = np.asarray(den[::-1][:-1], dtype=float) / den[0]
+
+    def rhs(y, F):
+        w = 0.0 if force is None else force(y[0], y[1] if y.size > 1 else y[0])
+        return np.r_[y[1:], -a @ y + b0 * F - w]
+    return rhs
+
+
+def series_mode(om, ze, omz=None, zez=0.0):
+    """``q'' + 2 ze om q' + om^2 q = om^2 v``; its output ``q`` or, with zeros,
+    ``(q'' + 2 zez omz q' + omz^2 q) / omz^2``: returns (rates, output) of (q, q') and v."""
+    def rates(q, v):
+        return np.array([q[1], om * om * (v - q[0]) - 2 * ze * om * q[1]])
+
+    def out(q, v):
+        if omz is None:
+            return q[0]
+        return (rates(q, v)[1] + 2 * zez * omz * q[1] + omz * omz * q[0]) / (omz * omz)
+    return rates, out
+
+
+MASS = (1.0, 0.8, 4.0)  # y'' + 0.8 y' + 4 y = 4 F
+
+
+def case_plain(den, b0, force=None, **kw):
+    n = len(den) - 1
+    return Ref(n, chain(den, b0, force), lambda X: X[0], **kw)
+
+
+def case_mode(den, b0, mode, force=None, sensor=None, **kw):
+    """A series mode (states q, q') before the chain; an optional sensor lag after it."""
+    rates, mout = series_mode(*mode)
+    n = len(den) - 1
+    pl = chain(den, b0, force)
+
+    def rhs(X, v):
+        F = mout(X[:2], v)
+        d = np.r_[rates(X[:2], v), pl(X[2:2 + n], F)]
+        if sensor is not None:
+            d = np.r_[d, sensor * (X[2] - X[-1])]
+        return d
+    extra = 1 if sensor is not None else 0
+    return Ref(2 + n + extra, rhs, (lambda X: X[-1]) if sensor else (lambda X: X[2]), **kw)
+
+
+def case_sensor(den, b0, pole, force=None, **kw):
+    n = len(den) - 1
+    pl = chain(den, b0, force)
+    return Ref(n + 1, lambda X, v: np.r_[pl(X[:n], v), pole * (X[0] - X[n])],
+               lambda X: X[n], **kw)
+
+
+def case_beside(den, b0, mode, **kw):
+    """The chain beside a flexible mode (r1 s + r0) / (s^2 + 2 zeta omega s + omega^2)."""
+    om, ze, r0, r1 = mode
+    n = len(den) - 1
+    pl = chain(den, b0)
+
+    def rhs(X, v):
+        q = X[n:]
+        return np.r_[pl(X[:n], v), q[1], v - 2 * ze * om * q[1] - om * om * q[0]]
+    return Ref(n + 2, rhs, lambda X: X[0] + r0 * X[n] + r1 * X[n + 1], **kw)
+
+
+TANK = dict(b=1.0, k1=2.0, k2=1.5)  # at u = 1: h1 = 0.25, h2 = 0.444, poles 2 and 1.125
+
+
+def case_cascade():
+    b, k1, k2 = TANK["b"], TANK["k1"], TANK["k2"]
+
+    def rhs(h, v):
+        q1, q2 = k1 * math.sqrt(max(h[0], 0.0)), k2 * math.sqrt(max(h[1], 0.0))
+        return np.array([b * v - q1, q1 - q2])
+    return Ref(2, rhs, lambda h: h[1], x0=((b / k1) ** 2, (b / k2) ** 2))
+
+
+def case_tank():
+    b, k = 2.0, 2.0  # h' = 2 u - 0.5 h - 2 sqrt(h)
+
+    def rhs(h, v):
+        return np.array([b * v - 0.5 * h[0] - k * math.sqrt(max(h[0], 0.0))])
+    return Ref(1, rhs, lambda h: h[0], x0=(0.6,))
+
+
+TAU = 0.13  # s: 2.07, 0.33 and 0.21 samples at 50, 8 and 5 samples per period
+HAM = dict(u_hi=0.4, g_hi=0.3, u_lo=-0.6, g_lo=1.8)
+SMODE = (7.0, 0.1)
+ZMODE = (6.0, 0.05, 4.0, 0.1)
+FREE = (1.0, 0.0, 0.0)
+
+
+def cases() -> dict[str, tuple[Callable[[], GreyBox], Callable[[], Ref], bool]]:
+    """name -> (model, reference, positive input)."""
+    mass = LinearPart.mass(0.8, 4.0, 4.0)
+    o1 = LinearPart.from_tf([2.0], [1.0, 2.0])
+    ham = (lambda s: gain_knees(s, **HAM), (HAM["u_lo"], HAM["u_hi"]))
+    c = {
+        # alone
+        "o1_delay": (lambda: GreyBox(o1, [Delay(tau=TAU)]),
+                     lambda: case_plain((1.0, 2.0), 2.0, tau=TAU), False),
+        "o2_series_mode": (lambda: GreyBox(mass, [SeriesMode(omega=7.0, zeta=0.1)]),
+                           lambda: case_mode(MASS, 4.0, SMODE), False),
+        "o3_series_mode_zeros": (
+            lambda: GreyBox(o1, [SeriesMode(omega=6.0, zeta=0.05, omega_z=4.0, zeta_z=0.1)]),
+            lambda: case_mode((1.0, 2.0), 2.0, ZMODE), False),
+        "o2_deadzone": (lambda: GreyBox(mass, [Deadzone(width=0.3)]),
+                        lambda: case_plain(MASS, 4.0, maps=[(lambda s: dead(s, 0.3),
+                                                             (-0.3, 0.3))]), False),
+        "o2_hammerstein": (lambda: GreyBox(mass, [Hammerstein(**HAM)]),
+                           lambda: case_plain(MASS, 4.0, maps=[ham]), False),
+        "o2_backlash": (lambda: GreyBox(mass, [Backlash(width=0.3)]),
+                        lambda: case_plain(MASS, 4.0, play=0.3), False),
+        "o1_wiener": (lambda: GreyBox(o1, [WienerMap(c2=0.3, c3=-0.2)]),
+                      lambda: _wiener(case_plain((1.0, 2.0), 2.0), 0.3, -0.2), False),
+        "o1_tank_sqrt": (lambda: GreyBox(LinearPart.from_tf([2.0], [1.0, 0.5]),
+                                         [SqrtOutflow(k=2.0)]), case_tank, True),
+        "o2_cascade_sqrt": (
+            lambda: GreyBox(LinearPart.stores(TANK["b"], [0.0, 0.0]),
+                            [SqrtOutflow(k=TANK["k1"], state=0, into=1),
+                             SqrtOutflow(k=TANK["k2"], state=1)]), case_cascade, True),
+        "o4_delay_beside_mode": (
+            lambda: GreyBox(mass.parallel(LinearPart.from_tf([0.2, 3.0], [1.0, 0.7, 49.0],
+                                                             mass=False)), [Delay(tau=TAU)]),
+            lambda: case_beside(MASS, 4.0, (7.0, 0.05, 3.0, 0.2), tau=TAU), False),
+        "free_hammerstein": (lambda: GreyBox(LinearPart.from_tf([1.0], FREE),
+                                             [Hammerstein(**HAM)]),
+                             lambda: case_plain(FREE, 1.0, maps=[ham]), False),
+        # pairs at different places
+        "delay_cubic": (lambda: GreyBox(mass, [Delay(tau=TAU), CubicSpring(k3=2.0)]),
+                        lambda: case_plain(MASS, 4.0, lambda y, v: 2.0 * y ** 3, tau=TAU),
+                        False),
+        "series_mode_saturation": (
+            lambda: GreyBox(mass, [Saturation(level=0.6), SeriesMode(omega=7.0, zeta=0.1)]),
+            lambda: case_mode(MASS, 4.0, SMODE, maps=[(lambda s: np.clip(s, -0.6, 0.6),
+                                                       (-0.6, 0.6))]), False),
+        "series_mode_cubic": (
+            lambda: GreyBox(mass, [SeriesMode(omega=7.0, zeta=0.1), CubicSpring(k3=2.0)]),
+            lambda: case_mode(MASS, 4.0, SMODE, lambda y, v: 2.0 * y ** 3), False),
+        "backlash_sensor_lag": (lambda: GreyBox(mass, [Backlash(width=0.3), SensorLag(pole=4.0)]),
+                                lambda: case_sensor(MASS, 4.0, 4.0, play=0.3), False),
+        "deadzone_cubic_free": (
+            lambda: GreyBox(LinearPart.from_tf([1.0], FREE), [Deadzone(width=0.2),
+                                                              CubicSpring(k3=4.0)]),
+            lambda: case_plain(FREE, 1.0, lambda y, v: 4.0 * y ** 3,
+                               maps=[(lambda s: dead(s, 0.2), (-0.2, 0.2))]), False),
+        "delay_backlash_wiener": (
+            lambda: GreyBox(mass, [Delay(tau=TAU), Backlash(width=0.2),
+                                   WienerMap(c2=0.3, c3=-0.2)]),
+            lambda: _wiener(case_plain(MASS, 4.0, tau=TAU, play=0.2), 0.3, -0.2), False),
+        "o3_lag_chain_delay_cubic": (
+            lambda: GreyBox(LinearPart.from_tf([20.0], [1.0, 5.8, 8.0, 20.0]),
+                            [Delay(tau=TAU), CubicSpring(k3=2.0)]),
+            lambda: case_plain((1.0, 5.8, 8.0, 20.0), 20.0, lambda y, v: 2.0 * y ** 3,
+                               tau=TAU), False),
+    }
+    return c
+
+
+def _wiener(ref: Ref, c2, c3) -> Ref:
+    out = ref.out
+    ref.out = lambda X: out(X) + c2 * out(X) ** 2 + c3 * out(X) ** 3
+    return ref
+
+
+CASES = cases()
+SLOW: set[str] = set()  # every case runs in about a second (the first spring compiles ~10 s)
+
+
+def record(spp: int, positive: bool, seed: int = 3):
+    """dt for ``spp`` samples per period of omega = 2 rad/s; a low-passed random input of unit
+    deviation (positive: ``exp(0.3 n)``, a pump's flow)."""
+    dt = 2 * math.pi / (OMEGA * spp)
+    n = int({50: 1.2, 8: 3, 5: 4}[spp] * spp)
+    rng = np.random.default_rng(seed)
+    a = math.exp(-OMEGA * dt)
+    u = signal.lfilter([1 - a], [1, -a], rng.standard_normal(n))
+    u = u / np.std(u)
+    return (np.exp(0.3 * u) if positive else u), dt
+
+
+def error(name: str, hold: str, spp: int) -> tuple[float, np.ndarray]:
+    model_f, ref_f, positive = CASES[name]
+    u, dt = record(spp, positive)
+    ref = ref_f()
+    x0 = None if ref.x0 is None else list(ref.x0)
+    got = simulate(model_f(), u, dt, hold, x0=x0)
+    want = reference(ref, u, dt, hold)
+    return float(np.max(np.abs(got - want)) / np.max(np.abs(want))), want
+
+
+def _params(names):
+    return [pytest.param(n, marks=pytest.mark.slow) if n in SLOW else n for n in names]
+
+
+@pytest.mark.parametrize("spp", [50, 8, 5])
+@pytest.mark.parametrize("hold", ["zoh", "foh"])
+@pytest.mark.parametrize("name", _params(sorted(CASES)))
+def test_places_within_1e6_of_solve_ivp(name, hold, spp):
+    err, want = error(name, hold, spp)
+    assert err < TOL, (name, hold, spp, err)
+    assert np.ptp(want) > 0.01  # the record moves
+
+
+def test_the_effects_matter():
+    """Each new effect changes the output well above the tolerance (the cases test something)."""
+    mass = LinearPart.mass(0.8, 4.0, 4.0)
+    u, dt = record(8, False)
+    lin = simulate(GreyBox(mass), u, dt, "foh")
+    peak = np.max(np.abs(lin))
+    for e in (Delay(tau=TAU), SeriesMode(omega=7.0, zeta=0.1), Deadzone(width=0.3),
+              Hammerstein(**HAM), Backlash(width=0.3), WienerMap(c2=0.3, c3=-0.2)):
+        y = simulate(GreyBox(mass, [e]), u, dt, "foh")
+        assert np.max(np.abs(y - lin)) > 0.01 * peak, e
+
+
+@pytest.mark.parametrize("hold", ["zoh", "foh"])
+def test_neutral_values_are_the_linear_part(hold):
+    """Every new effect at its neutral value leaves the linear part's exact response."""
+    mass = LinearPart.mass(0.8, 4.0, 4.0)
+    u, dt = record(8, False)
+    lin = simulate(GreyBox(mass), u, dt, hold)
+    kinds = (Delay, SeriesMode, Deadzone, Hammerstein, Backlash, WienerMap)
+    y = simulate(GreyBox(mass, [k.at_neutral() for k in kinds]), u, dt, hold)
+    assert np.max(np.abs(y - lin)) < 1e-12 * np.max(np.abs(lin))
+    y = simulate(GreyBox(mass, [k.at_neutral() for k in kinds] + [CubicSpring(k3=0.0)]), u,
+                 dt, hold)
+    assert np.max(np.abs(y - lin)) < 1e-11 * np.max(np.abs(lin))
+
+
+@pytest.mark.parametrize("hold", ["zoh", "foh"])
+def test_delay_equals_the_cores_delayed_discretization(hold):
+    """A delay of 2.5 samples on a linear part: the core's exact delayed discretization
+    (``linear_response(tau=...)``) to rounding."""
+    from morbench.core.outputerror.simulate import linear_response
+
+    mass = LinearPart.mass(0.8, 4.0, 4.0)
+    u, dt = record(8, False)
+    got = simulate(GreyBox(mass, [Delay(tau=2.5 * dt)]), u, dt, hold)
+    X = linear_response(mass.A, mass.B[:, None], u, dt, tau=2.5 * dt, hold=hold)[0]
+    assert np.max(np.abs(got - X @ mass.C)) < 1e-12 * np.max(np.abs(got))
+
+
+def test_refusals_name_the_problem():
+    mass = LinearPart.mass(0.8, 4.0, 4.0)
+    with pytest.raises(MorbenchError, match="not a state"):
+        GreyBox(mass, [SqrtOutflow(k=1.0, state=2)])
+    with pytest.raises(MorbenchError, match="internal force only"):
+        Delay(tau=0.1, state=0)
+    with pytest.raises(MorbenchError, match="needs 'state'"):
+        SqrtOutflow(k=1.0, into=1)
+    with pytest.raises(MorbenchError, match="smooth"):
+        GreyBox(mass, [CubicSpring(k3=1.0, state=0)])
+    with pytest.raises(MorbenchError, match="outside"):
+        Backlash(width=-0.1)
+    with pytest.raises(MorbenchError, match="one finite pole"):
+        LinearPart.stores(1.0, [])
+    assert SqrtOutflow(k=1.0, state=0, into=1).to_spec() == {
+        "kind": "sqrt_outflow", "params": {"k": 1.0}, "state": 0, "into": 1}
