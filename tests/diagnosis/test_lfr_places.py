@@ -39,6 +39,7 @@ from morbench.diagnosis.lfr import (
     Delay,
     GreyBox,
     Hammerstein,
+    LevelCap,
     LinearPart,
     Saturation,
     SensorLag,
@@ -46,6 +47,7 @@ from morbench.diagnosis.lfr import (
     SqrtOutflow,
     WienerMap,
     simulate,
+    simulate_states,
 )
 
 TOL = 1e-6  # of the output's peak
@@ -352,6 +354,89 @@ def test_places_within_1e6_of_solve_ivp(name, hold, spp):
     err, want = error(name, hold, spp)
     assert err < TOL, (name, hold, spp, err)
     assert np.ptp(want) > 0.01  # the record moves
+
+
+CAPS = dict(level1=0.3, share=0.5, level2=0.5)  # steady levels at u = 1: 0.25 and 0.444
+
+
+def reference_caps(u, dt, hold, level1, share, level2):
+    """The two-tank cascade with overflow by solve_ivp, with terminal events where a level
+    reaches its cap (``h_i - level_i`` rising) and, while capped, where the net inflow turns
+    negative (checked at every restart too: a held input jumps); at a cap the level is held
+    and the net inflow spills (a share into tank 2)."""
+    b, k1, k2 = TANK["b"], TANK["k1"], TANK["k2"]
+    h = np.array([(b / k1) ** 2, (b / k2) ** 2])
+    on = [False, False]
+
+    def flows(z, v, on):
+        q1, q2 = k1 * math.sqrt(max(z[0], 0.0)), k2 * math.sqrt(max(z[1], 0.0))
+        n1 = b * v - q1
+        spill = n1 if on[0] else 0.0
+        n2 = q1 - q2 + share * spill
+        return n1, n2
+
+    def rhs(z, v, on):
+        n1, n2 = flows(z, v, on)
+        return np.array([0.0 if on[0] else n1, 0.0 if on[1] else n2])
+    y = np.zeros(u.size)
+    y[0] = h[1]
+    up = np.r_[u, u[-1]]
+    levels = (level1, level2)
+    for k in range(u.size - 1):
+        def v_at(t, k=k):
+            return up[k] if hold == "zoh" else up[k] + (up[k + 1] - up[k]) * t / dt
+        t = 0.0
+        for _ in range(20):
+            for i in (0, 1):  # a held input that jumps down releases a cap at once
+                if on[i] and flows(h, v_at(t), on)[i] < 0.0:
+                    on[i] = False
+            evs = []
+            for i in (0, 1):
+                if on[i]:
+                    def g(tt, z, i=i):
+                        return flows(z, v_at(tt), on)[i]  # the net inflow, the cap free
+                    g.direction = -1
+                else:
+                    def g(tt, z, i=i):
+                        return z[i] - levels[i]
+                    g.direction = 1
+                g.terminal = True
+                evs.append(g)
+            sol = solve_ivp(lambda tt, z: rhs(z, v_at(tt), on), (t, dt), h, events=evs, **OPTS)
+            h = sol.y[:, -1].copy()
+            hits = [(sol.t_events[i][0], i) for i in (0, 1) if sol.t_events[i].size
+                    and sol.t_events[i][0] > t]
+            if sol.status != 1 or not hits:
+                break
+            t, i = min(hits)
+            h = sol.y_events[i][0].copy()
+            if on[i]:
+                on[i] = False
+            else:
+                h[i] = levels[i]
+                on[i] = flows(h, v_at(t), on)[i] > 0.0
+        y[k + 1] = h[1]
+    return y
+
+
+@pytest.mark.parametrize("spp", [50, 8, 5])
+@pytest.mark.parametrize("hold", ["zoh", "foh"])
+def test_cascade_with_level_caps_within_1e6_of_solve_ivp(hold, spp):
+    """Square-root outflow on a two-tank cascade with both tanks overflowing (the upper one
+    spilling half into the lower one): both caps are reached and left in the record."""
+    u, dt = record(spp, True, seed=5)
+    u = 1.6 * u  # fill the tanks up to their caps
+    b, k1, k2 = TANK["b"], TANK["k1"], TANK["k2"]
+    model = GreyBox(LinearPart.stores(b, [0.0, 0.0]),
+                    [SqrtOutflow(k=k1, state=0, into=1), SqrtOutflow(k=k2, state=1),
+                     LevelCap(level=CAPS["level1"], share=CAPS["share"], state=0, into=1),
+                     LevelCap(level=CAPS["level2"], state=1)])
+    X, got = simulate_states(model, u, dt, hold, x0=[(b / k1) ** 2, (b / k2) ** 2])
+    want = reference_caps(u, dt, hold, **CAPS)
+    assert np.max(np.abs(got - want)) < TOL * np.max(np.abs(want))
+    assert np.mean(X[:, 0] >= CAPS["level1"] - 1e-12) > 0.1  # the upper tank overflows
+    assert np.mean(X[:, 1] >= CAPS["level2"] - 1e-12) > 0.05  # and so does the lower one
+    assert np.mean(X[:, 1] < CAPS["level2"] - 1e-3) > 0.05  # and it drains again
 
 
 def test_the_effects_matter():

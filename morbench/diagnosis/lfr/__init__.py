@@ -7,7 +7,14 @@ nonlinear LFR form) and :mod:`.simulate` (one simulator; its compiled sweeps in
 """
 
 from .effect import PLACES, Effect
-from .forces import BoucWen, CoulombFriction, CubicSpring, QuadraticSpring, SqrtOutflow
+from .forces import (
+    BoucWen,
+    CoulombFriction,
+    CubicSpring,
+    LevelCap,
+    QuadraticSpring,
+    SqrtOutflow,
+)
 from .inputs import (
     ActuatorLag,
     Backlash,
@@ -25,5 +32,5 @@ from .simulate import simulate, simulate_states
 
 __all__ = ["LFR", "PLACES", "ActuatorLag", "Backlash", "BoucWen", "CoulombFriction",
            "CubicSpring", "Deadzone", "Delay", "Effect", "GreyBox", "Hammerstein", "InputBias",
-           "LinearPart", "OutputOffset", "QuadraticSpring", "Saturation", "SensorLag",
+           "LevelCap", "LinearPart", "OutputOffset", "QuadraticSpring", "Saturation", "SensorLag",
            "SeriesMode", "SqrtOutflow", "WienerMap", "simulate", "simulate_states"]

@@ -80,6 +80,10 @@ class Effect:
         ``|xi|^nu`` at ``xi = 0``): the simulator ends the substep there (an event).
     sticks : a force that is set-valued at zero velocity (dry friction): the simulator locates
         stick / slip events; the mass must take the force in its velocity equation.
+    clamps : an internal effect on a chosen state that holds it at most at
+        :meth:`clamp_level`, spilling :meth:`clamp_share` of the excess rate into ``into``
+        (events where it reaches the level and where it is released:
+        :mod:`~morbench.diagnosis.lfr.clamps`); it needs ``state`` and adds no force.
     acts_in_time : an input-side effect that transforms the held input as a signal in time
         (:meth:`signal`: a delay, a play); the other input effects are maps or blocks.
     jit_force, jit_rate : the compiled path (optional, both or neither, as
@@ -103,6 +107,7 @@ class Effect:
     has_kinks: ClassVar[bool] = False
     sticks: ClassVar[bool] = False
     acts_in_time: ClassVar[bool] = False
+    clamps: ClassVar[bool] = False
     jit_force: ClassVar[Callable[..., float] | None] = None
     jit_rate: ClassVar[Callable[..., None] | None] = None
 
@@ -196,6 +201,14 @@ class Effect:
 
     def hold_limit(self) -> float:
         """The largest force a sticking effect holds at rest (its stick band)."""
+        return 0.0
+
+    def clamp_level(self) -> float:
+        """With :attr:`clamps`: the level the state is held at most at."""
+        return float("inf")
+
+    def clamp_share(self) -> float:
+        """With :attr:`clamps`: the share of the excess rate that enters ``into``."""
         return 0.0
 
     def param_vector(self) -> np.ndarray:

@@ -15,7 +15,8 @@ import numpy as np
 from ..jit import njit
 from .effect import Effect
 
-__all__ = ["BoucWen", "CoulombFriction", "CubicSpring", "QuadraticSpring", "SqrtOutflow"]
+__all__ = ["BoucWen", "CoulombFriction", "CubicSpring", "LevelCap", "QuadraticSpring",
+           "SqrtOutflow"]
 
 
 @njit
@@ -172,3 +173,37 @@ class SqrtOutflow(Effect):
 
     def force(self, pos, vel, xi, s):
         return self.params["k"] * math.sqrt(vel) if vel > 0.0 else 0.0
+
+
+class LevelCap(Effect):
+    """A store that overflows: its level (``state=i``) is held at most at ``level``; above it
+    the net inflow spills, a fraction ``share`` of it into the store ``into=j`` (the rest into
+    the reservoir).
+
+    The cascaded tanks (Schoukens & Noel 2017): on large inputs the upper tank fills up and
+    overflows, part of the water falling into the lower tank; the lower tank overflows in turn
+    (the measured level saturates).  With the square-root outflows (:class:`SqrtOutflow`)::
+
+        h1' = b v - k1 sqrt(h1)                 (h1 < level1, or the net rate < 0)
+        h1' = 0, spill s = b v - k1 sqrt(h1)    (h1 = level1 and s > 0)
+        h2' = k1 sqrt(h1) - k2 sqrt(h2) + share s
+
+    ``LevelCap(level=level1, share=share, state=0, into=1)`` and ``LevelCap(level=level2,
+    state=1)``.  Not smooth: the simulator locates where the level is reached and where the
+    net rate turns negative (events, :mod:`~morbench.diagnosis.lfr.clamps`).  List a cap that
+    spills into a capped store before that store's cap.  Neutral: ``level = inf``.
+    """
+
+    kind = "level_cap"
+    place = "internal"
+    names = ("level", "share")
+    start = {"level": 1.0, "share": 0.0}
+    neutral = {"level": math.inf, "share": 0.0}
+    limits = {"level": (-math.inf, math.inf), "share": (0.0, 1.0)}
+    clamps = True
+
+    def clamp_level(self) -> float:
+        return self.params["level"]
+
+    def clamp_share(self) -> float:
+        return self.params["share"]

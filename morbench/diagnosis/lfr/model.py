@@ -83,6 +83,9 @@ class GreyBox:
             why = _check_site(linear, e)
             if why:
                 raise MorbenchError(f"effect '{e.kind}' cannot act on this linear part: {why}")
+        if any(e.clamps for e in self.forces) and self.switches:
+            raise MorbenchError("a clamp combines with smooth forces only (no friction, "
+                                "hysteresis or velocity switches beside it in this version)")
         self.path = self._assemble()
         self.timed = any(e.acts_in_time for e in self.inputs)
         self.targeted = any(e.state is not None for e in self.forces)
@@ -222,6 +225,8 @@ class GreyBox:
 def _check_site(linear: LinearPart, e: Effect) -> str | None:
     """None if the internal force ``e`` may act where it says; else why not (one clause)."""
     if e.state is None:
+        if e.clamps:
+            return "a clamp holds a chosen state: give it 'state'"
         return linear.check_mass(e.needs_position, e.sticks)
     n = linear.order
     for nm, i in (("state", e.state), ("into", e.into)):

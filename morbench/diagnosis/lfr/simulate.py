@@ -63,6 +63,7 @@ from scipy.linalg import expm
 from morbench.core.errors import MorbenchError
 from morbench.core.outputerror.simulate import check_hold, find_kinks, hold_taps, linear_response
 
+from .clamps import Clamps
 from .compiled import right_hand_side, sweep_smooth
 from .compiled_events import sweep_events
 from .model import GreyBox
@@ -217,11 +218,26 @@ class _Engine:
             Ls[self.vel], bs[self.vel] = 0.0, 0.0
         self.ops = {1: (L, b), 0: (Ls, bs)}
         self.limit = model.hold_limit()
-        self.cache: dict[tuple[float, int], tuple[np.ndarray, ...]] = {}
+        self.cache: dict[tuple[float, object], tuple[np.ndarray, ...]] = {}
+        caps = [(site[2], site[3], e.clamp_share(), e.clamp_level())
+                for e, site in zip(model.forces, model.sites, strict=True) if e.clamps]
+        self.clamps = Clamps(self, caps) if caps else None
+
+    def operator(self, key) -> tuple[np.ndarray, np.ndarray]:
+        """``(L, b)`` of the mode ``key``: 1 sliding, 0 stuck, or a tuple of the clamps on
+        (:mod:`~morbench.diagnosis.lfr.clamps`)."""
+        op = self.ops.get(key)
+        if op is None:
+            L, b = self.ops[1]
+            op = self.ops[key] = (self.clamps.apply(L, key), self.clamps.apply(b, key))
+        return op
 
     # --- the right-hand side ----------------------------------------------------------------
-    def N(self, X: np.ndarray, s: float) -> np.ndarray:
-        """``N(X)`` of (1) with the sliding direction ``s`` (0: stuck, the velocity row 0)."""
+    def N(self, X: np.ndarray, s: float, key=None) -> np.ndarray:
+        """``N(X)`` of (1) with the sliding direction ``s`` (0: stuck, the velocity row 0);
+        ``key``: a tuple of the clamps on (their rows moved, as in :meth:`operator`)."""
+        if isinstance(key, tuple):
+            return self.clamps.apply(self.N(X, s), key)
         n = self.n
         if self.model.targeted:
             return self.N_sites(X, s)
@@ -275,7 +291,7 @@ class _Engine:
         key = (round(h, 15), mode)
         c = self.cache.get(key)
         if c is None:
-            L, b = self.ops[mode]
+            L, b = self.operator(mode)
             _, p1, p2, p3 = _phis(L, h)
             _, q1, _, _ = _phis(L, 0.5 * h)
             E, taps, _ = hold_taps(L, b[:, None], h, 0.0, "foh")
@@ -285,25 +301,30 @@ class _Engine:
             self.cache[key] = c
         return c
 
-    def etd(self, X: np.ndarray, v0: float, dv: float, h: float, s: float) -> np.ndarray:
-        """One ETDRK4 step of length ``h``, the input from ``v0`` to ``v0 + dv``."""
-        E, Eh, P, W0, W1, W2, b1, b2, bh1, bh2 = self.coefficients(h, 0 if s == 0 else 1)
-        Nx = self.N(X, s)
+    def etd(self, X: np.ndarray, v0: float, dv: float, h: float, s: float,
+            key=None) -> np.ndarray:
+        """One ETDRK4 step of length ``h``, the input from ``v0`` to ``v0 + dv`` (``key``: the
+        mode, default from ``s``)."""
+        key = (0 if s == 0 else 1) if key is None else key
+        E, Eh, P, W0, W1, W2, b1, b2, bh1, bh2 = self.coefficients(h, key)
+        Nx = self.N(X, s, key)
         half = Eh @ X + bh1 * v0 + bh2 * (0.5 * dv)
         a = half + P @ Nx
-        Na = self.N(a, s)
+        Na = self.N(a, s, key)
         bb = half + P @ Na
-        Nb = self.N(bb, s)
+        Nb = self.N(bb, s, key)
         c = Eh @ a + bh1 * (v0 + 0.5 * dv) + bh2 * (0.5 * dv) + P @ (2.0 * Nb - Nx)
-        Nc = self.N(c, s)
+        Nc = self.N(c, s, key)
         return E @ X + b1 * v0 + b2 * dv + W0 @ Nx + W1 @ (Na + Nb) + W2 @ Nc
 
-    def rk4(self, X: np.ndarray, v0: float, rate: float, t: float, s: float) -> np.ndarray:
+    def rk4(self, X: np.ndarray, v0: float, rate: float, t: float, s: float,
+            key=None) -> np.ndarray:
         """A classical RK4 step of length ``t`` (events: partial steps), input ``v0 + rate t``."""
-        L, b = self.ops[0 if s == 0 else 1]
+        key = (0 if s == 0 else 1) if key is None else key
+        L, b = self.operator(key)
 
         def f(Z, tt):
-            return L @ Z + b * (v0 + rate * tt) + self.N(Z, s)
+            return L @ Z + b * (v0 + rate * tt) + self.N(Z, s, key)
 
         k1 = f(X, 0.0)
         k2 = f(X + 0.5 * t * k1, 0.5 * t)
@@ -412,6 +433,9 @@ class _Engine:
         if self.model.switches:
             s = math.copysign(1.0, X[self.vel]) if X[self.vel] != 0.0 else \
                 self.from_rest(X, va[0] if va.size else 0.0)
+        if self.clamps is not None:
+            X, key = self.clamps.start(X, va[0] if va.size else 0.0)
+            out[0] = X
         for q in range(knots.size - 1):
             ln = knots[q + 1] - knots[q]
             ns = max(1, math.ceil(ln * m - 1e-9))
@@ -419,7 +443,9 @@ class _Engine:
             dv = (vb[q] - va[q]) / ns
             for j in range(ns):
                 v0 = va[q] + dv * j
-                if self.model.switches:
+                if self.clamps is not None:
+                    X, key = self.clamps.step(X, v0, dv / h, h, key)
+                elif self.model.switches:
                     X, s = self.event_step(X, v0, dv / h, h, s)
                 else:
                     X = self.etd(X, v0, dv, h, s)
@@ -496,13 +522,13 @@ class _Engine:
         return None if hi is None else self.bisect(X, vs, rate, s, hi - rem / SCAN, hi,
                                                    crossed)
 
-    def bisect(self, X, vs, rate, s, lo, hi, crossed) -> float:
+    def bisect(self, X, vs, rate, s, lo, hi, crossed, key=None) -> float:
         """The first time in ``(lo, hi]`` at which ``crossed(state, t)`` holds, to 1e-13 of the
-        step (RK4 partial steps from ``X``)."""
+        step (RK4 partial steps from ``X``; ``key`` the mode, default from ``s``)."""
         span = hi
         while hi - lo > 1e-13 * span:
             mid = 0.5 * (lo + hi)
-            if crossed(self.rk4(X, vs, rate, mid, s), mid):
+            if crossed(self.rk4(X, vs, rate, mid, s, key), mid):
                 hi = mid
             else:
                 lo = mid
