@@ -302,6 +302,14 @@ def cases() -> dict[str, tuple[Callable[[], GreyBox], Callable[[], Ref], bool]]:
             lambda: GreyBox(mass, [Delay(tau=TAU), Backlash(width=0.2),
                                    WienerMap(c2=0.3, c3=-0.2)]),
             lambda: _wiener(case_plain(MASS, 4.0, tau=TAU, play=0.2), 0.3, -0.2), False),
+        "backlash_cubic": (lambda: GreyBox(mass, [Backlash(width=0.3), CubicSpring(k3=2.0)]),
+                           lambda: case_plain(MASS, 4.0, lambda y, v: 2.0 * y ** 3, play=0.3),
+                           False),
+        "delay_cascade_sqrt": (
+            lambda: GreyBox(LinearPart.stores(TANK["b"], [0.0, 0.0]),
+                            [Delay(tau=TAU), SqrtOutflow(k=TANK["k1"], state=0, into=1),
+                             SqrtOutflow(k=TANK["k2"], state=1)]),
+            lambda: _delayed(case_cascade(), TAU), True),
         "o3_lag_chain_delay_cubic": (
             lambda: GreyBox(LinearPart.from_tf([20.0], [1.0, 5.8, 8.0, 20.0]),
                             [Delay(tau=TAU), CubicSpring(k3=2.0)]),
@@ -309,6 +317,11 @@ def cases() -> dict[str, tuple[Callable[[], GreyBox], Callable[[], Ref], bool]]:
                                tau=TAU), False),
     }
     return c
+
+
+def _delayed(ref: Ref, tau: float) -> Ref:
+    ref.tau = tau
+    return ref
 
 
 def _wiener(ref: Ref, c2, c3) -> Ref:
@@ -494,3 +507,38 @@ def test_refusals_name_the_problem():
         LinearPart.stores(1.0, [])
     assert SqrtOutflow(k=1.0, state=0, into=1).to_spec() == {
         "kind": "sqrt_outflow", "params": {"k": 1.0}, "state": 0, "into": 1}
+
+
+@pytest.mark.parametrize("hold", ["zoh", "foh"])
+def test_cascade_equals_the_tank_kernel(hold):
+    """Without caps the engine's square-root cascade and the tank kernel
+    (``morbench.diagnosis.tanksim.cascade_states``, RK4 on the same equations) agree to the
+    kernel's own error (RK4 at its substeps: 1e-7 of the level); with caps the kernel's
+    projection after each substep is off by about 1e-4 of the peak (the engine's events: 1e-8,
+    the test above)."""
+    from morbench.diagnosis.tanksim import cascade_states
+
+    u, dt = record(8, True, seed=5)
+    u = 1.6 * u
+    b, k1, k2 = TANK["b"], TANK["k1"], TANK["k2"]
+    x0 = [(b / k1) ** 2, (b / k2) ** 2]
+    model = GreyBox(LinearPart.stores(b, [0.0, 0.0]),
+                    [SqrtOutflow(k=k1, state=0, into=1), SqrtOutflow(k=k2, state=1)])
+    got = simulate(model, u, dt, hold, x0=x0)
+    kernel = cascade_states(u, dt, [k1, k2], b, x0, hold=hold)[:, 1]
+    assert np.max(np.abs(got - kernel)) < 1e-7 * np.max(np.abs(got))
+
+
+def test_the_new_core_modules_name_no_effect_kind():
+    """The knot intervals and the clamps call the effects' hooks only."""
+    from pathlib import Path
+
+    import morbench.diagnosis.lfr as lfr
+    from morbench.diagnosis.lfr.effect import Effect
+
+    root = Path(lfr.__file__).parent
+    kinds = {c.kind for c in Effect.__subclasses__()}
+    assert {"delay", "backlash", "level_cap", "sqrt_outflow", "wiener"} <= kinds
+    for f in ("knots.py", "clamps.py", "model.py", "simulate.py", "linear.py"):
+        text = (root / f).read_text()
+        assert not [k for k in kinds if f'"{k}"' in text or f"'{k}'" in text], f
