@@ -54,8 +54,11 @@ def refine(t: np.ndarray, va: np.ndarray, vb: np.ndarray,
     c = np.asarray(cuts, dtype=float).reshape(-1)
     c = c[(c > t[0] + SNAP) & (c < t[-1] - SNAP)]
     if c.size:
-        near = np.min(np.abs(c[:, None] - t[None, :]), axis=1) < SNAP
-        c = c[~near]
+        j = np.clip(np.searchsorted(t, c), 1, t.size - 1)
+        near = np.minimum(np.abs(c - t[j - 1]), np.abs(t[j] - c)) < SNAP
+        c = np.unique(c[~near])
+        if c.size > 1:  # cuts closer than SNAP to each other are one cut
+            c = c[np.r_[True, np.diff(c) >= SNAP]]
     if c.size == 0:
         return t, va, vb
     tn = np.unique(np.r_[t, c])

@@ -73,6 +73,10 @@ __all__ = ["RATE_STEP", "SCAN", "simulate", "simulate_states"]
 RATE_STEP = 0.05  # |lambda| h of the fastest eigenvalue on the forces' loop, per substep
 SCAN = 16  # points at which a substep is checked for a velocity dipping through zero and back
 MAX_EVENTS = 8  # events handled inside one substep (a guard against chattering)
+#: a timed model's knot intervals' lengths (in samples) are rounded to this many digits, so
+#: that the intervals a delay shifts share their matrices (the knot times' rounding at t ~ 1e4
+#: is 1e-12)
+LENGTH_DIGITS = 10
 
 
 def simulate(model: GreyBox, u: np.ndarray, dt: float, hold: str = "zoh",
@@ -148,7 +152,7 @@ def _linear_knots(A: np.ndarray, B: np.ndarray, knots, dt: float, x0: np.ndarray
     x = np.asarray(x0, dtype=float).copy()
     out[0] = x
     for q in range(va.size):
-        h = round(float(t[q + 1] - t[q]) * dt, 15)
+        h = round(float(t[q + 1] - t[q]), LENGTH_DIGITS) * dt
         c = taps.get(h)
         if c is None:
             Phi, tp, _ = hold_taps(A, B[:, None], h, 0.0, "foh")
@@ -392,6 +396,8 @@ class _Engine:
     def sweep_compiled(self, knots, va, vb, m: int, X0: np.ndarray, N: int) -> np.ndarray:
         """:meth:`sweep_python` without events, by :func:`~.compiled.sweep_smooth`."""
         ln = np.diff(knots)
+        if self.model.timed:  # shifted knots: equal lengths up to the rounding of the times
+            ln = np.round(ln, LENGTH_DIGITS)
         ns = np.maximum(1, np.ceil(ln * m - 1e-9)).astype(np.int64)
         hs = ln * self.dt / ns
         keys, which = np.unique(np.round(hs, 15), return_inverse=True)
@@ -438,6 +444,8 @@ class _Engine:
             out[0] = X
         for q in range(knots.size - 1):
             ln = knots[q + 1] - knots[q]
+            if self.model.timed:
+                ln = round(ln, LENGTH_DIGITS)
             ns = max(1, math.ceil(ln * m - 1e-9))
             h = ln * self.dt / ns
             dv = (vb[q] - va[q]) / ns
