@@ -45,6 +45,7 @@ from morbench.diagnosis.lfr import (
     SensorLag,
     SeriesMode,
     SqrtOutflow,
+    Wiener,
     WienerMap,
     simulate,
     simulate_states,
@@ -60,9 +61,20 @@ def dead(u, d):
     return np.sign(u) * np.maximum(np.abs(u) - d, 0.0)
 
 
-def gain_knees(u, u_hi, g_hi, u_lo, g_lo):
-    hi, ghi, lo, glo = u_hi, g_hi, u_lo, g_lo
-    return np.where(u > hi, hi + ghi * (u - hi), np.where(u < lo, lo + glo * (u - lo), u))
+def five_knots(u, lo, hi, t1, t2, t3):
+    """The monotone piecewise-linear map through five knots equally spaced over [lo, hi],
+    slopes e^t1, e^t2, e^t3, e^-(t1+t2+t3), the centre knot fixed, the end slopes continued."""
+    x = lo + (hi - lo) * np.arange(5) / 4.0
+    g = np.exp([t1, t2, t3, -(t1 + t2 + t3)])
+    v = np.empty(5)
+    v[2] = x[2]
+    for i in (3, 4):
+        v[i] = v[i - 1] + g[i - 1] * (x[i] - x[i - 1])
+    for i in (1, 0):
+        v[i] = v[i + 1] - g[i] * (x[i + 1] - x[i])
+    u = np.asarray(u, dtype=float)
+    return np.where(u < x[0], v[0] + g[0] * (u - x[0]),
+                    np.where(u > x[4], v[4] + g[3] * (u - x[4]), np.interp(u, x, v)))
 
 
 @dataclass
@@ -238,7 +250,8 @@ def case_tank():
 
 
 TAU = 0.13  # s: 2.07, 0.33 and 0.21 samples at 50, 8 and 5 samples per period
-HAM = dict(u_hi=0.4, g_hi=0.3, u_lo=-0.6, g_lo=1.8)
+HAM = dict(u_lo=-1.2, u_hi=0.9, t1=0.6, t2=-0.5, t3=-0.4)  # saturating, asymmetric
+WIE = dict(y_lo=-0.8, y_hi=1.0, t1=-0.4, t2=0.3, t3=0.5, shift=0.1)
 SMODE = (7.0, 0.1)
 ZMODE = (6.0, 0.05, 4.0, 0.1)
 FREE = (1.0, 0.0, 0.0)
@@ -248,7 +261,8 @@ def cases() -> dict[str, tuple[Callable[[], GreyBox], Callable[[], Ref], bool]]:
     """name -> (model, reference, positive input)."""
     mass = LinearPart.mass(0.8, 4.0, 4.0)
     o1 = LinearPart.from_tf([2.0], [1.0, 2.0])
-    ham = (lambda s: gain_knees(s, **HAM), (HAM["u_lo"], HAM["u_hi"]))
+    ham = (lambda s: five_knots(s, *HAM.values()),
+           tuple(HAM["u_lo"] + (HAM["u_hi"] - HAM["u_lo"]) * np.arange(1, 4) / 4.0))
     c = {
         # alone
         "o1_delay": (lambda: GreyBox(o1, [Delay(tau=TAU)]),
@@ -263,6 +277,12 @@ def cases() -> dict[str, tuple[Callable[[], GreyBox], Callable[[], Ref], bool]]:
                                                              (-0.3, 0.3))]), False),
         "o2_hammerstein": (lambda: GreyBox(mass, [Hammerstein(**HAM)]),
                            lambda: case_plain(MASS, 4.0, maps=[ham]), False),
+        "o2_wiener_pwl": (lambda: GreyBox(mass, [Wiener(**WIE)]),
+                          lambda: _wiener_pwl(case_plain(MASS, 4.0)), False),
+        "hammerstein_cubic_wiener": (
+            lambda: GreyBox(mass, [Hammerstein(**HAM), CubicSpring(k3=2.0), Wiener(**WIE)]),
+            lambda: _wiener_pwl(case_plain(MASS, 4.0, lambda y, v: 2.0 * y ** 3, maps=[ham])),
+            False),
         "o2_backlash": (lambda: GreyBox(mass, [Backlash(width=0.3)]),
                         lambda: case_plain(MASS, 4.0, play=0.3), False),
         "o1_wiener": (lambda: GreyBox(o1, [WienerMap(c2=0.3, c3=-0.2)]),
@@ -321,6 +341,14 @@ def cases() -> dict[str, tuple[Callable[[], GreyBox], Callable[[], Ref], bool]]:
 
 def _delayed(ref: Ref, tau: float) -> Ref:
     ref.tau = tau
+    return ref
+
+
+def _wiener_pwl(ref: Ref) -> Ref:
+    out = ref.out
+    w = dict(WIE)
+    shift = w.pop("shift")
+    ref.out = lambda X: float(five_knots(out(X), *w.values())) + shift
     return ref
 
 
@@ -459,7 +487,8 @@ def test_the_effects_matter():
     lin = simulate(GreyBox(mass), u, dt, "foh")
     peak = np.max(np.abs(lin))
     for e in (Delay(tau=TAU), SeriesMode(omega=7.0, zeta=0.1), Deadzone(width=0.3),
-              Hammerstein(**HAM), Backlash(width=0.3), WienerMap(c2=0.3, c3=-0.2)):
+              Hammerstein(**HAM), Backlash(width=0.3), WienerMap(c2=0.3, c3=-0.2),
+              Wiener(**WIE)):
         y = simulate(GreyBox(mass, [e]), u, dt, "foh")
         assert np.max(np.abs(y - lin)) > 0.01 * peak, e
 
@@ -470,7 +499,7 @@ def test_neutral_values_are_the_linear_part(hold):
     mass = LinearPart.mass(0.8, 4.0, 4.0)
     u, dt = record(8, False)
     lin = simulate(GreyBox(mass), u, dt, hold)
-    kinds = (Delay, SeriesMode, Deadzone, Hammerstein, Backlash, WienerMap)
+    kinds = (Delay, SeriesMode, Deadzone, Hammerstein, Backlash, WienerMap, Wiener)
     y = simulate(GreyBox(mass, [k.at_neutral() for k in kinds]), u, dt, hold)
     assert np.max(np.abs(y - lin)) < 1e-12 * np.max(np.abs(lin))
     y = simulate(GreyBox(mass, [k.at_neutral() for k in kinds] + [CubicSpring(k3=0.0)]), u,
@@ -542,3 +571,19 @@ def test_the_new_core_modules_name_no_effect_kind():
     for f in ("knots.py", "clamps.py", "model.py", "simulate.py", "linear.py"):
         text = (root / f).read_text()
         assert not [k for k in kinds if f'"{k}"' in text or f"'{k}'" in text], f
+
+
+def test_the_maps_equal_the_old_diagnosis_maps():
+    """``hammerstein`` and ``wiener`` are the old diagnosis's five-knot maps
+    (``morbench.diagnosis.effects.maps``), to rounding; the preimage inverts the map."""
+    from morbench.diagnosis.effects.maps import Hammerstein as OldH
+    from morbench.diagnosis.effects.maps import Wiener as OldW
+
+    z = np.linspace(-3.0, 3.0, 601)
+    assert np.max(np.abs(Hammerstein(**HAM).map(z) - OldH(**HAM).input_map(z))) < 1e-14
+    assert np.max(np.abs(Wiener(**WIE).map(z) - OldW(**WIE).output_map(z))) < 1e-14
+    h = Hammerstein(**HAM)
+    for q in (-2.5, -1.0, 0.1, 0.7, 2.0):
+        assert abs(h.preimage(float(h.map(np.array([q]))[0])) - q) < 1e-14
+    with pytest.raises(MorbenchError, match="u_hi > u_lo"):
+        Hammerstein(u_lo=1.0, u_hi=0.0)

@@ -27,10 +27,10 @@ from .inputs import (
 )
 from .linear import LinearPart
 from .model import LFR, GreyBox
-from .outputs import OutputOffset, SensorLag, WienerMap
+from .outputs import OutputOffset, SensorLag, Wiener, WienerMap
 from .simulate import simulate, simulate_states
 
 __all__ = ["LFR", "PLACES", "ActuatorLag", "Backlash", "BoucWen", "CoulombFriction",
            "CubicSpring", "Deadzone", "Delay", "Effect", "GreyBox", "Hammerstein", "InputBias",
            "LevelCap", "LinearPart", "OutputOffset", "QuadraticSpring", "Saturation", "SensorLag",
-           "SeriesMode", "SqrtOutflow", "WienerMap", "simulate", "simulate_states"]
+           "SeriesMode", "SqrtOutflow", "Wiener", "WienerMap", "simulate", "simulate_states"]

@@ -12,12 +12,14 @@ import math
 
 import numpy as np
 
+from morbench.core.errors import MorbenchError
+
 from . import knots as kn
 from .effect import Effect
 from .linear import LinearPart
 
 __all__ = ["ActuatorLag", "Backlash", "Deadzone", "Delay", "Hammerstein", "InputBias",
-           "Saturation", "SeriesMode"]
+           "Saturation", "SeriesMode", "pwl_values"]
 
 
 class InputBias(Effect):
@@ -112,48 +114,67 @@ class Deadzone(Effect):
         return v + math.copysign(self.params["width"], v) if v != 0.0 else 0.0
 
 
+def pwl_values(lo: float, hi: float, t: tuple[float, float, float]
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The five knots equally spaced over ``[lo, hi]``, the map's values there (the centre
+    knot fixed) and the four slopes ``exp(t1), exp(t2), exp(t3), exp(-(t1 + t2 + t3))``."""
+    x = np.linspace(lo, hi, 5)
+    slopes = np.exp(np.r_[t, -sum(t)])
+    steps = slopes * np.diff(x)
+    v = x[2] + np.r_[-steps[0] - steps[1], -steps[1], 0.0, steps[2], steps[2] + steps[3]]
+    return x, v, slopes
+
+
 class Hammerstein(Effect):
-    """A static piecewise-linear map of the input (a Hammerstein characteristic): slope 1
-    between the knees ``u_lo <= u <= u_hi``, slope ``g_hi`` above ``u_hi`` and ``g_lo`` below
-    ``u_lo``::
+    """A monotone piecewise-linear input characteristic of unknown shape (Hammerstein):
+    ``v = f(u)`` through five knots equally spaced over ``[u_lo, u_hi]``, with the segment
+    slopes ``exp(t1), exp(t2), exp(t3), exp(-(t1 + t2 + t3))`` (positive: monotone; geometric
+    mean 1: the gain stays with the linear part) and ``f`` through the centre knot unchanged (a
+    constant stays with the bias or the initial state); outside the range the end slopes
+    continue.  The old diagnosis's ``hammerstein`` (``morbench.diagnosis.effects.maps``):
+    ``u_lo``, ``u_hi`` are set from the measured input range and not iterated there.
 
-        v = u                          for u_lo <= u <= u_hi
-        v = u_hi + g_hi (u - u_hi)     for u > u_hi
-        v = u_lo + g_lo (u - u_lo)     for u < u_lo
-
-    An amplifier or a valve whose gain changes with the level, asymmetrically (a compressive
-    ``g < 1``, an expansive ``g > 1``; ``g = 0`` is a one-sided saturation).  Piecewise linear,
-    so exact under FOH too (knots where the held input crosses a knee; a polynomial map of a
-    ramp is not linear in time).  Neutral: ``g_hi = g_lo = 1``.
+    An actuator's characteristic, a valve's flow curve, a pump's voltage-to-flow map:
+    saturating (outer slopes flatter), deadzone-like (inner flatter), concave, convex or
+    asymmetric.  Piecewise linear, so exact under FOH too (knots where the held input crosses
+    one of the three inner knots; a polynomial of a ramp is not linear in time).  Neutral:
+    ``t1 = t2 = t3 = 0`` (the identity).
     """
 
     kind = "hammerstein"
     place = "input"
-    names = ("u_hi", "g_hi", "u_lo", "g_lo")
-    start = {"u_hi": 0.5, "g_hi": 1.0, "u_lo": -0.5, "g_lo": 1.0}
-    neutral = {"u_hi": 0.5, "g_hi": 1.0, "u_lo": -0.5, "g_lo": 1.0}
-    limits = {"u_hi": (0.0, math.inf), "g_hi": (0.0, math.inf), "u_lo": (-math.inf, 0.0),
-              "g_lo": (0.0, math.inf)}
+    names = ("u_lo", "u_hi", "t1", "t2", "t3")
+    start = {"u_lo": -1.0, "u_hi": 1.0, "t1": 0.0, "t2": 0.0, "t3": 0.0}
+    neutral = {"u_lo": -1.0, "u_hi": 1.0, "t1": 0.0, "t2": 0.0, "t3": 0.0}
+    limits = {"t1": (-3.0, 3.0), "t2": (-3.0, 3.0), "t3": (-3.0, 3.0)}
+
+    def __init__(self, **params) -> None:
+        super().__init__(**params)
+        if not self.params["u_hi"] > self.params["u_lo"]:
+            raise MorbenchError("effect 'hammerstein' needs u_hi > u_lo (the input range)")
+
+    def _pwl(self):
+        p = self.params
+        return pwl_values(p["u_lo"], p["u_hi"], (p["t1"], p["t2"], p["t3"]))
 
     def map(self, s: np.ndarray) -> np.ndarray:
-        p = self.params
+        x, v, sl = self._pwl()
         s = np.asarray(s, dtype=float)
-        hi = p["u_hi"] + p["g_hi"] * (s - p["u_hi"])
-        lo = p["u_lo"] + p["g_lo"] * (s - p["u_lo"])
-        return np.where(s > p["u_hi"], hi, np.where(s < p["u_lo"], lo, s))
+        out = np.interp(s, x, v)
+        out = np.where(s < x[0], v[0] + sl[0] * (s - x[0]), out)
+        return np.where(s > x[-1], v[-1] + sl[-1] * (s - x[-1]), out)
 
     def breakpoints(self) -> tuple[float, ...]:
-        p = self.params
-        return tuple(p[k] for k, g in (("u_lo", "g_lo"), ("u_hi", "g_hi"))
-                     if p[g] != 1.0 and math.isfinite(p[k]))
+        x, _, sl = self._pwl()
+        return tuple(float(x[i]) for i in (1, 2, 3) if sl[i - 1] != sl[i])
 
     def preimage(self, v: float) -> float:
-        p = self.params
-        for knee, g in (("u_hi", "g_hi"), ("u_lo", "g_lo")):
-            beyond = v > p[knee] if knee == "u_hi" else v < p[knee]
-            if beyond:
-                return p[knee] + (v - p[knee]) / p[g] if p[g] > 0.0 else p[knee]
-        return v
+        x, fv, sl = self._pwl()
+        if v < fv[0]:
+            return float(x[0] + (v - fv[0]) / sl[0])
+        if v > fv[-1]:
+            return float(x[-1] + (v - fv[-1]) / sl[-1])
+        return float(np.interp(v, fv, x))
 
 
 class Delay(Effect):
