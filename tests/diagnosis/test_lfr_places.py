@@ -507,16 +507,17 @@ def test_neutral_values_are_the_linear_part(hold):
     assert np.max(np.abs(y - lin)) < 1e-11 * np.max(np.abs(lin))
 
 
+@pytest.mark.parametrize("samples", [2.5, 2.0, 0.3])
 @pytest.mark.parametrize("hold", ["zoh", "foh"])
-def test_delay_equals_the_cores_delayed_discretization(hold):
-    """A delay of 2.5 samples on a linear part: the core's exact delayed discretization
-    (``linear_response(tau=...)``) to rounding."""
+def test_delay_equals_the_cores_delayed_discretization(hold, samples):
+    """A delay of 2.5, 2 and 0.3 samples on a linear part: the core's exact delayed
+    discretization (``linear_response(tau=...)``) to rounding (measured 2e-16 to 7e-16)."""
     from morbench.core.outputerror.simulate import linear_response
 
     mass = LinearPart.mass(0.8, 4.0, 4.0)
     u, dt = record(8, False)
-    got = simulate(GreyBox(mass, [Delay(tau=2.5 * dt)]), u, dt, hold)
-    X = linear_response(mass.A, mass.B[:, None], u, dt, tau=2.5 * dt, hold=hold)[0]
+    got = simulate(GreyBox(mass, [Delay(tau=samples * dt)]), u, dt, hold)
+    X = linear_response(mass.A, mass.B[:, None], u, dt, tau=samples * dt, hold=hold)[0]
     assert np.max(np.abs(got - X @ mass.C)) < 1e-12 * np.max(np.abs(got))
 
 

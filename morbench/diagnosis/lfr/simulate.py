@@ -44,6 +44,13 @@ and those kinks are the *knots*, between which ``v`` is exactly constant or line
   of a force or a rate elsewhere (a sign change of an effect's ``kinks``, Bouc-Wen's ``xi``)
   ends the step there by the same bisection, and the integration restarts from it.
 
+An input effect that acts in time (a delay, a play) makes the knots those of the input path
+as a piecewise-linear signal (:meth:`~morbench.diagnosis.lfr.model.GreyBox.input_knots`,
+:mod:`~morbench.diagnosis.lfr.knots`); without forces the linear path is then integrated
+exactly over each knot interval (:func:`_linear_knots`).  Forces on chosen states
+(:attr:`~morbench.diagnosis.lfr.model.GreyBox.sites`) and clamps (level caps, with their
+events: :mod:`~morbench.diagnosis.lfr.clamps`) run the numpy sweep.
+
 Without events the sweep over the knot intervals is compiled
 (:mod:`~morbench.diagnosis.lfr.compiled`, where every internal effect offers its compiled
 force and rate), with stick-slip events too where no effect has kinks
