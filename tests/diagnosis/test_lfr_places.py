@@ -33,6 +33,7 @@ from scipy.optimize import brentq
 
 from morbench.core.errors import MorbenchError
 from morbench.diagnosis.lfr import (
+    ActuatorLag,
     Backlash,
     CubicSpring,
     Deadzone,
@@ -588,3 +589,16 @@ def test_the_maps_equal_the_old_diagnosis_maps():
         assert abs(h.preimage(float(h.map(np.array([q]))[0])) - q) < 1e-14
     with pytest.raises(MorbenchError, match="u_hi > u_lo"):
         Hammerstein(u_lo=1.0, u_hi=0.0)
+
+
+def test_sites_and_lfr_of_forces_on_chosen_states():
+    """A force on a chosen state is listed at its own site, shifted past an input block's
+    states; the LFR's E and G describe the mass's forces only."""
+    model = GreyBox(LinearPart.stores(1.0, [0.0, 0.5]),
+                    [ActuatorLag(pole=5.0), SqrtOutflow(k=1.0, state=0, into=1),
+                     LevelCap(level=2.0, state=1)])
+    assert model.sites == [(None, 1, 1, 2), (None, 2, 2, None)]
+    m = model.lfr()
+    assert not np.any(m.E) and not np.any(m.G)
+    mass = GreyBox(LinearPart.mass(0.8, 4.0, 4.0), [CubicSpring(k3=1.0)]).lfr()
+    assert list(mass.E) == [0.0, -1.0] and mass.G.tolist() == [[1.0, 0.0], [0.0, 1.0]]

@@ -134,12 +134,13 @@ class GreyBox:
         return any(e.switches or e.sticks or e.has_kinks for e in self.forces)
 
     def lfr(self) -> LFR:
-        """The matrices of (1)."""
+        """The matrices of (1) for the forces on the mass (``E = G = 0`` without one; the
+        forces on chosen states are in :attr:`sites`)."""
         p = self.path
         n = p.order
         E = np.zeros(n)
         G = np.zeros((2, n))
-        if self.forces:
+        if any(e.state is None for e in self.forces):
             E[p.row] = -1.0
             if p.pos is not None:
                 G[0, p.pos] = 1.0
