@@ -301,7 +301,13 @@ def cases() -> dict[str, tuple[Callable[[], GreyBox], Callable[[], Ref], bool]]:
         "free_hammerstein": (lambda: GreyBox(LinearPart.from_tf([1.0], FREE),
                                              [Hammerstein(**HAM)]),
                              lambda: case_plain(FREE, 1.0, maps=[ham]), False),
-        # pairs at different places
+    }
+    return {**c, **pair_cases(mass, ham)}
+
+
+def pair_cases(mass: LinearPart, ham) -> dict:
+    """Effects in pairs (and a triple) at different places."""
+    return {
         "delay_cubic": (lambda: GreyBox(mass, [Delay(tau=TAU), CubicSpring(k3=2.0)]),
                         lambda: case_plain(MASS, 4.0, lambda y, v: 2.0 * y ** 3, tau=TAU),
                         False),
@@ -337,7 +343,6 @@ def cases() -> dict[str, tuple[Callable[[], GreyBox], Callable[[], Ref], bool]]:
             lambda: case_plain((1.0, 5.8, 8.0, 20.0), 20.0, lambda y, v: 2.0 * y ** 3,
                                tau=TAU), False),
     }
-    return c
 
 
 def _delayed(ref: Ref, tau: float) -> Ref:
