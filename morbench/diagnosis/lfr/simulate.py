@@ -44,6 +44,13 @@ and those kinks are the *knots*, between which ``v`` is exactly constant or line
   of a force or a rate elsewhere (a sign change of an effect's ``kinks``, Bouc-Wen's ``xi``)
   ends the step there by the same bisection, and the integration restarts from it.
 
+An input effect that acts in time (a delay, a play) makes the knots those of the input path
+as a piecewise-linear signal (:meth:`~morbench.diagnosis.lfr.model.GreyBox.input_knots`,
+:mod:`~morbench.diagnosis.lfr.knots`); without forces the linear path is then integrated
+exactly over each knot interval (:func:`_linear_knots`).  Forces on chosen states
+(:attr:`~morbench.diagnosis.lfr.model.GreyBox.sites`) and clamps (level caps, with their
+events: :mod:`~morbench.diagnosis.lfr.clamps`) run the numpy sweep.
+
 Without events the sweep over the knot intervals is compiled
 (:mod:`~morbench.diagnosis.lfr.compiled`, where every internal effect offers its compiled
 force and rate), with stick-slip events too where no effect has kinks
@@ -63,6 +70,7 @@ from scipy.linalg import expm
 from morbench.core.errors import MorbenchError
 from morbench.core.outputerror.simulate import check_hold, find_kinks, hold_taps, linear_response
 
+from .clamps import Clamps
 from .compiled import right_hand_side, sweep_smooth
 from .compiled_events import sweep_events
 from .model import GreyBox
@@ -72,6 +80,10 @@ __all__ = ["RATE_STEP", "SCAN", "simulate", "simulate_states"]
 RATE_STEP = 0.05  # |lambda| h of the fastest eigenvalue on the forces' loop, per substep
 SCAN = 16  # points at which a substep is checked for a velocity dipping through zero and back
 MAX_EVENTS = 8  # events handled inside one substep (a guard against chattering)
+#: a timed model's knot intervals' lengths (in samples) are rounded to this many digits, so
+#: that the intervals a delay shifts share their matrices (the knot times' rounding at t ~ 1e4
+#: is 1e-12)
+LENGTH_DIGITS = 10
 
 
 def simulate(model: GreyBox, u: np.ndarray, dt: float, hold: str = "zoh",
@@ -108,7 +120,10 @@ def simulate_states(model: GreyBox, u: np.ndarray, dt: float, hold: str = "zoh",
                 raise MorbenchError(f"{name} needs {size} finite values (the model has {size} "
                                     f"such states), got {g.size}")
             X0[sl] = g
-    v_samples = model.input_map(u)
+    if model.timed:  # an input effect in time: the input path as knot intervals
+        v_samples = model.input_knots(u, hold, dt)[3]
+    else:
+        v_samples = model.input_map(u)
     if not model.forces:
         X = _linear(model, u, dt, hold, X0[:n])
     else:
@@ -120,6 +135,8 @@ def simulate_states(model: GreyBox, u: np.ndarray, dt: float, hold: str = "zoh",
 def _linear(model: GreyBox, u, dt, hold, x0) -> np.ndarray:
     """The exact response of the linear path (no internal force) from ``x0``."""
     lfr = model.lfr()
+    if model.timed:
+        return _linear_knots(lfr.A, lfr.B, model.input_knots(u, hold, dt)[:3], dt, x0, u.size)
     X, _, Phi = linear_response(lfr.A, lfr.B[:, None], u, dt, hold=hold,
                                 input_map=model.input_map,
                                 breakpoints=model.input_breakpoints())
@@ -131,8 +148,33 @@ def _linear(model: GreyBox, u, dt, hold, x0) -> np.ndarray:
     return X
 
 
-def _knots(model: GreyBox, u: np.ndarray, hold: str):
+def _linear_knots(A: np.ndarray, B: np.ndarray, knots, dt: float, x0: np.ndarray,
+                  N: int) -> np.ndarray:
+    """The exact response of ``x' = A x + B v(t)`` from ``x0`` to the knot intervals ``(t,
+    va, vb)`` (linear inside each: the core's FOH discretization over its length,
+    :func:`~morbench.core.outputerror.simulate.hold_taps`); the states at the samples."""
+    t, va, vb = knots
+    taps: dict[float, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+    out = np.empty((N, A.shape[0]))
+    x = np.asarray(x0, dtype=float).copy()
+    out[0] = x
+    for q in range(va.size):
+        h = round(float(t[q + 1] - t[q]), LENGTH_DIGITS) * dt
+        c = taps.get(h)
+        if c is None:
+            Phi, tp, _ = hold_taps(A, B[:, None], h, 0.0, "foh")
+            c = taps[h] = (Phi, tp[1], tp[0])
+        x = c[0] @ x + c[1] * va[q] + c[2] * vb[q]
+        r = round(t[q + 1])
+        if abs(t[q + 1] - r) < 1e-9:
+            out[int(r)] = x
+    return out
+
+
+def _knots(model: GreyBox, u: np.ndarray, hold: str, dt: float = 1.0):
     """Knot times (in samples) and the mapped input at each knot interval's start and end."""
+    if model.timed:
+        return model.input_knots(u, hold, dt)[:3]
     N = u.size
     if hold == "zoh":
         v = model.input_map(u)
@@ -167,7 +209,8 @@ class _Engine:
     def __init__(self, model: GreyBox, dt: float, max_substeps: int,
                  compiled: bool = True) -> None:
         lfr = model.lfr()
-        jit = all(e.jit_force is not None and e.jit_rate is not None for e in model.forces)
+        jit = not model.targeted and all(
+            e.jit_force is not None and e.jit_rate is not None for e in model.forces)
         self.smooth = not model.switches and jit  # the compiled sweep can take it
         self.fast = compiled and self.smooth
         self.fast_events = compiled and jit and model.switches and not any(
@@ -182,15 +225,33 @@ class _Engine:
         b = np.zeros(k)
         b[:n] = lfr.B
         Ls, bs = L.copy(), b.copy()  # stuck: the velocity equation frozen
-        Ls[self.vel], bs[self.vel] = 0.0, 0.0
+        if self.vel is not None:
+            Ls[self.vel], bs[self.vel] = 0.0, 0.0
         self.ops = {1: (L, b), 0: (Ls, bs)}
         self.limit = model.hold_limit()
-        self.cache: dict[tuple[float, int], tuple[np.ndarray, ...]] = {}
+        self.cache: dict[tuple[float, object], tuple[np.ndarray, ...]] = {}
+        caps = [(site[2], site[3], e.clamp_share(), e.clamp_level())
+                for e, site in zip(model.forces, model.sites, strict=True) if e.clamps]
+        self.clamps = Clamps(self, caps) if caps else None
+
+    def operator(self, key) -> tuple[np.ndarray, np.ndarray]:
+        """``(L, b)`` of the mode ``key``: 1 sliding, 0 stuck, or a tuple of the clamps on
+        (:mod:`~morbench.diagnosis.lfr.clamps`)."""
+        op = self.ops.get(key)
+        if op is None:
+            L, b = self.ops[1]
+            op = self.ops[key] = (self.clamps.apply(L, key), self.clamps.apply(b, key))
+        return op
 
     # --- the right-hand side ----------------------------------------------------------------
-    def N(self, X: np.ndarray, s: float) -> np.ndarray:
-        """``N(X)`` of (1) with the sliding direction ``s`` (0: stuck, the velocity row 0)."""
+    def N(self, X: np.ndarray, s: float, key=None) -> np.ndarray:
+        """``N(X)`` of (1) with the sliding direction ``s`` (0: stuck, the velocity row 0);
+        ``key``: a tuple of the clamps on (their rows moved, as in :meth:`operator`)."""
+        if isinstance(key, tuple):
+            return self.clamps.apply(self.N(X, s), key)
         n = self.n
+        if self.model.targeted:
+            return self.N_sites(X, s)
         pos = X[self.pos] if self.pos is not None else 0.0
         out = np.zeros(self.k)
         xi = X[n:]
@@ -198,6 +259,23 @@ class _Engine:
             out[self.row] = -self.model.force(pos, X[self.vel], xi, s)
         if self.k > n:
             out[n:] = self.model.rates(pos, X[self.vel], xi, s)
+        return out
+
+    def N_sites(self, X: np.ndarray, s: float) -> np.ndarray:
+        """``N(X)`` with every force at its own site (:attr:`~.model.GreyBox.sites`)."""
+        n, out, xi = self.n, np.zeros(self.k), X[self.n:]
+        md = self.model
+        for e, sl, (p, v, r, into) in zip(md.forces, md.memory, md.sites, strict=True):
+            pos = X[p] if p is not None else 0.0
+            if e.sticks and s == 0.0:
+                w = 0.0
+            else:
+                w = e.force(pos, X[v], xi[sl], s)
+            out[r] -= w
+            if into is not None:
+                out[into] += w
+            if e.memory:
+                out[n + sl.start:n + sl.stop] = e.rate(pos, X[v], xi[sl], s)
         return out
 
     def net_force(self, X: np.ndarray, v: float) -> float:
@@ -224,7 +302,7 @@ class _Engine:
         key = (round(h, 15), mode)
         c = self.cache.get(key)
         if c is None:
-            L, b = self.ops[mode]
+            L, b = self.operator(mode)
             _, p1, p2, p3 = _phis(L, h)
             _, q1, _, _ = _phis(L, 0.5 * h)
             E, taps, _ = hold_taps(L, b[:, None], h, 0.0, "foh")
@@ -234,25 +312,30 @@ class _Engine:
             self.cache[key] = c
         return c
 
-    def etd(self, X: np.ndarray, v0: float, dv: float, h: float, s: float) -> np.ndarray:
-        """One ETDRK4 step of length ``h``, the input from ``v0`` to ``v0 + dv``."""
-        E, Eh, P, W0, W1, W2, b1, b2, bh1, bh2 = self.coefficients(h, 0 if s == 0 else 1)
-        Nx = self.N(X, s)
+    def etd(self, X: np.ndarray, v0: float, dv: float, h: float, s: float,
+            key=None) -> np.ndarray:
+        """One ETDRK4 step of length ``h``, the input from ``v0`` to ``v0 + dv`` (``key``: the
+        mode, default from ``s``)."""
+        key = (0 if s == 0 else 1) if key is None else key
+        E, Eh, P, W0, W1, W2, b1, b2, bh1, bh2 = self.coefficients(h, key)
+        Nx = self.N(X, s, key)
         half = Eh @ X + bh1 * v0 + bh2 * (0.5 * dv)
         a = half + P @ Nx
-        Na = self.N(a, s)
+        Na = self.N(a, s, key)
         bb = half + P @ Na
-        Nb = self.N(bb, s)
+        Nb = self.N(bb, s, key)
         c = Eh @ a + bh1 * (v0 + 0.5 * dv) + bh2 * (0.5 * dv) + P @ (2.0 * Nb - Nx)
-        Nc = self.N(c, s)
+        Nc = self.N(c, s, key)
         return E @ X + b1 * v0 + b2 * dv + W0 @ Nx + W1 @ (Na + Nb) + W2 @ Nc
 
-    def rk4(self, X: np.ndarray, v0: float, rate: float, t: float, s: float) -> np.ndarray:
+    def rk4(self, X: np.ndarray, v0: float, rate: float, t: float, s: float,
+            key=None) -> np.ndarray:
         """A classical RK4 step of length ``t`` (events: partial steps), input ``v0 + rate t``."""
-        L, b = self.ops[0 if s == 0 else 1]
+        key = (0 if s == 0 else 1) if key is None else key
+        L, b = self.operator(key)
 
         def f(Z, tt):
-            return L @ Z + b * (v0 + rate * tt) + self.N(Z, s)
+            return L @ Z + b * (v0 + rate * tt) + self.N(Z, s, key)
 
         k1 = f(X, 0.0)
         k2 = f(X + 0.5 * t * k1, 0.5 * t)
@@ -263,7 +346,7 @@ class _Engine:
     # --- substeps ---------------------------------------------------------------------------
     def jacobian(self, X: np.ndarray) -> np.ndarray:
         """``L + dN/dX`` at ``X`` (central differences, the sliding direction frozen)."""
-        s = 1.0 if X[self.vel] >= 0 else -1.0
+        s = 1.0 if self.vel is None or X[self.vel] >= 0 else -1.0
         J = self.ops[1][0].copy()
         for j in range(self.k):
             d = 1e-6 * max(1.0, abs(X[j]))
@@ -286,7 +369,7 @@ class _Engine:
         return int(min(self.cap, max(1, math.ceil(fast * self.dt / RATE_STEP))))
 
     def run(self, u: np.ndarray, hold: str, X0: np.ndarray) -> np.ndarray:
-        knots, va, vb = _knots(self.model, u, hold)
+        knots, va, vb = _knots(self.model, u, hold, self.dt)
         m = self.substeps(X0[None, :])
         if not self.smooth and np.all(np.linalg.eigvals(self.model.lfr().A).real < 0):
             # a stable linear path: its exact response (no forces) is the first guess of the
@@ -320,6 +403,8 @@ class _Engine:
     def sweep_compiled(self, knots, va, vb, m: int, X0: np.ndarray, N: int) -> np.ndarray:
         """:meth:`sweep_python` without events, by :func:`~.compiled.sweep_smooth`."""
         ln = np.diff(knots)
+        if self.model.timed:  # shifted knots: equal lengths up to the rounding of the times
+            ln = np.round(ln, LENGTH_DIGITS)
         ns = np.maximum(1, np.ceil(ln * m - 1e-9)).astype(np.int64)
         hs = ln * self.dt / ns
         keys, which = np.unique(np.round(hs, 15), return_inverse=True)
@@ -361,14 +446,21 @@ class _Engine:
         if self.model.switches:
             s = math.copysign(1.0, X[self.vel]) if X[self.vel] != 0.0 else \
                 self.from_rest(X, va[0] if va.size else 0.0)
+        if self.clamps is not None:
+            X, key = self.clamps.start(X, va[0] if va.size else 0.0)
+            out[0] = X
         for q in range(knots.size - 1):
             ln = knots[q + 1] - knots[q]
+            if self.model.timed:
+                ln = round(ln, LENGTH_DIGITS)
             ns = max(1, math.ceil(ln * m - 1e-9))
             h = ln * self.dt / ns
             dv = (vb[q] - va[q]) / ns
             for j in range(ns):
                 v0 = va[q] + dv * j
-                if self.model.switches:
+                if self.clamps is not None:
+                    X, key = self.clamps.step(X, v0, dv / h, h, key)
+                elif self.model.switches:
                     X, s = self.event_step(X, v0, dv / h, h, s)
                 else:
                     X = self.etd(X, v0, dv, h, s)
@@ -445,13 +537,13 @@ class _Engine:
         return None if hi is None else self.bisect(X, vs, rate, s, hi - rem / SCAN, hi,
                                                    crossed)
 
-    def bisect(self, X, vs, rate, s, lo, hi, crossed) -> float:
+    def bisect(self, X, vs, rate, s, lo, hi, crossed, key=None) -> float:
         """The first time in ``(lo, hi]`` at which ``crossed(state, t)`` holds, to 1e-13 of the
-        step (RK4 partial steps from ``X``)."""
+        step (RK4 partial steps from ``X``; ``key`` the mode, default from ``s``)."""
         span = hi
         while hi - lo > 1e-13 * span:
             mid = 0.5 * (lo + hi)
-            if crossed(self.rk4(X, vs, rate, mid, s), mid):
+            if crossed(self.rk4(X, vs, rate, mid, s, key), mid):
                 hi = mid
             else:
                 lo = mid
@@ -463,13 +555,16 @@ def _loop(pattern: np.ndarray, eng: _Engine) -> np.ndarray:
     states it reads, through the Jacobian's pattern (``pattern[i, j]``: j drives i)."""
     k, n = eng.k, eng.n
     write = np.zeros(k, dtype=bool)
-    write[eng.row] = True
     write[n:] = True
     read = np.zeros(k, dtype=bool)
-    read[eng.vel] = True
-    if eng.pos is not None:
-        read[eng.pos] = True
     read[n:] = True
+    for pos, vel, row, into in eng.model.sites:
+        write[row] = True
+        read[vel] = True
+        if into is not None:
+            write[into] = True
+        if pos is not None:
+            read[pos] = True
     for _ in range(k):
         write = write | pattern[:, write].any(axis=1)
         read = read | pattern[read, :].any(axis=0)
@@ -478,7 +573,8 @@ def _loop(pattern: np.ndarray, eng: _Engine) -> np.ndarray:
 
 def _extremes(X: np.ndarray, eng: _Engine, count: int = 8) -> np.ndarray:
     """The sampled states where the forces' inputs are largest (where the loop is stiffest)."""
-    cols = [c for c in (eng.pos, eng.vel) if c is not None] + list(range(eng.n, eng.k))
+    cols = sorted({c for site in eng.model.sites for c in site[:2] if c is not None}
+                  | set(range(eng.n, eng.k)))
     idx = set()
     for c in cols:
         idx |= set(np.argsort(-np.abs(X[:, c]))[:count].tolist())
