@@ -72,6 +72,7 @@ refined instrumental variable method for continuous-time systems", Automatica 11
 from __future__ import annotations
 
 import math
+import warnings
 from typing import Any
 
 import control as ct
@@ -232,8 +233,6 @@ def _iterate(theta: np.ndarray, c: np.ndarray | None, h: float, u: np.ndarray, y
     theta, a, b : the last accepted estimate and its denominator and numerator parts.
     converged, iterations, history : the stopping rule met, the number of steps, every step.
     """
-    import warnings
-
     a, b = theta[:n], theta[n:]
     aux_ic = x0 == "estimate"  # the auxiliary model carries the initial condition
     with_ic = x0 != "zero"  # the regression carries the initial-condition terms
@@ -261,14 +260,16 @@ def _iterate(theta: np.ndarray, c: np.ndarray | None, h: float, u: np.ndarray, y
 
 def _fit_covariance(theta: np.ndarray, a: np.ndarray, b: np.ndarray, h: float, u: np.ndarray,
                     y: np.ndarray, n: int, nb: int, hold: str, x0: str
-                    ) -> tuple[np.ndarray | None, float, np.ndarray]:
+                    ) -> tuple[np.ndarray, float, np.ndarray, str]:
     """The residual of the fitted model and the IV covariance ``sigma^2 (Z^T Z)^-1``.
 
     Returns
     -------
-    cov : the covariance of ``theta`` (None if ``Z^T Z`` is singular).
+    cov : the covariance of ``theta`` (NaN, with a ``MorbenchWarning`` naming why, when
+        ``Z^T Z`` does not resolve it: :func:`information_covariance`).
     sigma2 : the output-noise variance.
     e : the residual, the fitted free response included.
+    why : "" when the covariance is resolved, else the reason it is NaN.
     """
     aux_ic, with_ic, N = x0 == "estimate", x0 != "zero", y.size
     xh = _simulate(a, b, h, u, hold)
@@ -292,13 +293,46 @@ def _fit_covariance(theta: np.ndarray, a: np.ndarray, b: np.ndarray, h: float, u
     cols += [uf[n - i] for i in range(nb + 1)]
     if with_ic:
         cols += list(G.T)
-    Z = np.column_stack(cols)
-    cov = None
+    cov, why = information_covariance(np.column_stack(cols), sigma2, theta.size)
+    return cov, sigma2, e, why
+
+
+#: Largest condition number of the column-scaled information matrix ``Z^T Z`` whose inverse
+#: is taken as a covariance: at 1e12 the inverse keeps about four digits (``cond * eps``).
+MAX_INFORMATION_CONDITION = 1e12
+
+
+def information_covariance(Z: np.ndarray, sigma2: float, p: int) -> tuple[np.ndarray, str]:
+    """The leading ``p x p`` block of ``sigma2 (Z^T Z)^-1`` (Young 2008, the RIVC covariance),
+    or a NaN block with the reason when the information matrix does not resolve it.
+
+    Returns
+    -------
+    cov : (p, p) array, all NaN when not resolved.
+    why : "" when resolved; else why not: non-finite regressors, or ``Z^T Z`` singular to
+        working precision (column-scaled condition number above
+        :data:`MAX_INFORMATION_CONDITION`: a parameter the record does not identify, e.g. an
+        over-parameterized model whose pole and zero cancel, or an input that does not excite
+        the order).
+    """
+    nan = np.full((p, p), np.nan)
+    if not (np.all(np.isfinite(Z)) and math.isfinite(sigma2)):
+        return nan, "the sensitivities of the fitted model are not finite"
+    M = Z.T @ Z
+    d = np.sqrt(np.diag(M))
+    if not np.all(d > 0):
+        return nan, "a sensitivity column is zero: a parameter has no effect on the output"
+    cond = float(np.linalg.cond(M / np.outer(d, d)))
+    if not cond <= MAX_INFORMATION_CONDITION:
+        return nan, (f"the information matrix is singular to working precision (condition "
+                     f"number {cond:.1e} > {MAX_INFORMATION_CONDITION:.0e}): the record does "
+                     "not identify every parameter; lower the order or the numerator degree, "
+                     "or use an input that excites the order")
     try:
-        cov = sigma2 * np.linalg.inv(Z.T @ Z)[: theta.size, : theta.size]
-    except np.linalg.LinAlgError:
-        pass
-    return cov, sigma2, e
+        inv = np.linalg.inv(M)
+    except np.linalg.LinAlgError as err:
+        return nan, f"the information matrix could not be inverted ({err})"
+    return sigma2 * inv[:p, :p], ""
 
 
 class SRIVC(IdentifierBase):
@@ -317,8 +351,6 @@ class SRIVC(IdentifierBase):
     def identify(self, t: np.ndarray, u: np.ndarray, y: np.ndarray, order: int, *,
                  num_degree: int | None = None, intersample: str = "foh", x0: str = "estimate",
                  max_iter: int = 30, tol: float = 1e-8, **options: Any) -> IdentificationResult:
-        import warnings
-
         n = int(order)
         nb = n - 1 if num_degree is None else int(num_degree)
         intersample = check_hold(intersample, auto=False)
@@ -337,15 +369,21 @@ class SRIVC(IdentifierBase):
         theta, a, b, converged, it, history = _iterate(
             theta, c, h, u, y, n, nb, intersample, x0, max_iter, tol
         )
-        cov, sigma2, e = _fit_covariance(theta, a, b, h, u, y, n, nb, intersample, x0)
+        cov, sigma2, e, why = _fit_covariance(theta, a, b, h, u, y, n, nb, intersample, x0)
+        notes = []
+        if why:
+            notes.append(f"srivc: no parameter covariance ({why}); it is left NaN, so the "
+                         "run reports no standard errors and no coverage")
         if not converged:
-            warnings.warn(f"srivc did not converge in {it} iterations", MorbenchWarning,
-                          stacklevel=2)
+            notes.append(f"srivc did not converge in {it} iterations")
+        for note in notes:
+            warnings.warn(note, MorbenchWarning, stacklevel=2)
         model = ct.tf(b[::-1], np.r_[1.0, a[::-1]])
         return IdentificationResult(
             model=model, params=theta.copy(), param_names=param_names(n, nb), covariance=cov,
-            converged=converged, iterations=it,
-            info=dict(sigma2=sigma2, x0=x0, intersample=intersample, history=history,
+            converged=converged, iterations=it, warnings=notes,
+            info=dict(sigma2=sigma2, x0=x0, covariance=why or "resolved",
+                      intersample=intersample, history=history,
                       start="awls (M = max(4 (n + m + 1), N / 16), stable)",
                       rmse=math.sqrt(float(e @ e) / N)),
         )

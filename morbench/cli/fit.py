@@ -92,7 +92,7 @@ def fit_report(path: str, order: int, method: str = "awls", *, dt: float | None 
         **spec, "model": spec,
         "params": dict(zip(res.param_names, (float(v) for v in res.params), strict=True)),
         "std": (dict(zip(res.param_names, (float(v) for v in res.std()), strict=True))
-                if res.covariance is not None else None),
+                if res.covariance is not None and np.all(np.isfinite(res.std())) else None),
         "iterations": res.iterations, "converged": res.converged,
         "ser_db": ser_db(y, y - y_hat),
         "ser_from_rest_db": ser_db(y, y - y_hat),
