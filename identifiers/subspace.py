@@ -3,9 +3,11 @@ to a continuous-time transfer function under the data's hold.
 
 Steps:
 
-1. ``nfoursid.NFourSID`` (PO-MOESP with past inputs and outputs as instruments, Verhaegen and
-   Verdult 2007, p. 329-333; Van Overschee and De Moor 1994) identifies a discrete-time
-   state space of order n from the samples; only its ``A_d`` is kept.
+1. ``nfoursid.NFourSID`` computes PO-MOESP's QR step (past inputs and outputs as
+   instruments, Verhaegen and Verdult 2007, p. 329) and the SVD of its ``R32``, whose column
+   space is the extended observability matrix; ``A_d`` of order n is its shift invariance
+   (:func:`pomoesp_a`).  nfoursid's own last step (an N4SID state sequence regressed on itself,
+   p. 333) is not used: with poles near z = 1 it returns the noise (see :func:`pomoesp_a`).
 2. Its poles are mapped to continuous time, ``s_i = log(z_i) / dt`` (the same map for a held
    and a linearly interpolated input: the hold changes the zeros, not the poles), giving the
    denominator ``A(s)``.  A discrete pole on the negative real axis or at the origin has no
@@ -18,7 +20,8 @@ Steps:
    (a discrete-to-continuous conversion of ``B_d, D_d`` would give degree n - 1 or n).
 
 No parameter covariance (the subspace step has none that is cheap and calibrated).  Options:
-``num_block_rows`` (the Hankel depth; default ``max(2 n + 2, 10)``).
+``num_block_rows`` (the Hankel depth; default :func:`block_rows`: the deepest the input
+excites, from ``min(N / 8, 50)`` down to ``max(2 n + 2, 10)``).
 
 The input must be persistently exciting of the order the projection uses (twice the block
 rows, past and future): the identifier refuses a record whose input block-Hankel matrix of that
@@ -111,13 +114,69 @@ def _free_responses(A: np.ndarray, h: float, N: int) -> np.ndarray:
     return out
 
 
+def block_rows(u: np.ndarray, order: int, requested: int | None = None) -> int:
+    """The Hankel depth (block rows): ``requested``, or the deepest the input excites.
+
+    The block rows must span the dynamics, not a fixed count of samples: on the C-8 doublets
+    (20 Hz, poles at z = 0.94 +- 0.05j) 10 rows (0.5 s) leave the estimate at 20x the
+    Cramer-Rao bound, 30-60 rows at 1-3x (docs/identification.md, the subspace section).  So
+    the default is the largest of a few depths from ``min(N / 8, 50)`` down to
+    ``max(2 n + 2, 10)`` whose input block-Hankel matrix (twice as deep: past and future) has a
+    condition number at most :data:`MAX_INPUT_CONDITION`.
+
+    Raises
+    ------
+    MorbenchError
+        The depth does not fit the record, or the input is not persistently exciting of twice
+        the (smallest) depth.
+    """
+    N = u.size
+    lo = max(2 * order + 2, 10)
+    if requested is not None:
+        candidates = [int(requested)]
+    else:
+        hi = max(lo, min(N // 8, 50))
+        candidates = sorted(set(np.linspace(hi, lo, 6).round().astype(int)), reverse=True)
+    for rows in candidates:
+        if rows < order or 2 * rows >= N // 2:
+            raise MorbenchError(f"num_block_rows = {rows} must be at least the order {order} "
+                                f"and below a quarter of the record ({N} samples)")
+        if input_condition(u, 2 * rows) <= MAX_INPUT_CONDITION:
+            return rows
+    raise MorbenchError(
+        f"the input is not persistently exciting of order {2 * rows} (twice the {rows} block "
+        f"rows): its Hankel matrix has a condition number above {MAX_INPUT_CONDITION:.0e}, "
+        "the subspace projection would return the noise; use a richer input or fewer block "
+        "rows (num_block_rows)")
+
+
+def pomoesp_a(u: np.ndarray, y: np.ndarray, order: int, rows: int) -> np.ndarray:
+    """PO-MOESP's ``A_d`` (Verhaegen and Verdult 2007, ch. 9: past inputs and outputs as
+    instruments): the left singular vectors of nfoursid's ``R32`` span the extended
+    observability matrix ``Gamma``; ``A_d`` solves its shift invariance
+    ``Gamma[:-1] A_d = Gamma[1:]`` (one output) in least squares.
+
+    nfoursid's own ``system_identification`` forms an N4SID state sequence from the oblique
+    projection instead and regresses ``A_d`` on it; with poles near z = 1 (fast sampling) that
+    step returns the noise (C-8 doublets at 11 % noise: 1e4 x the bound), the shift
+    invariance of the same ``R32`` does not (1-3x)."""
+    NFourSID = _nfoursid()
+    sid = NFourSID(pd.DataFrame({"u": u, "y": y}), output_columns=["y"],
+                   input_columns=["u"], num_block_rows=rows)
+    sid.subspace_identification()
+    gamma = np.asarray(sid.R32_decomposition.left_orthogonal, dtype=float)[:, :order]
+    return np.linalg.lstsq(gamma[:-1], gamma[1:], rcond=None)[0]
+
+
 class Subspace(IdentifierBase):
     name = "subspace"
     description = "N4SID/PO-MOESP subspace method (nfoursid), poles to continuous time"
     option_spec = {
         "intersample": INTERSAMPLE,
         "num_block_rows": Option("int", lo=2, hi=1000, nullable=True,
-                                 help="block rows of the Hankel matrices (default max(2n+2, 10))"),
+                                 help="block rows of the Hankel matrices (default: the deepest "
+                                      "the input excites, from min(N/8, 50) down to "
+                                      "max(2n+2, 10))"),
     }
 
     def identify(self, t: np.ndarray, u: np.ndarray, y: np.ndarray, order: int, *,
@@ -135,23 +194,8 @@ class Subspace(IdentifierBase):
         if not (0 <= nb <= n):
             raise MorbenchError(f"num_degree must be in [0, {n}], got {nb}")
         h = float(t[1] - t[0])
-        rows = max(2 * n + 2, 10) if num_block_rows is None else int(num_block_rows)
-        if rows < n or 2 * rows >= t.size // 2:
-            raise MorbenchError(f"num_block_rows = {rows} must be at least the order {n} and "
-                                f"below a quarter of the record ({t.size} samples)")
-        cond = input_condition(u, 2 * rows)
-        if not cond <= MAX_INPUT_CONDITION:
-            raise MorbenchError(
-                f"the input is not persistently exciting of order {2 * rows} (twice the "
-                f"{rows} block rows): its Hankel matrix has a condition number above "
-                f"{MAX_INPUT_CONDITION:.0e}, the subspace projection would return the noise; "
-                "use a richer input or fewer block rows (num_block_rows)")
-        NFourSID = _nfoursid()
-        sid = NFourSID(pd.DataFrame({"u": u, "y": y}), output_columns=["y"],
-                       input_columns=["u"], num_block_rows=rows)
-        sid.subspace_identification()
-        ss, _ = sid.system_identification(rank=n)
-        z = np.linalg.eigvals(np.asarray(ss.a, dtype=float))
+        rows = block_rows(u, n, num_block_rows)
+        z = np.linalg.eigvals(pomoesp_a(u, y, n, rows))
         if np.any(np.abs(z) == 0) or np.any((np.abs(z.imag) < 1e-12) & (z.real < 0)):
             raise MorbenchError("the subspace model has a discrete pole at the origin or on the "
                                 "negative real axis: no continuous-time equivalent (sample "
@@ -169,6 +213,7 @@ class Subspace(IdentifierBase):
             model=model, params=theta, param_names=param_names(n, nb), covariance=None,
             converged=True, iterations=0,
             info=dict(num_block_rows=rows, intersample=intersample,
+                      poles="PO-MOESP: shift invariance of the observability matrix",
                       discrete_poles=[[float(v.real), float(v.imag)] for v in z],
                       continuous_poles=[[float(v.real), float(v.imag)] for v in s],
                       rmse=float(np.sqrt(resid @ resid / y.size)),

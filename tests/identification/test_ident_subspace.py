@@ -98,3 +98,74 @@ def test_an_independent_realization_fails_on_the_same_records():
     era, _ = ct.eigensys_realization(h, 2, m=20, n=20, dt=dt)
     z = np.sort_complex(np.linalg.eigvals(era.A))
     assert np.max(np.abs(z - truth)) < 2e-3
+
+
+def _c8_records(runs=20):
+    """The C-8 doublets case's own noisy records (20 Hz, coloured noise of sigma 0.0707, the
+    case's seeds), its true parameters and its Cramer-Rao bound."""
+    from morbench.identification.cases import get
+    from morbench.identification.experiment import Experiment, crlb
+    from morbench.identification.runner import run_rng
+
+    case = get("c8")
+    e = Experiment(case)
+    ys = [e.record(0, run_rng(case, 0, r))[1][:, 0] for r in range(runs)]
+    return e.t, e.u[:, 0], ys, np.asarray(case.theta), np.diag(crlb(e, 0))
+
+
+def _a_from_poles(z, dt):
+    return np.real(np.poly(np.log(np.asarray(z, dtype=complex)) / dt))[1:][::-1]
+
+
+def test_subspace_is_near_the_bound_on_the_c8_doublets():
+    # was 1e4 x the bound (nfoursid's N4SID state step, 10 block rows) with 4 of 20 runs
+    # failed; measured now on the case's 20 runs: MSE/CRLB 1.27, 0.96, 1.10, 2.89 (a0, a1,
+    # b0, b1; Monte Carlo se 0.3, 0.3, 0.3, 0.9; 1.9, 1.6, 1.7, 2.9 on 200 runs)
+    t, u, ys, truth, bound = _c8_records()
+    est = np.array([morbench.fit(t, u, y, 2, "subspace", num_degree=1,
+                                 intersample="foh").info.params for y in ys])
+    ratio = ((est - truth) ** 2).mean(axis=0) / bound
+    assert np.all(ratio[:3] < 3.0) and ratio[3] < 4.5, ratio
+
+
+def test_nfoursids_own_state_step_is_what_failed_on_c8():
+    # the same R32 (nfoursid's QR step) through nfoursid's N4SID state-sequence regression:
+    # poles on the negative real axis in every run at 50 block rows, 1e3 x the bound at 20
+    import pandas as pd
+    from nfoursid.nfoursid import NFourSID
+
+    t, u, ys, truth, bound = _c8_records()
+    dt = t[1] - t[0]
+    errs, negative = [], 0
+    for y in ys:
+        sid = NFourSID(pd.DataFrame({"u": u, "y": y}), output_columns=["y"],
+                       input_columns=["u"], num_block_rows=20)
+        sid.subspace_identification()
+        z = np.linalg.eigvals(sid.system_identification(rank=2)[0].a)
+        if np.any((np.abs(z.imag) < 1e-12) & (z.real <= 0)):
+            negative += 1
+            continue
+        errs.append(_a_from_poles(z, dt) - truth[:2])
+    ratio = (np.array(errs) ** 2).mean(axis=0) / bound[:2]
+    assert np.all(ratio > 100), ratio  # measured 2294, 1876
+
+
+def test_an_independent_subspace_implementation_agrees_on_c8():
+    # SIPPY (sippy-unipi, University of Pisa; not a dependency: skipped without it) on the same
+    # records: its PARSIM-K with 40 past and future rows is near the bound too (measured
+    # MSE/CRLB of a0, a1: 0.84, 3.07), and its N4SID (the weighting of nfoursid's state step)
+    # is 2e3 x the bound at 20 rows, as nfoursid's is: the N4SID step, not the data, failed
+    sippy = pytest.importorskip("sippy_unipi")
+    t, u, ys, truth, bound = _c8_records()
+    dt = t[1] - t[0]
+
+    def ratio(method, rows):
+        est = []
+        for y in ys:
+            m = sippy.system_identification(y, u, method, SS_fixed_order=2, SS_f=rows,
+                                            SS_p=rows, tsample=dt)
+            est.append(_a_from_poles(np.linalg.eigvals(m.A), dt))
+        return ((np.array(est) - truth[:2]) ** 2).mean(axis=0) / bound[:2]
+
+    assert np.all(ratio("PARSIM-K", 40) < 3.5)
+    assert np.all(ratio("N4SID", 20) > 100)  # measured 2306, 1885
