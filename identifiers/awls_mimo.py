@@ -14,7 +14,7 @@ import numpy as np
 from morbench.core.plugins import Option
 from morbench.identification.mftspec import MFT_HOLD_NOTE
 from morbench.identification.mimo_fit import fit_mimo
-from morbench.identification.registry import IdentificationResult, IdentifierBase
+from morbench.identification.registry import IdentificationResult, IdentifierBase, param_names
 
 __all__ = ["ConstrainedAWLS"]
 
@@ -47,8 +47,11 @@ class ConstrainedAWLS(IdentifierBase):
         model = fit_mimo(t, u, y, order, "awls", num_degree=num_degree, **options)
         info = model.info
         p, m, nb1 = info.num.shape
-        names = [f"a{i}" for i in range(order)] + [
-            f"b{i}_y{k + 1}u{j + 1}" for k in range(p) for j in range(m) for i in range(nb1)]
+        if p == m == 1:  # one channel: the single-output identifiers' names
+            names = param_names(order, nb1 - 1)
+        else:
+            names = [f"a{i}" for i in range(order)] + [
+                f"b{i}_y{k + 1}u{j + 1}" for k in range(p) for j in range(m) for i in range(nb1)]
         return IdentificationResult(
             model=model, params=info.theta, param_names=names,
             covariance=info.theta_covariance(), converged=info.converged,

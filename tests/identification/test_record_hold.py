@@ -29,10 +29,11 @@ DT = 0.02
 EXACT = ("oe", "srivc", "equation-error", "output-error", "combined", "subspace")
 #: estimate under one hold only, and their structural limit there: the modulating-function
 #: identifiers read the samples as a smooth signal (Gregory quadrature), nearest to FOH but not
-#: FOH across the doublet's corners (measured 1.5e-3 awls, 1.1e-2 ls, 4.7e-2 wls with the
-#: default bandwidth); passeri's discrete model assumes a held input and is exact there.
-ONE_HOLD = {"awls": ("foh", 3e-3), "ls": ("foh", 2e-2), "wls": ("foh", 1e-1),
-            "passeri": ("zoh", 1e-6)}
+#: FOH across the doublet's corners (measured 1.5e-3 awls, 1.3e-3 awls-mimo on this one output,
+#: 1.1e-2 ls, 4.7e-2 wls with the default bandwidth); passeri's discrete model assumes a held
+#: input and is exact there.
+ONE_HOLD = {"awls": ("foh", 3e-3), "awls-mimo": ("foh", 3e-3), "ls": ("foh", 2e-2),
+            "wls": ("foh", 1e-1), "passeri": ("zoh", 1e-6)}
 EXACT_TOL = 1e-6
 
 
@@ -108,6 +109,8 @@ def test_cli(method, data_hold, asked, tmp_path, capsys):
     assert code == 0, err
     r = json.loads(out)
     assert r["intersample"]["chosen"] == r["intersample"]["estimated_under"] == used
+    code, text, err = run(capsys, *argv[:-1])  # the printed result names the hold too
+    assert code == 0 and f"under {used.upper()}" in text, (text, err)
     if tol is None:
         assert f"the data favour {data_hold}" in " ".join(r.get("warnings", []))
         return
