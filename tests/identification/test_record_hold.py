@@ -158,3 +158,12 @@ def test_auto_on_a_tie_keeps_the_declared_hold():
                                   num_degree=1)
     ch = res.info["intersample_choice"]
     assert ch["alike"] and ch["chosen"] == "zoh" and "declared" in ch["reason"]
+
+
+def test_the_matrix_covers_every_registered_identifier():
+    from morbench.identification.registry import available_identifiers
+
+    # the package's own (a test may register a third-party one for a while)
+    own = {name for name, ep in available_identifiers().items()
+           if getattr(ep, "value", "").startswith("morbench_identifiers.")}
+    assert len(own) >= 11 and own <= set(EXACT) | set(ONE_HOLD)
