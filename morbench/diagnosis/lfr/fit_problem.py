@@ -75,17 +75,17 @@ def _rebuilt(e: Effect, values: dict[str, float]) -> Effect:
     return type(e)(**{**e.params, **values})
 
 
-def _loop_states(model: GreyBox) -> np.ndarray:
-    """The path states that drive the forces' inputs (position, velocity), through ``A``'s
-    pattern; none without an internal force."""
+def _loop_states(model: GreyBox, pattern: np.ndarray) -> np.ndarray:
+    """The path states that drive the forces' inputs (the velocity, and the position where a
+    force reads it) through ``pattern`` (``pattern[i, j]``: state j drives state i); none
+    without an internal force."""
     p = model.path
     on = np.zeros(p.order, dtype=bool)
     if not model.forces:
         return on
     on[p.vel] = True
-    if p.pos is not None:
+    if p.pos is not None and any(e.needs_position for e in model.forces):
         on[p.pos] = True
-    pattern = p.A != 0.0
     for _ in range(p.order):
         on = on | pattern[on, :].any(axis=0)
     return on
@@ -130,7 +130,11 @@ class FitProblem:
     def _layout(self, fixed: set[str]) -> list[Param]:
         model = self.model0
         self.affine = self._output_affine()
-        loop = _loop_states(model)
+        # the pattern of A wherever the iterated coefficients may go (each moved off zero)
+        moved = [v if n in fixed else v + 1.0
+                 for n, v in zip(self.linear.names, self.linear.values, strict=True)]
+        wide = GreyBox(self.linear.with_values(moved).part(), self.effects).path.A
+        loop = _loop_states(model, (wide != 0.0) | (model.path.A != 0.0))
         forced = bool(model.forces)
         out: list[Param] = []
         for k, (name, v) in enumerate(zip(self.linear.names, self.linear.values, strict=True)):
