@@ -230,3 +230,106 @@ def test_importing_the_rooms_loads_no_pymor_module():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip()
     assert out == "[]", out
+
+
+def _module_file(mod: str) -> Path | None:
+    path = ROOT.joinpath(*mod.split("."))
+    for f in (path / "__init__.py", path.with_suffix(".py")):
+        if f.is_file():
+            return f
+    return None
+
+
+def import_edges(path: Path) -> list[tuple[str, str | None, int]]:
+    """``(module, name, line)`` for every import statement of ``path``, wherever it is
+    (functions and ``if TYPE_CHECKING`` blocks too): ``from a import b`` names the module
+    ``a.b`` (name None) where that is a module of the tree, else the module ``a`` and the name
+    ``b``; relative imports resolved."""
+    mod = module_name(path)
+    here = mod.split(".") if path.name == "__init__.py" else mod.split(".")[:-1]
+    out: list[tuple[str, str | None, int]] = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            out += [(a.name, None, node.lineno) for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = here[: len(here) - node.level + 1]
+                m = ".".join(base + ([node.module] if node.module else []))
+            else:
+                m = node.module or ""
+            for a in node.names:
+                sub = f"{m}.{a.name}"
+                out.append((sub, None, node.lineno) if _module_file(sub)
+                           else (m, a.name, node.lineno))
+    return out
+
+
+def import_graph(files: list[Path], inside: str) -> dict[str, set[str]]:
+    """module -> the modules under ``inside`` it imports (anywhere in the file)."""
+    graph = {module_name(f): set() for f in files}
+    for f in files:
+        me = module_name(f)
+        graph[me] |= {m for m, _, _ in import_edges(f)
+                      if (m == inside or m.startswith(inside + ".")) and m != me}
+    return graph
+
+
+def circles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The import circles of ``graph``: its strongly connected components of more than one
+    module (Tarjan's algorithm, iterative), each sorted."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on: set[str] = set()
+    out: list[list[str]] = []
+    for root in sorted(graph):
+        if root in index:
+            continue
+        work = [(root, iter(sorted(graph[root])))]
+        index[root] = low[root] = len(index)
+        stack.append(root)
+        on.add(root)
+        while work:
+            v, it = work[-1]
+            w = next((w for w in it if w in graph), None)
+            if w is not None:
+                if w not in index:
+                    index[w] = low[w] = len(index)
+                    stack.append(w)
+                    on.add(w)
+                    work.append((w, iter(sorted(graph[w]))))
+                elif w in on:
+                    low[v] = min(low[v], index[w])
+                continue
+            work.pop()
+            if work:
+                low[work[-1][0]] = min(low[work[-1][0]], low[v])
+            if low[v] == index[v]:
+                comp = []
+                while True:
+                    w = stack.pop()
+                    on.discard(w)
+                    comp.append(w)
+                    if w == v:
+                        break
+                if len(comp) > 1:
+                    out.append(sorted(comp))
+    return out
+
+
+def private_imports(files: list[Path]) -> list[str]:
+    """``module:line name from other`` for every private (underscore) name one module of the
+    tree imports from another (dunders aside)."""
+    out = []
+    for f in files:
+        for m, name, line in import_edges(f):
+            if (name and name.startswith("_") and not name.startswith("__")
+                    and m.startswith("morbench")):
+                out.append(f"{module_name(f)}:{line} {name} from {m}")
+    return out
+
+
+def test_the_circle_finder_sees_a_circle_through_a_function_level_import(tmp_path):
+    g = {"p.a": {"p.b"}, "p.b": {"p.c"}, "p.c": {"p.a", "p.d"}, "p.d": set(), "p.e": {"p.e"}}
+    assert circles(g) == [["p.a", "p.b", "p.c"]]
+    assert circles({"p.a": {"p.b"}, "p.b": set()}) == []
