@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -12,7 +11,7 @@ from morbench.core.errors import MorbenchError
 from morbench.core.paths import check_model_path, check_output_path
 
 from .compare import check_intersample, compare
-from .data import load_csv
+from .data import load_csv, parse_dt
 from .diagnose import add_warning, diagnose
 from .effects import CATALOGUE
 
@@ -29,16 +28,6 @@ def _emit(obj: Any, as_json: bool, text: str) -> None:
     emit(obj, as_json, text)
 
 
-def _dt(text: str | None) -> float | None:
-    if text is None:
-        return None
-    try:
-        v = float(text)
-    except ValueError:
-        raise MorbenchError(f"--dt must be a number of seconds, got '{text}'") from None
-    if not (math.isfinite(v) and v > 0):
-        raise MorbenchError(f"--dt must be a positive number of seconds, got '{text}'")
-    return v
 
 
 def _check_writable(path: str, option: str) -> None:
@@ -105,7 +94,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                             "P, the number of periods each record holds")
     if len(set(paths)) != len(paths):
         raise MorbenchError("a record is named twice; give each realization once")
-    records = [load_csv(p, dt=_dt(args.dt)) for p in paths]
+    records = [load_csv(p, dt=parse_dt(args.dt)) for p in paths]
     data = records[0]
     bands = "octaves" if args.octaves else args.bands
     res = compare(data, args.model, bands=bands, windows=args.windows, plot=args.plot,
@@ -132,7 +121,7 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
 
         return run_cli(args)
     args.data = args.data[0] if args.data else None
-    data = None if args.data is None else load_csv(args.data, dt=_dt(args.dt))
+    data = None if args.data is None else load_csv(args.data, dt=parse_dt(args.dt))
     intersample = None if args.intersample is None else check_intersample(args.intersample)
     if data is not None and args.model is None:
         raise MorbenchError("give --model with the data (JSON spec, file or CASE:published:NAME)")

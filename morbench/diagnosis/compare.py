@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +31,7 @@ from morbench.identification.initial_state import (
 )
 
 from ._threads import single_threaded_blas
+from .compare_result import CompareResult
 from .data import Data, load_csv
 from .distortion import levels, noise_residuals
 from .model import Model, load_model, require_stable
@@ -105,25 +105,6 @@ def choose_hold(model: Model, u: np.ndarray, y: np.ndarray, dt: float,
     return chosen, sims, block
 
 
-@dataclass
-class CompareResult:
-    """What :func:`compare` found; ``to_dict()`` is the JSON form."""
-
-    data: Data
-    model: Model
-    yhat: np.ndarray
-    residual: np.ndarray
-    summary: dict[str, Any]
-    spectra: dict[str, np.ndarray] = field(default_factory=dict)
-    hold: str = "zoh"
-
-    def to_dict(self) -> dict[str, Any]:
-        return self.summary
-
-    def __getitem__(self, key: str) -> Any:
-        return self.summary[key]
-
-
 def _norm(x: np.ndarray) -> float:
     """The 2-norm without under/overflow for tiny or huge values (``np.linalg.norm`` squares)."""
     x = np.asarray(x, dtype=float)
@@ -149,7 +130,7 @@ def fit_percent(y: np.ndarray, yhat: np.ndarray) -> float:
     return 100.0 * (1.0 - _norm(y - yhat) / den)
 
 
-def _welch_n(N: int) -> int:
+def welch_nperseg(N: int) -> int:
     return int(max(32, 2 ** int(math.floor(math.log2(max(N // 8, 32))))))
 
 
@@ -158,7 +139,7 @@ def excited_range(u: np.ndarray, dt: float, level_db: float = -20.0) -> tuple[fl
     u = np.asarray(u, dtype=float)
     if u.ndim == 1:
         u = u[:, None]
-    nper = _welch_n(u.shape[0])
+    nper = welch_nperseg(u.shape[0])
     f, P = signal.welch(u, fs=1.0 / dt, nperseg=nper, axis=0, detrend="constant")
     P = P.sum(axis=1)
     w = 2 * math.pi * f
@@ -286,7 +267,7 @@ def fir_residual(y: np.ndarray, u: np.ndarray, taps: int | None = None) -> np.nd
 
     A FIR model with ``taps`` coefficients per input (default N/8, at most 800), fitted by
     least squares on the record's rows (the input zero before it; normal equations from FFT
-    correlations, :func:`~morbench.diagnosis.distortion._normal_equations`), is flexible enough
+    correlations, :func:`~morbench.diagnosis.distortion.normal_equations`), is flexible enough
     to follow any stable linear system whose impulse response dies out within the taps; what it
     cannot explain is measurement noise (and nonlinear distortion, which counts as noise here).
     The first ``taps`` samples (the unknown initial state) are dropped and the rest scaled by
@@ -294,15 +275,15 @@ def fir_residual(y: np.ndarray, u: np.ndarray, taps: int | None = None) -> np.nd
     (:func:`~morbench.diagnosis.distortion.kept_dof`): the degrees of freedom the fit really
     took there, fewer than ``m taps`` when the input excites few frequencies (a multisine).
     """
-    from .distortion import _normal_equations, _solve, head_rows, kept_dof
+    from .distortion import head_rows, kept_dof, normal_equations, ridge_solve
 
     N = y.size
     L = int(taps or min(800, max(8, N // 8)))
     m = u.shape[1]
     X = [u[:, i] - u[:, i].mean() for i in range(m)]
     z = y - y.mean()
-    R, r, _ = _normal_equations(z, X, [L] * m)
-    h = _solve(R, r)
+    R, r, _ = normal_equations(z, X, [L] * m)
+    h = ridge_solve(R, r)
     yhat = np.zeros(N)
     for i in range(m):
         yhat += signal.oaconvolve(X[i], h[i * L:(i + 1) * L])[:N]
@@ -456,7 +437,7 @@ def band_table(y: np.ndarray, e: np.ndarray, u: np.ndarray, dt: float,
             return None
         return 10 * (math.log10(num) - math.log10(max(den, 1e-300)))
 
-    nper0 = _welch_n(N)
+    nper0 = welch_nperseg(N)
     ww, Pyy_sum, Pee, noise = spectra_at(nper0)
     rows = []
     for (w1, w2) in bands:

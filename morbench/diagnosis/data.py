@@ -20,7 +20,7 @@ from morbench.core.errors import MorbenchError
 from morbench.core.hold import check_hold
 from morbench.core.record import Record, as_2d
 
-__all__ = ["Data", "MIN_SAMPLES", "from_arrays", "has_time_column", "load_csv"]
+__all__ = ["Data", "MIN_SAMPLES", "from_arrays", "has_time_column", "load_csv", "parse_dt"]
 
 MIN_SAMPLES = 64
 
@@ -255,3 +255,16 @@ def load_csv(path: str | Path, *, dt: float | None = None) -> Data:
         )
     except MorbenchError as e:
         raise MorbenchError(f"{p.name}: {e}") from None
+
+
+def parse_dt(text: str | None) -> float | None:
+    """The ``--dt`` option: None, or a positive finite number of seconds."""
+    if text is None:
+        return None
+    try:
+        v = float(text)
+    except ValueError:
+        raise MorbenchError(f"--dt must be a number of seconds, got '{text}'") from None
+    if not (math.isfinite(v) and v > 0):
+        raise MorbenchError(f"--dt must be a positive number of seconds, got '{text}'")
+    return v

@@ -32,13 +32,13 @@ from morbench.core.score import ser_db
 from ._threads import single_threaded_blas
 from .compare import (
     CompareResult,
-    _welch_n,
     check_intersample,
     check_output_varies,
     choose_hold,
     compare,
     excited_range,
     parse_bands,
+    welch_nperseg,
 )
 from .data import Data, load_csv
 from .effects import CATALOGUE, parse_adds
@@ -46,6 +46,7 @@ from .limits import check_diagnose_order
 from .longrecord import diagnose_long, ranking_window
 from .model import Model, load_model, require_stable
 from .oefit import FitResult, fit
+from .refit import band_sers, existing_starts, merge_starts, refit_under
 from .significance import effective_dbic, effective_samples
 
 __all__ = ["Diagnosis", "add_warning", "demo_dir", "demo_names", "diagnose", "load_demo"]
@@ -129,26 +130,6 @@ def load_demo(name: str | None = None,
     return data, model, meta
 
 
-def _band_sers(y: np.ndarray, e: np.ndarray, dt: float, bands) -> list[dict[str, Any]]:
-    N = y.size
-    w = 2 * math.pi * np.fft.rfftfreq(N, dt)
-    # y and e normalised separately (tiny or huge data neither underflow nor overflow)
-    sy = float(np.max(np.abs(y - y.mean()))) or 1.0
-    se = float(np.max(np.abs(e - e.mean())))
-    se = se if math.isfinite(se) and se > 0 else sy
-    Y = np.abs(np.fft.rfft((y - y.mean()) / sy)) ** 2
-    E = np.abs(np.fft.rfft((e - e.mean()) / se)) ** 2
-    out = []
-    for w1, w2 in bands:
-        sel = (w >= w1) & (w < w2)
-        s = None
-        if sel.any() and Y[sel].sum() > 0:
-            s = 10 * (math.log10(Y[sel].sum()) - math.log10(max(E[sel].sum(), 1e-300))) \
-                + 20 * math.log10(sy / se)
-        out.append({"band": [w1, w2], "ser_db": s})
-    return out
-
-
 def _fmt(v: float) -> str:
     return f"{v:.3g}"
 
@@ -165,7 +146,7 @@ class _Evidence:
         self.e = refit.residual
         self.umax = float(np.max(np.abs(u)))
         self.w_lo, self.w_hi = excited_range(u, dt)
-        nper = _welch_n(self.N)
+        nper = welch_nperseg(self.N)
         f, Pyu = signal.csd(u, y, fs=1 / dt, nperseg=nper)  # E[conj(U) Y]
         _, Puu = signal.welch(u, fs=1 / dt, nperseg=nper)
         _, Pyy = signal.welch(y, fs=1 / dt, nperseg=nper)
@@ -202,7 +183,7 @@ class _Evidence:
 
     @property
     def welch_n(self) -> int:
-        return _welch_n(self.N)
+        return welch_nperseg(self.N)
 
     def static_scan(self, f, grid, label):
         """The grid value of a static input map whose departure from u, filtered by the linear
@@ -312,17 +293,6 @@ def _applicable(kind: str, model: Model) -> str | None:
     return why
 
 
-def _existing_starts(model: Model) -> dict[str, dict[str, float]]:
-    return {e.kind: dict(e.params) for e in model.effects}
-
-
-def _merge(a: dict, b: dict) -> dict:
-    out = {k: dict(v) for k, v in a.items()}
-    for k, v in b.items():
-        out.setdefault(k, {}).update(v)
-    return out
-
-
 def _fit_summary(res: FitResult, y, dt, bands, ref_ser: float | None) -> dict[str, Any]:
     ser = ser_db(y, res.residual)
     return {
@@ -334,7 +304,7 @@ def _fit_summary(res: FitResult, y, dt, bands, ref_ser: float | None) -> dict[st
         "n_params": res.n_params,
         "rss": res.rss,
         "n_eff": effective_samples(res.residual),
-        "bands": _band_sers(y, res.residual, dt, bands),
+        "bands": band_sers(y, res.residual, dt, bands),
     }
 
 
@@ -489,13 +459,13 @@ def diagnose(
         hold = req
         if req == "auto":
             hold, block = decide_hold(data, given, max_nfev)
-        out = _diagnose_under(hold, *args)
+        out = diagnose_under(hold, *args)
         if block is None:
             block = dict(out["baseline"]["intersample"])
         else:  # confirm on the best model found; run again under the other hold if it wins
             other = "foh" if hold == "zoh" else "zoh"
             best = _best_fit(out)
-            alt = _refit_under(best, u, y, dt, other, max_nfev)
+            alt = refit_under(best, u, y, dt, other, max_nfev)
             label = best.model.label
             block["best_model"] = {"kind": label, hold: ser_db(y, best.residual),
                                    other: ser_db(y, alt.residual)}
@@ -509,7 +479,7 @@ def diagnose(
                            delays=delays, dt=dt)
             pick, why = c.hold, c.reason
             if pick != hold:
-                out = _diagnose_under(other, *args)
+                out = diagnose_under(other, *args)
                 block["chosen"] = other
                 block["reason"] = f"best model ({label}): {why}"
                 block["basis"] = (f"the best model found ({label}) under both holds; the "
@@ -549,11 +519,11 @@ def decide_hold(data: Data, given: Model, max_nfev: int = 120) -> tuple[str, dic
     if given.nonlinear_state:
         return block["chosen"], block
     w_lo, w_hi = excited_range(u, dt)
-    st0 = _existing_starts(given)
+    st0 = existing_starts(given)
     taus = ([st0["delay"]["tau"]] if "delay" in st0 else []) + \
         [0.5 * dt, 2 * dt, 0.3 / w_hi, 1.0 / w_hi, 3.0 / w_hi]
     kinds = given.kinds + ([] if "delay" in given.kinds else ["delay"])
-    fits = {h: fit(u, y, dt, given, kinds, starts=[_merge(st0, {"delay": {"tau": t}})
+    fits = {h: fit(u, y, dt, given, kinds, starts=[merge_starts(st0, {"delay": {"tau": t}})
                                                    for t in taus],
                    max_nfev=max_nfev, label="hold test", hold=h) for h in ("zoh", "foh")}
     tau = {h: float(f.model.effect("delay").params["tau"]) for h, f in fits.items()}
@@ -586,24 +556,7 @@ def _best_fit(out: Diagnosis) -> FitResult:
     return min(fits, key=lambda f: f.bic)
 
 
-def _refit_under(best: FitResult, u, y, dt, hold: str, max_nfev: int) -> FitResult:
-    """``best`` refitted under another hold (delay started from tau and tau -/+ dt/2)."""
-    m = best.model
-    if m.nonlinear_state:
-        st = [{**_existing_starts(m), "x0": best.x0 or (float(y[0]), float((y[1] - y[0]) / dt))}]
-        return fit(u, y, dt, m.with_effects([]), m.kinds, starts=st, max_nfev=max_nfev,
-                   label=best.model.label, hold=hold)
-    st = _existing_starts(m)
-    starts = [st]
-    if "delay" in st:
-        tau = st["delay"]["tau"]
-        shift = dt / 2 if hold == "foh" else -dt / 2
-        starts.append(_merge(st, {"delay": {"tau": max(0.0, tau + shift)}}))
-    return fit(u, y, dt, m.with_effects(m.effects), m.kinds, starts=starts, max_nfev=max_nfev,
-               label=best.model.label, hold=hold)
-
-
-def _diagnose_under(hold: str | None, data, given, u, y, dt, blist, kinds, adds, windows, save,
+def diagnose_under(hold: str | None, data, given, u, y, dt, blist, kinds, adds, windows, save,
                     plot, max_nfev, screen: bool = False) -> Diagnosis:
     """One diagnosis with the hold fixed (None: chosen on the model as given).  ``screen``: the
     default catalogue, each effect fitted only where its screen passes (:meth:`~morbench.
@@ -618,7 +571,7 @@ def _diagnose_under(hold: str | None, data, given, u, y, dt, blist, kinds, adds,
     out["data"] = {"source": data.source, "n_samples": data.n, "dt": dt}
     out["baseline"] = base_cmp.summary
     ex_kinds = given.kinds
-    ex_starts = _existing_starts(given)
+    ex_starts = existing_starts(given)
     refit = fit(u, y, dt, given, ex_kinds, starts=[ex_starts], max_nfev=max_nfev,
                 label="linear refit", hold=hold)
     w_lo, w_hi = excited_range(u, dt)
@@ -653,7 +606,7 @@ def _diagnose_under(hold: str | None, data, given, u, y, dt, blist, kinds, adds,
             cands.append({"kind": kind, "applicable": False, "screened": True, "reason": why})
             continue
         text, starts = CATALOGUE[kind].evidence(ev)
-        starts = [_merge(ex_starts, s) for s in starts]
+        starts = [merge_starts(ex_starts, s) for s in starts]
         if CATALOGUE[kind].place == "restoring":
             starts = [{**s, "x0": (float(y[0]), float((y[1] - y[0]) / dt))} for s in starts]
         try:
@@ -896,7 +849,7 @@ def _do_add(out, data, given, refit, ev, adds, blist, windows, save, plot, max_n
     dt = data.dt
     kinds = given.kinds + [k for k, _ in adds]
     # starting values: the best start of each effect's own candidate fit, then the user's values
-    starts = _existing_starts(given)
+    starts = existing_starts(given)
     for k, given_params in adds:
         f = out.fits.get(k)
         if f is not None and f.model.effect(k) is not None:

@@ -148,7 +148,7 @@ def periodic_residual(y: np.ndarray, n: int) -> tuple[np.ndarray, int, bool]:
     return dev.ravel(), Pu, drop
 
 
-def _normal_equations(z: np.ndarray, X: list[np.ndarray], taps: list[int]
+def normal_equations(z: np.ndarray, X: list[np.ndarray], taps: list[int]
                       ) -> tuple[np.ndarray, np.ndarray, float]:
     """R, r and z'z of the multi-input FIR z[k] = sum_i sum_a h_i[a] X_i[k - a], k < N (the
     signals are zero before the record): Toeplitz blocks from FFT correlations, minus the rows
@@ -178,14 +178,14 @@ def _normal_equations(z: np.ndarray, X: list[np.ndarray], taps: list[int]
     return R, r, float(z @ z)
 
 
-def _solve(R: np.ndarray, r: np.ndarray) -> np.ndarray:
+def ridge_solve(R: np.ndarray, r: np.ndarray) -> np.ndarray:
     ridge = 1e-6 * float(np.trace(R)) / max(1, R.shape[0])
     return linalg.solve(R + ridge * np.eye(R.shape[0]), r, assume_a="pos")
 
 
 def head_rows(X: list[np.ndarray], taps: list[int], rows: int) -> np.ndarray:
     """The first ``rows`` rows of the multi-input FIR regression matrix of
-    :func:`_normal_equations` (``X_i[k - a]``, zero before the record)."""
+    :func:`normal_equations` (``X_i[k - a]``, zero before the record)."""
     cols = []
     for x, t in zip(X, taps, strict=True):
         k = np.arange(rows)[:, None] - np.arange(t)[None, :]
@@ -194,7 +194,7 @@ def head_rows(X: list[np.ndarray], taps: list[int], rows: int) -> np.ndarray:
 
 
 def kept_dof(R: np.ndarray, head: np.ndarray) -> float:
-    """Degrees of freedom a least-squares fit with Gram matrix ``R`` (ridge as :func:`_solve`)
+    """Degrees of freedom a least-squares fit with Gram matrix ``R`` (ridge as :func:`ridge_solve`)
     takes from the rows it keeps, all rows but ``head`` (the first ones, dropped as the
     unknown initial state): ``tr(H_kept) = tr(S^-1 R) - tr(S^-1 head' head)``, ``S = R +
     ridge I``, the kept part of the hat matrix's trace.
@@ -222,7 +222,7 @@ def bla_impulse(y: np.ndarray, u: np.ndarray, taps: int) -> np.ndarray | None:
     if u.ndim > 1 and u.shape[1] != 1:
         return None
     u = u.reshape(-1) - u.mean()
-    R, r, _ = _normal_equations(y - y.mean(), [u], [int(taps)])
+    R, r, _ = normal_equations(y - y.mean(), [u], [int(taps)])
     return linalg.solve_toeplitz(R[:, 0] + 1e-12 * R[0, 0], r)
 
 
@@ -263,8 +263,8 @@ def nonlinear_residual(z: np.ndarray, y: np.ndarray, u: np.ndarray, taps: int,
     tp = [L] * len(lin) + [Ln] * len(poly)
     zc = z - z.mean()
     h2 = N // 2
-    parts = [_normal_equations(zc[:h2], [x[:h2] for x in X], tp),
-             _normal_equations(zc[h2:], [x[h2:] for x in X], tp)]
+    parts = [normal_equations(zc[:h2], [x[:h2] for x in X], tp),
+             normal_equations(zc[h2:], [x[h2:] for x in X], tp)]
     nlin = L * len(lin)
     cv = {}
     for name, k in (("linear", nlin), ("nonlinear", sum(tp))):
@@ -272,7 +272,7 @@ def nonlinear_residual(z: np.ndarray, y: np.ndarray, u: np.ndarray, taps: int,
         for a, b in ((0, 1), (1, 0)):
             Ra, ra, _ = parts[a]
             Rb, rb, zzb = parts[b]
-            h = _solve(Ra[:k, :k], ra[:k])
+            h = ridge_solve(Ra[:k, :k], ra[:k])
             err += _rss(Rb[:k, :k], rb[:k], zzb, h)
         cv[name] = err / N
     out: dict[str, Any] = {"residual": None, "kept": cv["nonlinear"] < cv["linear"],
@@ -282,7 +282,7 @@ def nonlinear_residual(z: np.ndarray, y: np.ndarray, u: np.ndarray, taps: int,
         return out
     R = parts[0][0] + parts[1][0]
     r = parts[0][1] + parts[1][1]
-    h = _solve(R, r)
+    h = ridge_solve(R, r)
     off = np.concatenate([[0], np.cumsum(tp)])
     fit = np.zeros(N)
     for i, x in enumerate(X):

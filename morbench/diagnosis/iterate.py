@@ -82,10 +82,11 @@ from morbench.core.paths import atomic_write_text
 from ._threads import single_threaded_blas
 from .compare import check_intersample, compare, parse_bands
 from .data import Data, load_csv
-from .diagnose import _diagnose_under, _refit_under, decide_hold
+from .diagnose import decide_hold, diagnose_under
 from .effects import CATALOGUE
 from .longrecord import ranking_window, window_of
 from .model import Model, load_model, require_stable
+from .refit import existing_starts, refit_under
 
 __all__ = ["AT_CEILING_DB", "MAX_REVISITS", "Iteration", "iterate"]
 
@@ -145,7 +146,7 @@ def _prune(model: Model, steps: list[dict[str, Any]], last_fit, data, u, y, dt, 
     ``n (n + 1) / 2`` refits for ``n`` added effects.  ``last_fit``
     is the last step's joint fit.  Returns the model, one record per test (``kind``, ``kept``,
     ``reason``, ``cost``: the BIC rise without it) and the current fit."""
-    from .diagnose import SIGNIFICANT_DBIC, _existing_starts
+    from .diagnose import SIGNIFICANT_DBIC
     from .oefit import fit
     from .significance import effective_dbic, effective_samples
 
@@ -154,7 +155,7 @@ def _prune(model: Model, steps: list[dict[str, Any]], last_fit, data, u, y, dt, 
         return model, [], last_fit
 
     def refit(m: Model, kinds: list[str]):
-        st = {k: v for k, v in _existing_starts(m).items() if k in kinds}
+        st = {k: v for k, v in existing_starts(m).items() if k in kinds}
         if any(CATALOGUE[k].place == "restoring" for k in kinds):
             st["x0"] = (float(y[0]), float((y[1] - y[0]) / dt))
         base = m.with_effects([e for e in m.effects if e.kind in kinds])
@@ -336,7 +337,7 @@ def iterate(
         for revisit in range(MAX_REVISITS + 1):
             pending, n_before, ceiling = None, len(steps), None
             for k in range(k0, k0 + max(0, budget)):
-                d = _diagnose_under(hold, rank, current, ru, ry, dt, blist,
+                d = diagnose_under(hold, rank, current, ru, ry, dt, blist,
                                     [kk for kk in kinds
                                      if kk not in current.kinds and kk not in banned],
                                     [], windows,
@@ -381,7 +382,7 @@ def iterate(
                 best = sig[0]
                 best_fit = d.fits[best["kind"]]
                 if window is not None:  # the winner refitted on the whole record
-                    best_fit = _refit_under(best_fit, u, y, dt, hold, max_nfev)
+                    best_fit = refit_under(best_fit, u, y, dt, hold, max_nfev)
                 new = best_fit.model
                 new.label = f"step {k}: +{best['kind']}"
                 cmp_new = compare(data, new, bands=blist, windows=windows, intersample=hold)

@@ -70,7 +70,7 @@ def iterate_text(res: dict[str, Any]) -> str:
 
 def run_iterate(args: argparse.Namespace, data, intersample: str | None) -> int:
     """The ``--iterate`` branch of ``diagnose`` (arguments checked by the caller)."""
-    from .cli import _emit
+    from morbench.core.output import emit
 
     if args.add:
         raise MorbenchError("--iterate chooses the effects itself; drop --add (or drop "
@@ -80,12 +80,11 @@ def run_iterate(args: argparse.Namespace, data, intersample: str | None) -> int:
         raise MorbenchError(f"--max-steps must be at least 1, got {max_steps}")
     validate = None
     if args.validate is not None:
-        from .cli import _dt
-        from .data import has_time_column, load_csv
+        from .data import has_time_column, load_csv, parse_dt
 
         # --dt is the estimation record's; a validation file with its own t column keeps it
         # (the intervals are compared in iterate)
-        dt = None if has_time_column(args.validate) else _dt(args.dt)
+        dt = None if has_time_column(args.validate) else parse_dt(args.dt)
         validate = load_csv(args.validate, dt=dt)
     res = iterate(data, args.model, bands=args.bands, windows=args.windows,
                   max_steps=max_steps, save=args.save, intersample=intersample,
@@ -98,7 +97,7 @@ def run_iterate(args: argparse.Namespace, data, intersample: str | None) -> int:
         res["figures"] = [str(p) for p in figs]
         if args.report is not None:
             text += f"\nreport {write_iterate_page(dict(res), args.report, figs)}"
-    _emit(dict(res), args.json, text + "\n" + "\n".join(
+    emit(dict(res), args.json, text + "\n" + "\n".join(
         f"  step {r['step']} {r['kind']:<20} SER {_f(r['ser_db'])} dB  gap to the noise "
         f"ceiling {_f(r['gap_db'])} dB" for r in steps_table(res)))
     return 0

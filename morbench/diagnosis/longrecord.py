@@ -89,7 +89,7 @@ def diagnose_long(run, data: Data, model: Any, window: tuple[int, int], *,
     """``run`` (:func:`morbench.diagnosis.diagnose`) on ``data[window]``, then the winner
     refitted and scored on the whole ``data`` (the module's rule).  ``save`` writes the
     whole-record model after ``add`` (atomically)."""
-    from .diagnose import _band_sers, _refit_under  # the room's own helpers
+    from .refit import band_sers, refit_under
 
     i0, i1 = window
     part = window_of(data, window)
@@ -100,7 +100,7 @@ def diagnose_long(run, data: Data, model: Any, window: tuple[int, int], *,
     u, y = data.siso("diagnose")
     dt = data.dt
     best, label = _winner(out)
-    whole = _refit_under(best, u, y, dt, hold, max_nfev)
+    whole = refit_under(best, u, y, dt, hold, max_nfev)
     t_whole = time.perf_counter()
     given = out.compares["baseline"].model
     given_ser = None  # the model as given, from rest (the Duffing model needs its x0)
@@ -125,7 +125,7 @@ def diagnose_long(run, data: Data, model: Any, window: tuple[int, int], *,
             "model": whole.model.to_spec(), "ser_db": ser_db(y, whole.residual),
             "given_ser_db_from_rest": given_ser, "bic": whole.bic, "converged": whole.converged,
             "uncertainty": whole.uncertainty, "hold": hold,
-            "bands": _band_sers(y, whole.residual, dt, bands),
+            "bands": band_sers(y, whole.residual, dt, bands),
         },
     }
     out.fits["whole_record"] = whole

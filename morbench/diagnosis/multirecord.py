@@ -187,9 +187,9 @@ def run_cli(args: Any) -> int:
                                 f"without it, then --{opt} on one of them")
     dt = None
     if args.dt is not None:
-        from .cli import _dt
+        from .data import parse_dt
 
-        dt = _dt(args.dt)
+        dt = parse_dt(args.dt)
     res = diagnose_records(load_records(args.data, dt=dt), args.model,
                            intersample=None if args.intersample is None
                            else check_intersample(args.intersample))

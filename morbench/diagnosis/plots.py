@@ -11,7 +11,7 @@ from morbench.core.errors import MorbenchError
 from morbench.core.paths import atomic_output
 
 if TYPE_CHECKING:
-    from .compare import CompareResult
+    from .compare_result import CompareResult
 
 
 def compare_figures(res: CompareResult, folder: Path) -> list[Path]:
