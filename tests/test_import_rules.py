@@ -240,15 +240,34 @@ def _module_file(mod: str) -> Path | None:
     return None
 
 
+def _type_checking(node: ast.AST) -> bool:
+    test = getattr(node, "test", None)
+    return isinstance(node, ast.If) and (
+        (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING")
+        or (isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"))
+
+
+def _run_time_nodes(tree: ast.AST):
+    """Every node of ``tree`` but those under ``if TYPE_CHECKING:`` (never run)."""
+    todo = [tree]
+    while todo:
+        node = todo.pop()
+        yield node
+        if _type_checking(node):
+            todo += node.orelse
+        else:
+            todo += list(ast.iter_child_nodes(node))
+
+
 def import_edges(path: Path) -> list[tuple[str, str | None, int]]:
-    """``(module, name, line)`` for every import statement of ``path``, wherever it is
-    (functions and ``if TYPE_CHECKING`` blocks too): ``from a import b`` names the module
-    ``a.b`` (name None) where that is a module of the tree, else the module ``a`` and the name
-    ``b``; relative imports resolved."""
+    """``(module, name, line)`` for every import statement of ``path`` that runs, wherever it is
+    (module level and inside functions; not the annotations' ``if TYPE_CHECKING:`` imports):
+    ``from a import b`` names the module ``a.b`` (name None) where that is a module of the
+    tree, else the module ``a`` and the name ``b``; relative imports resolved."""
     mod = module_name(path)
     here = mod.split(".") if path.name == "__init__.py" else mod.split(".")[:-1]
     out: list[tuple[str, str | None, int]] = []
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+    for node in _run_time_nodes(ast.parse(path.read_text(encoding="utf-8"))):
         if isinstance(node, ast.Import):
             out += [(a.name, None, node.lineno) for a in node.names]
         elif isinstance(node, ast.ImportFrom):
@@ -333,3 +352,26 @@ def test_the_circle_finder_sees_a_circle_through_a_function_level_import(tmp_pat
     g = {"p.a": {"p.b"}, "p.b": {"p.c"}, "p.c": {"p.a", "p.d"}, "p.d": set(), "p.e": {"p.e"}}
     assert circles(g) == [["p.a", "p.b", "p.c"]]
     assert circles({"p.a": {"p.b"}, "p.b": set()}) == []
+
+
+#: the diagnosis's own modules (the grey-box engine ``lfr`` aside: other branches are rebuilding it;
+#: in this tree it has no circle and no private import either)
+DIAGNOSIS_FILES = [f for f in sorted((ROOT / "morbench" / "diagnosis").rglob("*.py"))
+                   if "lfr" not in f.relative_to(ROOT / "morbench" / "diagnosis").parts]
+
+
+def test_the_diagnosis_has_no_import_circle():
+    """record -> model -> simulate -> fit -> rank -> iterate -> report, one way: no module of
+    the diagnosis imports, at module level or inside a function, one that imports it back
+    (an effect with its own fitter names it through :meth:`Effect.fitter`, which is handed the
+    classes it builds; ``diagnose`` is the front end above ``rank`` and ``iterate``)."""
+    assert len(DIAGNOSIS_FILES) > 30
+    graph = import_graph(DIAGNOSIS_FILES, "morbench.diagnosis")
+    assert "morbench.diagnosis.rank" in graph["morbench.diagnosis.iterate"]  # the finder sees
+    assert circles(graph) == []
+    graph["morbench.diagnosis.rank"].add("morbench.diagnosis.iterate")  # what it would catch
+    assert circles(graph) == [["morbench.diagnosis.iterate", "morbench.diagnosis.rank"]]
+
+
+def test_the_diagnosis_imports_no_private_name_across_modules():
+    assert private_imports(DIAGNOSIS_FILES) == []

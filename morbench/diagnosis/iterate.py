@@ -5,8 +5,8 @@ The loop (:func:`iterate`)::
     model_0 = the model as given
     step k: diagnose(model_{k-1})  -> candidates ranked by BIC (every parameter refitted jointly:
             linear part, the effects already in, the new one, free initial state)
-            the best *significant* candidate (:data:`~morbench.diagnosis.diagnose.
-            SIGNIFICANCE_RULE`, plausible: :func:`~morbench.diagnosis.diagnose.plausibility`)
+            the best *significant* candidate (:data:`~morbench.diagnosis.rank.
+            SIGNIFICANCE_RULE`, plausible: :func:`~morbench.diagnosis.rank.plausibility`)
             becomes model_k; compare(model_k) scores it (SER overall and per band, against the
             noise ceiling of compare's three levels)
             when only a linear model one order higher beats the best effect (an anonymous
@@ -82,10 +82,10 @@ from morbench.core.paths import atomic_write_text
 from ._threads import single_threaded_blas
 from .compare import check_intersample, compare, parse_bands
 from .data import Data, load_csv
-from .diagnose import decide_hold, diagnose_under
 from .effects import CATALOGUE
 from .longrecord import ranking_window, window_of
 from .model import Model, load_model, require_stable
+from .rank import decide_hold, diagnose_under
 from .refit import existing_starts, refit_under
 
 __all__ = ["AT_CEILING_DB", "MAX_REVISITS", "Iteration", "iterate"]
@@ -146,8 +146,8 @@ def _prune(model: Model, steps: list[dict[str, Any]], last_fit, data, u, y, dt, 
     ``n (n + 1) / 2`` refits for ``n`` added effects.  ``last_fit``
     is the last step's joint fit.  Returns the model, one record per test (``kind``, ``kept``,
     ``reason``, ``cost``: the BIC rise without it) and the current fit."""
-    from .diagnose import SIGNIFICANT_DBIC
     from .oefit import fit
+    from .rank import SIGNIFICANT_DBIC
     from .significance import effective_dbic, effective_samples
 
     added = list(dict.fromkeys(s["kind"] for s in steps))
@@ -200,7 +200,7 @@ def _prune(model: Model, steps: list[dict[str, Any]], last_fit, data, u, y, dt, 
 def _order_blocks(d: dict[str, Any]) -> bool:
     """True when the one-order-higher linear refit is what makes the effects not significant
     (it beats the same-order refit on the effective sample size of its residual)."""
-    from .diagnose import order_up_wins
+    from .rank import order_up_wins
 
     return order_up_wins(d.fits["linear_refit"], d.fits.get("order_plus_one"))
 

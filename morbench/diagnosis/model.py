@@ -251,7 +251,7 @@ class Model:
         """A restoring-force model's output from the initial (position, velocity) ``x0``:
         ``y'' + a1 y' + a0 y + rho(y) = b0 f(u(t - tau))`` plus the output offset, through the
         output map (Wiener) if there is one."""
-        own = next((e for e in self.effects if hasattr(e, "simulate_model")), None)
+        own = next((e for e in self.effects if e.simulates_model), None)
         if own is not None:  # an effect that simulates the model itself (sqrt_outflow)
             return own.simulate_model(self, u, dt, x0, hold)
         return self.apply_output(self._nonlinear_output(u, dt, x0, hold, ymax))

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -27,34 +26,11 @@ from morbench.core.outputerror import inside as _inside
 from morbench.core.outputerror import r2 as _r2
 
 from .effects import CATALOGUE, PLACES, Effect, mechanical, path_key
+from .fit_result import FitResult
 from .model import Model, path_kinks
 from .simulate import check_hold, linear_response, mode_basis, realize
 
 __all__ = ["FitResult", "fit"]
-
-
-@dataclass
-class FitResult:
-    """An output-error fit: the model, its residual and information criterion."""
-
-    model: Model
-    yhat: np.ndarray
-    residual: np.ndarray
-    rss: float
-    n_params: int
-    bic: float
-    uncertainty: dict[str, float] = field(default_factory=dict)
-    nfev: int = 0
-    note: str = ""
-    converged: bool = True
-    hold: str = "zoh"
-    x0: tuple[float, ...] | None = None  # fitted (position, velocity) of a restoring-force model
-    #: R^2 of a parameter's column regressed on the initial-state columns (1: fully traded off)
-    x0_tradeoff: dict[str, float] = field(default_factory=dict)
-
-    @property
-    def sigma(self) -> float:
-        return math.sqrt(self.rss / max(1, self.residual.size - self.n_params))
 
 
 # --- effect nonlinear parameters: each effect class owns its coordinates and bounds ----------
@@ -287,7 +263,7 @@ def fit(
     """
     kinds = list(kinds)
     hold = check_hold(hold)
-    own = [CATALOGUE[k] for k in kinds if hasattr(CATALOGUE.get(k), "fitter")]
+    own = [CATALOGUE[k] for k in kinds if k in CATALOGUE and CATALOGUE[k].fitter() is not None]
     if own:  # an effect with its own fitter (the square-root cascade: morbench.diagnosis.tankfit)
         return own[0].fitter()(u, y, dt, base, kinds, starts=starts, max_nfev=max_nfev,
                                label=label, hold=hold)

@@ -1,6 +1,6 @@
 """Significance under correlated residuals: the BIC difference on an effective sample size.
 
-``diagnose``'s rule (:data:`~morbench.diagnosis.diagnose.SIGNIFICANCE_RULE`) asks a BIC at
+``diagnose``'s rule (:data:`~morbench.diagnosis.rank.SIGNIFICANCE_RULE`) asks a BIC at
 least 10 below the linear refit, ``BIC = N ln(RSS/N) + k ln N``.  That form is the Gaussian
 likelihood of *independent* errors: ``N`` samples carry ``N`` pieces of information.  An
 output-error residual on real data is coloured (slow unmodelled dynamics, drift, coloured

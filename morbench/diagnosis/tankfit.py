@@ -16,7 +16,7 @@ from __future__ import annotations
 import itertools
 import math
 import warnings
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -24,55 +24,29 @@ from scipy.optimize import least_squares
 from morbench.core.errors import MorbenchError, MorbenchWarning
 from morbench.core.outputerror import bic as _bic
 
-from .effects import CATALOGUE
-from .effects.sqrt_outflow import from_linear, from_poles, linearize
-from .model import Model
-from .tanksim import cascade_states
+from .fit_result import FitResult
+from .tanksim import (
+    cascade_states,
+    fitted_levels,
+    from_linear,
+    from_poles,
+    levels_from_output,
+    linearize,
+    simulate_output,
+)
+
+if TYPE_CHECKING:
+    from .model import Model
 
 __all__ = ["fit_cascade", "fitted_levels", "levels_from_output", "simulate_output"]
 
 LEVEL_SPAN = 1e3  # the highest initial level, in multiples of the output's scale
 
 
-def levels_from_output(e, n: int, x0) -> np.ndarray:
-    """Store levels from the initial (output, output rate) ``x0``: the last store's level is
-    the output less the zero, the one before it gives the rate (its inflow), and a third store
-    (upstream) starts in balance with the second."""
-    y0, dy0 = float(x0[0]), float(x0[1]) if len(x0) > 1 else 0.0
-    k = e.stores(n)
-    x = np.zeros(n)
-    x[-1] = max(y0 - e.params["zero"], 1e-9)
-    if n >= 2:
-        inflow = max(dy0 + k[-1] * math.sqrt(x[-1]), 0.0)
-        x[-2] = (inflow / k[-2]) ** 2
-    if n == 3:
-        x[0] = (k[1] * math.sqrt(x[1]) / k[0]) ** 2
-    return x
-
-
-def _caps(model: Model) -> dict[str, float]:
-    ov = model.effect("overflow")
-    if ov is None:
-        return {}
-    return dict(level1=ov.params["level1"], share=ov.params["share"], level2=ov.params["level2"])
-
-
-def simulate_output(model: Model, u: np.ndarray, dt: float, levels, hold: str = "zoh"):
-    """The output of a square-root cascade model from the store levels ``levels``."""
-    e = model.effect("sqrt_outflow")
-    X = cascade_states(u, dt, e.stores(model.order), e.params["b"], levels, hold=hold,
-                       **_caps(model))
-    return X[:, -1] + e.params["zero"]
-
-
-def fitted_levels(res: Any) -> np.ndarray | None:
-    """The store levels (N x n) of a fit by :func:`fit_cascade`, or None for another fit."""
-    return getattr(res, "levels", None)
-
-
 class _Cascade:
-    def __init__(self, u, y, dt, n: int, with_overflow: bool, hold: str):
+    def __init__(self, u, y, dt, n: int, with_overflow: bool, hold: str, classes):
         self.u, self.y, self.dt, self.n, self.hold = u, y, dt, n, hold
+        self.model_class, self.cascade, self.overflow = classes
         self.ov = with_overflow
         self.names = ([f"sqrt_outflow.k{i + 1}" for i in range(n)]
                       + ["sqrt_outflow.b", "sqrt_outflow.zero"]
@@ -127,21 +101,21 @@ class _Cascade:
     def model(self, th: np.ndarray, label: str) -> Model:
         k, b, zero, _, caps = self.unpack(th)
         p = {f"k{i + 1}": float(k[i]) if i < self.n else 0.0 for i in range(3)}
-        e = CATALOGUE["sqrt_outflow"](**p, b=b, zero=zero)
+        e = self.cascade(**p, b=b, zero=zero)
         num, den = linearize(e, self.n, float(np.mean(self.u)))
-        effects = [e] + ([CATALOGUE["overflow"](**caps)] if self.ov else [])
-        m = Model(num=num, den=den, effects=effects, label=label)
+        effects = [e] + ([self.overflow(**caps)] if self.ov else [])
+        m = self.model_class(num=num, den=den, effects=effects, label=label)
         m._check()
         return m
 
 
-def _param_starts(base: Model, st: dict, u, y, dt: float) -> list[dict[str, float]]:
+def _param_starts(base: Model, st: dict, u, y, dt: float, cascade) -> list[dict[str, float]]:
     e = base.effect("sqrt_outflow")
     if e is not None:
         return [dict(e.params)]
     given = {k: v for k, v in st.get("sqrt_outflow", {}).items()}
     if {"k1", "b"} <= set(given):
-        return [{**CATALOGUE["sqrt_outflow"].defaults, **given}]
+        return [{**cascade.defaults, **given}]
     n = base.order
     out = []
     us, ys = float(np.mean(u)), float(np.mean(y))
@@ -167,19 +141,19 @@ def _reversed_stores(prob: _Cascade, th: np.ndarray, us: float, y: np.ndarray) -
     xs = (b * max(us, 1e-12) / k) ** 2
     p = k / (2.0 * np.sqrt(xs))
     q = from_poles(p[::-1], float(xs[-1]), us, float(xs[-1] + zero))
-    e = CATALOGUE["sqrt_outflow"](**q)
+    e = prob.cascade(**q)
     lv = levels_from_output(e, prob.n, (float(levels[-1] + zero), float(y[1] - y[0]) / prob.dt))
     return prob.pack(q, lv, caps or None)
 
 
-def fit_cascade(u, y, dt, base: Model, kinds, *, starts=None, max_nfev: int = 120,
-                label: str = "fit", hold: str = "zoh", **_ignored) -> Any:
+def fit_cascade(u, y, dt, base: Model, kinds, *, cascade, overflow, starts=None,
+                max_nfev: int = 120, label: str = "fit", hold: str = "zoh", **_ignored) -> Any:
     """Output-error fit of ``base``'s order as a square-root cascade with ``kinds``
     (``sqrt_outflow`` and optionally ``overflow``); a :class:`~morbench.diagnosis.oefit.
     FitResult` whose ``x0`` is the initial (output, output rate) and ``levels`` the fitted
-    store levels at the samples."""
-    from .oefit import FitResult
-
+    store levels at the samples.  ``cascade`` and ``overflow``: the effect classes to build
+    (:meth:`~morbench.diagnosis.effects.sqrt_outflow.SqrtOutflow.fitter` gives them); the
+    fitted model is of ``base``'s class."""
     bad = sorted(set(kinds) - {"sqrt_outflow", "overflow"})
     if bad:
         raise MorbenchError(f"sqrt_outflow is not combined with {' or '.join(bad)} in this "
@@ -187,12 +161,12 @@ def fit_cascade(u, y, dt, base: Model, kinds, *, starts=None, max_nfev: int = 12
     u = np.asarray(u, dtype=float).reshape(-1)
     y = np.asarray(y, dtype=float).reshape(-1)
     n = base.order
-    prob = _Cascade(u, y, dt, n, "overflow" in kinds, hold)
+    prob = _Cascade(u, y, dt, n, "overflow" in kinds, hold, (type(base), cascade, overflow))
     lo, hi = prob.bounds()
     best = None
     for st in starts or [{}]:
-        for p in _param_starts(base, st, u, y, dt):
-            e = CATALOGUE["sqrt_outflow"](**p)
+        for p in _param_starts(base, st, u, y, dt, cascade):
+            e = cascade(**p)
             lv = [levels_from_output(e, n, st.get("x0", (y[0], (y[1] - y[0]) / dt)))]
             q = p["b"] * max(float(u[0]), 1e-9)
             lv.append((q / e.stores(n)) ** 2)  # the steady state of the first input
@@ -230,7 +204,7 @@ def fit_cascade(u, y, dt, base: Model, kinds, *, starts=None, max_nfev: int = 12
                 continue
             sd = math.sqrt(max(cov[j, j], 0.0))
             kind, pn = nm.split(".", 1)
-            logp = pn in CATALOGUE[kind].log_params
+            logp = pn in {cascade.kind: cascade, overflow.kind: overflow}[kind].log_params
             unc[nm] = float(math.exp(th[j]) * sd if logp else sd)
     except np.linalg.LinAlgError as exc:  # pinv's SVD did not converge: no standard errors
         warnings.warn(f"the tank cascade's standard errors are not reported: the Jacobian's "

@@ -30,13 +30,15 @@ negative: ``sqrt(max(x, 0))``.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
 from morbench.core.errors import MorbenchError
 from morbench.core.hold import check_hold
 
-__all__ = ["RATE_STEP", "cascade_states", "substeps"]
+__all__ = ["RATE_STEP", "cascade_states", "fitted_levels", "from_linear", "from_poles",
+           "levels_from_output", "linearize", "overflow_caps", "simulate_output", "substeps"]
 
 RATE_STEP = 0.05  # the fastest store's linearized rate times the substep
 #: at most this many substeps per sample: a store nearly empty (its rate k / (2 sqrt(x)) grows
@@ -144,3 +146,79 @@ def cascade_states(u: np.ndarray, dt: float, k, b: float, x0, *, hold: str = "zo
         if fixed or need <= ns or ns >= MAX_SUBSTEPS:
             return X
         ns = need
+
+
+def linearize(e: Any, order: int, u_star: float) -> tuple[np.ndarray, np.ndarray]:
+    """(num, den) of the linearization about the steady state of the input ``u_star``."""
+    k = e.stores(order)
+    q = e.params["b"] * max(u_star, 1e-12)
+    x = (q / k) ** 2
+    p = k / (2.0 * np.sqrt(x))
+    den = np.poly(-p).real
+    num = np.array([e.params["b"] * float(np.prod(p[:-1]))])
+    return num, den
+
+
+def from_poles(p: np.ndarray, xn: float, u_star: float, y_star: float) -> dict[str, float]:
+    """Parameters whose steady state under ``u_star`` has the last store at ``xn`` (output
+    ``y_star``) and whose linearization there has the poles ``-p`` (store by store)."""
+    p = np.asarray(p, dtype=float)
+    n = p.size
+    u_star = max(abs(u_star), 1e-12)
+    xn = max(xn, 1e-9)
+    q = p[-1] * 2.0 * xn
+    x = q / (2.0 * p)
+    k = 2.0 * p * np.sqrt(x)
+    out = {f"k{i + 1}": float(k[i]) if i < n else 0.0 for i in range(3)}
+    out["b"] = q / u_star
+    out["zero"] = float(y_star - xn)
+    if not math.isfinite(sum(out.values())) or np.any(p <= 0):
+        raise MorbenchError("internal: no square-root cascade has these poles")
+    return out
+
+
+def from_linear(num: np.ndarray, den: np.ndarray, u_star: float, y_star: float,
+                order_of_poles: tuple[int, ...]) -> dict[str, float]:
+    """Parameters whose linearization about ``u_star`` has the poles and the static gain of
+    ``num/den`` (poles assigned to the stores in ``order_of_poles``; a zero of ``num/den`` is
+    dropped), with the zero set so that the steady level is ``y_star``: ``x_n* = G(0) u*/2``."""
+    p = np.sort(-np.roots(den).real)[list(order_of_poles)]
+    g0 = float(num[-1]) / float(den[-1])
+    return from_poles(p, abs(g0) * max(abs(u_star), 1e-12) / 2.0, u_star, y_star)
+
+
+def levels_from_output(e, n: int, x0) -> np.ndarray:
+    """Store levels from the initial (output, output rate) ``x0``: the last store's level is
+    the output less the zero, the one before it gives the rate (its inflow), and a third store
+    (upstream) starts in balance with the second."""
+    y0, dy0 = float(x0[0]), float(x0[1]) if len(x0) > 1 else 0.0
+    k = e.stores(n)
+    x = np.zeros(n)
+    x[-1] = max(y0 - e.params["zero"], 1e-9)
+    if n >= 2:
+        inflow = max(dy0 + k[-1] * math.sqrt(x[-1]), 0.0)
+        x[-2] = (inflow / k[-2]) ** 2
+    if n == 3:
+        x[0] = (k[1] * math.sqrt(x[1]) / k[0]) ** 2
+    return x
+
+
+def overflow_caps(model: Any) -> dict[str, float]:
+    """The overflow's parameters as :func:`cascade_states`' keywords (none without one)."""
+    ov = model.effect("overflow")
+    if ov is None:
+        return {}
+    return dict(level1=ov.params["level1"], share=ov.params["share"], level2=ov.params["level2"])
+
+
+def simulate_output(model: Any, u: np.ndarray, dt: float, levels, hold: str = "zoh"):
+    """The output of a square-root cascade model from the store levels ``levels``."""
+    e = model.effect("sqrt_outflow")
+    X = cascade_states(u, dt, e.stores(model.order), e.params["b"], levels, hold=hold,
+                       **overflow_caps(model))
+    return X[:, -1] + e.params["zero"]
+
+
+def fitted_levels(res: Any) -> np.ndarray | None:
+    """The store levels (N x n) of a fit by :func:`fit_cascade`, or None for another fit."""
+    return getattr(res, "levels", None)

@@ -147,7 +147,7 @@ def test_bad_combinations_are_one_line_errors():
             {"kind": "lag", "params": {"pole": 1.0}}]})
     m = model_from_spec({**lin, "effects": [
         {"kind": "sqrt_outflow", "params": {"k1": 0.1, "k2": 0.1, "b": 0.1}}]})
-    from morbench.diagnosis.diagnose import _applicable
+    from morbench.diagnosis.rank import _applicable
 
     assert "not combined" in _applicable("delay", m)
     assert _applicable("overflow", m) is None

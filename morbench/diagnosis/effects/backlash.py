@@ -135,7 +135,7 @@ class Backlash(Effect):
     @classmethod
     def screen(cls, ev: Any, model):
         """Fitted by the default ranking only where the residual points to the play more than
-        to a static input map or another signature (:meth:`~morbench.diagnosis.diagnose.
+        to a static input map or another signature (:meth:`~morbench.diagnosis.rank.
         Evidence.points_to`): the part of u lost in it follows the sign of u', a memory no
         static map has."""
         return ev.points_to(cls)

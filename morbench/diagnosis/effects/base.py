@@ -19,6 +19,7 @@ Signal path of a model with effects (each part optional), in :data:`PLACES` orde
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
@@ -65,7 +66,7 @@ class Effect:
     #: the simpler kinds this effect contains as a special case (a Wiener map with a linear
     #: shape is an ``offset``).  The ranking prefers this effect to a nested one only when it
     #: beats it by the significance margin on the effective sample size
-    #: (:func:`~morbench.diagnosis.diagnose.prefer_nested`); else the simpler one is ranked first
+    #: (:func:`~morbench.diagnosis.rank.prefer_nested`); else the simpler one is ranked first
     nests: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, **params: Any) -> None:
@@ -132,7 +133,7 @@ class Effect:
     def evidence(cls, ev: Any) -> tuple[str, list[dict[str, dict[str, float]]]]:
         """What the linear refit's residual says about this effect.
 
-        ``ev`` is a :class:`morbench.diagnosis.diagnose.Evidence` (data, residual, frequency
+        ``ev`` is a :class:`morbench.diagnosis.rank.Evidence` (data, residual, frequency
         response ratio, helpers).  Returns a sentence and a list of starting values
         ``[{kind: {param: value}}, ...]`` for the fit (best guess first).
         """
@@ -149,7 +150,7 @@ class Effect:
     def signature(cls, ev: Any) -> np.ndarray | None:
         """The residual this effect would leave in a linear model (N x p columns, e.g. the linear
         model's response to y^3), or None.  The screens weigh the signatures against each other
-        (:meth:`~morbench.diagnosis.diagnose.Evidence.points_to`)."""
+        (:meth:`~morbench.diagnosis.rank.Evidence.points_to`)."""
         return None
 
     def fitted_note(self) -> str | None:
@@ -200,6 +201,24 @@ class Effect:
     def coulomb(self) -> float:
         """place ``restoring``: this effect's Coulomb friction level fc in fc sign(y')."""
         return 0.0
+
+    # --- an effect that brings its own fitter and simulator ---------------------------------
+    #: True where the effect simulates the whole model itself (:meth:`simulate_model`)
+    simulates_model: ClassVar[bool] = False
+
+    @classmethod
+    def fitter(cls) -> Callable[..., Any] | None:
+        """The effect's own fitter, called as ``fitter(u, y, dt, base, kinds, starts=...,
+        max_nfev=..., label=..., hold=...)`` and returning a
+        :class:`~morbench.diagnosis.fit_result.FitResult`; None (the default): the output-error
+        fit of :func:`morbench.diagnosis.oefit.fit`."""
+        return None
+
+    def simulate_model(self, model: Model, u: np.ndarray, dt: float, x0: Any = (0.0, 0.0),
+                       hold: str = "zoh") -> np.ndarray:
+        """With :attr:`simulates_model`: the model's output from the initial (output, output
+        rate) ``x0``."""
+        raise MorbenchError(f"effect '{self.kind}' does not simulate a model by itself")
 
     # --- specs ------------------------------------------------------------------------------
     def to_spec(self) -> dict[str, Any]:

@@ -103,7 +103,7 @@ class Lag(Effect):
     @classmethod
     def screen(cls, ev: Any, model):
         """On a restoring-force model: fitted by the default ranking only where the residual
-        follows the output's derivatives (:meth:`~morbench.diagnosis.diagnose.Evidence.
+        follows the output's derivatives (:meth:`~morbench.diagnosis.rank.Evidence.
         lag_like`); on a linear model always fitted."""
         return ev.lag_like("actuator lag") if _restoring_in(model) else None
 
@@ -215,7 +215,7 @@ class SensorLag(Lag):
     @classmethod
     def screen(cls, ev: Any, model):
         """Fitted by the default ranking only where the residual follows the output's
-        derivatives, as a missing lag's does (:meth:`~morbench.diagnosis.diagnose.Evidence.
+        derivatives, as a missing lag's does (:meth:`~morbench.diagnosis.rank.Evidence.
         lag_like`)."""
         return ev.lag_like("sensor lag")
 

@@ -64,7 +64,7 @@ class CoulombFriction(Effect):
     @classmethod
     def screen(cls, ev: Any, model):
         """Fitted by the default ranking only where the residual points to a force in
-        sign(y') more than to any other signature (:meth:`~morbench.diagnosis.diagnose.
+        sign(y') more than to any other signature (:meth:`~morbench.diagnosis.rank.
         Evidence.points_to`)."""
         return ev.points_to(cls)
 

@@ -180,7 +180,7 @@ class Hammerstein(_SlopeMap, Effect):
     @classmethod
     def screen(cls, ev: Any, model):
         """On a restoring-force model (a spring already in the dynamics): fitted only where the
-        residual points to an input map (:meth:`~morbench.diagnosis.diagnose.Evidence.
+        residual points to an input map (:meth:`~morbench.diagnosis.rank.Evidence.
         points_to`); on a linear model always fitted."""
         return ev.points_to(cls) if model.nonlinear_state else None
 
@@ -272,7 +272,7 @@ class Wiener(_SlopeMap, Effect):
     def screen(cls, ev: Any, model):
         """Fitted by the default ranking only where the residual is a static function of the
         model's output more than a filtered one (the signatures of the input maps and of the
-        restoring forces: :meth:`~morbench.diagnosis.diagnose.Evidence.points_to`)."""
+        restoring forces: :meth:`~morbench.diagnosis.rank.Evidence.points_to`)."""
         return ev.points_to(cls)
 
     @classmethod

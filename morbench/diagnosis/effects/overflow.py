@@ -23,6 +23,7 @@ import numpy as np
 
 from morbench.core.errors import MorbenchError
 
+from ..tanksim import fitted_levels
 from .base import Effect
 
 __all__ = ["Overflow"]
@@ -60,8 +61,6 @@ class Overflow(Effect):
 
     @staticmethod
     def _levels(ev: Any) -> np.ndarray | None:
-        from ..tankfit import fitted_levels
-
         return fitted_levels(ev.refit)
 
     @classmethod

@@ -18,22 +18,30 @@ is that linearization, written by the fit; the simulation uses the effect's para
 Evidence: a concave outflow leaves in the linear model's residual the linear model's response
 to the square of the level's deviation (the second term of sqrt's Taylor series about the
 operating level); the screen asks that signature to explain the residual beyond the linear
-directions (:meth:`~morbench.diagnosis.diagnose.Evidence.points_to`).
+directions (:meth:`~morbench.diagnosis.rank.Evidence.points_to`).
 """
 
 from __future__ import annotations
 
+import functools
 import itertools
-import math
 from typing import Any
 
 import numpy as np
 
 from morbench.core.errors import MorbenchError
 
+from ..tanksim import (
+    cascade_states,
+    from_linear,
+    from_poles,
+    levels_from_output,
+    linearize,
+    simulate_output,
+)
 from .base import Effect
 
-__all__ = ["SqrtOutflow", "real_cascade"]
+__all__ = ["SqrtOutflow", "from_linear", "from_poles", "linearize", "real_cascade"]
 
 #: records longer than this are screened by the signature before the fit
 SCREEN_ABOVE = 5000
@@ -75,6 +83,7 @@ class SqrtOutflow(Effect):
     kind = "sqrt_outflow"
     summary = "square-root (Torricelli) outflow of each store: x_i' = q_{i-1} - k_i sqrt(x_i)"
     place = "restoring"  # it acts on the states (the levels), inside the dynamics
+    simulates_model = True  # the model's output is the cascade's (simulate_model)
     rank = 5
     names = ("k1", "k2", "k3", "b", "zero")
     nl = ("k1", "k2", "k3", "b", "zero")
@@ -107,11 +116,14 @@ class SqrtOutflow(Effect):
             return None
         return "is not combined with the square-root outflow in this version"
 
-    @staticmethod
-    def fitter():
+    @classmethod
+    def fitter(cls):
+        """Its own output-error fitter (:func:`morbench.diagnosis.tankfit.fit_cascade`), given
+        the classes it builds (this one and the overflow that may sit beside it)."""
         from ..tankfit import fit_cascade
+        from .overflow import Overflow
 
-        return fit_cascade
+        return functools.partial(fit_cascade, cascade=cls, overflow=Overflow)
 
     def stores(self, order: int) -> np.ndarray:
         return np.array([self.params[f"k{i + 1}"] for i in range(order)])
@@ -123,9 +135,6 @@ class SqrtOutflow(Effect):
         cascade's output minus its linearization's, both simulated from the steady state of
         the mean input (one column each).  Where the refit is not a real cascade: the linear
         model's response to the square of the level's deviation."""
-        from ..model import Model
-        from ..tanksim import cascade_states
-
         lin = ev.lin
         if real_cascade(lin) is not None:
             y = ev.y - ev.y.mean()
@@ -139,7 +148,8 @@ class SqrtOutflow(Effect):
             xs = (e.params["b"] * max(us, 1e-12) / k) ** 2
             y_nl = cascade_states(ev.u, ev.dt, k, e.params["b"], xs, hold=ev.hold)[:, -1]
             num, den = linearize(e, n, us)
-            y_lin = xs[-1] + Model(num=num, den=den).simulate(ev.u - us, ev.dt, ev.hold)[0][:, 0]
+            linear = type(lin)(num=num, den=den)  # the refit's class: a Model
+            y_lin = xs[-1] + linear.simulate(ev.u - us, ev.dt, ev.hold)[0][:, 0]
             cols.append(y_nl - y_lin)
         return np.column_stack(cols)
 
@@ -171,8 +181,6 @@ class SqrtOutflow(Effect):
                        hold: str = "zoh") -> np.ndarray:
         """The output from the initial (output, output rate) ``x0``
         (:func:`~morbench.diagnosis.tankfit.levels_from_output`)."""
-        from ..tankfit import levels_from_output, simulate_output
-
         n = model.order
         x = levels_from_output(self, n, x0)
         return simulate_output(model, u, dt, x, hold)
@@ -188,40 +196,3 @@ class SqrtOutflow(Effect):
                 + f" (units^0.5/s), inflow gain {self.params['b']:.4g}")
 
 
-def linearize(e: SqrtOutflow, order: int, u_star: float) -> tuple[np.ndarray, np.ndarray]:
-    """(num, den) of the linearization about the steady state of the input ``u_star``."""
-    k = e.stores(order)
-    q = e.params["b"] * max(u_star, 1e-12)
-    x = (q / k) ** 2
-    p = k / (2.0 * np.sqrt(x))
-    den = np.poly(-p).real
-    num = np.array([e.params["b"] * float(np.prod(p[:-1]))])
-    return num, den
-
-
-def from_poles(p: np.ndarray, xn: float, u_star: float, y_star: float) -> dict[str, float]:
-    """Parameters whose steady state under ``u_star`` has the last store at ``xn`` (output
-    ``y_star``) and whose linearization there has the poles ``-p`` (store by store)."""
-    p = np.asarray(p, dtype=float)
-    n = p.size
-    u_star = max(abs(u_star), 1e-12)
-    xn = max(xn, 1e-9)
-    q = p[-1] * 2.0 * xn
-    x = q / (2.0 * p)
-    k = 2.0 * p * np.sqrt(x)
-    out = {f"k{i + 1}": float(k[i]) if i < n else 0.0 for i in range(3)}
-    out["b"] = q / u_star
-    out["zero"] = float(y_star - xn)
-    if not math.isfinite(sum(out.values())) or np.any(p <= 0):
-        raise MorbenchError("internal: no square-root cascade has these poles")
-    return out
-
-
-def from_linear(num: np.ndarray, den: np.ndarray, u_star: float, y_star: float,
-                order_of_poles: tuple[int, ...]) -> dict[str, float]:
-    """Parameters whose linearization about ``u_star`` has the poles and the static gain of
-    ``num/den`` (poles assigned to the stores in ``order_of_poles``; a zero of ``num/den`` is
-    dropped), with the zero set so that the steady level is ``y_star``: ``x_n* = G(0) u*/2``."""
-    p = np.sort(-np.roots(den).real)[list(order_of_poles)]
-    g0 = float(num[-1]) / float(den[-1])
-    return from_poles(p, abs(g0) * max(abs(u_star), 1e-12) / 2.0, u_star, y_star)
