@@ -375,3 +375,22 @@ def test_the_diagnosis_has_no_import_circle():
 
 def test_the_diagnosis_imports_no_private_name_across_modules():
     assert private_imports(DIAGNOSIS_FILES) == []
+
+
+#: compiled (numba) kernels kept whole: one hot loop each; split, they would rest on numba
+#: inlining the pieces (not measured)
+WHOLE_KERNELS = {("morbench.diagnosis.stickslip", "_friction_kernel"),
+                 ("morbench.diagnosis.stickslip", "rk4_friction_chain")}
+
+
+def test_no_diagnosis_function_is_over_80_lines():
+    """Every function (and method) of the diagnosis, docstring included, is at most 80 lines
+    long, but for the compiled kernels of :data:`WHOLE_KERNELS`."""
+    long = []
+    for f in DIAGNOSIS_FILES:
+        for node in ast.walk(ast.parse(f.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                n = node.end_lineno - node.lineno + 1
+                if n > 80 and (module_name(f), node.name) not in WHOLE_KERNELS:
+                    long.append(f"{module_name(f)}.{node.name}: {n} lines")
+    assert long == []

@@ -411,81 +411,93 @@ def band_table(y: np.ndarray, e: np.ndarray, u: np.ndarray, dt: float,
     Y = np.abs(np.fft.rfft(y - y.mean(axis=0), axis=0)) ** 2
     E = np.abs(np.fft.rfft(e - e.mean(axis=0), axis=0)) ** 2
     Y, E = Y.sum(axis=1), E.sum(axis=1)
-    cache: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
+    welch = _Welch(y, e, dt, vres, nres)
+    nper0 = welch_nperseg(N)
+    first = welch.at(nper0)
+    rows = [_band_row(w1, w2, w, Y, E, eoff, floor, welch, nper0, N) for (w1, w2) in bands]
+    ww, Pyy_sum, Pee, noise = first
+    with np.errstate(over="ignore", under="ignore"):
+        spectra = {"w": ww, "residual_psd": Pee * se**2, "noise_psd": noise * scale**2,
+                   "output_psd": Pyy_sum * scale**2}
+    return rows, spectra
 
-    def spectra_at(nper: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+
+def _db(num: float, den: float) -> float | None:
+    if not num > 0:
+        return None
+    return 10 * (math.log10(num) - math.log10(max(den, 1e-300)))
+
+
+class _Welch:
+    """Welch spectra of the (normalised) output, residual, noise floor and noise residuals
+    ``vres``/``nres``, by segment length, each computed once."""
+
+    def __init__(self, y: np.ndarray, e: np.ndarray, dt: float, vres, nres) -> None:
+        self.y, self.e, self.dt, self.vres, self.nres = y, e, dt, vres, nres
+        self.cache: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
+        self.ncache: dict[int, np.ndarray] = {}
+
+    def at(self, nper: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Welch spectra (w, output, residual, noise floor) with segments of ``nper``."""
-        if nper not in cache:
+        y, e, dt, vres, nres = self.y, self.e, self.dt, self.vres, self.nres
+        if nper not in self.cache:
             fw, pyy = signal.welch(y, fs=1 / dt, nperseg=nper, axis=0)
             noise_ = np.zeros_like(fw) if vres is not None else np.full_like(fw, np.nan)
             for v in vres or []:
                 noise_ += signal.welch(v, fs=1 / dt, nperseg=min(nper, v.size))[1]
             pee = signal.welch(e, fs=1 / dt, nperseg=nper, axis=0)[1].sum(axis=1)
-            cache[nper] = (2 * math.pi * fw, pyy.sum(axis=1), pee, noise_)
+            self.cache[nper] = (2 * math.pi * fw, pyy.sum(axis=1), pee, noise_)
             if nres is not None:
                 pnn = np.zeros_like(fw)
                 for v in nres:
                     pnn += np.interp(fw, *signal.welch(v, fs=1 / dt,
                                                        nperseg=min(nper, v.size)))
-                ncache[nper] = pnn
-        return cache[nper]
+                self.ncache[nper] = pnn
+        return self.cache[nper]
 
-    ncache: dict[int, np.ndarray] = {}
 
-    def db(num: float, den: float) -> float | None:
-        if not num > 0:
-            return None
-        return 10 * (math.log10(num) - math.log10(max(den, 1e-300)))
-
-    nper0 = welch_nperseg(N)
-    ww, Pyy_sum, Pee, noise = spectra_at(nper0)
-    rows = []
-    for (w1, w2) in bands:
-        sel = (w >= w1) & (w < w2)
-        if not sel.any():
-            rows.append({"band": [w1, w2], "ser_db": None, **NO_LEVELS,
-                         "residual_over_floor_db": None, "failing": False})
-            continue
-        ser = db(float(Y[sel].sum()), float(E[sel].sum()))
-        ser = None if ser is None else ser - eoff
-        if vres is None:
-            rows.append({"band": [w1, w2], "ser_db": ser, **NO_LEVELS,
-                         "residual_over_floor_db": None, "failing": False,
-                         "note": f"noise ceiling {floor['note']}"})
-            continue
-        # a band narrower than the Welch resolution gets longer segments (finer bins, fewer
-        # averages) until it holds a bin; if even the whole record cannot resolve it, the
-        # floor is reported as unresolved rather than borrowed from a neighbouring band
-        nper = nper0
-        bw, bpy, bpe, bpn = ww, Pyy_sum, Pee, noise
+def _band_row(w1: float, w2: float, w: np.ndarray, Y: np.ndarray, E: np.ndarray, eoff: float,
+              floor: dict[str, Any], welch: _Welch, nper0: int, N: int) -> dict[str, Any]:
+    """One row of :func:`band_table`: the band's SER (from the periodograms ``Y``, ``E`` at
+    ``w``) and its levels (from the Welch spectra)."""
+    sel = (w >= w1) & (w < w2)
+    if not sel.any():
+        return {"band": [w1, w2], "ser_db": None, **NO_LEVELS,
+                "residual_over_floor_db": None, "failing": False}
+    ser = _db(float(Y[sel].sum()), float(E[sel].sum()))
+    ser = None if ser is None else ser - eoff
+    if welch.vres is None:
+        return {"band": [w1, w2], "ser_db": ser, **NO_LEVELS,
+                "residual_over_floor_db": None, "failing": False,
+                "note": f"noise ceiling {floor['note']}"}
+    # a band narrower than the Welch resolution gets longer segments (finer bins, fewer
+    # averages) until it holds a bin; if even the whole record cannot resolve it, the
+    # floor is reported as unresolved rather than borrowed from a neighbouring band
+    nper = nper0
+    bw, bpy, bpe, bpn = welch.at(nper0)
+    selw = (bw >= w1) & (bw < w2)
+    while not selw.any() and nper < N:
+        nper = min(2 * nper, N)
+        bw, bpy, bpe, bpn = welch.at(nper)
         selw = (bw >= w1) & (bw < w2)
-        while not selw.any() and nper < N:
-            nper = min(2 * nper, N)
-            bw, bpy, bpe, bpn = spectra_at(nper)
-            selw = (bw >= w1) & (bw < w2)
-        if not selw.any():
-            rows.append({"band": [w1, w2], "ser_db": ser, **NO_LEVELS,
-                         "residual_over_floor_db": None, "failing": False,
-                         "note": "band narrower than the record's frequency resolution"})
-            continue
-        nseg = max(1, 2 * N // nper - 1)
-        pn, pe, py = float(bpn[selw].sum()), float(bpe[selw].sum()), float(bpy[selw].sum())
-        nb = int(selw.sum())
-        over = db(pe, pn)  # residual over floor, dB
-        over = -300.0 if over is None else over + eoff
-        thr = max(2.0, float(stats.f.ppf(0.99, 2 * nb * nseg, 2 * nb * nseg)))
-        lv = levels(py, pn, None if nres is None else float(ncache[nper][selw].sum()))
-        rows.append({
-            "band": [w1, w2],
-            "ser_db": ser,
-            **lv,
-            "residual_over_floor_db": over,
-            "failing": bool(over > 10 * math.log10(thr)),
-        })
-    with np.errstate(over="ignore", under="ignore"):
-        spectra = {"w": ww, "residual_psd": Pee * se**2, "noise_psd": noise * scale**2,
-                   "output_psd": Pyy_sum * scale**2}
-    return rows, spectra
+    if not selw.any():
+        return {"band": [w1, w2], "ser_db": ser, **NO_LEVELS,
+                "residual_over_floor_db": None, "failing": False,
+                "note": "band narrower than the record's frequency resolution"}
+    nseg = max(1, 2 * N // nper - 1)
+    pn, pe, py = float(bpn[selw].sum()), float(bpe[selw].sum()), float(bpy[selw].sum())
+    nb = int(selw.sum())
+    over = _db(pe, pn)  # residual over floor, dB
+    over = -300.0 if over is None else over + eoff
+    thr = max(2.0, float(stats.f.ppf(0.99, 2 * nb * nseg, 2 * nb * nseg)))
+    lv = levels(py, pn, None if welch.nres is None else float(welch.ncache[nper][selw].sum()))
+    return {
+        "band": [w1, w2],
+        "ser_db": ser,
+        **lv,
+        "residual_over_floor_db": over,
+        "failing": bool(over > 10 * math.log10(thr)),
+    }
 
 
 def windows_table(y: np.ndarray, e: np.ndarray, t: np.ndarray, n: int) -> list[dict[str, Any]]:
@@ -580,12 +592,37 @@ def compare(
         A ``periods`` claim the input does not bear out; data too short for the asked noise
         method.
     """
+    data, model, x0_method, blist = _inputs(data, model, bands, x0)
+    u, y, dt = data.u, data.y, data.dt
+    with single_threaded_blas():
+        hold, sims, hold_block = choose_hold(
+            model, u, y, dt, data.intersample if intersample is None else intersample, x0_method,
+            declared=data.intersample)
+    yhat, x0 = sims[hold]
+    e = y - _finite(yhat)
+    floor = noise_floor(y, e, u)
+    with single_threaded_blas():
+        noise = noise_residuals(y, u, floor, noise_method, periods, model_filters(model, dt))
+    rows, spectra = band_table(y, e, u, dt, blist, floor, noise["residuals"])
+    lv = _levels_of(y, floor, noise)
+    summary = _summary(data, model, yhat, e, x0, x0_method, lv, floor, noise, rows, windows,
+                       lags, hold_block)
+    res = CompareResult(data, model, yhat, e, summary, spectra, hold)
+    if plot is not None:
+        from .plots import compare_figures
+
+        summary["figures"] = [str(p) for p in compare_figures(res, Path(plot))]
+    return res
+
+
+def _inputs(data: Data | str | Path, model: Any, bands, x0: str):
+    """The record and the model checked, the x0 method, the bands (parsed, or as given)."""
     if isinstance(data, str | Path):
         data = load_csv(data)
     model = load_model(model)
     require_stable(model, "compare")
     x0_method = check_x0_method(x0)
-    u, y, dt = data.u, data.y, data.dt
+    u, dt = data.u, data.dt
     if model.siso and (data.ninputs != 1 or data.noutputs != 1):
         data.siso("a SISO model")
     check_output_varies(data)
@@ -594,20 +631,20 @@ def compare(
         blist = parse_bands(bands, u, dt)
     else:
         blist = [(float(a), float(b)) for a, b in bands]
-    with single_threaded_blas():
-        hold, sims, hold_block = choose_hold(
-            model, u, y, dt, data.intersample if intersample is None else intersample, x0_method,
-            declared=data.intersample)
-    yhat, x0 = sims[hold]
-    e = y - yhat
+    return data, model, x0_method, blist
+
+
+def _finite(yhat: np.ndarray) -> np.ndarray:
+    """``yhat``, refused where not finite (an unstable model)."""
     if not np.all(np.isfinite(yhat)):
         raise MorbenchError("the model's simulated output is not finite (unstable model?); "
                             "give a stable model or shorter data")
-    floor = noise_floor(y, e, u)
-    with single_threaded_blas():
-        noise = noise_residuals(y, u, floor, noise_method, periods, model_filters(model, dt))
-    rows, spectra = band_table(y, e, u, dt, blist, floor, noise["residuals"])
-    yc = y - y.mean(axis=0)
+    return yhat
+
+
+def _levels_of(y: np.ndarray, floor: dict[str, Any], noise: dict[str, Any]) -> dict[str, Any]:
+    """The three levels of the record (:func:`~morbench.diagnosis.distortion.levels`) from the
+    best-linear floor's and the noise's residuals (none without a floor estimate)."""
     if floor["residuals"] is None:
         lv = dict(NO_LEVELS)
     else:
@@ -620,6 +657,15 @@ def compare(
         pn = None if noise["residuals"] is None else sum(
             _norm(v) ** 2 / v.size for v in noise["residuals"])
         lv = levels(py, pb, pn)
+    return lv
+
+
+def _summary(data: Data, model: Model, yhat: np.ndarray, e: np.ndarray, x0, x0_method: str,
+             lv: dict[str, Any], floor: dict[str, Any], noise: dict[str, Any], rows, windows: int,
+             lags: int, hold_block: dict[str, Any]) -> dict[str, Any]:
+    """:func:`compare`'s JSON summary (its ``Returns``)."""
+    u, y, dt = data.u, data.y, data.dt
+    yc = y - y.mean(axis=0)
     lv["verdict"] = levels_verdict(lv, noise, safe_ser_db(y, e))
     ceiling = lv["noise_ceiling_db"]
     summary: dict[str, Any] = {
@@ -658,9 +704,4 @@ def compare(
         summary["outputs"] = [
             {"name": data.output_names[j], "ser_db": safe_ser_db(y[:, j], e[:, j]),
              "fit_percent": fit_percent(y[:, j], yhat[:, j])} for j in range(y.shape[1])]
-    res = CompareResult(data, model, yhat, e, summary, spectra, hold)
-    if plot is not None:
-        from .plots import compare_figures
-
-        summary["figures"] = [str(p) for p in compare_figures(res, Path(plot))]
-    return res
+    return summary

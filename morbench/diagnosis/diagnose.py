@@ -14,7 +14,7 @@ from morbench.core.score import ser_db
 from ._threads import single_threaded_blas
 from .compare import check_intersample, check_output_varies, parse_bands
 from .data import Data, load_csv
-from .effects import CATALOGUE, parse_adds
+from .effects import parse_adds
 from .limits import check_diagnose_order
 from .longrecord import diagnose_long, ranking_window
 from .model import Model, load_model, require_stable
@@ -25,6 +25,7 @@ from .rank import (
     beats_linear,
     best_fit,
     check_adds,
+    check_kinds,
     decide_hold,
     diagnose_under,
     refit_command,
@@ -115,12 +116,7 @@ def diagnose(
         Refused together with ``add``.
     max_steps : with ``iterate``, at most this many effects are added.
     """
-    if data is None:
-        if model is not None:
-            raise MorbenchError("give the data as well as the model (or neither, for the demo)")
-        data, model, _ = load_demo()
-    if model is None:
-        raise MorbenchError("give a model with --model (JSON spec, file or CASE:published:NAME)")
+    data, model = _data_and_model(data, model)
     if iterate:
         if add:
             raise MorbenchError("--iterate chooses the effects itself; drop --add (or drop "
@@ -148,17 +144,33 @@ def diagnose(
     dt = data.dt
     blist = parse_bands(bands, data.u, dt)
     screen = kinds is None  # the default catalogue is screened, named kinds are fitted
-    kinds = ([k for k, c in CATALOGUE.items() if c.default] if kinds is None
-             else list(kinds))
-    for k in kinds:
-        if k not in CATALOGUE:
-            raise MorbenchError(f"unknown effect kind '{k}'; choose from {sorted(CATALOGUE)}")
+    kinds = check_kinds(kinds)
     adds = parse_adds(list(add or []))
     check_adds(given, adds)
     if save is not None and not adds:
         raise MorbenchError("--save writes the model after --add; give at least one --add")
     req = check_intersample(data.intersample if intersample is None else intersample)
     args = (data, given, u, y, dt, blist, kinds, adds, windows, save, plot, max_nfev, screen)
+    return _under_the_hold(req, args)
+
+
+def _data_and_model(data: Data | str | Path | None, model: Any) -> tuple[Any, Any]:
+    """The records and the model as given, or (neither given) the first shipped demo's."""
+    if data is None:
+        if model is not None:
+            raise MorbenchError("give the data as well as the model (or neither, for the demo)")
+        data, model, _ = load_demo()
+    if model is None:
+        raise MorbenchError("give a model with --model (JSON spec, file or CASE:published:NAME)")
+    return data, model
+
+
+def _under_the_hold(req: str, args: tuple) -> Diagnosis:
+    """:func:`diagnose_under` under the requested hold; under ``auto``, :func:`decide_hold`'s
+    first choice, confirmed on the best model found (refitted under the other hold) or run
+    again under the other hold where that wins.  ``args``: diagnose_under's after the hold."""
+    data, given, u, y, dt = args[:5]
+    max_nfev = args[11]
     with single_threaded_blas():
         block = None
         hold = req

@@ -318,34 +318,10 @@ def noise_residuals(y: np.ndarray, u: np.ndarray, floor: dict[str, Any],
         ``nonlinear``, ``linear`` or None), ``description`` (how, in words), ``period``
         (samples) and ``periods_used`` for ``periodic``; ``note`` why none.
     """
-    m = str(method or "auto").strip().lower()
-    if m not in NOISE_METHODS:
-        raise MorbenchError(f"--noise-method '{method}': choose one of "
-                            f"{', '.join(NOISE_METHODS)}")
-    N, p = y.shape
-    n = None
-    if periods is not None:
-        if m not in ("auto", "periodic"):
-            raise MorbenchError(f"--periods with --noise-method {m}: the periods give the "
-                                "periodic noise estimate; drop one of the two")
-        n = check_periods(u, periods)
-        m = "periodic"
-    elif m in ("auto", "periodic"):
-        n = detect_period(u)
-        if n is None and m == "periodic":
-            raise MorbenchError("--noise-method periodic: the input does not repeat (no period "
-                                f"of >= {MIN_PERIOD} samples, twice or more in the record, with "
-                                f"a mismatch below {10 * math.log10(PERIOD_TOL):.0f} dB); give "
-                                "periodic data or choose nonlinear")
+    N = y.shape[0]
+    m, n = _method_and_period(method, periods, u)
     if n is not None:
-        res, used, drop = [], 0, False
-        for j in range(p):
-            r, used, drop = periodic_residual(y[:, j], n)
-            res.append(r)
-        return {"residuals": res, "method": "periodic", "period": n, "periods_used": used,
-                "description": (f"period-to-period variance over {used} periods of {n} samples"
-                                f"{' (first period dropped as transient)' if drop else ''}"),
-                "note": None}
+        return _periodic(y, n)
     if floor.get("residuals") is None:
         if m == "nonlinear":
             raise MorbenchError(f"--noise-method nonlinear: data too short ({N} samples; the "
@@ -360,6 +336,51 @@ def noise_residuals(y: np.ndarray, u: np.ndarray, floor: dict[str, Any],
     if N < NL_MIN_SAMPLES:
         raise MorbenchError(f"--noise-method nonlinear: data too short ({N} samples; the "
                             f"nonlinear noise estimate needs >= {NL_MIN_SAMPLES})")
+    return _nonlinear(y, u, floor, filters)
+
+
+def _method_and_period(method: str, periods: int | None, u: np.ndarray) -> tuple[str, int | None]:
+    """The noise method asked (checked) and the input's period (claimed, checked, or found)
+    where the periodic estimate applies."""
+    m = str(method or "auto").strip().lower()
+    if m not in NOISE_METHODS:
+        raise MorbenchError(f"--noise-method '{method}': choose one of "
+                            f"{', '.join(NOISE_METHODS)}")
+    n = None
+    if periods is not None:
+        if m not in ("auto", "periodic"):
+            raise MorbenchError(f"--periods with --noise-method {m}: the periods give the "
+                                "periodic noise estimate; drop one of the two")
+        n = check_periods(u, periods)
+        m = "periodic"
+    elif m in ("auto", "periodic"):
+        n = detect_period(u)
+        if n is None and m == "periodic":
+            raise MorbenchError("--noise-method periodic: the input does not repeat (no period "
+                                f"of >= {MIN_PERIOD} samples, twice or more in the record, with "
+                                f"a mismatch below {10 * math.log10(PERIOD_TOL):.0f} dB); give "
+                                "periodic data or choose nonlinear")
+    return m, n
+
+
+def _periodic(y: np.ndarray, n: int) -> dict[str, Any]:
+    """The periodic noise estimate: period-to-period variance, output by output."""
+    p = y.shape[1]
+    res, used, drop = [], 0, False
+    for j in range(p):
+        r, used, drop = periodic_residual(y[:, j], n)
+        res.append(r)
+    return {"residuals": res, "method": "periodic", "period": n, "periods_used": used,
+            "description": (f"period-to-period variance over {used} periods of {n} samples"
+                            f"{' (first period dropped as transient)' if drop else ''}"),
+            "note": None}
+
+
+def _nonlinear(y: np.ndarray, u: np.ndarray, floor: dict[str, Any],
+               filters: list[tuple[np.ndarray, np.ndarray]] | None) -> dict[str, Any]:
+    """The nonlinear noise estimate: the polynomial NFIR residual of each output, two-fold
+    cross-validated (the best-linear floor where its terms do not help)."""
+    p = y.shape[1]
     res, kept, info = [], [], None
     for j in range(p):
         filt = [] if filters is None else list(filters)

@@ -85,7 +85,7 @@ from .data import Data, load_csv
 from .effects import CATALOGUE
 from .longrecord import ranking_window, window_of
 from .model import Model, load_model, require_stable
-from .rank import decide_hold, diagnose_under
+from .rank import check_kinds, decide_hold, diagnose_under
 from .refit import existing_starts, refit_under
 
 __all__ = ["AT_CEILING_DB", "MAX_REVISITS", "Iteration", "iterate"]
@@ -280,242 +280,350 @@ def iterate(
     dt = data.dt
     blist = parse_bands(bands, data.u, dt)
     screen = kinds is None  # the default catalogue is screened, named kinds are fitted
-    kinds = ([k for k, c in CATALOGUE.items() if c.default] if kinds is None
-             else list(kinds))
-    for k in kinds:
-        if k not in CATALOGUE:
-            raise MorbenchError(f"unknown effect kind '{k}'; choose from {sorted(CATALOGUE)}")
+    kinds = check_kinds(kinds)
+    _check_steps_and_save(max_steps, save)
+    val = _validation_data(validate, data)
+    req = check_intersample(data.intersample if intersample is None else intersample)
+    window = ranking_window(data, rank_samples, whole_limit)
+    rank = data if window is None else window_of(data, window)
+    ru, ry = rank.siso("diagnose")
+    loop = _Loop(data, u, y, (rank, ru, ry, window), blist, kinds, windows, max_nfev, screen, val)
+    with single_threaded_blas():
+        hold = decide_hold(rank, given, max_nfev)[0] if req == "auto" else req
+        loop.start(given, hold, max_steps)
+        loop.run(max_steps)
+        loop.finish(save)
+    return loop.out
+
+
+class _Loop:
+    """One :func:`iterate` run: the record, the window it ranks on, the steps so far, and why
+    it stopped (``stopped``, ``reason``, ``advice``); :meth:`run` is the module docstring's
+    loop, :meth:`step` one ranking and addition, :meth:`backward` the backward check."""
+
+    def __init__(self, data: Data, u, y, ranked, blist, kinds: list[str], windows: int,
+                 max_nfev: int, screen: bool, val: Data | None) -> None:
+        self.data, self.u, self.y, self.dt = data, u, y, data.dt
+        self.rank, self.ru, self.ry, self.window = ranked
+        self.blist, self.kinds, self.windows = blist, kinds, windows
+        self.max_nfev, self.screen, self.val = max_nfev, screen, val
+        self.out = Iteration()
+        self.steps: list[dict[str, Any]] = []
+        self.pruned: list[dict[str, Any]] = []
+        self.banned: set[str] = set()  # kinds the backward check dropped: not offered again
+        self.notes: list[str] = []
+        #: (model before, verdict, advice, fit) of a tentative step
+        self.pending: tuple[Model, str, Any, Any] | None = None
+        self.ceiling: str | None = None
+        self.advice: Any = None
+        self.final_cmp: tuple[Model, Any] | None = None
+
+    def compare(self, model: Model):
+        return compare(self.data, model, bands=self.blist, windows=self.windows,
+                       intersample=self.hold)
+
+    def score(self, model: Model) -> dict[str, Any]:
+        return _score(self.val, model, self.blist, self.windows, self.hold)
+
+    def start(self, given: Model, hold: str, max_steps: int) -> None:
+        """The model as given, compared (and scored on the validation record)."""
+        self.hold = hold
+        out, data = self.out, self.data
+        start = self.compare(given)
+        out.models, out.compares, out.diagnoses = [given], [start], []
+        s0 = start.summary
+        out["data"] = {"source": data.source, "n_samples": data.n, "dt": self.dt}
+        out["intersample"] = hold
+        if self.window is not None:
+            out["long_record"] = _long_record(data, self.window)
+            out["data"]["n_samples_ranked"] = self.window[1] - self.window[0]
+        out["start"] = {"model": given.describe(), "spec": given.to_spec(),
+                        "ser_db": s0["ser_db"], "bands": _bands(s0),
+                        "noise_ceiling_db": s0.get("noise_ceiling_db")}
+        self.best_val = -math.inf
+        if self.val is not None:
+            v0 = self.score(given)
+            out["start"]["validation"] = v0
+            self.best_val = v0["ser_db"]
+            out["validation"] = {"source": self.val.source, "n_samples": self.val.n, "rule": (
+                "every step is scored on the validation record (free initial state); the loop "
+                "stops, undoing the step, when the validation SER does not rise")}
+        self.current, self.last_fit = given, None
+        self.stopped, self.reason = "max_steps", f"{max_steps} effects added (max_steps)"
+
+    def run(self, max_steps: int) -> None:
+        """Steps until one stops the loop, then the backward check; after a drop, again."""
+        k0, budget = 1, max_steps
+        for revisit in range(MAX_REVISITS + 1):
+            self.pending, n_before, self.ceiling = None, len(self.steps), None
+            for k in range(k0, k0 + max(0, budget)):
+                if self.step(k):
+                    break
+            if revisit and len(self.steps) == n_before:  # nothing new: the last check stands
+                break
+            if not self.backward(revisit):
+                break
+            k0 = self.steps[-1]["step"] + 1
+            budget = max_steps - sum(1 for s in self.steps if s["kind"] in self.current.kinds)
+            if self.val is not None:
+                self.best_val = self.score(self.current)["ser_db"]
+            self.stopped = "max_steps"
+            self.reason = f"{max_steps} effects in the model (max_steps)"
+        if self.notes:
+            self.reason = "; ".join(self.notes) + "; then " + self.reason
+
+    def backward(self, revisit: int) -> bool:
+        """The backward check (:func:`_prune`); True where it dropped an effect and the loop
+        ranks again without it."""
+        self.current, pr, self.last_fit = _prune(self.current, self.steps, self.last_fit,
+                                                 self.data, self.u, self.y, self.dt, self.hold,
+                                                 self.max_nfev)
+        self.pruned += [{**p, "round": revisit + 1} for p in pr]
+        drops = [p["kind"] for p in pr if not p["kept"]]
+        if not drops:
+            return False
+        self.banned.update(drops)
+        self.final_cmp = (self.current, self.compare(self.current))
+        if _at_ceiling(self.final_cmp[1].summary) or revisit == MAX_REVISITS or \
+                self.stopped == "validation stopped improving":
+            return False
+        # the backward check dropped an effect: what it stood in for may now be found
+        self.notes.append(f"the backward check dropped {', '.join(drops)} after step "
+                          f"{self.steps[-1]['step']}; the loop ranked again without "
+                          f"{'it' if len(drops) == 1 else 'them'}")
+        return True
+
+    def step(self, k: int) -> bool:
+        """Step ``k``: rank the candidates on the current model, add the best significant one;
+        True where the loop stops."""
+        current = self.current
+        d = diagnose_under(self.hold, self.rank, current, self.ru, self.ry, self.dt, self.blist,
+                            [kk for kk in self.kinds
+                             if kk not in current.kinds and kk not in self.banned],
+                            [], self.windows, None, None, self.max_nfev, self.screen)
+        self.out.diagnoses.append(d)
+        sig = [c for c in d["candidates"] if c.get("applicable") and c["significant"]]
+        chosen = self.choose(k, d, sig)
+        if chosen is None:
+            return True
+        sig, tentative, confirms = chosen
+        return self.add(k, d, sig[0], tentative, confirms)
+
+    def undo_pending(self) -> dict[str, Any]:
+        """Undo the tentative step (its record, model and compare); returns its record."""
+        undone = self.steps.pop()
+        self.out.models.pop()
+        self.out.compares.pop()
+        self.current, self.last_fit = self.pending[0], self.pending[3]
+        return undone
+
+    def choose(self, k: int, d, sig: list[dict[str, Any]]):
+        """(the candidates to add, tentative, confirms the tentative step before), or None
+        where step ``k`` stops the loop (``stopped``, ``reason`` and ``advice`` say why)."""
+        tentative = confirms = False
+        if self.ceiling is not None:  # the step before reached the estimated ceiling
+            if not sig:
+                self.stopped, self.reason = "at the noise ceiling", self.ceiling + (
+                    f"; step {k} confirms it: no effect is significant on top")
+                return None
+            self.notes.append(
+                f"{self.ceiling}, but step {k} still finds {sig[0]['kind']} significant "
+                "(the estimate was no ceiling: the NFIR basis of the noise floor "
+                "does not follow every nonlinearity), so the loop went on")
+            self.ceiling = None
+        if not sig and self.pending is not None:  # the tentative step is not confirmed: undo it
+            undone = self.undo_pending()
+            self.stopped = "nothing significant"
+            self.reason = (f"step {k}: nothing significant after the tentative "
+                           f"+{undone['kind']}, which is undone; {self.pending[1]}")
+            self.advice = self.pending[2]
+            return None
+        if not sig:
+            ok = [c for c in d["candidates"]
+                  if c.get("applicable") and c["delta_bic_eff"] >= 10]
+            if not ok or not _order_blocks(d):
+                self.stopped = "nothing significant"
+                self.reason = f"step {k}: no effect meets the significance rule: {d['verdict']}"
+                self.advice = d.get("advice")
+                return None
+            # a linear model one order higher beats every effect: that extra pole may be
+            # standing in for two effects at once; add the best effect tentatively and keep
+            # it only if the next step finds a significant effect on top of it
+            sig, tentative = ok, True
+        elif self.pending is not None:
+            confirms = True
+        return sig, tentative, confirms
+
+    def add(self, k: int, d, best: dict[str, Any], tentative: bool, confirms: bool) -> bool:
+        """Step ``k`` adds ``best`` (refitted on the whole of a long record); True where the
+        validation record undoes it and the loop stops."""
+        best_fit = d.fits[best["kind"]]
+        if self.window is not None:  # the winner refitted on the whole record
+            best_fit = refit_under(best_fit, self.u, self.y, self.dt, self.hold, self.max_nfev)
+        new = best_fit.model
+        new.label = f"step {k}: +{best['kind']}"
+        cmp_new = self.compare(new)
+        s = cmp_new.summary
+        rejected = _rejected(d["candidates"], best, self.ry.size)
+        step = _step(k, best, best_fit, d, new, s, rejected, self.window, self.ry.size)
+        if self.val is not None and self.validation_stops(k, best, new, step, s):
+            return True
+        if confirms:
+            self.steps[-1]["tentative"] = f"confirmed by step {k} (+{best['kind']})"
+            self.pending = None
+        self.steps.append(step)
+        if tentative:
+            self.steps[-1]["tentative"] = (
+                "added although a linear model one order higher fits better (BIC "
+                f"{d['linear_refit']['order_plus_one']['bic'] - best['bic']:.0f} against "
+                "it); kept only if the next step finds a significant effect")
+            self.pending = (self.current, d["verdict"], d.get("advice"), self.last_fit)
+        self.out.models.append(new)
+        self.out.compares.append(cmp_new)
+        self.current, self.last_fit = new, best_fit
+        if _at_ceiling(s) and not tentative:
+            self.stopped = "at the noise ceiling"
+            self.reason = (f"step {k}: SER {s['ser_db']:.2f} dB is within {AT_CEILING_DB:g} dB "
+                           f"of the noise ceiling {s['noise_ceiling_db']:.2f} dB: what is left "
+                           "is noise")
+            self.ceiling = self.reason  # confirmed by one more ranking (nothing significant)
+        return False
+
+    def validation_stops(self, k: int, best: dict[str, Any], new: Model,
+                         step: dict[str, Any], s: dict[str, Any]) -> bool:
+        """Score step ``k``'s model on the validation record; True (the step undone, and the
+        tentative step it would have confirmed) where the SER there does not rise."""
+        vs = self.score(new)
+        step["validation"] = vs
+        if not vs["ser_db"] > self.best_val:
+            self.out["validation"]["undone"] = {
+                "step": k, "kind": best["kind"], "params": step["params"],
+                "ser_db": s["ser_db"], "validation_ser_db": vs["ser_db"]}
+            self.stopped = "validation stopped improving"
+            self.reason = (f"step {k}: +{best['kind']} raises the estimation SER to "
+                           f"{s['ser_db']:.2f} dB but the validation SER "
+                           f"{vs['ser_db']:.2f} dB does not rise above {self.best_val:.2f} dB: "
+                           "the step is undone")
+            if self.pending is not None:  # the tentative step it would have confirmed
+                undone = self.undo_pending()
+                self.reason += f", and so is the unconfirmed tentative +{undone['kind']}"
+            return True
+        self.best_val = vs["ser_db"]
+        return False
+
+    def finish(self, save: str | Path | None) -> None:
+        """The result's closing entries: the final model (after a drop), the steps, why the
+        loop stopped; the model saved."""
+        out = self.out
+        if any(not p["kept"] for p in self.pruned):
+            _final(out, self.current, self.final_cmp, self.data, self.blist, self.windows,
+                   self.hold, self.val)
+        out["pruned"] = self.pruned
+        out["steps"] = self.steps
+        out["stopped"] = self.stopped
+        out["stop_reason"] = self.reason
+        out["advice"] = self.advice
+        out["model"] = self.current.to_spec()
+        if save is not None:
+            # atomic: a failed write leaves no half-written file, and names --save
+            out["saved"] = str(atomic_write_text(save, json.dumps(self.current.to_spec(),
+                                                                  indent=2) + "\n",
+                                                 option="--save"))
+
+
+def _check_steps_and_save(max_steps: Any, save: str | Path | None) -> None:
+    """A positive whole ``max_steps``; a ``save`` path in a folder that exists."""
     if not isinstance(max_steps, int) or max_steps < 1:
         raise MorbenchError(f"max_steps must be a positive integer, got {max_steps!r}")
     if save is not None:
         p = Path(save)
         if p.parent and not p.parent.exists():
             raise MorbenchError(f"--save: folder '{p.parent}' does not exist; create it first")
-    val = _validation_data(validate, data)
-    req = check_intersample(data.intersample if intersample is None else intersample)
-    window = ranking_window(data, rank_samples, whole_limit)
-    rank = data if window is None else window_of(data, window)
-    ru, ry = rank.siso("diagnose")
-    out = Iteration()
-    with single_threaded_blas():
-        hold = decide_hold(rank, given, max_nfev)[0] if req == "auto" else req
-        start = compare(data, given, bands=blist, windows=windows, intersample=hold)
-        out.models, out.compares, out.diagnoses = [given], [start], []
-        s0 = start.summary
-        out["data"] = {"source": data.source, "n_samples": data.n, "dt": dt}
-        out["intersample"] = hold
-        if window is not None:
-            i0, i1 = window
-            out["long_record"] = {
-                "rule": (f"long record: {data.n:,} samples; every step ranks the candidates on "
-                         f"samples {i0:,}..{i1 - 1:,} ({i1 - i0:,} samples: the window of "
-                         "largest input variance) and refits and scores the winner on the "
-                         "whole record"),
-                "rank_samples": i1 - i0, "window": {"start": i0, "stop": i1,
-                                                    "t": [float(data.t[i0]),
-                                                          float(data.t[i1 - 1])]}}
-            out["data"]["n_samples_ranked"] = i1 - i0
-        out["start"] = {"model": given.describe(), "spec": given.to_spec(),
-                        "ser_db": s0["ser_db"], "bands": _bands(s0),
-                        "noise_ceiling_db": s0.get("noise_ceiling_db")}
-        best_val = -math.inf
-        if val is not None:
-            v0 = _score(val, given, blist, windows, hold)
-            out["start"]["validation"] = v0
-            best_val = v0["ser_db"]
-            out["validation"] = {"source": val.source, "n_samples": val.n, "rule": (
-                "every step is scored on the validation record (free initial state); the loop "
-                "stops, undoing the step, when the validation SER does not rise")}
-        steps: list[dict[str, Any]] = []
-        current, last_fit = given, None
-        stopped, reason, advice = "max_steps", f"{max_steps} effects added (max_steps)", None
-        pending: tuple[Model, str, Any, Any] | None = None  # (model before, verdict, advice, fit)
-        pruned: list[dict[str, Any]] = []
-        banned: set[str] = set()  # kinds the backward check dropped: not offered again
-        notes: list[str] = []
-        k0, budget, final_cmp = 1, max_steps, None
-        for revisit in range(MAX_REVISITS + 1):
-            pending, n_before, ceiling = None, len(steps), None
-            for k in range(k0, k0 + max(0, budget)):
-                d = diagnose_under(hold, rank, current, ru, ry, dt, blist,
-                                    [kk for kk in kinds
-                                     if kk not in current.kinds and kk not in banned],
-                                    [], windows,
-                                    None, None, max_nfev, screen)
-                out.diagnoses.append(d)
-                cands = d["candidates"]
-                sig = [c for c in cands if c.get("applicable") and c["significant"]]
-                tentative = confirms = False
-                if ceiling is not None:  # the step before reached the estimated ceiling
-                    if not sig:
-                        stopped, reason = "at the noise ceiling", ceiling + (
-                            f"; step {k} confirms it: no effect is significant on top")
-                        break
-                    notes.append(
-                        f"{ceiling}, but step {k} still finds {sig[0]['kind']} significant "
-                        "(the estimate was no ceiling: the NFIR basis of the noise floor "
-                        "does not follow every nonlinearity), so the loop went on")
-                    ceiling = None
-                if not sig and pending is not None:  # the tentative step is not confirmed: undo it
-                    undone = steps.pop()
-                    out.models.pop()
-                    out.compares.pop()
-                    current, last_fit = pending[0], pending[3]
-                    stopped = "nothing significant"
-                    reason = (f"step {k}: nothing significant after the tentative "
-                              f"+{undone['kind']}, which is undone; {pending[1]}")
-                    advice = pending[2]
-                    break
-                if not sig:
-                    ok = [c for c in cands if c.get("applicable") and c["delta_bic_eff"] >= 10]
-                    if not ok or not _order_blocks(d):
-                        stopped = "nothing significant"
-                        reason = f"step {k}: no effect meets the significance rule: {d['verdict']}"
-                        advice = d.get("advice")
-                        break
-                    # a linear model one order higher beats every effect: that extra pole may be
-                    # standing in for two effects at once; add the best effect tentatively and keep
-                    # it only if the next step finds a significant effect on top of it
-                    sig, tentative = ok, True
-                elif pending is not None:
-                    confirms = True
-                best = sig[0]
-                best_fit = d.fits[best["kind"]]
-                if window is not None:  # the winner refitted on the whole record
-                    best_fit = refit_under(best_fit, u, y, dt, hold, max_nfev)
-                new = best_fit.model
-                new.label = f"step {k}: +{best['kind']}"
-                cmp_new = compare(data, new, bands=blist, windows=windows, intersample=hold)
-                s = cmp_new.summary
-                rejected = []
-                for c in cands:
-                    if c is best:
-                        continue
-                    if c.get("screened"):
-                        why = c["reason"]
-                    elif not c.get("applicable"):
-                        why = f"not applicable: {c['reason']}"
-                    elif c["significant"]:
-                        why = (f"significant but weaker (BIC {c['bic'] - best['bic']:.0f} above "
-                               f"{best['kind']})")
-                    elif c.get("not_significant"):
-                        why = c["not_significant"]
-                    elif c["delta_bic_eff"] >= 10:
-                        why = (f"not significant: BIC {c['delta_bic_eff']:.1f} below the linear "
-                               f"refit on {c['n_eff']:.0f} effective samples, but a linear model "
-                               "one order higher fits better")
-                    else:
-                        why = (f"not significant: BIC only {c['delta_bic_eff']:.1f} below the "
-                               f"linear refit on {c['n_eff']:.0f} effective samples of {ry.size} "
-                               f"(plain BIC {c['delta_bic']:.1f}; the rule asks for 10)")
-                    rejected.append({"kind": c["kind"], "reason": why})
-                eff = new.effect(best["kind"])
-                step = {
-                    "step": k, "kind": best["kind"],
-                    "params": best["params"] if window is None else eff.reported(new),
-                    "uncertainty": best["uncertainty"] if window is None else {
-                        kk.split(".", 1)[1]: v for kk, v in best_fit.uncertainty.items()
-                        if kk.startswith(best["kind"] + ".")},
-                    "evidence": best["evidence"],
-                    "delta_bic": best["delta_bic"], "bic": best["bic"],
-                    "delta_bic_eff": best["delta_bic_eff"], "n_eff": best["n_eff"],
-                    "n_params": int(d.fits[best["kind"]].n_params),
-                    "ser_db": s["ser_db"], "bands": _bands(s),
-                    "noise_ceiling_db": s.get("noise_ceiling_db"),
-                    "model": new.describe(), "spec": new.to_spec(), "rejected": rejected,
-                }
-                if window is not None:
-                    step["ranked_on"] = {"samples": ry.size, "ser_db": best["ser_db"],
-                                         "bic": best["bic"]}
-                    step["bic"] = best_fit.bic
-                if val is not None:
-                    vs = _score(val, new, blist, windows, hold)
-                    step["validation"] = vs
-                    if not vs["ser_db"] > best_val:
-                        out["validation"]["undone"] = {
-                            "step": k, "kind": best["kind"], "params": step["params"],
-                            "ser_db": s["ser_db"], "validation_ser_db": vs["ser_db"]}
-                        stopped = "validation stopped improving"
-                        reason = (f"step {k}: +{best['kind']} raises the estimation SER to "
-                                  f"{s['ser_db']:.2f} dB but the validation SER "
-                                  f"{vs['ser_db']:.2f} dB does not rise above {best_val:.2f} dB: "
-                                  "the step is undone")
-                        if pending is not None:  # the tentative step it would have confirmed
-                            undone = steps.pop()
-                            out.models.pop()
-                            out.compares.pop()
-                            current, last_fit = pending[0], pending[3]
-                            reason += f", and so is the unconfirmed tentative +{undone['kind']}"
-                        break
-                    best_val = vs["ser_db"]
-                if confirms:
-                    steps[-1]["tentative"] = f"confirmed by step {k} (+{best['kind']})"
-                    pending = None
-                steps.append(step)
-                if tentative:
-                    steps[-1]["tentative"] = (
-                        "added although a linear model one order higher fits better (BIC "
-                        f"{d['linear_refit']['order_plus_one']['bic'] - best['bic']:.0f} against "
-                        "it); kept only if the next step finds a significant effect")
-                    pending = (current, d["verdict"], d.get("advice"), last_fit)
-                out.models.append(new)
-                out.compares.append(cmp_new)
-                current, last_fit = new, best_fit
-                if _at_ceiling(s) and not tentative:
-                    stopped = "at the noise ceiling"
-                    reason = (f"step {k}: SER {s['ser_db']:.2f} dB is within {AT_CEILING_DB:g} dB "
-                              f"of the noise ceiling {s['noise_ceiling_db']:.2f} dB: what is left "
-                              "is noise")
-                    ceiling = reason  # confirmed by one more ranking (nothing significant)
-            if revisit and len(steps) == n_before:  # nothing new: the last check stands
-                break
-            current, pr, last_fit = _prune(current, steps, last_fit, data, u, y, dt, hold,
-                                           max_nfev)
-            pruned += [{**p, "round": revisit + 1} for p in pr]
-            drops = [p["kind"] for p in pr if not p["kept"]]
-            if not drops:
-                break
-            banned.update(drops)
+
+
+def _long_record(data: Data, window: tuple[int, int]) -> dict[str, Any]:
+    """The ``long_record`` block: the rule and the window every step ranks on."""
+    i0, i1 = window
+    return {
+        "rule": (f"long record: {data.n:,} samples; every step ranks the candidates on "
+                 f"samples {i0:,}..{i1 - 1:,} ({i1 - i0:,} samples: the window of "
+                 "largest input variance) and refits and scores the winner on the "
+                 "whole record"),
+        "rank_samples": i1 - i0, "window": {"start": i0, "stop": i1,
+                                            "t": [float(data.t[i0]),
+                                                  float(data.t[i1 - 1])]}}
+
+
+def _rejected(cands: list[dict[str, Any]], best: dict[str, Any],
+              n_ranked: int) -> list[dict[str, str]]:
+    """Why each candidate but the step's ``best`` was not added (``n_ranked`` samples ranked)."""
+    rejected = []
+    for c in cands:
+        if c is best:
+            continue
+        if c.get("screened"):
+            why = c["reason"]
+        elif not c.get("applicable"):
+            why = f"not applicable: {c['reason']}"
+        elif c["significant"]:
+            why = (f"significant but weaker (BIC {c['bic'] - best['bic']:.0f} above "
+                   f"{best['kind']})")
+        elif c.get("not_significant"):
+            why = c["not_significant"]
+        elif c["delta_bic_eff"] >= 10:
+            why = (f"not significant: BIC {c['delta_bic_eff']:.1f} below the linear "
+                   f"refit on {c['n_eff']:.0f} effective samples, but a linear model "
+                   "one order higher fits better")
+        else:
+            why = (f"not significant: BIC only {c['delta_bic_eff']:.1f} below the "
+                   f"linear refit on {c['n_eff']:.0f} effective samples of {n_ranked} "
+                   f"(plain BIC {c['delta_bic']:.1f}; the rule asks for 10)")
+        rejected.append({"kind": c["kind"], "reason": why})
+    return rejected
+
+
+def _step(k: int, best: dict[str, Any], best_fit, d, new: Model, s: dict[str, Any],
+          rejected: list[dict[str, str]], window, n_ranked: int) -> dict[str, Any]:
+    """The record of step ``k``: the effect ``best`` added (fit ``best_fit``, model ``new``,
+    its compare summary ``s``), from the ranking ``d``; on a long record also what the window
+    ranked."""
+    eff = new.effect(best["kind"])
+    step = {
+        "step": k, "kind": best["kind"],
+        "params": best["params"] if window is None else eff.reported(new),
+        "uncertainty": best["uncertainty"] if window is None else {
+            kk.split(".", 1)[1]: v for kk, v in best_fit.uncertainty.items()
+            if kk.startswith(best["kind"] + ".")},
+        "evidence": best["evidence"],
+        "delta_bic": best["delta_bic"], "bic": best["bic"],
+        "delta_bic_eff": best["delta_bic_eff"], "n_eff": best["n_eff"],
+        "n_params": int(d.fits[best["kind"]].n_params),
+        "ser_db": s["ser_db"], "bands": _bands(s),
+        "noise_ceiling_db": s.get("noise_ceiling_db"),
+        "model": new.describe(), "spec": new.to_spec(), "rejected": rejected,
+    }
+    if window is not None:
+        step["ranked_on"] = {"samples": n_ranked, "ser_db": best["ser_db"],
+                             "bic": best["bic"]}
+        step["bic"] = best_fit.bic
+    return step
+
+
+def _final(out: Iteration, current: Model, final_cmp, data: Data, blist, windows: int,
+           hold: str, val: Data | None) -> None:
+    """After the backward check dropped an effect: the model it left, compared (``final``)."""
+    if out.models[-1] is not current:
+        if final_cmp is None or final_cmp[0] is not current:
             final_cmp = (current, compare(data, current, bands=blist, windows=windows,
                                           intersample=hold))
-            if _at_ceiling(final_cmp[1].summary) or revisit == MAX_REVISITS or \
-                    stopped == "validation stopped improving":
-                break
-            # the backward check dropped an effect: what it stood in for may now be found
-            notes.append(f"the backward check dropped {', '.join(drops)} after step "
-                         f"{steps[-1]['step']}; the loop ranked again without "
-                         f"{'it' if len(drops) == 1 else 'them'}")
-            k0 = steps[-1]["step"] + 1
-            budget = max_steps - sum(1 for s in steps if s["kind"] in current.kinds)
-            if val is not None:
-                best_val = _score(val, current, blist, windows, hold)["ser_db"]
-            stopped, reason = "max_steps", f"{max_steps} effects in the model (max_steps)"
-        if notes:
-            reason = "; ".join(notes) + "; then " + reason
-        if any(not p["kept"] for p in pruned):
-            if out.models[-1] is not current:
-                if final_cmp is None or final_cmp[0] is not current:
-                    final_cmp = (current, compare(data, current, bands=blist, windows=windows,
-                                                  intersample=hold))
-                out.models.append(current)
-                out.compares.append(final_cmp[1])
-            fs = out.compares[-1].summary
-            out["final"] = {"model": current.describe(), "spec": current.to_spec(),
-                            "ser_db": fs["ser_db"], "bands": _bands(fs),
-                            "noise_ceiling_db": fs.get("noise_ceiling_db")}
-            if val is not None:
-                out["final"]["validation"] = _score(val, current, blist, windows, hold)
-        out["pruned"] = pruned
-        out["steps"] = steps
-        out["stopped"] = stopped
-        out["stop_reason"] = reason
-        out["advice"] = advice
-        out["model"] = current.to_spec()
-        if save is not None:
-            # atomic: a failed write leaves no half-written file, and names --save
-            out["saved"] = str(atomic_write_text(save, json.dumps(current.to_spec(), indent=2)
-                                                 + "\n", option="--save"))
-    return out
+        out.models.append(current)
+        out.compares.append(final_cmp[1])
+    fs = out.compares[-1].summary
+    out["final"] = {"model": current.describe(), "spec": current.to_spec(),
+                    "ser_db": fs["ser_db"], "bands": _bands(fs),
+                    "noise_ceiling_db": fs.get("noise_ceiling_db")}
+    if val is not None:
+        out["final"]["validation"] = _score(val, current, blist, windows, hold)
 
 
 def steps_table(res: dict[str, Any]) -> list[dict[str, Any]]:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -21,16 +21,7 @@ def compare_figures(res: CompareResult, folder: Path) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    if folder.exists() and not folder.is_dir():
-        raise MorbenchError(f"--plot {folder} is a file; give a folder for the figures")
-    if not folder.parent.exists():
-        raise MorbenchError(
-            f"--plot {folder}: the folder {folder.parent} does not exist; create it first"
-        )
-    try:
-        folder.mkdir(exist_ok=True)
-    except OSError as e:
-        raise MorbenchError(f"cannot create the plot folder {folder}: {e.strerror}") from None
+    _check_folder(folder)
     s = res.summary
     t, y, yh, e = res.data.t, res.data.y[:, 0], res.yhat[:, 0], res.residual[:, 0]
     files = []
@@ -43,25 +34,56 @@ def compare_figures(res: CompareResult, folder: Path) -> list[Path]:
         plt.close(fig)
         files.append(p)
 
-    def legend_outside(ax):  # right of the axes, never over the data
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, fontsize=8,
-                  frameon=False)
+    done(_overlay(plt, t, y, yh, s), "overlay.png")
+    done(_residual(plt, t, e), "residual.png")
+    done(_bands(plt, s), "bands.png")
+    done(_spectrum(plt, res.spectra), "spectrum.png")
+    done(_correlations(plt, s), "correlations.png")
+    return files
 
+
+def _check_folder(folder: Path) -> None:
+    """A folder for the figures: made if missing (its parent must exist), never a file."""
+    if folder.exists() and not folder.is_dir():
+        raise MorbenchError(f"--plot {folder} is a file; give a folder for the figures")
+    if not folder.parent.exists():
+        raise MorbenchError(
+            f"--plot {folder}: the folder {folder.parent} does not exist; create it first"
+        )
+    try:
+        folder.mkdir(exist_ok=True)
+    except OSError as e:
+        raise MorbenchError(f"cannot create the plot folder {folder}: {e.strerror}") from None
+
+
+def _legend_outside(ax) -> None:  # right of the axes, never over the data
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, fontsize=8,
+              frameon=False)
+
+
+def _overlay(plt, t, y, yh, s: dict[str, Any]):
+    """The measured and the model's output."""
     fig, ax = plt.subplots(figsize=(8, 3))
     ax.plot(t, y, lw=0.8, label="measured")
     ax.plot(t, yh, lw=0.8, label=f"model (fit {s['fit_percent']:.1f} %)")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("output y")
-    legend_outside(ax)
+    _legend_outside(ax)
     ax.set_title(f"SER {s['ser_db']:.1f} dB")
-    done(fig, "overlay.png")
+    return fig
 
+
+def _residual(plt, t, e):
+    """The residual against time."""
     fig, ax = plt.subplots(figsize=(8, 2.5))
     ax.plot(t, e, lw=0.6, color="C3")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("residual")
-    done(fig, "residual.png")
+    return fig
 
+
+def _bands(plt, s: dict[str, Any]):
+    """The SER per band (red: failing) against the noise ceiling."""
     fig, ax = plt.subplots(figsize=(8, 3))
     labels = [f"{b['band'][0]:.3g}-{b['band'][1]:.3g}" for b in s["bands"]]
     vals = [b["ser_db"] if b["ser_db"] is not None else np.nan for b in s["bands"]]
@@ -74,10 +96,12 @@ def compare_figures(res: CompareResult, folder: Path) -> list[Path]:
     ax.set_xticks(x, labels, rotation=30, fontsize=7)
     ax.set_ylabel("SER [dB]")
     ax.set_xlabel("band [rad/s] (red: failing)")
-    legend_outside(ax)
-    done(fig, "bands.png")
+    _legend_outside(ax)
+    return fig
 
-    sp = res.spectra
+
+def _spectrum(plt, sp: dict[str, Any]):
+    """The output's, the residual's and the noise floor's spectra."""
     fig, ax = plt.subplots(figsize=(8, 3))
     ok = sp["w"] > 0
     ax.loglog(sp["w"][ok], sp["output_psd"][ok], lw=0.8, label="output")
@@ -85,9 +109,12 @@ def compare_figures(res: CompareResult, folder: Path) -> list[Path]:
     ax.loglog(sp["w"][ok], sp["noise_psd"][ok], lw=0.8, ls="--", label="noise floor")
     ax.set_xlabel("w [rad/s]")
     ax.set_ylabel("power spectral density")
-    legend_outside(ax)
-    done(fig, "spectrum.png")
+    _legend_outside(ax)
+    return fig
 
+
+def _correlations(plt, s: dict[str, Any]):
+    """The residual's autocorrelation and its cross-correlation with the input (99 % bounds)."""
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(8, 3))
     wh, ind = s["whiteness"], s["independence"]
     a1.stem(np.arange(1, wh["lags"] + 1), wh["autocorrelation"])
@@ -102,5 +129,4 @@ def compare_figures(res: CompareResult, folder: Path) -> list[Path]:
     a2.set_title("residual-input cross-correlation", fontsize=8)
     a2.set_xlabel("lag [samples]")
     a2.set_ylabel("cross-correlation", fontsize=8)
-    done(fig, "correlations.png")
-    return files
+    return fig

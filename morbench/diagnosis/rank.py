@@ -45,6 +45,7 @@ from .refit import band_sers, existing_starts, merge_starts
 from .significance import effective_dbic, effective_samples
 
 __all__ = ["SIGNIFICANT_DBIC", "Diagnosis", "add_warning", "beats_linear", "best_fit", "check_adds",
+           "check_kinds",
            "decide_hold", "plausibility", "prefer_nested", "refit_command",
            "diagnose_under", "order_up_wins"]
 
@@ -320,6 +321,16 @@ def check_adds(given: Model, adds: list[tuple[str, dict[str, float]]]) -> None:
             raise MorbenchError(f"--add {k}: {why}; the model is {given.describe()}")
 
 
+def check_kinds(kinds: list[str] | None) -> list[str]:
+    """The effects to try: the default catalogue, or the named kinds (each must exist)."""
+    kinds = ([k for k, c in CATALOGUE.items() if c.default] if kinds is None
+             else list(kinds))
+    for k in kinds:
+        if k not in CATALOGUE:
+            raise MorbenchError(f"unknown effect kind '{k}'; choose from {sorted(CATALOGUE)}")
+    return kinds
+
+
 class Diagnosis(dict):
     """The diagnose result: a dict (JSON form) with the fitted models kept on ``.fits``."""
 
@@ -408,16 +419,7 @@ def diagnose_under(hold: str | None, data, given, u, y, dt, blist, kinds, adds, 
     out["baseline"] = base_cmp.summary
     ex_kinds = given.kinds
     ex_starts = existing_starts(given)
-    refit = fit(u, y, dt, given, ex_kinds, starts=[ex_starts], max_nfev=max_nfev,
-                label="linear refit", hold=hold)
-    w_lo, w_hi = excited_range(u, dt)
-    up = None
-    if not given.nonlinear_state:
-        for p in (w_hi, math.sqrt(w_lo * w_hi), 3 * w_hi):
-            r = fit(u, y, dt, given, ex_kinds, starts=[ex_starts], extra_poles=[p],
-                    max_nfev=max_nfev, label="linear refit, one order higher", hold=hold)
-            if up is None or r.bic < up.bic:
-                up = r
+    refit, up = _linear_refits(u, y, dt, given, ex_starts, max_nfev, hold)
     out.fits["linear_refit"] = refit
     ref_ser = ser_db(y, refit.residual)
     out["linear_refit"] = {
@@ -433,67 +435,11 @@ def diagnose_under(hold: str | None, data, given, u, y, dt, blist, kinds, adds, 
     for kind in kinds:
         if kind in ex_kinds:
             continue
-        why = _applicable(kind, given)
-        if why is not None:
-            cands.append({"kind": kind, "applicable": False, "reason": why})
-            continue
-        why = CATALOGUE[kind].screen(ev, given) if screen else None
-        if why is not None:  # the default ranking: tried only where its evidence points to it
-            cands.append({"kind": kind, "applicable": False, "screened": True, "reason": why})
-            continue
-        text, starts = CATALOGUE[kind].evidence(ev)
-        starts = [merge_starts(ex_starts, s) for s in starts]
-        if CATALOGUE[kind].place == "restoring":
-            starts = [{**s, "x0": (float(y[0]), float((y[1] - y[0]) / dt))} for s in starts]
-        try:
-            res = fit(u, y, dt, refit.model.with_effects(given.effects), ex_kinds + [kind],
-                      starts=starts, max_nfev=max_nfev, label=f"+{kind}", alt_bases=[given],
-                      hold=hold)
-        except (np.linalg.LinAlgError, ValueError, FloatingPointError) as e:
-            # one candidate's failed fit is a failed row with its reason, not a failed diagnosis
-            why = f"its fit failed ({type(e).__name__}: {e}); not ranked"
-            warnings.warn(f"diagnose: +{kind}: {why}", MorbenchWarning, stacklevel=2)
-            cands.append({"kind": kind, "applicable": False, "failed": True, "reason": why})
-            continue
-        eff = res.model.effect(kind)
-        params = eff.reported(res.model)
-        if kind == "offset":  # the residual of the given model hides a bias its free
-            # initial state absorbed; the fitted bias and its standard error do not
-            sd = res.uncertainty.get("offset.output")
-            if (text.startswith("no constant offset") and sd and math.isfinite(sd)
-                    and sd > 0 and abs(params["output"]) > 3 * sd):
-                text = (f"constant output offset of {_fmt(params['output'])} "
-                        f"+/- {_fmt(sd)} once fitted with a free initial state "
-                        f"(t = {params['output'] / sd:.0f}); the given model's residual "
-                        f"hides it ({text})")
-        summ = _fit_summary(res, y, dt, blist, ref_ser)
-        n_eff = summ["n_eff"]
-        note = eff.fitted_note()
-        if note:
-            text = f"{text}; {note}"
-        implausible = plausibility(kind, res, y)
-        if implausible:
-            text = f"{text}; not significant: {implausible}"
-        cands.append({
-            "kind": kind,
-            "applicable": True,
-            "params": params,
-            "uncertainty": {k.split(".", 1)[1]: v for k, v in res.uncertainty.items()
-                            if k.startswith(kind + ".")},
-            "ser_db": summ["ser_db"],
-            "gain_db": summ["gain_db"],
-            "bands": summ["bands"],
-            "bic": res.bic,
-            "delta_bic": refit.bic - res.bic,
-            "n_eff": n_eff,
-            "delta_bic_eff": effective_dbic(refit.rss, refit.n_params, res.rss, res.n_params,
-                                            n_eff),
-            "significant": implausible is None and beats_linear(res.rss, res.n_params, refit,
-                                                                up, n_eff),
-            "evidence": text,
-            "spec": summ["spec"],
-        })
-        out.fits[kind] = res
+        cand, res = _candidate(kind, ev, given, refit, up, ex_starts, u, y, dt, blist,
+                               max_nfev, hold, ref_ser, screen)
+        cands.append(cand)
+        if res is not None:
+            out.fits[kind] = res
     ok = prefer_nested(sorted((c for c in cands if c["applicable"]), key=lambda c: c["bic"]),
                        out.fits)
     out["criterion"] = "BIC = N ln(RSS/N) + k ln N (output error, k = all estimated numbers)"
@@ -507,6 +453,96 @@ def diagnose_under(hold: str | None, data, given, u, y, dt, blist, kinds, adds, 
     if adds:
         _do_add(out, data, given, refit, ev, adds, blist, windows, save, plot, max_nfev, hold)
     return out
+
+
+def _linear_refits(u, y, dt, given: Model, ex_starts, max_nfev: int,
+                   hold: str) -> tuple[FitResult, FitResult | None]:
+    """The linear refit of ``given``'s structure and (without a nonlinear state) the best of
+    three one-order-higher refits, an extra real pole at the top, the middle and three times
+    the top of the excited range."""
+    ex_kinds = given.kinds
+    refit = fit(u, y, dt, given, ex_kinds, starts=[ex_starts], max_nfev=max_nfev,
+                label="linear refit", hold=hold)
+    w_lo, w_hi = excited_range(u, dt)
+    up = None
+    if not given.nonlinear_state:
+        for p in (w_hi, math.sqrt(w_lo * w_hi), 3 * w_hi):
+            r = fit(u, y, dt, given, ex_kinds, starts=[ex_starts], extra_poles=[p],
+                    max_nfev=max_nfev, label="linear refit, one order higher", hold=hold)
+            if up is None or r.bic < up.bic:
+                up = r
+    return refit, up
+
+
+def _candidate(kind: str, ev, given: Model, refit: FitResult, up: FitResult | None, ex_starts,
+               u, y, dt, blist, max_nfev: int, hold: str, ref_ser: float,
+               screen: bool) -> tuple[dict[str, Any], FitResult | None]:
+    """The candidate row of ``kind`` and its fit (None where it is not applicable, screened
+    out or its fit failed): fitted with ``given``'s effects from the evidence's starts."""
+    why = _applicable(kind, given)
+    if why is not None:
+        return {"kind": kind, "applicable": False, "reason": why}, None
+    why = CATALOGUE[kind].screen(ev, given) if screen else None
+    if why is not None:  # the default ranking: tried only where its evidence points to it
+        return {"kind": kind, "applicable": False, "screened": True, "reason": why}, None
+    text, starts = CATALOGUE[kind].evidence(ev)
+    starts = [merge_starts(ex_starts, s) for s in starts]
+    if CATALOGUE[kind].place == "restoring":
+        starts = [{**s, "x0": (float(y[0]), float((y[1] - y[0]) / dt))} for s in starts]
+    try:
+        res = fit(u, y, dt, refit.model.with_effects(given.effects), given.kinds + [kind],
+                  starts=starts, max_nfev=max_nfev, label=f"+{kind}", alt_bases=[given],
+                  hold=hold)
+    except (np.linalg.LinAlgError, ValueError, FloatingPointError) as e:
+        # one candidate's failed fit is a failed row with its reason, not a failed diagnosis
+        why = f"its fit failed ({type(e).__name__}: {e}); not ranked"
+        warnings.warn(f"diagnose: +{kind}: {why}", MorbenchWarning, stacklevel=3)
+        return {"kind": kind, "applicable": False, "failed": True, "reason": why}, None
+    return _ranked_row(kind, res, text, refit, up, y, dt, blist, ref_ser), res
+
+
+def _ranked_row(kind: str, res: FitResult, text: str, refit: FitResult, up: FitResult | None,
+                y, dt, blist, ref_ser: float) -> dict[str, Any]:
+    """The row of a fitted candidate: its parameters, SER, BIC against the linear refits and
+    whether it is significant (``text``: its evidence, completed here)."""
+    eff = res.model.effect(kind)
+    params = eff.reported(res.model)
+    if kind == "offset":  # the residual of the given model hides a bias its free
+        # initial state absorbed; the fitted bias and its standard error do not
+        sd = res.uncertainty.get("offset.output")
+        if (text.startswith("no constant offset") and sd and math.isfinite(sd)
+                and sd > 0 and abs(params["output"]) > 3 * sd):
+            text = (f"constant output offset of {_fmt(params['output'])} "
+                    f"+/- {_fmt(sd)} once fitted with a free initial state "
+                    f"(t = {params['output'] / sd:.0f}); the given model's residual "
+                    f"hides it ({text})")
+    summ = _fit_summary(res, y, dt, blist, ref_ser)
+    n_eff = summ["n_eff"]
+    note = eff.fitted_note()
+    if note:
+        text = f"{text}; {note}"
+    implausible = plausibility(kind, res, y)
+    if implausible:
+        text = f"{text}; not significant: {implausible}"
+    return {
+        "kind": kind,
+        "applicable": True,
+        "params": params,
+        "uncertainty": {k.split(".", 1)[1]: v for k, v in res.uncertainty.items()
+                        if k.startswith(kind + ".")},
+        "ser_db": summ["ser_db"],
+        "gain_db": summ["gain_db"],
+        "bands": summ["bands"],
+        "bic": res.bic,
+        "delta_bic": refit.bic - res.bic,
+        "n_eff": n_eff,
+        "delta_bic_eff": effective_dbic(refit.rss, refit.n_params, res.rss, res.n_params,
+                                        n_eff),
+        "significant": implausible is None and beats_linear(res.rss, res.n_params, refit,
+                                                            up, n_eff),
+        "evidence": text,
+        "spec": summ["spec"],
+    }
 
 
 def prefer_nested(ranked: list[dict[str, Any]], fits: dict[str, FitResult]

@@ -213,6 +213,21 @@ def restoring_response(A: np.ndarray, B: np.ndarray, c: np.ndarray,
     exponential = not friction and kinds.size <= MAX_STEP_KINDS
     loop = _loop_states(A, fvec, c) if exponential else np.ones(n, dtype=bool)
 
+    X = _integrate(A, bvec, fvec, c, (r2, r3), coulomb, friction, exponential, loop, knots, va,
+                   vb, dt, x_start, N, ymax, max_substeps)
+    return X, w
+
+
+def _integrate(A: np.ndarray, bvec: np.ndarray, fvec: np.ndarray, c: np.ndarray,
+               rho: tuple[float, float], coulomb: float, friction: bool, exponential: bool,
+               loop: np.ndarray, knots: np.ndarray, va: np.ndarray, vb: np.ndarray, dt: float,
+               x_start: np.ndarray, N: int, ymax: float, max_substeps: int) -> np.ndarray:
+    """:func:`restoring_response`'s states: the integrator it chose, with the substep the
+    largest |y| needs, re-run (at most four times) while the output turns out larger."""
+    n = A.shape[0]
+    r2, r3 = rho
+    lengths = np.diff(knots)
+
     def drho(y: float) -> float:
         return abs(2.0 * r2 * y) + abs(3.0 * r3 * y * y)
 
@@ -237,7 +252,7 @@ def restoring_response(A: np.ndarray, B: np.ndarray, c: np.ndarray,
         if not math.isfinite(reached) or substeps(reached) <= m:
             break
         ymax = reached
-    return X, w
+    return X
 
 
 #: above this many different knot-interval lengths the exponential integrator's phi-functions

@@ -56,7 +56,10 @@ def rk4_friction(A, b, rho, fc: float, knots, va, vb, dt: float, m: int, x0, N: 
 def _friction_kernel(a0, a1, r2, r3, b2, fc, kn, val, vbl, ln, steps, dt, x1, x2, X
                      ):  # pragma: no cover - compiled; the body of rk4_friction
     """:func:`rk4_friction`'s loop (numba-compiled, :mod:`~morbench.diagnosis.jit`): the
-    states at the samples written into ``X``, returned."""
+    states at the samples written into ``X``, returned.
+    Kept whole (over 80 lines): a compiled kernel's one loop; split, it would rest on numba inlining
+    the pieces (not measured yet).
+    """
     def static(y, v):  # the net force on the mass at rest
         return b2 * v - a0 * y - (r2 + r3 * y) * y * y
 
@@ -237,6 +240,8 @@ def rk4_friction_chain(a0: float, a1: float, b0: float, r2: float, r3: float, fc
     b0 w(t) - a0 y - rho(y)`` reaches ``fc``, is found by bisection as well (``F`` is no longer
     linear in t behind a lag; it is scanned at :data:`SCAN` points).  The lag's state is exact
     inside every step (the input is linear there).
+    Kept whole (over 80 lines): a compiled kernel's one loop; split, it would rest on numba inlining
+    the pieces (not measured yet).
     """
     p, ps = float(lag_pole), float(sensor_pole)
     fc = abs(float(fc))
