@@ -354,10 +354,8 @@ def test_the_circle_finder_sees_a_circle_through_a_function_level_import(tmp_pat
     assert circles({"p.a": {"p.b"}, "p.b": set()}) == []
 
 
-#: the diagnosis's own modules (the grey-box engine ``lfr`` aside: other branches are rebuilding it;
-#: in this tree it has no circle and no private import either)
-DIAGNOSIS_FILES = [f for f in sorted((ROOT / "morbench" / "diagnosis").rglob("*.py"))
-                   if "lfr" not in f.relative_to(ROOT / "morbench" / "diagnosis").parts]
+#: the diagnosis's own modules, the grey-box engine ``lfr`` included
+DIAGNOSIS_FILES = sorted((ROOT / "morbench" / "diagnosis").rglob("*.py"))
 
 
 def test_the_diagnosis_has_no_import_circle():
