@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 import ast
+import functools
 from pathlib import Path
 
 import pytest
@@ -52,9 +53,10 @@ def imported(source: str, module: str, is_package: bool = False) -> set[str]:
     return out
 
 
-def _imports_of(path: Path) -> set[str]:
-    return imported(path.read_text(encoding="utf-8"), module_name(path),
-                    path.name == "__init__.py")
+@functools.cache  # each file parsed once per run: the closures below revisit the same files
+def _imports_of(path: Path) -> frozenset[str]:
+    return frozenset(imported(path.read_text(encoding="utf-8"), module_name(path),
+                              path.name == "__init__.py"))
 
 
 def _hits(names: set[str], prefixes: tuple[str, ...]) -> list[str]:
@@ -105,7 +107,8 @@ def test_the_core_imports_no_bench_and_no_plugin():
     assert checked > 40
 
 
-def _closure(start: str) -> set[str]:
+@functools.cache
+def _closure(start: str) -> frozenset[str]:
     """The morbench modules ``start`` imports, transitively (through files in the tree)."""
     seen: set[str] = set()
     todo = [start]
@@ -119,7 +122,7 @@ def _closure(start: str) -> set[str]:
             continue
         seen.add(mod)
         todo += [n for n in _imports_of(f) if n.startswith("morbench")]
-    return seen
+    return frozenset(seen)
 
 
 def test_the_output_error_engine_reaches_no_bench_plugin_or_method_family():
