@@ -1,13 +1,14 @@
 """Each new effect kind ranked first where it is the only hidden effect, its parameter within
 5 % of the truth (the piecewise-linear map: its shape within 5 % in L2).  Data made by scipy
-(``cont2discrete``/``dlsim`` under ZOH, ``solve_ivp`` for the spring), not by morbench."""
+(``cont2discrete``/``dlsim`` under ZOH; for the springs and lags, DOP853 at rtol 1e-10 interval by
+interval, :func:`_dop853_zoh`), not by morbench."""
 
 import math
 
 import numpy as np
 import pytest
 from scipy import signal
-from scipy.integrate import solve_ivp
+from scipy.integrate import ode
 
 from morbench.diagnosis import diagnose, from_arrays
 
@@ -17,6 +18,20 @@ DT, N = 0.05, 3000
 def _u(seed):
     rng = np.random.default_rng(seed)
     return signal.lfilter([0.3], [1, -0.7], rng.standard_normal(N)), rng
+
+
+def _dop853_zoh(rhs, u, n_states, out):
+    """The record of ``rhs(t, x, u_k)`` from rest under a held input, state ``out`` sampled:
+    scipy's DOP853 (``scipy.integrate.ode``, Hairer's Fortran code: the method of
+    ``solve_ivp(method="DOP853")`` without its per-call set-up, ~100x faster here), rtol 1e-10,
+    restarted at every sample (the input jumps there)."""
+    r = ode(rhs).set_integrator("dop853", rtol=1e-10, atol=1e-12, nsteps=100_000)
+    y, x = np.zeros(len(u)), np.zeros(n_states)
+    for k in range(len(u) - 1):
+        x = r.set_initial_value(x, k * DT).set_f_params(u[k]).integrate((k + 1) * DT)
+        assert r.successful()
+        y[k + 1] = x[out]
+    return y
 
 
 def _pwl_truth(lo, hi, t):
@@ -50,19 +65,12 @@ def test_hammerstein_first_and_its_shape(t, shape):
 
 def test_quadratic_stiffness_first():
     u, rng = _u(8)
-    t = np.arange(N) * DT
     k2 = 1.5
 
-    def f(tt, x):  # ZOH input: constant inside each interval
-        k = min(int(tt / DT + 1e-9), N - 1)
-        return [x[1], 4.0 * u[k] - 0.8 * x[1] - 4.0 * x[0] - k2 * x[0] ** 2]
+    def f(tt, x, uk):  # ZOH input: constant inside each interval
+        return [x[1], 4.0 * uk - 0.8 * x[1] - 4.0 * x[0] - k2 * x[0] ** 2]
 
-    y = np.zeros(N)
-    x = np.zeros(2)
-    for k in range(N - 1):
-        x = solve_ivp(f, (t[k], t[k + 1] - 1e-12), x, method="DOP853", rtol=1e-10,
-                      atol=1e-12).y[:, -1]
-        y[k + 1] = x[0]
+    y = _dop853_zoh(f, u, 2, 0)
     y = y + 0.01 * np.std(y) * rng.standard_normal(N)
     d = diagnose(from_arrays(u, y, dt=DT, intersample="zoh"),
                  {"num": [4.0], "den": [1.0, 0.8, 4.0]})
@@ -72,21 +80,14 @@ def test_quadratic_stiffness_first():
     assert math.isfinite(best["uncertainty"]["k2"])
 
 
-def _three_states(f, n, out, rng):
-    """solve_ivp (DOP853, rtol 1e-10) interval by interval from rest; state ``out`` sampled,
-    1 % noise."""
-    t = np.arange(n) * DT
-    y = np.zeros(n)
-    x = np.zeros(3)
-    for k in range(n - 1):
-        x = solve_ivp(f, (t[k], t[k + 1] - 1e-12), x, method="DOP853", rtol=1e-10,
-                      atol=1e-12).y[:, -1]
-        y[k + 1] = x[out]
-    return y + 0.01 * np.std(y) * rng.standard_normal(n)
+def _three_states(f, u, out, rng):
+    """:func:`_dop853_zoh` of three states; state ``out`` sampled, 1 % noise."""
+    y = _dop853_zoh(f, u, 3, out)
+    return y + 0.01 * np.std(y) * rng.standard_normal(len(u))
 
 
 def test_sensor_lag_first_on_a_restoring_force_model():
-    """A Duffing oscillator read through a first-order sensor (solve_ivp, 3 states): the model
+    """A Duffing oscillator read through a first-order sensor (DOP853, 3 states): the model
     with its cubic spring misses the sensor; the default diagnosis ranks sensor_lag first, its
     pole within 5 %."""
     u, rng = _u(9)
@@ -94,12 +95,11 @@ def test_sensor_lag_first_on_a_restoring_force_model():
     u = u[:n]
     k3, pole = 2.0, 6.0
 
-    def f(tt, x):
-        k = min(int(tt / DT + 1e-9), n - 1)
-        return [x[1], 4.0 * u[k] - 0.8 * x[1] - 4.0 * x[0] - k3 * x[0] ** 3,
+    def f(tt, x, uk):
+        return [x[1], 4.0 * uk - 0.8 * x[1] - 4.0 * x[0] - k3 * x[0] ** 3,
                 pole * (x[0] - x[2])]
 
-    y = _three_states(f, n, 2, rng)
+    y = _three_states(f, u, 2, rng)
     model = {"num": [4.0], "den": [1.0, 0.8, 4.0],
              "effects": [{"kind": "cubic_stiffness", "params": {"k3": k3}}]}
     d = diagnose(from_arrays(u, y, dt=DT, intersample="zoh"), model)  # the default catalogue
@@ -113,7 +113,7 @@ def test_sensor_lag_first_on_a_restoring_force_model():
 
 
 def test_actuator_lag_first_beside_a_restoring_force():
-    """A Duffing oscillator driven through a first-order actuator (solve_ivp, 3 states): the
+    """A Duffing oscillator driven through a first-order actuator (DOP853, 3 states): the
     model with its cubic spring misses the actuator; the default diagnosis ranks lag first (the
     actuator lag, now combined with the spring), its pole within 5 %, ahead of the sensor lag."""
     u, rng = _u(10)
@@ -121,12 +121,11 @@ def test_actuator_lag_first_beside_a_restoring_force():
     u = u[:n]
     k3, pole = 2.0, 4.0
 
-    def f(tt, x):
-        k = min(int(tt / DT + 1e-9), n - 1)
+    def f(tt, x, uk):
         return [x[1], 4.0 * x[2] - 0.8 * x[1] - 4.0 * x[0] - k3 * x[0] ** 3,
-                pole * (u[k] - x[2])]
+                pole * (uk - x[2])]
 
-    y = _three_states(f, n, 0, rng)
+    y = _three_states(f, u, 0, rng)
     model = {"num": [4.0], "den": [1.0, 0.8, 4.0],
              "effects": [{"kind": "cubic_stiffness", "params": {"k3": k3}}]}
     d = diagnose(from_arrays(u, y, dt=DT, intersample="zoh"), model)
