@@ -16,13 +16,20 @@ $(STAMP): pyproject.toml
 results: $(STAMP)
 	MPLBACKEND=Agg $(VENV)/bin/morbench results --out results
 
+## the tests run on $(TEST_WORKERS) processes (pytest-xdist; `make test TEST_WORKERS=0` runs them in
+## one), each with one BLAS thread; a test file stays on one worker, so its module fixtures are
+## computed once
+TEST_WORKERS ?= 2
+PYTEST := OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MPLBACKEND=Agg $(PY) -m pytest \
+	-n $(TEST_WORKERS) --dist loadfile
+
 ## run the test suite (and each benchmark once, untimed, so they cannot rot), in minutes
 test: $(STAMP)
-	MPLBACKEND=Agg $(PY) -m pytest tests benchmarks --benchmark-disable -q -m "not slow"
+	$(PYTEST) tests benchmarks --benchmark-disable -q -m "not slow"
 
 ## the long tests (real-data loops, long Monte Carlo) that `make test` leaves out; CI runs both
 test-slow: $(STAMP)
-	MPLBACKEND=Agg $(PY) -m pytest tests benchmarks --benchmark-disable -q -m slow
+	$(PYTEST) tests benchmarks --benchmark-disable -q -m slow
 
 ## time every reducer on every case (pytest-benchmark), written to results/benchmarks.json
 bench: $(STAMP)
