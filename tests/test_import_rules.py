@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import ast
+import functools
 from pathlib import Path
 
 import pytest
@@ -55,9 +56,10 @@ def imported(source: str, module: str, is_package: bool = False) -> set[str]:
     return out
 
 
-def _imports_of(path: Path) -> set[str]:
-    return imported(path.read_text(encoding="utf-8"), module_name(path),
-                    path.name == "__init__.py")
+@functools.cache  # each file parsed once per run: the closures below revisit the same files
+def _imports_of(path: Path) -> frozenset[str]:
+    return frozenset(imported(path.read_text(encoding="utf-8"), module_name(path),
+                              path.name == "__init__.py"))
 
 
 def _hits(names: set[str], prefixes: tuple[str, ...]) -> list[str]:
@@ -142,7 +144,8 @@ def test_studies_import_the_library_never_the_reverse():
     assert _hits(came_back, ("morbench.studies",))  # what the rule would catch
 
 
-def _closure(start: str) -> set[str]:
+@functools.cache
+def _closure(start: str) -> frozenset[str]:
     """The morbench modules ``start`` imports, transitively (through files in the tree)."""
     seen: set[str] = set()
     todo = [start]
@@ -156,7 +159,7 @@ def _closure(start: str) -> set[str]:
             continue
         seen.add(mod)
         todo += [n for n in _imports_of(f) if n.startswith("morbench")]
-    return seen
+    return frozenset(seen)
 
 
 def test_the_output_error_engine_reaches_no_bench_plugin_or_method_family():
