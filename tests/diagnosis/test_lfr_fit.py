@@ -158,8 +158,13 @@ def test_fit_recovers_the_parameters_at_the_noise_ceiling(name):
     check(name)
 
 
+#: the Bouc-Wen case with a sensor lag runs from its own file
+#: (``test_lfr_fit_hysteresis_sensor.py``), so that the two long fits land on different workers
+SENSOR_CASE = "bouc_wen_sensor"
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("name", sorted(SLOW))
+@pytest.mark.parametrize("name", sorted(SLOW - {SENSOR_CASE}))
 def test_fit_recovers_bouc_wen(name):
     check(name)
 
