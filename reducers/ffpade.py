@@ -40,6 +40,7 @@ from typing import Any
 
 import control as ct
 import numpy as np
+import scipy.linalg
 
 from morbench.core.bands import Band, resolve_band
 from morbench.core.errors import MorbenchError
@@ -61,6 +62,8 @@ def taylor_coefficients(sys: ct.LTI, k: int) -> np.ndarray:
     """
     if hasattr(sys, "taylor_coefficients"):
         return np.asarray(sys.taylor_coefficients(k), dtype=float)
+    if isinstance(sys, ct.StateSpace) and sys.nstates:
+        return _state_space_moments(sys, k)
     num, den = coefficients(sys)
     n = np.asarray(num, dtype=float)[::-1]
     d = np.asarray(den, dtype=float)[::-1]
@@ -76,6 +79,33 @@ def taylor_coefficients(sys: ct.LTI, k: int) -> np.ndarray:
             acc -= d[j] * c[i - j]
         c[i] = acc / d[0]
     return c
+
+
+def _state_space_moments(sys: ct.StateSpace, k: int) -> np.ndarray:
+    """``c_0 = D - C A^-1 B``, ``c_i = -C A^-(i+1) B`` by one LU of A.
+
+    Not through the transfer function: the characteristic polynomial of a plant of a few
+    hundred states overflows or loses every digit (heat, n = 200, and beam, n = 348, give NaN
+    coefficients, and the least-squares fit then fails), while the solves keep the accuracy
+    of A's condition number.
+    """
+    a = np.asarray(sys.A, dtype=float)
+    try:
+        lu = scipy.linalg.lu_factor(a, check_finite=True)
+    except (ValueError, np.linalg.LinAlgError) as e:  # pragma: no cover - non-finite A
+        raise MorbenchError(f"the plant's A cannot be factored: {e}") from None
+    if np.any(np.diag(lu[0]) == 0.0):
+        raise MorbenchError(
+            "the plant has a pole at s = 0, so it has no Taylor series (time moments) there; "
+            "moment matching needs a plant without integrators"
+        )
+    v = scipy.linalg.lu_solve(lu, np.asarray(sys.B, dtype=float))
+    c_out = np.asarray(sys.C, dtype=float)
+    out = np.empty(int(k))
+    for i in range(int(k)):
+        out[i] = -float((c_out @ v).item()) + (float(np.asarray(sys.D).item()) if i == 0 else 0.0)
+        v = scipy.linalg.lu_solve(lu, v)
+    return out
 
 
 def ffpade_fit(

@@ -19,6 +19,7 @@ at a matrix file in the shared data folder (``$MORBENCH_SHARED_DATA/mor``, else
     descriptor = false          # true: the file carries E (E x' = A x + B u)
     references = ["hsv", "w", "mag"]   # what the file carries to check against
     orders = [5, 10, 20]        # reduction orders to benchmark
+    horizon = 15.0              # optional, s: the time horizon of a time-domain reducer
     default_band = "full"
     [bands]
     full = [0.1, 1e6]           # rad/s
@@ -145,6 +146,8 @@ class MatrixCase:
     default_band: str
     #: the file carries an ``E`` (``descriptor = true`` in the case file)
     descriptor: bool = False
+    #: the time horizon (s) a time-domain reducer (timefit) integrates over, when given
+    horizon: float | None = None
     note: str = ""
     path: Path | None = field(default=None, compare=False)
 
@@ -253,6 +256,10 @@ def load_matrix_case(path: str | Path) -> MatrixCase:
         raise MorbenchError(f"case {name}: default_band '{default_band}' is not a band")
     orders = tuple(int(r) for r in require_key(data, "orders", path))
     states = int(require_key(data, "states", path))
+    horizon = data.get("horizon")
+    if horizon is not None and not float(horizon) > 0:
+        raise MorbenchError(f"case {name}: horizon must be a positive number of seconds, "
+                            f"got {horizon!r}")
     if not orders or any(not 0 < r < states for r in orders):
         raise MorbenchError(f"case {name}: orders must be in 1..{states - 1}, got {orders}")
     return MatrixCase(
@@ -262,6 +269,7 @@ def load_matrix_case(path: str | Path) -> MatrixCase:
         orders=orders, bands=bands, default_band=default_band,
         note=str(data.get("note", "")).strip(), path=path,
         descriptor=bool(data.get("descriptor", False)),
+        horizon=None if horizon is None else float(horizon),
     )
 
 

@@ -31,7 +31,7 @@ from morbench.core.reduction_result import run_and_collect
 from morbench.reduction.harness import instability_note
 from morbench.reduction.matrixcase import MatrixCase
 
-__all__ = ["DESCRIPTOR_REFUSAL", "MIMO_ROW_FIELDS", "mimo_rows"]
+__all__ = ["DESCRIPTOR_REFUSAL", "MIMO_ROW_FIELDS", "NUMERICAL_ERRORS", "SISO_REASONS", "mimo_rows"]
 
 #: the note of every row of a descriptor case (singular E: mna1, mna5)
 DESCRIPTOR_REFUSAL = (
@@ -52,18 +52,43 @@ def _blank(case: MatrixCase, name: str, order: int, band: Band, note: str) -> di
     return row
 
 
-def _refusal(name: str) -> str | None:
-    """Why ``name`` cannot reduce a MIMO plant, or None when it can."""
+#: why a SISO-only method has no p x m form here (the ``SISO only`` rows of cdplayer and iss)
+SISO_REASONS = {
+    "awls": "fits one modulated input-output record; Shen's common-denominator form "
+            "(chapter 5) exists for identification (morbench fit), not as a reducer",
+    "wls": "fits one modulated input-output record (Shen Algorithm 1)",
+    "ls": "fits one modulated input-output record",
+    "mffm": "modulating functions of one scalar response",
+    "ffpade": "matches scalar Taylor coefficients (time moments)",
+    "aaa": "a scalar barycentric form",
+    "oracle": "the SER_f optimum of one scalar response",
+    "timefit": "the ISE of one scalar impulse or step response",
+    "vf": "pyMOR's vector fitting takes p x m samples, but the plugin samples a scalar response",
+    "loewner": "pyMOR's Loewner reductor takes p x m samples, but the plugin samples a scalar "
+               "response",
+}
+#: the exceptions of a numerical library that a table turns into a failed row
+NUMERICAL_ERRORS = (MorbenchError, np.linalg.LinAlgError, ValueError, ArithmeticError)
+
+
+def _refusal(name: str, siso: bool = False) -> str | None:
+    """Why ``name`` cannot reduce the plant (MIMO unless ``siso``), or None when it can."""
     try:
         reducer = get_reducer(name)
     except MorbenchError as e:
         return f"failed: {e}"
     if not is_available(reducer):
         return f"unavailable: {getattr(reducer, 'unavailable_reason', '') or 'not installed'}"
-    if not getattr(reducer, "mimo", False):
-        return (f"SISO only: {name} reduces single-input single-output plants (its plugin does "
-                "not declare mimo = True)")
+    if not siso and not getattr(reducer, "mimo", False):
+        why = SISO_REASONS.get(name, "its plugin does not declare mimo = True")
+        return f"SISO only: {name} reduces single-input single-output plants ({why})"
     return None
+
+
+def _settings(reducer: Any, case: MatrixCase) -> dict[str, Any]:
+    """The case values a reducer declares that a matrix case carries (the horizon)."""
+    keys = getattr(reducer, "case_settings", ()) or ()
+    return {"horizon": case.horizon} if "horizon" in keys and case.horizon else {}
 
 
 def _scored(case: MatrixCase, name: str, plant: Any, model: Any, order: int, band: Band,
@@ -81,11 +106,15 @@ def _scored(case: MatrixCase, name: str, plant: Any, model: Any, order: int, ban
 
 
 def mimo_rows(case: MatrixCase, reducers: list[str] | None = None,
-              orders: list[int] | None = None, bands: list[str] | None = None
+              orders: list[int] | None = None, bands: list[str] | None = None,
+              models: dict[tuple[str, int, str], Any] | None = None
               ) -> list[dict[str, Any]]:
     """One row per reducer, order and band of ``case`` (default: every registered reducer,
     the case's orders and its default band).  A reducer that fails is a row with the reason;
-    on a descriptor case every row is :data:`DESCRIPTOR_REFUSAL`."""
+    on a descriptor case every row is :data:`DESCRIPTOR_REFUSAL`.  On a 1 x 1 case every
+    reducer runs (the SISO-only ones too).  ``models``, when given, receives each reduced
+    model under ``(reducer, order, band name)`` (the band it was reduced for, the first band
+    for a band-blind reducer)."""
     names = list(available()) if reducers is None else list(reducers)
     chosen = [case.band(b) for b in (bands or [case.default_band])]
     if case.descriptor:
@@ -93,36 +122,47 @@ def mimo_rows(case: MatrixCase, reducers: list[str] | None = None,
                 for order in orders or case.orders for b in chosen]
     plant = case.load().statespace()
     hsv = hankel_singular_values_mimo(plant)
+    siso = plant.ninputs == plant.noutputs == 1
     rows: list[dict[str, Any]] = []
     for name in names:
-        why = _refusal(name)
+        why = _refusal(name, siso)
         for order in orders or case.orders:
             if why is not None:
                 rows += [_blank(case, name, order, b, why) for b in chosen]
                 continue
-            rows += _reduced_rows(case, name, plant, order, chosen, hsv)
+            rows += _reduced_rows(case, name, plant, order, chosen, hsv, models)
     return rows
 
 
 def _reduced_rows(case: MatrixCase, name: str, plant: Any, order: int, chosen: list[Band],
-                  hsv: np.ndarray) -> list[dict[str, Any]]:
+                  hsv: np.ndarray, models: dict[tuple[str, int, str], Any] | None = None
+                  ) -> list[dict[str, Any]]:
     """A band-aware reducer (``uses_band``) runs once per band, any other once for all."""
     reducer = get_reducer(name)
     runs = ([(b, [b]) for b in chosen] if getattr(reducer, "uses_band", False)
             else [(chosen[0], chosen)])
+    settings = _settings(reducer, case)
     rows: list[dict[str, Any]] = []
     for run_band, score_bands in runs:
         t0 = time.perf_counter()
         try:
             result = run_and_collect(
-                lambda b=run_band: call_reducer(reducer, plant, order, b, {}), name)
-        except MorbenchError as e:
-            rows += [_blank(case, name, order, b, f"failed: {e}") for b in score_bands]
+                lambda b=run_band: call_reducer(reducer, plant, order, b, settings), name)
+        except NUMERICAL_ERRORS as e:
+            why = str(e) if isinstance(e, MorbenchError) else f"{type(e).__name__}: {e}"
+            rows += [_blank(case, name, order, b, f"failed: {why}") for b in score_bands]
             continue
+        if models is not None:
+            models[(name, order, run_band.name)] = result.model
         elapsed = time.perf_counter() - t0
         said = "; ".join(dict.fromkeys(result.warnings))
         note = "; ".join(x for x in (instability_note(result.model, reducer),
                                      f"warning: {said}" if said else "") if x)
-        rows += [_scored(case, name, plant, result.model, order, b, hsv, elapsed, note)
-                 for b in score_bands]
+        for b in score_bands:
+            try:
+                rows.append(_scored(case, name, plant, result.model, order, b, hsv, elapsed,
+                                    note))
+            except NUMERICAL_ERRORS as e:
+                rows.append(_blank(case, name, order, b, f"failed: scoring the model: "
+                                   f"{type(e).__name__}: {e}"))
     return rows

@@ -257,15 +257,17 @@ def _write_mft_tables(out: Path) -> list[Path]:
     return written
 
 
-def update_readme(readme: Path, table_md: str) -> bool:
-    """Replace the text between the headline markers of the README; True if it changed."""
+def update_readme(readme: Path, table_md: str, start: str = HEADLINE_START,
+                  end: str = HEADLINE_END) -> bool:
+    """Replace the text between the markers ``start`` and ``end`` of the README (default: the
+    reduction headline's); True if it changed."""
     if not readme.exists():
         return False
     text = readme.read_text(encoding="utf-8")
-    pattern = re.compile(re.escape(HEADLINE_START) + ".*?" + re.escape(HEADLINE_END), re.S)
+    pattern = re.compile(re.escape(start) + ".*?" + re.escape(end), re.S)
     if not pattern.search(text):
         return False
-    new = pattern.sub(lambda _: f"{HEADLINE_START}\n{table_md}{HEADLINE_END}", text)
+    new = pattern.sub(lambda _: f"{start}\n{table_md}{end}", text)
     if new != text:
         readme.write_text(new, encoding="utf-8")
     return new != text
