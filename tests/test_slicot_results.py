@@ -32,13 +32,16 @@ def building():
     return c
 
 
-@pytest.mark.slow  # the collection's table written twice
+@pytest.mark.slow  # the collection's table written twice, in this process and on two
 def test_the_same_command_writes_the_same_bytes(building, tmp_path):
     a = write_slicot(tmp_path / "a", cases=("building",), reducers=REDUCERS)
-    b = write_slicot(tmp_path / "b", cases=("building",), reducers=REDUCERS)
+    b = write_slicot(tmp_path / "b", cases=("building",), reducers=REDUCERS, workers=2)
     assert [p.name for p in a] == ["slicot.md", "slicot.csv"]
     for pa, pb in zip(a, b, strict=True):
         assert pa.read_bytes() == pb.read_bytes(), pa.name
+    for r in building.orders:
+        name = f"figures/{figure_name('building', r)}"
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
 
 
 def test_every_reducer_and_order_has_a_row_and_bt_lies_in_its_bounds(building, tmp_path):

@@ -26,10 +26,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import control as ct
 import numpy as np
 import pandas as pd
 
-from morbench.core.mimo_score import hankel_singular_values_mimo, mimo_response
+from morbench.core.executors import map_ordered
+from morbench.core.mimo_score import as_dense_ss, hankel_singular_values_mimo, mimo_response
 from morbench.core.plugins import available, get_reducer
 from morbench.core.threads import single_threaded_blas
 from morbench.reduction.matrixcase import all_matrix_cases, get_matrix_case
@@ -77,21 +79,49 @@ def _merge(rows: list[dict[str, Any]], case: str) -> list[dict[str, Any]]:
     return list(out.values())
 
 
+#: the reducers that take most of a SISO case's time, run first so two workers stay busy
+_SLOW_FIRST = ("oracle", "mffm", "timefit", "irka", "hankel")
+
+
+def _task_rows(task: tuple[str, str]) -> tuple[list[dict[str, Any]], dict[tuple[str, int, str],
+                                                                           Any]]:
+    """The merged rows and the models of one (case, reducer): one task of :func:`slicot_table`
+    (module level, so a worker process can run it)."""
+    name, reducer = task
+    kept: dict[tuple[str, int, str], Any] = {}
+    with single_threaded_blas():
+        rows = mimo_rows(get_matrix_case(name), [reducer], bands=["full", "dominant"],
+                         models=kept)
+    # python-control systems do not pickle (a lambda inside): hand back the dense matrices
+    arrays = {k: tuple(np.asarray(x, dtype=float) for x in (s.A, s.B, s.C, s.D))
+              for k, s in ((k, as_dense_ss(m)) for k, m in kept.items())}
+    return _merge(rows, name), arrays
+
+
 def slicot_table(cases: tuple[str, ...] = DENSE_CASES, reducers: list[str] | None = None,
-                 models: dict[str, dict[tuple[str, int, str], Any]] | None = None
-                 ) -> pd.DataFrame:
+                 models: dict[str, dict[tuple[str, int, str], Any]] | None = None,
+                 workers: int = 1) -> pd.DataFrame:
     """The rows of every case in ``cases`` (absent files are skipped), columns
     :data:`SLICOT_FIELDS`, plus ``sigma1`` (the plant's largest Hankel singular value) and
     ``states``, ``ports``.  ``models``, when given, receives per case the reduced models
-    (:func:`morbench.reduction.mimo_rows.mimo_rows`)."""
-    names = list(available()) if reducers is None else reducers
+    (:func:`morbench.reduction.mimo_rows.mimo_rows`).  ``workers`` > 1 runs the (case,
+    reducer) pairs on that many processes (:func:`morbench.core.executors.map_ordered`, at
+    most one per core); the rows are the same, in the same order."""
+    names = list(available()) if reducers is None else list(reducers)
+    present = [n for n in cases if get_matrix_case(n).available]
+    tasks = [(c, r) for c in present for r in names]
+    order = sorted(range(len(tasks)), key=lambda i: (
+        tasks[i][1] not in _SLOW_FIRST, -get_matrix_case(tasks[i][0]).states, i))
+    done = map_ordered(_task_rows, [tasks[i] for i in order], workers=workers)
+    result = {tasks[i]: d for i, d in zip(order, done, strict=True)}
     frames = []
-    for name in cases:
+    for name in present:
         case = get_matrix_case(name)
-        if not case.available:
-            continue
-        kept = models.setdefault(name, {}) if models is not None else None
-        rows = _merge(mimo_rows(case, names, bands=["full", "dominant"], models=kept), name)
+        rows = [row for r in names for row in result[(name, r)][0]]
+        if models is not None:
+            for r in names:
+                models.setdefault(name, {}).update(
+                    {k: ct.ss(*abcd) for k, abcd in result[(name, r)][1].items()})
         df = pd.DataFrame(rows, columns=SLICOT_FIELDS)
         df["sigma1"] = float(hankel_singular_values_mimo(case.load().statespace())[0])
         df["states"], df["ports"] = case.states, f"{case.outputs} x {case.inputs}"
@@ -195,7 +225,7 @@ def _figures(out: Path, models: dict[str, dict[tuple[str, int, str], Any]]) -> l
 
 def write_slicot(out: str | Path, cases: tuple[str, ...] = DENSE_CASES,
                  reducers: list[str] | None = None, *, figures: bool = True,
-                 readme: str | Path | None = None) -> list[Path]:
+                 readme: str | Path | None = None, workers: int = 1) -> list[Path]:
     """Write ``slicot.md`` and ``slicot.csv`` (and the sigma plots under ``figures/``) into the
     folder ``out``; the paths written (the two tables).
 
@@ -210,12 +240,15 @@ def write_slicot(out: str | Path, cases: tuple[str, ...] = DENSE_CASES,
     readme : path, optional
         A README whose text between :data:`SLICOT_HEADLINE_START` and
         :data:`SLICOT_HEADLINE_END` becomes :func:`collection_headline`.
+    workers : int
+        Processes for the (case, reducer) pairs (:func:`slicot_table`); the bytes written do
+        not depend on it.
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     models: dict[str, dict[tuple[str, int, str], Any]] = {}
     with single_threaded_blas():
-        df = slicot_table(cases, reducers, models)
+        df = slicot_table(cases, reducers, models, workers)
         links = _figures(out, models) if figures else []
     printed = _printed(df)
     csv = out / "slicot.csv"
@@ -259,6 +292,7 @@ def _markdown(printed: pd.DataFrame, headline: str, per_order: list[str],
     return "\n".join(lines) + "\n"
 
 
-if __name__ == "__main__":  # pragma: no cover - make results-peers
-    for p in write_slicot(sys.argv[1] if len(sys.argv) > 1 else "results", readme="README.md"):
+if __name__ == "__main__":  # pragma: no cover - make results-peers: two processes (two cores)
+    for p in write_slicot(sys.argv[1] if len(sys.argv) > 1 else "results", readme="README.md",
+                          workers=2):
         print(p)
