@@ -31,7 +31,8 @@ from morbench.core.reduction_result import run_and_collect
 from morbench.reduction.harness import instability_note
 from morbench.reduction.matrixcase import MatrixCase
 
-__all__ = ["DESCRIPTOR_REFUSAL", "MIMO_ROW_FIELDS", "NUMERICAL_ERRORS", "SISO_REASONS", "mimo_rows"]
+__all__ = ["DESCRIPTOR_REFUSAL", "MIMO_ROW_FIELDS", "NUMERICAL_ERRORS", "SISO_REASONS",
+           "TABLE_SETTINGS", "mimo_rows"]
 
 #: the note of every row of a descriptor case (singular E: mna1, mna5)
 DESCRIPTOR_REFUSAL = (
@@ -67,6 +68,12 @@ SISO_REASONS = {
     "loewner": "pyMOR's Loewner reductor takes p x m samples, but the plugin samples a scalar "
                "response",
 }
+#: settings of the collection's rows: the oracle starts from the reducers that take seconds
+#: (its default, every registered reducer, reruns mffm, irka, vf, loewner and timefit inside
+#: each of its runs: minutes per order on beam), plus its 12 seeded random starts
+TABLE_SETTINGS: dict[str, dict[str, Any]] = {
+    "oracle": {"starts": ("bt", "bt-matchdc", "ffpade", "flbt", "hankel", "aaa", "awls")},
+}
 #: the exceptions of a numerical library that a table turns into a failed row
 NUMERICAL_ERRORS = (MorbenchError, np.linalg.LinAlgError, ValueError, ArithmeticError)
 
@@ -86,9 +93,11 @@ def _refusal(name: str, siso: bool = False) -> str | None:
 
 
 def _settings(reducer: Any, case: MatrixCase) -> dict[str, Any]:
-    """The case values a reducer declares that a matrix case carries (the horizon)."""
+    """The case values a reducer declares that a matrix case carries (the horizon), and the
+    table's own settings (:data:`TABLE_SETTINGS`)."""
     keys = getattr(reducer, "case_settings", ()) or ()
-    return {"horizon": case.horizon} if "horizon" in keys and case.horizon else {}
+    out = {"horizon": case.horizon} if "horizon" in keys and case.horizon else {}
+    return {**out, **TABLE_SETTINGS.get(reducer.name, {})}
 
 
 def _scored(case: MatrixCase, name: str, plant: Any, model: Any, order: int, band: Band,
