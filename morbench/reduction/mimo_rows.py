@@ -5,13 +5,15 @@ A reducer that declares ``mimo = True`` (``bt``, ``bt-matchdc``, ``flbt``, ``flb
 scored by :mod:`morbench.core.mimo_score` (exact H-inf and H2 errors, band SER over all channels
 and of the worst channel, the Hankel bounds); every other registered reducer gets a row whose
 note says ``SISO only`` (or ``unavailable`` / ``failed``) with the reason, so a table of the
-collection always lists every method.  SISO matrix cases go through the same scores.
+collection always lists every method.  On a 1 x 1 matrix case every reducer runs, through the
+same scores.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -29,7 +31,7 @@ from morbench.core.mimo_score import (
 from morbench.core.plugins import available, call_reducer, get_reducer, is_available
 from morbench.core.reduction_result import run_and_collect
 from morbench.reduction.harness import instability_note
-from morbench.reduction.matrixcase import MatrixCase
+from morbench.reduction.matrixcase import MatrixCase, data_folder
 
 __all__ = ["DESCRIPTOR_REFUSAL", "MIMO_ROW_FIELDS", "NUMERICAL_ERRORS", "SISO_REASONS",
            "TABLE_SETTINGS", "mimo_rows"]
@@ -114,6 +116,18 @@ def _scored(case: MatrixCase, name: str, plant: Any, model: Any, order: int, ban
     return row
 
 
+def _plant_and_hsv(case: MatrixCase) -> tuple[Any, np.ndarray]:
+    """The dense plant and its Hankel singular values, once per case, data folder and process
+    (a table asks for them once per reducer)."""
+    return _cached_plant_and_hsv(case, str(data_folder()))
+
+
+@lru_cache(maxsize=8)
+def _cached_plant_and_hsv(case: MatrixCase, folder: str) -> tuple[Any, np.ndarray]:
+    plant = case.load().statespace()
+    return plant, hankel_singular_values_mimo(plant)
+
+
 def mimo_rows(case: MatrixCase, reducers: list[str] | None = None,
               orders: list[int] | None = None, bands: list[str] | None = None,
               models: dict[tuple[str, int, str], Any] | None = None
@@ -129,8 +143,7 @@ def mimo_rows(case: MatrixCase, reducers: list[str] | None = None,
     if case.descriptor:
         return [_blank(case, name, order, b, DESCRIPTOR_REFUSAL) for name in names
                 for order in orders or case.orders for b in chosen]
-    plant = case.load().statespace()
-    hsv = hankel_singular_values_mimo(plant)
+    plant, hsv = _plant_and_hsv(case)
     siso = plant.ninputs == plant.noutputs == 1
     rows: list[dict[str, Any]] = []
     for name in names:
