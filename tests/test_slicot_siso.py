@@ -58,16 +58,18 @@ def test_siso_methods_on_a_mimo_case_are_rows_with_their_reason():
     assert bt["note"] == "" and bt["hinf_over_bound"] >= 1 - 1e-6
 
 
-def test_a_numerical_error_of_a_reducer_is_a_failed_row(monkeypatch):
+@pytest.mark.parametrize("error", [
+    np.linalg.LinAlgError("SVD did not converge in Linear Least Squares"),
+    MemoryError("Unable to allocate 30.9 GiB for an array with shape (200, 10368001)")])
+def test_a_numerical_error_of_a_reducer_is_a_failed_row(monkeypatch, error):
     case = _case("building")
 
     def broken(*_a, **_k):
-        raise np.linalg.LinAlgError("SVD did not converge in Linear Least Squares")
+        raise error
 
     monkeypatch.setattr(mimo_rows_mod, "call_reducer", broken)
     rows = mimo_rows(case, ["ffpade"], orders=[5])
-    assert [r["note"] for r in rows] == [
-        "failed: LinAlgError: SVD did not converge in Linear Least Squares"]
+    assert [r["note"] for r in rows] == [f"failed: {type(error).__name__}: {error}"]
 
 
 def test_timefit_gets_the_case_horizon_and_a_bad_horizon_is_refused(tmp_path):

@@ -76,8 +76,10 @@ SISO_REASONS = {
 TABLE_SETTINGS: dict[str, dict[str, Any]] = {
     "oracle": {"starts": ("bt", "bt-matchdc", "ffpade", "flbt", "hankel", "aaa", "awls")},
 }
-#: the exceptions of a numerical library that a table turns into a failed row
-NUMERICAL_ERRORS = (MorbenchError, np.linalg.LinAlgError, ValueError, ArithmeticError)
+#: the exceptions of a numerical library that a table turns into a failed row (MemoryError:
+#: mffm on heat's full band asks numpy for a 200 x 10,368,001 complex record, 30.9 GiB)
+NUMERICAL_ERRORS = (MorbenchError, np.linalg.LinAlgError, ValueError, ArithmeticError,
+                    MemoryError)
 
 
 def _refusal(name: str, siso: bool = False) -> str | None:

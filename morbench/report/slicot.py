@@ -2,21 +2,24 @@
 
 Per dense case (building, pde, cdplayer, heat, iss, beam) and order, every registered reducer
 gets a row (:func:`morbench.reduction.mimo_rows.mimo_rows` on the case's ``full`` and ``dominant``
-bands): the MIMO-capable ones scored (exact H-inf error by AB13DD, over ``sigma_{r+1}``, the
-H2 error, band SER over all channels (Frobenius, eq. 3.2) in the full and the dominant band),
-the others a row with the reason (``SISO only: ...``, ``unavailable: ...``).  A band-blind
-reducer is one model scored in both bands (one row); a band-aware one (``uses_band``) is
-reduced once per band and scored in that band (one row per band, the other SER ``-``).
+bands): on a 1 x 1 case every reducer, on a p x m case the MIMO-capable ones, scored (exact
+H-inf error by AB13DD, over ``sigma_{r+1}``, the H2 error, band SER over all channels
+(Frobenius, eq. 3.2) in the full and the dominant band), the others a row with the reason
+(``SISO only: ...``, ``unavailable: ...``, ``failed: ...``).  A band-blind reducer is one model
+scored in both bands (one row); a band-aware one (``uses_band``) is reduced once per band and
+scored in that band (one row per band, the other SER ``-``).  On top the headline
+(:func:`collection_headline`, which the README shows), then the sigma plots
+(:mod:`morbench.report.slicot_figures`, ``figures/slicot-<case>-r<order>.png``).
 
 Printed digits are deterministic: 3 significant digits, SER to 0.1 dB; an H-inf or H2 error
 below ``1e-10 sigma_1`` is printed ``<1e-10 s1`` and an SER above 250 dB ``>250`` (the
 rounding floor); run times are not written, so the same command writes the same bytes.  The
 descriptor circuits (mna1, mna5) are listed with the reason they are not in the table.
 
-The whole family took 131-137 s of CPU (4.5-10.5 min wall on two cores shared with five jobs,
-one BLAS thread, pyMOR installed), far more than the ~2 minutes ``morbench results`` may add, so
-it is written by ``make results-peers`` (``python -m morbench.report.slicot results``), with
-pyMOR's ``irka`` scored when the extra is installed.
+The family takes minutes (docs/slicot.md has the measured cost), far more than ``morbench
+results`` may add, so it is written by ``make results-peers`` (``python -m
+morbench.report.slicot results``, two processes), with pyMOR's ``irka``, ``vf`` and ``loewner``
+scored when the extra is installed.
 """
 
 from __future__ import annotations
