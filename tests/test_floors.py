@@ -13,7 +13,7 @@ from morbench.core.floors import REL_ERROR_FLOOR, SER_FLOOR_DB, clamp_ser
 from morbench.core.plugins import get_reducer
 from morbench.core.score import dc_gain_error
 from morbench.report.html import table_html
-from morbench.report.results import markdown_table
+from morbench.report.markdown import markdown_table
 
 VALUES = [4.104e-12, 0.0, 1.11e-16, 6.83e-7, math.nan, math.inf]
 

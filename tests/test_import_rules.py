@@ -395,3 +395,32 @@ def test_no_diagnosis_function_is_over_80_lines():
                 if n > 80 and (module_name(f), node.name) not in WHOLE_KERNELS:
                     long.append(f"{module_name(f)}.{node.name}: {n} lines")
     assert long == []
+
+
+#: every module of the package and of the plugin folders that install beside it
+PACKAGE_FILES = sorted((ROOT / "morbench").rglob("*.py")) + [
+    f for folder in PLUGINS for f in sorted((ROOT / folder).rglob("*.py"))]
+
+
+def test_the_package_has_no_import_circle():
+    """Across the rooms too (the results writer imports the rooms' table writers, and they
+    print with :mod:`morbench.report.markdown`, never with the writer that runs them)."""
+    assert len(PACKAGE_FILES) > 150
+    graph = import_graph(PACKAGE_FILES, "morbench")
+    assert "morbench.report.markdown" in graph["morbench.identification.tables"]
+    assert circles(graph) == []
+
+
+def test_the_package_imports_no_private_name_across_modules():
+    assert private_imports(PACKAGE_FILES) == []
+
+
+def test_no_function_of_the_package_is_over_100_lines():
+    long = []
+    for f in PACKAGE_FILES:
+        for node in ast.walk(ast.parse(f.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                n = node.end_lineno - node.lineno + 1
+                if n > 100 and (module_name(f), node.name) not in WHOLE_KERNELS:
+                    long.append(f"{module_name(f)}.{node.name}: {n} lines")
+    assert long == []

@@ -183,7 +183,7 @@ def failed_fit(res: Any, ser_db: float) -> str:
     return ""
 
 
-def _with_levels(c: IdentCase, levels: Sequence[float] | None) -> tuple[IdentCase, list[int]]:
+def with_levels(c: IdentCase, levels: Sequence[float] | None) -> tuple[IdentCase, list[int]]:
     """The case with the requested noise levels (the case's own by default); a level the case
     does not list is added (same law, that level for every output)."""
     if levels is None:
@@ -314,7 +314,7 @@ def run_case(
             raise MorbenchError(f"case '{c.name}' has a true model of {what} {has}; "
                                 f"{what} {asked} does not match it (the Monte Carlo scores the "
                                 "true parameters); drop the option or choose another case")
-    c, idx = _with_levels(c, levels)
+    c, idx = with_levels(c, levels)
     n_runs = c.runs if runs is None else runs
     _check_request(c, names, idx, n_runs)
     check_run_count({"runs per level": n_runs, "noise levels": len(idx),

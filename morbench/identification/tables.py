@@ -15,7 +15,7 @@ import math
 
 import pandas as pd
 
-from morbench.report.results import markdown_table
+from morbench.report.markdown import markdown_table
 
 __all__ = ["FORMATS", "TIMING_COLUMNS", "efficiency_table", "four_digits", "reproduction_table",
            "split_timings", "to_markdown"]

@@ -28,7 +28,7 @@ import pandas as pd
 
 from .cases import get as get_case
 from .experiment import Experiment, control_variate_mse, first_order_errors
-from .runner import _with_levels, run_case, run_rng
+from .runner import run_case, run_rng, with_levels
 from .tables import split_timings, to_markdown
 
 __all__ = ["ROWS", "TARGETS", "first_order_errors_of_runs", "paired_ratio", "target_table",
@@ -60,7 +60,7 @@ def first_order_errors_of_runs(case: str, runs: int, level: float = LEVEL
     """``(delta, bound)``, (runs, n_theta) each: the first-order ML errors of the harness'
     records ``0 .. runs-1`` of ``case`` at ``level`` (their noise and X0 re-drawn from the runs'
     seeds, :func:`~.runner.run_rng`) and the diagonals of the runs' bounds."""
-    c, _ = _with_levels(get_case(case), [level])
+    c, _ = with_levels(get_case(case), [level])
     exp = Experiment(c)
     noise, x0s = [], []
     for r in range(runs):

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from morbench.report.results import markdown_table
+from morbench.report.markdown import markdown_table
 
 REFERENCE = "bt-matchdc"
 #: the reference of a group: bt-matchdc where measured, else pyMOR's IRKA (the scale groups,

@@ -21,7 +21,7 @@ __all__ = ["printed_maneuver_check", "write_denery_passeri"]
 
 
 def _md(df: pd.DataFrame, digits: int = 4) -> str:
-    from morbench.report.results import markdown_table
+    from morbench.report.markdown import markdown_table
 
     def f(v):
         if isinstance(v, float) and np.isfinite(v):

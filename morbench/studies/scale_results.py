@@ -234,7 +234,7 @@ def _pymor_version() -> str:
 
 
 def _markdown(df: pd.DataFrame, members: list[ScalePlant]) -> str:
-    from morbench.report.results import markdown_table
+    from morbench.report.markdown import markdown_table
 
     out = [
         "# Scale: every reducer on large sparse plants\n\n",

@@ -13,7 +13,7 @@ from scipy import optimize, signal
 from morbench.identification import cases
 from morbench.identification.experiment import Experiment, crlb
 from morbench.identification.registry import get_identifier
-from morbench.identification.runner import _with_levels, run_rng
+from morbench.identification.runner import run_rng, with_levels
 
 NUM, DEN = [2.0, 6.0], [1.0, 4.0, 6.0, 4.0]  # (2 s + 6) / ((s + 2)(s^2 + 2 s + 2))
 TRUTH = np.r_[DEN[1:][::-1], NUM[::-1]]  # a0, a1, a2, b0, b1
@@ -114,7 +114,7 @@ def test_covariance_is_the_bound_of_the_record_by_monte_carlo(case_name):
     # method before averaged 4.8-5.4 with a random X0: its sigma^2 counted the transient), and
     # the errors standardized by the predicted std have variance 1 within Monte Carlo error
     # (sqrt(2/30) = 0.26; the method before: 0.45)
-    case, (li,) = _with_levels(cases.get(case_name), [12.7])
+    case, (li,) = with_levels(cases.get(case_name), [12.7])
     exp = Experiment(case)
     ratio, z = [], []
     for r in range(30):
