@@ -72,11 +72,10 @@ def test_save_into_an_unwritable_folder_is_refused_before_fitting(capsys, tmp_pa
     est = _write(tmp_path / "est.csv", _xy(1), with_t=False)
     import sys
 
-    mod = sys.modules["morbench.diagnosis.diagnose"]
-
     def no_fit(*a, **k):  # the refusal comes before any fit
         raise AssertionError("fitted before refusing --save")
 
-    monkeypatch.setattr(mod, "fit", no_fit)
+    for name in ("rank", "refit"):  # the diagnosis modules that fit (oefit.fit)
+        monkeypatch.setattr(sys.modules[f"morbench.diagnosis.{name}"], "fit", no_fit)
     refused(capsys, "diagnose", est, "--dt", DT, "--model", MODEL, *extra, "--save",
             folder / "m.json", fragment=f"--save {folder / 'm.json'}: cannot write into")

@@ -12,7 +12,7 @@ from morbench.diagnosis.iterate_cases import delay_offset
 def test_failed_candidate_fit_is_a_row_with_its_reason(monkeypatch):
     import sys
 
-    mod = sys.modules["morbench.diagnosis.diagnose"]
+    mod = sys.modules["morbench.diagnosis.rank"]  # the ranking fits each candidate
     real = mod.fit
 
     def flaky(*args, label="", **kw):
