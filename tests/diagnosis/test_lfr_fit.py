@@ -246,3 +246,14 @@ def test_bad_input_is_refused_with_the_fix():
         fit_greybox(lin, [], u, y, dt, x0="zero")
     with pytest.raises(MorbenchError, match="LinearSpec"):
         fit_greybox(lin.part(), [], u, y, dt)
+
+
+def test_a_rebuilt_effect_keeps_its_place():
+    """The fitter rebuilds effects with new parameter values: an internal force on a chosen
+    state (``state``, ``into``) must stay on that state, not fall back to the mass."""
+    from morbench.diagnosis.lfr import SqrtOutflow
+    from morbench.diagnosis.lfr.fit_problem import _rebuilt
+
+    e = _rebuilt(SqrtOutflow(k=0.5, state=0, into=1), {"k": 0.7})
+    assert (e.state, e.into, e.params["k"]) == (0, 1, 0.7)
+    assert _rebuilt(CubicSpring(k3=1.0), {"k3": 2.0}).state is None

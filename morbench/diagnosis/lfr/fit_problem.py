@@ -72,7 +72,9 @@ def effect_names(effects: Sequence[Effect]) -> list[str]:
 
 
 def _rebuilt(e: Effect, values: dict[str, float]) -> Effect:
-    return type(e)(**{**e.params, **values})
+    """``e`` with ``values`` for some parameters, at the same place (its ``state``/``into``)."""
+    where = {k: v for k, v in (("state", e.state), ("into", e.into)) if v is not None}
+    return type(e)(**where, **{**e.params, **values})
 
 
 def _loop_states(model: GreyBox, pattern: np.ndarray) -> np.ndarray:
